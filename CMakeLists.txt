@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.18)
+project(qdmp VERSION 0.1.0 LANGUAGES CXX)
+
+# One build for everything: the header library, the Python module (when built
+# by scikit-build-core), the gtest suites and the benchmarks. Nothing is
+# downloaded: Eigen, KDL, gtest and Google Benchmark come from Debian's packages,
+# pybind11 from the Python environment.
+option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${SKBUILD})
+option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
+option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_library(qdmp_core INTERFACE)
+add_library(qdmp::core ALIAS qdmp_core)
+target_include_directories(qdmp_core INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen)
+target_compile_features(qdmp_core INTERFACE cxx_std_17)
+
+if(QDMP_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core
+    python/src/module.cpp
+    python/src/bind_quat.cpp
+    python/src/bind_dmp.cpp)
+  target_link_libraries(_core PRIVATE qdmp::core)
+  install(TARGETS _core DESTINATION qdmp)
+endif()
+
+if(QDMP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_executable(qdmp_tests
+    tests/cpp/test_quaternion.cpp
+    tests/cpp/test_basis.cpp
+    tests/cpp/test_dmp.cpp)
+  target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
+  # Its own binary: it replaces malloc to count every heap allocation.
+  add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
+  target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
+endif()

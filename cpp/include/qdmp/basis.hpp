@@ -1,0 +1,173 @@
+// Gaussian kernels (3), the forcing term (2), and its training by locally
+// weighted regression or regularised least squares.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+#include "qdmp/errors.hpp"
+
+namespace qdmp {
+
+enum class Regression { LocallyWeighted, RidgeLeastSquares };
+
+// N kernels with centres c_i = exp(-alpha_x i / (N - 1)), i.e. equally spaced
+// in time along the phase x of (4), and inverse widths h_i = 1 / (c_{i+1} - c_i)^2
+// (h_{N-1} = h_{N-2}), so neighbouring kernels cross at exp(-1/4) of their peak.
+// One kernel: centre exp(-alpha_x / 2), h = 1 (the forcing term is then w x).
+class GaussianBasis {
+ public:
+  // A kernel is skipped when its activation is below this fraction of the
+  // activation of the kernel nearest to x; the forcing term changes by less
+  // than about 1e-10 of max |w| (tests compare against all kernels).
+  static constexpr double kRelativeTruncation = 1e-10;
+
+  GaussianBasis() = default;
+  GaussianBasis(int n_kernels, double alpha_x) : alpha_x_(alpha_x) {
+    if (!(n_kernels >= 1)) fail("n_kernels", "must be >= 1, got " + std::to_string(n_kernels));
+    require_positive(alpha_x, "alpha_x");
+    centres_.resize(n_kernels);
+    widths_.resize(n_kernels);
+    if (n_kernels == 1) {
+      centres_[0] = std::exp(-0.5 * alpha_x);
+      widths_[0] = 1.0;
+      return;
+    }
+    for (int i = 0; i < n_kernels; ++i) centres_[i] = std::exp(-alpha_x * i / (n_kernels - 1));
+    for (int i = 0; i + 1 < n_kernels; ++i) {
+      const double d = centres_[i + 1] - centres_[i];
+      widths_[i] = 1.0 / (d * d);
+    }
+    widths_[n_kernels - 1] = widths_[n_kernels - 2];
+  }
+
+  int size() const { return static_cast<int>(centres_.size()); }
+  double alpha_x() const { return alpha_x_; }
+  const Eigen::VectorXd& centres() const { return centres_; }
+  const Eigen::VectorXd& widths() const { return widths_; }
+
+  // Psi_i(x) = exp(-h_i (x - c_i)^2) (3).
+  double activation(int i, double x) const {
+    const double d = x - centres_[i];
+    return std::exp(-widths_[i] * d * d);
+  }
+
+  // The kernel whose centre is nearest to x in time.
+  int nearest(double x) const {
+    const int n = size();
+    if (n == 1 || x >= 1.0) return 0;
+    if (x <= 0.0) return n - 1;
+    const double i = -std::log(x) * (n - 1) / alpha_x_;
+    return std::min(n - 1, static_cast<int>(std::lround(i)));
+  }
+
+  // Calls visit(i, psi_i) for the kernels that matter at x: the nearest one,
+  // then outwards on each side until the activation has fallen below the
+  // truncation (it falls monotonically once past x on either side).
+  template <class Visit>
+  void for_active(double x, Visit&& visit) const {
+    const int n = size();
+    const int i0 = nearest(x);
+    const double psi0 = activation(i0, x);
+    const double floor = kRelativeTruncation * psi0;
+    visit(i0, psi0);
+    for (int i = i0 - 1; i >= 0; --i) {
+      const double psi = activation(i, x);
+      if (psi < floor && centres_[i] >= x) break;
+      visit(i, psi);
+    }
+    for (int i = i0 + 1; i < n; ++i) {
+      const double psi = activation(i, x);
+      if (psi < floor && centres_[i] <= x) break;
+      visit(i, psi);
+    }
+  }
+
+  // f(x) = sum_i w_i Psi_i(x) / sum_i Psi_i(x) * x (2), for every column of the
+  // weights (one kernel a row) at once. `out` must have weights.cols() rows.
+  template <class Weights, class Out>
+  void forcing(double x, const Weights& weights, Out& out) const {
+    out.setZero();
+    double sum = 0.0;
+    for_active(x, [&](int i, double psi) {
+      sum += psi;
+      out += psi * weights.row(i).transpose();
+    });
+    if (sum > 0.0) out *= x / sum;
+    else out = x * weights.row(nearest(x)).transpose();  // every activation underflowed
+  }
+
+  // The same sum over every kernel, without truncation: the test oracle.
+  template <class Weights, class Out>
+  void forcing_all_kernels(double x, const Weights& weights, Out& out) const {
+    out.setZero();
+    double sum = 0.0;
+    for (int i = 0; i < size(); ++i) {
+      const double psi = activation(i, x);
+      sum += psi;
+      out += psi * weights.row(i).transpose();
+    }
+    if (sum > 0.0) out *= x / sum;
+    else out = x * weights.row(nearest(x)).transpose();
+  }
+
+  // Weights (N x D) such that f(x_t) approximates target.row(t).
+  // LocallyWeighted: per kernel, w_i = sum_t Psi_i x_t F_t / sum_t Psi_i x_t^2.
+  // RidgeLeastSquares: argmin |Phi w - F|^2 + ridge |w|^2 with
+  // Phi_ti = Psi_i(x_t) x_t / sum_j Psi_j(x_t).
+  Eigen::MatrixXd fit(const Eigen::VectorXd& x, const Eigen::MatrixXd& target,
+                      Regression regression, double ridge) const {
+    return regression == Regression::LocallyWeighted ? fit_locally_weighted(x, target)
+                                                     : fit_ridge(x, target, ridge);
+  }
+
+  Eigen::MatrixXd fit_locally_weighted(const Eigen::VectorXd& x, const Eigen::MatrixXd& target) const {
+    const int n = size();
+    Eigen::MatrixXd numerator = Eigen::MatrixXd::Zero(n, target.cols());
+    Eigen::VectorXd denominator = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index t = 0; t < x.size(); ++t) {
+      const double s = x[t];
+      for_active(s, [&](int i, double psi) {
+        numerator.row(i) += (psi * s) * target.row(t);
+        denominator[i] += psi * s * s;
+      });
+    }
+    // A kernel that no sample reached within the truncation (a demo with fewer
+    // samples than kernels) is fitted from all samples, untruncated.
+    for (int i = 0; i < n; ++i) {
+      if (denominator[i] > 0.0) continue;
+      for (Eigen::Index t = 0; t < x.size(); ++t) {
+        const double psi = activation(i, x[t]);
+        numerator.row(i) += (psi * x[t]) * target.row(t);
+        denominator[i] += psi * x[t] * x[t];
+      }
+    }
+    Eigen::MatrixXd weights(n, target.cols());
+    for (int i = 0; i < n; ++i)
+      weights.row(i) = denominator[i] > 0.0 ? Eigen::RowVectorXd(numerator.row(i) / denominator[i])
+                                            : Eigen::RowVectorXd::Zero(target.cols());
+    return weights;
+  }
+
+  Eigen::MatrixXd fit_ridge(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, double ridge) const {
+    require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
+    const int n = size();
+    Eigen::MatrixXd phi(x.size(), n);
+    for (Eigen::Index t = 0; t < x.size(); ++t) {
+      double sum = 0.0;
+      for (int i = 0; i < n; ++i) sum += (phi(t, i) = activation(i, x[t]));
+      phi.row(t) *= sum > 0.0 ? x[t] / sum : 0.0;
+    }
+    Eigen::MatrixXd normal = phi.transpose() * phi;
+    normal.diagonal().array() += std::max(ridge, 1e-12 * normal.diagonal().maxCoeff());
+    return normal.ldlt().solve(phi.transpose() * target);
+  }
+
+ private:
+  double alpha_x_ = 0.0;
+  Eigen::VectorXd centres_, widths_;
+};
+
+}  // namespace qdmp

@@ -1,0 +1,84 @@
+// Demonstrations: checking their samples and estimating the derivatives a fit
+// needs when the user gives only positions or quaternions.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "qdmp/errors.hpp"
+#include "qdmp/quaternion.hpp"
+
+namespace qdmp {
+
+// Fewest samples a demonstration may have: three, so that a second
+// derivative can be estimated at all.
+constexpr int kMinDemoSamples = 3;
+
+// Throws unless t is finite, strictly increasing and has at least
+// kMinDemoSamples entries.
+inline void check_time(const Eigen::VectorXd& t, const char* argument = "t") {
+  if (!(t.size() >= kMinDemoSamples)) fail(argument, "needs at least " + std::to_string(kMinDemoSamples) + " samples, got " + std::to_string(t.size()));
+  require_all_finite(t, argument);
+  for (Eigen::Index k = 1; k < t.size(); ++k)
+    if (!(t[k] > t[k - 1])) fail(argument, "must be strictly increasing, but t[" + std::to_string(k) + "] = " + std::to_string(t[k]) + " <= t[" + std::to_string(k - 1) + "] = " + std::to_string(t[k - 1]));
+}
+
+// Throws unless `values` has one row per sample of t and `cols` columns.
+template <class Matrix>
+void check_samples(const Matrix& values, Eigen::Index rows, Eigen::Index cols, const char* argument) {
+  if (!(values.rows() == rows && values.cols() == cols)) fail(argument, "must have shape (" + std::to_string(rows) + ", " + std::to_string(cols) + "), got (" + std::to_string(values.rows()) + ", " + std::to_string(values.cols()) + ")");
+  require_all_finite(values, argument);
+}
+
+// Derivative of sampled rows along t: second-order central differences on the
+// non-uniform grid inside, one-sided first-order at the two ends (as
+// numpy.gradient with edge_order=1). Applied to the forward differences
+// d_k = (y_{k+1} - y_k) / h_k it is the weighted mean
+// (h_{k-1} d_k + h_k d_{k-1}) / (h_{k-1} + h_k).
+template <class Rows>
+Rows gradient(const Eigen::VectorXd& t, const Rows& y) {
+  const Eigen::Index n = t.size();
+  Rows out(y.rows(), y.cols());
+  out.row(0) = (y.row(1) - y.row(0)) / (t[1] - t[0]);
+  out.row(n - 1) = (y.row(n - 1) - y.row(n - 2)) / (t[n - 1] - t[n - 2]);
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    const double hp = t[k + 1] - t[k], hm = t[k] - t[k - 1];
+    out.row(k) = (hm * (y.row(k + 1) - y.row(k)) / hp + hp * (y.row(k) - y.row(k - 1)) / hm) / (hm + hp);
+  }
+  return out;
+}
+
+// Base-frame angular velocity of sampled unit quaternions (sign-continuous).
+// Between samples k and k+1 the rotation 2 log(q_{k+1} conj(q_k)) / h_k is
+// exact for a constant omega; these interval rates are combined at each sample
+// with the same weights as `gradient`, so the estimate is second-order inside.
+inline Vec3Stack angular_velocity(const Eigen::VectorXd& t, const QuatStack& q) {
+  const Eigen::Index n = t.size();
+  Vec3Stack interval(n - 1, 3);
+  for (Eigen::Index k = 0; k + 1 < n; ++k)
+    interval.row(k) = (quat::error(q.row(k + 1).transpose(), q.row(k).transpose()) / (t[k + 1] - t[k])).transpose();
+  Vec3Stack omega(n, 3);
+  omega.row(0) = interval.row(0);
+  omega.row(n - 1) = interval.row(n - 2);
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    const double hp = t[k + 1] - t[k], hm = t[k] - t[k - 1];
+    omega.row(k) = (hm * interval.row(k) + hp * interval.row(k - 1)) / (hm + hp);
+  }
+  return omega;
+}
+
+// Normalised, sign-continuous copy of demo quaternions; throws on a row that
+// is not finite or whose norm is farther than kUnitNormTolerance from 1.
+inline QuatStack checked_quaternions(const QuatStack& q, Eigen::Index rows, const char* argument) {
+  check_samples(q, rows, 4, argument);
+  QuatStack out(q.rows(), 4);
+  for (Eigen::Index k = 0; k < q.rows(); ++k) {
+    const double n = q.row(k).norm();
+    if (!(std::abs(n - 1.0) <= kUnitNormTolerance)) fail(argument, "row " + std::to_string(k) + " is not a unit quaternion [w, x, y, z] (norm " + std::to_string(n) + ")");
+    out.row(k) = q.row(k) / n;
+  }
+  quat::make_continuous(out);
+  return out;
+}
+
+}  // namespace qdmp

@@ -1,0 +1,63 @@
+// Online modulation shared by every DMP: phase stopping (26), temporal-scaling
+// adaptation (27), the spatial coupling of (28) and the goal filter (25).
+#pragma once
+
+#include <string>
+
+#include "qdmp/errors.hpp"
+#include "qdmp/phase.hpp"
+
+namespace qdmp {
+
+// How the DMP reacts to the distance between robot and DMP.
+//  * Phase (26): the phase slows, tau dx/dt = -alpha_x x / (1 + gain d^2).
+//  * Tau (27): tau itself grows, tau = tau_nominal (1 + gain d^2), slowing the
+//    phase and the transformation system together (Karlsson et al.).
+// d is the robot-to-DMP distance: |2 log(Q_robot conj(Q_dmp))| for
+// orientation, |y_robot - y_dmp| for position, and for a Cartesian DMP
+// d^2 is the sum of both squares.
+enum class Stop { None, Phase, Tau };
+
+// A built-in coupling term of (28).
+//  * Spatial: the DMP is pulled toward the robot. Position and the error
+//    formulation: y_C = gain (y_robot - y) in the DMP's own coordinates
+//    (for the error formulation y = e_Q, so e_C = gain (e_Q,robot - e_Q)).
+//    Ude's formulation: the base-frame term gain 2 log(Q_robot conj(Q)) added
+//    to eta. The paper prints e_C = gain 2 log(Q_robot conj(Q)) for the error
+//    formulation, which pushes e_Q away from the robot's error (see
+//    docs/errata.md); qdmp uses the attracting sign.
+enum class Coupling { None, Spatial };
+
+struct Modulation {
+  Stop stop = Stop::None;
+  double stop_gain = 0.0;          // alpha_px of (26) or alpha_ptau of (27)
+  Coupling coupling = Coupling::None;
+  double coupling_gain = 0.0;      // alpha_pe of (28)
+
+  void validate() const {
+    if (stop != Stop::None) require_positive(stop_gain, "stop_gain");
+    if (coupling != Coupling::None) require_positive(coupling_gain, "coupling_gain");
+  }
+};
+
+// The time constants of one step, given the squared robot-to-DMP distance.
+struct Timing {
+  double tau = 1.0;         // tau used by the transformation system this step
+  double phase_rate = 0.0;  // r in dx/dt = -r x
+};
+
+inline Timing modulated_timing(const Modulation& m, double alpha_x, double tau_nominal, double distance2) {
+  Timing out;
+  const double factor = 1.0 + m.stop_gain * distance2;
+  out.tau = m.stop == Stop::Tau ? tau_nominal * factor : tau_nominal;
+  out.phase_rate = phase_rate(alpha_x, out.tau, m.stop == Stop::Phase ? factor : 1.0);
+  return out;
+}
+
+// Goal filter (25) state: the goal moves toward `target` at rate `gain`.
+// gain == 0 means no filtering (the goal switches at once).
+inline void check_filter_gain(double gain) {
+  require(std::isfinite(gain) && gain >= 0.0, "filter_gain", "must be a finite number >= 0 (0: switch at once)");
+}
+
+}  // namespace qdmp

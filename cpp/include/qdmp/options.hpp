@@ -1,0 +1,95 @@
+// Settings shared by every DMP: gains, the linear-part gate, training options,
+// and the spatial-scaling policy for components that barely move.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "qdmp/basis.hpp"
+#include "qdmp/errors.hpp"
+#include "qdmp/phase.hpp"
+
+namespace qdmp {
+
+// Gains of the transformation systems (1), (8), (14) and the canonical
+// system (4). The defaults are the paper's case 1, critically damped
+// (alpha_z = 4 beta_z).
+struct Gains {
+  double alpha_z = 60.0;
+  double beta_z = 15.0;
+  double alpha_x = kDefaultAlphaX;
+
+  void validate() const {
+    require_positive(alpha_z, "alpha_z");
+    require_positive(beta_z, "beta_z");
+    require_positive(alpha_x, "alpha_x");
+  }
+};
+
+// A gate multiplying the linear (spring-damper) part of the transformation
+// system. `None` is the paper's system. `Phase` multiplies it by (1 - x): at
+// the start the spring and damper are off, so a start at rest against a demo
+// recorded while moving no longer gives the initial acceleration spike of the
+// paper's fig. 4; as x -> 0 the full linear system takes over and guarantees
+// convergence. Training uses the same gate, so the demo is still reproduced.
+enum class LinearGate { None, Phase };
+
+inline double gate_value(LinearGate gate, double x) { return gate == LinearGate::Phase ? 1.0 - x : 1.0; }
+
+// How `fit` learns the forcing term.
+//
+// Spatial-scaling policy: the forcing term of component k is multiplied by
+// the component's displacement (g - y0 for position, the k-th entry of
+// 2 log(Qg conj(Q0)) for orientation), and training divides by the demo's
+// displacement. A component whose demo displacement is tiny would be divided
+// by ~0 and then blown up by any new goal (the goal-scaling degeneracy). So a
+// component with |displacement| <= max(scaling_atol, scaling_rtol * range),
+// where range is the component's peak-to-peak excursion in the demo, is
+// trained and replayed unscaled (scale 1): it reproduces the demo's shape for
+// any goal, while the other components scale.
+struct FitOptions {
+  Regression regression = Regression::LocallyWeighted;
+  double ridge = 1e-9;
+  double scaling_atol = 1e-3;
+  double scaling_rtol = 0.05;
+
+  void validate() const {
+    require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
+    require(std::isfinite(scaling_atol) && scaling_atol >= 0.0, "scaling_atol", "must be a finite number >= 0");
+    require(std::isfinite(scaling_rtol) && scaling_rtol >= 0.0, "scaling_rtol", "must be a finite number >= 0");
+  }
+};
+
+// Which components get spatial scaling (see FitOptions). `displacement` is
+// the demo's per-component displacement, `samples` the demo's component
+// trajectories, one sample a row.
+template <class Displacement, class Samples>
+Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled_components(const Displacement& displacement,
+                                                         const Samples& samples, const FitOptions& options) {
+  Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled(displacement.size());
+  for (Eigen::Index k = 0; k < displacement.size(); ++k) {
+    const double range = samples.col(k).maxCoeff() - samples.col(k).minCoeff();
+    scaled[k] = std::abs(displacement[k]) > std::max(options.scaling_atol, options.scaling_rtol * range);
+  }
+  return scaled;
+}
+
+// The per-component factor of the forcing term: the displacement where the
+// component is scaled, 1 where it is not.
+template <class Displacement, class Mask, class Out>
+void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& out) {
+  for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : 1.0;
+}
+
+// Number of samples of a rollout of `duration` at step dt, both ends included.
+inline Eigen::Index rollout_samples(double dt, double duration) {
+  require_positive(dt, "dt");
+  require(std::isfinite(duration) && duration >= 0.0, "duration", "must be a finite number >= 0");
+  const double steps = std::floor(duration / dt + 1e-9);
+  require(steps < 1e9, "duration", "gives more than 1e9 samples at this dt");
+  return static_cast<Eigen::Index>(steps) + 1;
+}
+
+}  // namespace qdmp

@@ -1,0 +1,443 @@
+// Orientation DMPs on unit quaternions, in both formulations:
+//  * Ude et al. (8), trained with (12), integrated with the exponential map;
+//  * the quaternion-error formulation (14), trained from e_Q, de_Q, d2e_Q of
+//    the demo (22) with the corrected (23), output through the corrected (15)
+//    and omega through (16)/(21).
+// OrientationSystem is the transformation system alone (it takes the phase
+// from outside, so a CartesianDMP can share one); OrientationDMP adds the
+// phase and the modulation of modulation.hpp.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "qdmp/basis.hpp"
+#include "qdmp/demo.hpp"
+#include "qdmp/modulation.hpp"
+#include "qdmp/options.hpp"
+#include "qdmp/phase.hpp"
+#include "qdmp/quaternion.hpp"
+
+namespace qdmp {
+
+enum class Formulation { Ude, Error };
+
+inline const char* formulation_name(Formulation f) { return f == Formulation::Ude ? "ude" : "error"; }
+
+// Everything a trained orientation DMP is: what save/load stores.
+struct OrientationModel {
+  Formulation formulation = Formulation::Error;
+  Gains gains;
+  LinearGate gate = LinearGate::None;
+  int n_kernels = 60;
+  Eigen::MatrixXd weights;  // n_kernels x 3, empty until trained
+  double tau = 1.0;         // the demo's duration
+  Quat q0 = quat::identity();
+  Quat goal = quat::identity();
+  Eigen::Matrix<bool, 3, 1> scaled = Eigen::Matrix<bool, 3, 1>::Constant(true);
+
+  bool trained() const { return weights.rows() == n_kernels && weights.cols() == 3; }
+};
+
+// Optional per-step inputs. Null pointers are absent terms: without q_robot
+// the robot is taken to be on the DMP (no stopping, no spatial coupling).
+struct OrientationInput {
+  const Quat* q_robot = nullptr;  // measured robot orientation
+  const Vec3* z_c = nullptr;      // added to tau dz/dt (tau d eta/dt for Ude), (28)
+  const Vec3* e_c = nullptr;      // added to tau de_Q/dt (to eta for Ude), (28)
+};
+
+// Where a run starts and goes; unset fields take the trained values.
+struct OrientationStart {
+  std::optional<Quat> q0;
+  std::optional<Quat> goal;
+  std::optional<double> tau;
+  std::optional<Vec3> omega0;
+  bool align_goal = true;  // move a given goal to the trained goal's hemisphere
+};
+
+class OrientationSystem {
+ public:
+  OrientationSystem(Formulation formulation, int n_kernels, const Gains& gains, LinearGate gate) {
+    gains.validate();
+    model_.formulation = formulation;
+    model_.gains = gains;
+    model_.gate = gate;
+    model_.n_kernels = n_kernels;
+    basis_ = GaussianBasis(n_kernels, gains.alpha_x);
+  }
+
+  // Learns the forcing term from a demo. t: (N), q: (N, 4) unit quaternions
+  // [w, x, y, z] (normalised and made sign-continuous here). omega, domega:
+  // base-frame (N, 3), or null to estimate them (demo.hpp: angular_velocity,
+  // then gradient for domega).
+  void fit(const Eigen::VectorXd& t, const QuatStack& q_in, const Vec3Stack* omega_in,
+           const Vec3Stack* domega_in, const FitOptions& options) {
+    options.validate();
+    check_time(t);
+    const Eigen::Index n = t.size();
+    const QuatStack q = checked_quaternions(q_in, n, "q");
+    const Eigen::VectorXd s = t.array() - t[0];
+    Vec3Stack omega, domega;
+    if (omega_in) {
+      check_samples(*omega_in, n, 3, "omega");
+      omega = *omega_in;
+    } else {
+      omega = angular_velocity(s, q);
+    }
+    if (domega_in) {
+      check_samples(*domega_in, n, 3, "domega");
+      domega = *domega_in;
+    } else {
+      domega = gradient(s, omega);
+    }
+
+    const double tau = s[n - 1];
+    const Quat q0 = q.row(0).transpose(), goal = q.row(n - 1).transpose();
+    const Gains& g = model_.gains;
+    Vec3Stack e(n, 3);
+    for (Eigen::Index k = 0; k < n; ++k) e.row(k) = quat::error(goal, q.row(k).transpose()).transpose();
+    const Vec3 e0 = e.row(0).transpose();
+    const Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = scaled_components(e0, e, options);
+    Vec3 scale;
+    scaling_factors(e0, scaled, scale);
+
+    Eigen::VectorXd x(n);
+    Eigen::MatrixXd target(n, 3);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      x[k] = phase_at(s[k], tau, g.alpha_x);
+      const double gate = gate_value(model_.gate, x[k]);
+      const Quat qk = q.row(k).transpose();
+      const Vec3 ek = e.row(k).transpose(), wk = omega.row(k).transpose(), dwk = domega.row(k).transpose();
+      Vec3 f;
+      if (model_.formulation == Formulation::Ude) {
+        // (12): F = diag(e0)^-1 (tau^2 domega - alpha_z (beta_z e_Q - tau omega))
+        f = tau * tau * dwk - gate * g.alpha_z * (g.beta_z * ek - tau * wk);
+      } else {
+        // corrected (23): F = diag(e0)^-1 (tau^2 d2e + alpha_z (beta_z e + tau de))
+        const Vec3 de = quat::edot_from_omega(goal, qk, wk);
+        const Vec3 dde = quat::eddot_from_domega(ek, de, dwk);
+        f = tau * tau * dde + gate * g.alpha_z * (g.beta_z * ek + tau * de);
+      }
+      target.row(k) = f.cwiseQuotient(scale).transpose();
+    }
+    model_.weights = basis_.fit(x, target, options.regression, options.ridge);
+    model_.tau = tau;
+    model_.q0 = q0;
+    model_.goal = goal;
+    model_.scaled = scaled;
+  }
+
+  // Restores a trained model (as saved); throws on an inconsistent one.
+  void set_model(const OrientationModel& m) {
+    m.gains.validate();
+    require(m.n_kernels >= 1, "n_kernels", "must be >= 1");
+    if (!(m.weights.rows() == m.n_kernels && m.weights.cols() == 3)) fail("weights", "must have shape (n_kernels, 3) = (" + std::to_string(m.n_kernels) + ", 3)");
+    require_all_finite(m.weights, "weights");
+    require_positive(m.tau, "tau");
+    OrientationModel checked = m;
+    checked.q0 = quat::checked_unit(m.q0, "q0");
+    checked.goal = quat::checked_unit(m.goal, "goal");
+    model_ = checked;
+    basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
+  }
+
+  const OrientationModel& model() const { return model_; }
+  const GaussianBasis& basis() const { return basis_; }
+
+  void require_trained() const {
+    require(model_.trained(), "dmp", "is not trained: call fit() first");
+  }
+
+  // Starts a run: unset fields take the trained values, a given q0 is moved to
+  // the trained start's hemisphere, a given goal to the trained goal's one
+  // (unless align_goal is false).
+  void start(const OrientationStart& start, double tau) {
+    require_trained();
+    const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
+    Quat goal = model_.goal;
+    if (start.goal) {
+      goal = quat::checked_unit(*start.goal, "goal");
+      if (start.align_goal) goal = quat::same_hemisphere(goal, model_.goal);
+    }
+    Vec3 omega0 = Vec3::Zero();
+    if (start.omega0) {
+      require_all_finite(*start.omega0, "omega0");
+      omega0 = *start.omega0;
+    }
+    reset(q0, goal, omega0, tau);
+  }
+
+  // Starts a run at q0 with base-frame angular velocity omega0 toward goal,
+  // all taken as given.
+  void reset(const Quat& q0, const Quat& goal, const Vec3& omega0, double tau) {
+    q_ = q0;
+    q0_ = q0;
+    goal_ = goal;
+    goal_target_ = goal;
+    filter_gain_ = 0.0;
+    update_scale();
+    if (model_.formulation == Formulation::Ude) {
+      eta_ = tau * omega0;
+    } else {
+      e_ = quat::error(goal_, q_);
+      z_ = tau * quat::edot_from_omega(goal_, q_, omega0);
+    }
+    omega_ = omega0;
+    domega_.setZero();
+    rate_.setZero();
+    coupling_e_.setZero();
+  }
+
+  // A new goal: at once (filter_gain == 0), or through the goal filter (25).
+  void set_goal(const Quat& goal, double filter_gain) {
+    check_filter_gain(filter_gain);
+    goal_target_ = goal;
+    filter_gain_ = filter_gain;
+    if (filter_gain == 0.0) move_goal_to(goal);
+  }
+
+  // One explicit step of the transformation system with the rate of the last
+  // evaluate(): semi-implicit Euler (velocity first), exponential map for Q.
+  void integrate(double dt, double tau) {
+    if (model_.formulation == Formulation::Ude) {
+      eta_ += dt * rate_;
+      q_ = quat::integrate(q_, (eta_ + coupling_e_) / tau, dt);
+      q_.normalize();
+    } else {
+      z_ += dt * rate_;
+      e_ += (dt / tau) * (z_ + coupling_e_);
+      q_ = quat::from_error(goal_, e_);
+    }
+    if (filter_gain_ > 0.0) filter_goal(dt);
+  }
+
+  // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
+  double distance2(const OrientationInput& in) const {
+    if (!in.q_robot) return 0.0;
+    return quat::error(quat::same_hemisphere(*in.q_robot, q_), q_).squaredNorm();
+  }
+
+  // The derivatives at the current state, for phase x and this step's tau.
+  void evaluate(double x, double tau, const Modulation& m, const OrientationInput& in) {
+    const Gains& g = model_.gains;
+    const double gate = gate_value(model_.gate, x);
+    Vec3 f;
+    basis_.forcing(x, model_.weights, f);
+    const Vec3 push = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
+    coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
+    const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    if (model_.formulation == Formulation::Ude) {
+      const Vec3 e = quat::error(goal_, q_);
+      if (spatial) coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
+      rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) / tau;  // (8)
+      omega_ = (eta_ + coupling_e_) / tau;
+      domega_ = rate_ / tau;
+    } else {
+      if (spatial) {
+        const Vec3 e_robot = quat::error(goal_, quat::same_hemisphere(*in.q_robot, q_));
+        coupling_e_ += m.coupling_gain * (e_robot - e_);
+      }
+      rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) / tau;  // (14), (28)
+      const Vec3 de = (z_ + coupling_e_) / tau;
+      omega_ = quat::omega_from_edot(e_, de);
+      domega_ = quat::domega_from_eddot(e_, de, rate_ / tau);
+    }
+  }
+
+  const Quat& q() const { return q_; }
+  const Vec3& omega() const { return omega_; }
+  const Vec3& domega() const { return domega_; }
+  const Quat& goal() const { return goal_; }
+  const Quat& goal_target() const { return goal_target_; }
+  const Quat& q0() const { return q0_; }
+  // e_Q = 2 log(Qg conj(Q)) of the current state, for either formulation.
+  Vec3 error() const { return model_.formulation == Formulation::Error ? e_ : quat::error(goal_, q_); }
+
+ private:
+  void update_scale() {
+    const Vec3 e0 = quat::error(goal_, q0_);
+    scaling_factors(e0, model_.scaled, scale_);
+  }
+
+  // Moves the current goal; the error formulation re-expresses its state in
+  // the new goal so that Q stays continuous.
+  void move_goal_to(const Quat& goal) {
+    goal_ = goal;
+    update_scale();
+    if (model_.formulation == Formulation::Error) e_ = quat::error(goal_, q_);
+  }
+
+  // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)), integrated with the exponential map.
+  void filter_goal(double dt) {
+    const Vec3 to_target = quat::error(goal_target_, goal_);
+    if (to_target.squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      move_goal_to(goal_target_);
+      return;
+    }
+    Quat next = quat::integrate(goal_, filter_gain_ * to_target, dt);
+    next.normalize();
+    move_goal_to(next);
+  }
+
+  OrientationModel model_;
+  GaussianBasis basis_;
+  Quat q_ = quat::identity(), q0_ = quat::identity();
+  Quat goal_ = quat::identity(), goal_target_ = quat::identity();
+  double filter_gain_ = 0.0;
+  Vec3 scale_ = Vec3::Ones();
+  Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
+  Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
+  Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
+  Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
+};
+
+// One sample of an orientation DMP's output.
+struct OrientationSample {
+  double t = 0.0;
+  double x = 1.0;
+  double tau = 1.0;
+  Quat q = quat::identity();
+  Vec3 omega = Vec3::Zero();
+  Vec3 domega = Vec3::Zero();
+};
+
+// A goal switch at a given time of a rollout.
+struct GoalSwitch {
+  double time = 0.0;
+  Quat goal = quat::identity();
+  double filter_gain = 0.0;
+};
+
+struct OrientationTrajectory {
+  Eigen::VectorXd t;
+  QuatStack q;
+  Vec3Stack omega, domega;
+};
+
+class OrientationDMP {
+ public:
+  explicit OrientationDMP(Formulation formulation = Formulation::Error, int n_kernels = 60,
+                          const Gains& gains = Gains{}, LinearGate gate = LinearGate::None)
+      : system_(formulation, n_kernels, gains, gate) {}
+
+  void fit(const Eigen::VectorXd& t, const QuatStack& q, const FitOptions& options = FitOptions{}) {
+    system_.fit(t, q, nullptr, nullptr, options);
+    reset();
+  }
+  void fit(const Eigen::VectorXd& t, const QuatStack& q, const Vec3Stack& omega, const Vec3Stack& domega,
+           const FitOptions& options = FitOptions{}) {
+    system_.fit(t, q, &omega, &domega, options);
+    reset();
+  }
+
+  void set_model(const OrientationModel& m) {
+    system_.set_model(m);
+    reset();
+  }
+  const OrientationModel& model() const { return system_.model(); }
+  const GaussianBasis& basis() const { return system_.basis(); }
+  const OrientationSystem& system() const { return system_; }
+
+  void set_modulation(const Modulation& m) {
+    m.validate();
+    modulation_ = m;
+  }
+  const Modulation& modulation() const { return modulation_; }
+
+  // Back to the start of a run; the derivatives at the start are evaluated
+  // here, so step() is ready.
+  void reset(const OrientationStart& start = OrientationStart{}) {
+    system_.require_trained();
+    tau_ = system_.model().tau;
+    if (start.tau) { require_positive(*start.tau, "tau"); tau_ = *start.tau; }
+    system_.start(start, tau_);
+    x_ = 1.0;
+    sample_ = OrientationSample{};
+    sample_.tau = tau_;
+    evaluate(OrientationInput{});
+  }
+
+  // Switches the goal during a run, at once (filter_gain = 0) or filtered (25).
+  // An immediate switch re-evaluates the derivatives without robot inputs;
+  // the next step() takes its own inputs as usual.
+  void set_goal(const Quat& goal, double filter_gain = 0.0, bool align = true) {
+    system_.require_trained();
+    Quat g = quat::checked_unit(goal, "goal");
+    if (align) g = quat::same_hemisphere(g, system_.model().goal);
+    system_.set_goal(g, filter_gain);
+    if (filter_gain == 0.0) evaluate(OrientationInput{});
+  }
+
+  // Advances the DMP by dt and returns the new sample. Allocates nothing.
+  // The step integrates with the derivatives evaluated at the previous sample
+  // and then evaluates them at the new one with this step's inputs.
+  const OrientationSample& step(double dt, const OrientationInput& in = OrientationInput{}) {
+    require_positive(dt, "dt");
+    x_ = advance_phase(x_, timing_.phase_rate, dt);
+    system_.integrate(dt, timing_.tau);
+    sample_.t += dt;
+    evaluate(in);
+    return sample_;
+  }
+
+  const OrientationSample& sample() const { return sample_; }
+
+  // Steps from the current state, writing one sample a row (row 0: the
+  // current sample). All outputs must have the same number of rows.
+  void rollout_into(double dt, Eigen::Ref<Eigen::VectorXd> t, Eigen::Ref<QuatStack> q,
+                    Eigen::Ref<Vec3Stack> omega, Eigen::Ref<Vec3Stack> domega,
+                    const std::optional<GoalSwitch>& goal_switch = std::nullopt) {
+    require_positive(dt, "dt");
+    bool switched = !goal_switch.has_value();
+    for (Eigen::Index k = 0; k < t.size(); ++k) {
+      if (k > 0) {
+        if (!switched && sample_.t + dt >= goal_switch->time - 1e-12) {
+          set_goal(goal_switch->goal, goal_switch->filter_gain);
+          switched = true;
+        }
+        step(dt);
+      }
+      t[k] = sample_.t;
+      q.row(k) = sample_.q.transpose();
+      omega.row(k) = sample_.omega.transpose();
+      domega.row(k) = sample_.domega.transpose();
+    }
+  }
+
+  // reset(start), then a rollout of `duration` (default: the run's tau).
+  OrientationTrajectory rollout(double dt, std::optional<double> duration = std::nullopt,
+                                const OrientationStart& start = OrientationStart{},
+                                const std::optional<GoalSwitch>& goal_switch = std::nullopt) {
+    reset(start);
+    const Eigen::Index n = rollout_samples(dt, duration ? *duration : tau_);
+    OrientationTrajectory out{Eigen::VectorXd(n), QuatStack(n, 4), Vec3Stack(n, 3), Vec3Stack(n, 3)};
+    rollout_into(dt, out.t, out.q, out.omega, out.domega, goal_switch);
+    return out;
+  }
+
+  double tau() const { return tau_; }
+  double phase() const { return x_; }
+
+ private:
+  void evaluate(const OrientationInput& in) {
+    timing_ = modulated_timing(modulation_, system_.model().gains.alpha_x, tau_, system_.distance2(in));
+    system_.evaluate(x_, timing_.tau, modulation_, in);
+    sample_.x = x_;
+    sample_.tau = timing_.tau;
+    sample_.q = system_.q();
+    sample_.omega = system_.omega();
+    sample_.domega = system_.domega();
+  }
+
+  OrientationSystem system_;
+  Modulation modulation_;
+  Timing timing_;
+  OrientationSample sample_;
+  double tau_ = 1.0;
+  double x_ = 1.0;
+};
+
+}  // namespace qdmp

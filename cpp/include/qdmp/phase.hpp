@@ -1,0 +1,24 @@
+// The canonical system (4): the phase x that replaces time in every DMP.
+#pragma once
+
+#include <cmath>
+
+namespace qdmp {
+
+// alpha_x = -ln(0.01), so that x(tau) = 0.01 at the end of the motion.
+constexpr double kDefaultAlphaX = 4.605170185988091;
+
+// x(t) = exp(-alpha_x t / tau), the solution of (4) with x(0) = 1.
+inline double phase_at(double t, double tau, double alpha_x) { return std::exp(-alpha_x * t / tau); }
+
+// The decay rate r in dx/dt = -r x. Plain (4): r = alpha_x / tau. With phase
+// stopping (26) the rate is divided by 1 + alpha_px |e_robot|^2, given here
+// as `slowdown` (1 when there is no phase stopping).
+inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
+  return alpha_x / (tau * slowdown);
+}
+
+// x(t + dt) for a rate held constant over the step: exact, and x stays > 0.
+inline double advance_phase(double x, double rate, double dt) { return x * std::exp(-rate * dt); }
+
+}  // namespace qdmp

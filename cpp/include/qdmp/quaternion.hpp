@@ -1,0 +1,234 @@
+// Unit-quaternion maths of the paper (Appendix A and B, eqs. (9), (16)-(22)).
+//
+// Conventions, used everywhere in qdmp:
+//  * A quaternion is an Eigen 4-vector [w, x, y, z] (scalar first). This is
+//    NOT the coefficient order of Eigen::Quaterniond::coeffs() (x, y, z, w).
+//  * log(Q) = theta n with theta = atan2(|v|, w) in [0, pi]: no flip to w >= 0,
+//    so 2 log(Qg * conj(Q)) has norm up to 2 pi, as in the paper.
+//  * Angular velocity omega is expressed in the base (world) frame:
+//    dQ/dt = 1/2 [0, omega] * Q, and Q(t+dt) = exp(1/2 omega dt) * Q(t)  (33).
+//  * Jacobians are named by what they differentiate: dq_dlog = dQ/d(log Q) is
+//    J_logQ of (19), dlog_dq = d(log Q)/dQ is J_Q of (20).
+// Quaternion maths lives only in this file.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cmath>
+#include <string>
+
+#include "qdmp/errors.hpp"
+
+namespace qdmp {
+
+using Quat = Eigen::Matrix<double, 4, 1>;  // [w, x, y, z]
+using Vec3 = Eigen::Matrix<double, 3, 1>;
+using Mat3 = Eigen::Matrix<double, 3, 3>;
+using Mat43 = Eigen::Matrix<double, 4, 3>;
+using Mat34 = Eigen::Matrix<double, 3, 4>;
+using QuatStack = Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>;  // one [w,x,y,z] a row
+using Vec3Stack = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// A quaternion whose norm is within this of 1 is accepted (and normalised);
+// farther from 1 it is rejected as "not a unit quaternion".
+constexpr double kUnitNormTolerance = 1e-2;
+
+namespace quat {
+
+namespace detail {
+// Below these magnitudes the closed forms lose digits to cancellation and
+// their Taylor series (checked against 40-digit arithmetic) are used instead.
+constexpr double kSeriesAngle = 2e-2;
+constexpr double kSeriesAngleC3 = 1e-1;
+
+// sin(r) / r
+inline double sinc(double r) {
+  if (r < kSeriesAngle) { const double r2 = r * r; return 1.0 - r2 / 6.0 + r2 * r2 / 120.0; }
+  return std::sin(r) / r;
+}
+// (cos r - sin r / r) / r^2, so that d/du [sinc(|u|) u] = sinc I + c2 u u^T
+inline double c2(double r) {
+  if (r < kSeriesAngle) { const double r2 = r * r; return -1.0 / 3.0 + r2 / 30.0 - r2 * r2 / 840.0; }
+  return (std::cos(r) - std::sin(r) / r) / (r * r);
+}
+// c2'(r) / r = -(sinc + 3 c2) / r^2, the third coefficient of d^2 exp
+inline double c3(double r) {
+  if (r < kSeriesAngleC3) { const double r2 = r * r; return 1.0 / 15.0 - r2 / 210.0 + r2 * r2 / 7560.0; }
+  return -(sinc(r) + 3.0 * c2(r)) / (r * r);
+}
+}  // namespace detail
+
+inline Quat identity() { return Quat(1.0, 0.0, 0.0, 0.0); }
+
+// The pure quaternion [0, v].
+inline Quat pure(const Vec3& v) { return Quat(0.0, v.x(), v.y(), v.z()); }
+
+// The vector part vec(Q) = [x, y, z].
+inline Vec3 vec(const Quat& q) { return q.tail<3>(); }
+
+// Q1 * Q2, Appendix A.
+inline Quat mul(const Quat& a, const Quat& b) {
+  Quat r;
+  r[0] = a[0] * b[0] - a.tail<3>().dot(b.tail<3>());
+  r.tail<3>() = a[0] * b.tail<3>() + b[0] * a.tail<3>() + a.tail<3>().cross(b.tail<3>());
+  return r;
+}
+
+inline Quat conj(const Quat& q) { return Quat(q[0], -q[1], -q[2], -q[3]); }
+
+// log(Q) = theta n, theta = atan2(|v|, w) in [0, pi] (32). It depends only on
+// the direction of q, not its norm. For Q = [-1, 0, 0, 0] (theta = pi, axis
+// undefined) it returns [pi, 0, 0], so that exp(log Q) = Q still holds.
+inline Vec3 log(const Quat& q) {
+  const Vec3 v = q.tail<3>();
+  const double s = v.norm();
+  if (s == 0.0) return q[0] >= 0.0 ? Vec3::Zero() : Vec3(M_PI, 0.0, 0.0);
+  return (std::atan2(s, q[0]) / s) * v;
+}
+
+// exp(v) = [cos|v|, sin|v| v/|v|] (34).
+inline Quat exp(const Vec3& v) {
+  const double r = v.norm();
+  Quat q;
+  q[0] = std::cos(r);
+  q.tail<3>() = detail::sinc(r) * v;
+  return q;
+}
+
+// The quaternion error e_Q = 2 log(Qg * conj(Q)) (9): the rotation vector that
+// turns Q into Qg, in the base frame. Its norm lies in [0, 2 pi].
+inline Vec3 error(const Quat& goal, const Quat& q) { return 2.0 * log(mul(goal, conj(q))); }
+
+// The orientation with error e from the goal: Q = exp(-1/2 e_Q) * Qg. This is
+// the corrected eq. (15); the printed exp(+1/2 e_Q) contradicts (9).
+inline Quat from_error(const Quat& goal, const Vec3& e) { return mul(exp(-0.5 * e), goal); }
+
+// Q(t + dt) = exp(1/2 omega dt) * Q(t) (33), omega in the base frame.
+inline Quat integrate(const Quat& q, const Vec3& omega, double dt) {
+  return mul(exp((0.5 * dt) * omega), q);
+}
+
+// d exp(u) / du, 4x3, at any u (the tangent-space form of (19)).
+inline Mat43 dexp_du(const Vec3& u) {
+  const double r = u.norm();
+  const double s = detail::sinc(r);
+  Mat43 J;
+  J.row(0) = -s * u.transpose();
+  J.bottomRows<3>() = s * Mat3::Identity() + detail::c2(r) * (u * u.transpose());
+  return J;
+}
+
+// d^2/dt^2 exp(u(t)) given u, du/dt and d^2u/dt^2.
+inline Quat d2exp_dt2(const Vec3& u, const Vec3& du, const Vec3& ddu) {
+  const double r = u.norm();
+  const double s = detail::sinc(r), k2 = detail::c2(r), k3 = detail::c3(r);
+  const double u_du = u.dot(du);
+  Quat out;
+  out[0] = -s * (du.squaredNorm() + u.dot(ddu)) - k2 * u_du * u_du;
+  out.tail<3>() = s * ddu + (2.0 * k2 * u_du) * du +
+                  (k2 * (du.squaredNorm() + u.dot(ddu)) + k3 * u_du * u_du) * u;
+  return out;
+}
+
+// J_logQ(Q) = dQ / d(log Q), 4x3, eq. (19). At theta = 0 it is [0; I].
+inline Mat43 dq_dlog(const Quat& q) { return dexp_du(log(q)); }
+
+// J_Q(Q) = d(log Q) / dQ, 3x4, for a unit quaternion: eq. (20) with its sign
+// corrected, [-(sin t - t cos t)/sin^2 t n, t/sin t I]. (The printed
+// "+ t cos t" breaks J_Q J_logQ = I.) Singular as theta -> pi.
+inline Mat34 dlog_dq(const Quat& q) {
+  const Vec3 v = q.tail<3>();
+  const double s = v.norm();          // sin(theta) for a unit quaternion
+  const double t = std::atan2(s, q[0]);
+  double t_over_s, k;  // theta / sin(theta) and (sin t - t cos t) / sin^3 t
+  if (t < detail::kSeriesAngle) {
+    const double t2 = t * t;
+    t_over_s = 1.0 + t2 / 6.0 + 7.0 * t2 * t2 / 360.0;
+    k = 1.0 / 3.0 + 2.0 * t2 / 15.0 + 2.0 * t2 * t2 / 63.0;
+  } else {
+    t_over_s = t / s;
+    k = (s - t * q[0]) / (s * s * s);
+  }
+  Mat34 J;
+  J.col(0) = -k * v;
+  J.rightCols<3>() = t_over_s * Mat3::Identity();
+  return J;
+}
+
+// ---- Relations between the error derivatives and the motion of Q ----------
+// With P = Qg * conj(Q) = exp(u), u = e_Q / 2, and Qg fixed:
+//   omega = -2 vec(conj(P) dP/dt),  d omega/dt = -2 vec(conj(P) d^2P/dt^2).
+
+// Base-frame omega from the error e_Q and its rate (16) with (21).
+inline Vec3 omega_from_edot(const Vec3& e, const Vec3& edot) {
+  const Vec3 u = 0.5 * e;
+  const Quat dP = dexp_du(u) * (0.5 * edot);
+  return -2.0 * vec(mul(conj(exp(u)), dP));
+}
+
+// Base-frame angular acceleration from e_Q, its rate and its acceleration.
+inline Vec3 domega_from_eddot(const Vec3& e, const Vec3& edot, const Vec3& eddot) {
+  const Vec3 u = 0.5 * e;
+  const Quat ddP = d2exp_dt2(u, 0.5 * edot, 0.5 * eddot);
+  return -2.0 * vec(mul(conj(exp(u)), ddP));
+}
+
+// dQ/dt from the error rate, eq. (21): -1/2 Q * conj(Qg) * J_logQ(Qg conj(Q)) de_Q * Q.
+inline Quat qdot_from_edot(const Quat& goal, const Quat& q, const Vec3& edot) {
+  const Quat P = mul(goal, conj(q));
+  return -0.5 * mul(mul(mul(q, conj(goal)), Quat(dq_dlog(P) * edot)), q);
+}
+
+// de_Q/dt from the quaternion rate, eq. (22): -2 J_Q(Qg conj(Q)) (Qg conj(Q) dQ conj(Q)).
+inline Vec3 edot_from_qdot(const Quat& goal, const Quat& q, const Quat& qdot) {
+  const Quat P = mul(goal, conj(q));
+  return -2.0 * dlog_dq(P) * mul(mul(P, qdot), conj(q));
+}
+
+// de_Q/dt from base-frame omega: (22) with dQ/dt = 1/2 [0, omega] Q.
+inline Vec3 edot_from_omega(const Quat& goal, const Quat& q, const Vec3& omega) {
+  const Quat P = mul(goal, conj(q));
+  return -dlog_dq(P) * mul(P, pure(omega));
+}
+
+// The 3x3 map M(e) with omega = M(e) de_Q/dt; invertible while |e_Q| < 2 pi.
+inline Mat3 omega_map(const Vec3& e) {
+  const Vec3 u = 0.5 * e;
+  const Quat Pc = conj(exp(u));
+  const Mat43 J = dexp_du(u);
+  Mat3 M;
+  for (int c = 0; c < 3; ++c) M.col(c) = -vec(mul(Pc, Quat(J.col(c))));
+  return M;
+}
+
+// d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the
+// inverse of domega_from_eddot, used to train the error formulation.
+inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domega) {
+  const Vec3 velocity_part = domega_from_eddot(e, edot, Vec3::Zero());
+  return omega_map(e).partialPivLu().solve(domega - velocity_part);
+}
+
+// Accepts q if its norm is within kUnitNormTolerance of 1 and returns it
+// normalised; otherwise throws InvalidArgument naming the argument.
+inline Quat checked_unit(const Quat& q, const char* argument) {
+  require_all_finite(q, argument);
+  const double n = q.norm();
+  if (!(std::abs(n - 1.0) <= kUnitNormTolerance)) fail(argument, "is not a unit quaternion [w, x, y, z] (norm " + std::to_string(n) + ")");
+  return q / n;
+}
+
+// Sign continuity of a sequence of quaternions (one a row): flips rows so that
+// q_k . q_{k-1} >= 0. The first row is kept as given.
+inline void make_continuous(Eigen::Ref<QuatStack> q) {
+  for (Eigen::Index k = 1; k < q.rows(); ++k)
+    if (q.row(k).dot(q.row(k - 1)) < 0.0) q.row(k) *= -1.0;
+}
+
+// The sign of `q` that lies in the hemisphere of `reference` (q . ref >= 0).
+inline Quat same_hemisphere(const Quat& q, const Quat& reference) {
+  return q.dot(reference) < 0.0 ? Quat(-q) : q;
+}
+
+}  // namespace quat
+}  // namespace qdmp

@@ -1,0 +1,66 @@
+// Test helpers: matrix comparison that prints both sides, and the hand-picked
+// quaternion fixtures (identity, near identity, w ~ 0, theta -> pi, random).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "qdmp/quaternion.hpp"
+
+namespace qdmp::test {
+
+template <class A, class B>
+::testing::AssertionResult matrices_near(const A& a, const B& b, double tolerance) {
+  if (a.rows() != b.rows() || a.cols() != b.cols())
+    return ::testing::AssertionFailure() << "shapes differ: " << a.rows() << "x" << a.cols() << " vs " << b.rows()
+                                         << "x" << b.cols();
+  const double diff = (a - b).cwiseAbs().maxCoeff();
+  if (diff <= tolerance) return ::testing::AssertionSuccess();
+  std::ostringstream out;
+  out << "max |a - b| = " << diff << " > " << tolerance << "\na =\n" << a << "\nb =\n" << b;
+  return ::testing::AssertionFailure() << out.str();
+}
+
+#define EXPECT_MATRIX_NEAR(a, b, tol) EXPECT_TRUE(::qdmp::test::matrices_near((a), (b), (tol)))
+
+struct NamedQuat {
+  std::string name;
+  Quat q;
+};
+
+// Unit quaternion with half-angle theta about axis n.
+inline Quat axis_angle(double theta, Vec3 n) { return Quat(std::cos(theta), 0, 0, 0) + quat::pure(std::sin(theta) * n.normalized()); }
+
+inline std::vector<NamedQuat> fixtures(int n_random = 20) {
+  std::vector<NamedQuat> out = {
+      {"identity", quat::identity()},
+      {"near identity 1e-9", axis_angle(1e-9, Vec3(1, 2, 3))},
+      {"near identity 1e-5", axis_angle(1e-5, Vec3(-1, 0.5, 2))},
+      {"small 1e-2", axis_angle(1e-2, Vec3(0, 1, 0))},
+      {"series edge 0.02", axis_angle(0.02, Vec3(1, 1, 0))},
+      {"w ~ 0", axis_angle(M_PI / 2 - 1e-7, Vec3(0.3, -0.2, 0.9))},
+      {"w < 0", axis_angle(2.5, Vec3(1, -1, 1))},
+      {"theta -> pi", axis_angle(M_PI - 1e-4, Vec3(0.2, 0.7, -0.1))},
+      {"paper Q0", Quat(-0.0092, -0.7126, 0.7015, 0.0090).normalized()},
+      {"paper Qg", Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()},
+  };
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int i = 0; i < n_random; ++i) {
+    Quat q(normal(rng), normal(rng), normal(rng), normal(rng));
+    out.push_back({"random " + std::to_string(i), q.normalized()});
+  }
+  return out;
+}
+
+inline Vec3 random_vector(std::mt19937& rng, double scale = 1.0) {
+  std::normal_distribution<double> normal;
+  return scale * Vec3(normal(rng), normal(rng), normal(rng));
+}
+
+}  // namespace qdmp::test

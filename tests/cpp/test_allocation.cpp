@@ -1,0 +1,113 @@
+// step() allocates nothing: every heap allocation in this test binary is counted.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstddef>
+#include <vector>
+
+#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/example_demo.hpp"
+
+// Every heap allocation of this binary goes through malloc, calloc or realloc
+// (operator new and Eigen's aligned_malloc call malloc), so counting them here
+// counts them all.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t size) {
+  ++g_allocations;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  ++g_allocations;
+  return __libc_realloc(p, size);
+}
+}
+
+using namespace qdmp;
+
+namespace {
+
+// Counts the allocations made by `body`.
+template <class Body>
+long allocations_in(Body&& body) {
+  const long before = g_allocations.load();
+  body();
+  return g_allocations.load() - before;
+}
+
+Modulation everything_on(Stop stop) {
+  Modulation m;
+  m.stop = stop;
+  m.stop_gain = 10.0;
+  m.coupling = Coupling::Spatial;
+  m.coupling_gain = 2.0;
+  return m;
+}
+
+}  // namespace
+
+TEST(Allocation, CounterSeesAllocations) {
+  EXPECT_GT(allocations_in([] {
+    Eigen::VectorXd v(100);
+    v.setZero();
+  }),
+            0);
+  static std::vector<double>* volatile escape = nullptr;  // keeps the allocation from being elided
+  EXPECT_GT(allocations_in([] { escape = new std::vector<double>(100, 1.0); }), 0);
+  delete escape;
+}
+
+TEST(Allocation, OrientationStepAllocatesNothing) {
+  const Demo demo = kinesthetic_demo();
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    for (Stop stop : {Stop::None, Stop::Phase, Stop::Tau}) {
+      for (LinearGate gate : {LinearGate::None, LinearGate::Phase}) {
+        OrientationDMP dmp(f, 60, Gains{}, gate);
+        dmp.fit(demo.t, demo.q);
+        dmp.set_modulation(everything_on(stop));
+        dmp.reset();
+        dmp.set_goal(Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized(), 20.0);
+        const Quat robot = quat::exp(Vec3(0.1, 0.2, 0.3));
+        const Vec3 zc(0.1, 0, 0), ec(0, 0.1, 0);
+        OrientationInput in{&robot, &zc, &ec};
+        const long n = allocations_in([&] {
+          for (int k = 0; k < 2000; ++k) dmp.step(1e-3, in);
+          for (int k = 0; k < 100; ++k) dmp.step(1e-3);
+        });
+        EXPECT_EQ(n, 0) << formulation_name(f) << " stop " << int(stop) << " gate " << int(gate);
+      }
+    }
+  }
+}
+
+TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
+  const Demo demo = kinesthetic_demo();
+  PositionDMP pos(60);
+  pos.fit(demo.t, demo.y);
+  pos.set_modulation(everything_on(Stop::Tau));
+  const Eigen::VectorXd robot = Eigen::Vector3d(0.5, 0.0, 0.5), zc = Eigen::Vector3d(0.1, 0, 0),
+                        yc = Eigen::Vector3d(0, 0.1, 0);
+  Eigen::VectorXd new_goal = Eigen::Vector3d(0.6, 0.2, 0.4);
+  pos.set_goal(new_goal, 10.0);
+  PositionInput pin{&robot, &zc, &yc};
+  EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) pos.step(1e-3, pin); }), 0);
+
+  CartesianDMP cart(Formulation::Error, 60);
+  cart.fit(demo.t, demo.y, demo.q);
+  cart.set_modulation(everything_on(Stop::Phase));
+  const Quat qr = quat::exp(Vec3(0.1, 0.2, 0.3));
+  CartesianInput cin;
+  cin.position.y_robot = &robot;
+  cin.orientation.q_robot = &qr;
+  EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) cart.step(1e-3, cin); }), 0);
+}

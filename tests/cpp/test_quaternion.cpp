@@ -1,0 +1,261 @@
+// Quaternion identities, the paper's numbers, and every Jacobian and relation
+// (19)-(22) against central finite differences, with theta -> 0, theta -> pi
+// and w ~ 0 among the fixtures.
+#include <gtest/gtest.h>
+
+#include "helpers.hpp"
+#include "qdmp/finite_difference.hpp"
+#include "qdmp/quaternion.hpp"
+
+using namespace qdmp;
+using qdmp::test::fixtures;
+
+namespace {
+
+const Quat kPaperQ0 = Quat(-0.0092, -0.7126, 0.7015, 0.0090).normalized();
+const Quat kPaperQg = Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized();
+
+// A smooth curve on S^3 with a turning rotation axis, for the relations.
+Quat curve(double t) {
+  const Vec3 a(0.9 * t + 0.3 * std::sin(3 * t), -0.4 * t * t + 0.2, 0.5 * std::cos(2 * t));
+  return quat::mul(quat::exp(a), Quat(0.5, -0.5, 0.5, 0.5));
+}
+
+Quat curve_rate(double t) { return numerical_derivative([](double s) { return curve(s); }, t, 1e-5); }
+
+Vec3 curve_omega(double t) { return 2.0 * quat::vec(quat::mul(curve_rate(t), quat::conj(curve(t)))); }
+
+}  // namespace
+
+TEST(Quaternion, ProductIdentityConjugateAndAssociativity) {
+  std::mt19937 rng(1);
+  for (const auto& [name, a] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Quat b = test::axis_angle(0.7, Vec3(1, 2, -1)), c = test::axis_angle(-1.9, Vec3(0, 1, 3));
+    EXPECT_MATRIX_NEAR(quat::mul(a, quat::identity()), a, 1e-15);
+    EXPECT_MATRIX_NEAR(quat::mul(quat::identity(), a), a, 1e-15);
+    EXPECT_MATRIX_NEAR(quat::mul(a, quat::conj(a)), quat::identity(), 1e-15);
+    EXPECT_MATRIX_NEAR(quat::mul(quat::mul(a, b), c), quat::mul(a, quat::mul(b, c)), 1e-15);
+    EXPECT_MATRIX_NEAR(quat::conj(quat::mul(a, b)), quat::mul(quat::conj(b), quat::conj(a)), 1e-15);
+  }
+}
+
+TEST(Quaternion, ProductMatchesHamiltonConvention) {
+  // i * j = k with [w, x, y, z] order.
+  EXPECT_MATRIX_NEAR(quat::mul(Quat(0, 1, 0, 0), Quat(0, 0, 1, 0)), Quat(0, 0, 0, 1), 0.0);
+}
+
+TEST(Quaternion, ExpOfLogIsIdentityAndLogIsInRange) {
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Vec3 l = quat::log(q);
+    EXPECT_LE(l.norm(), M_PI);
+    EXPECT_MATRIX_NEAR(quat::exp(l), q, 1e-14);
+  }
+  // No flip to w >= 0: log of a w < 0 quaternion has theta > pi/2.
+  EXPECT_GT(quat::log(test::axis_angle(2.5, Vec3(1, 0, 0))).norm(), M_PI / 2);
+  // theta = pi exactly: an axis is chosen and exp(log) still holds.
+  EXPECT_MATRIX_NEAR(quat::exp(quat::log(Quat(-1, 0, 0, 0))), Quat(-1, 0, 0, 0), 1e-15);
+  EXPECT_MATRIX_NEAR(quat::log(quat::identity()), Vec3::Zero(), 0.0);
+}
+
+TEST(Quaternion, LogOfExpIsIdentityInsidePi) {
+  std::mt19937 rng(2);
+  for (double r : {0.0, 1e-12, 1e-7, 1e-3, 0.0199, 0.0201, 0.5, 1.5, 3.0, M_PI - 1e-6}) {
+    const Vec3 v = r * test::random_vector(rng).normalized();
+    EXPECT_MATRIX_NEAR(quat::log(quat::exp(v)), v, 1e-13 * std::max(1.0, r)) << "r = " << r;
+  }
+}
+
+TEST(Quaternion, LogIsAccurateNearIdentity) {
+  // atan2 keeps relative accuracy where acos(w) would lose half the digits.
+  const Vec3 v(3e-10, -1e-10, 2e-10);
+  EXPECT_MATRIX_NEAR(quat::log(quat::exp(v)), v, 1e-24);
+}
+
+TEST(Quaternion, PaperErrorNumbers) {
+  // Section 2, case 1: e_Q0 = [2.9199, -0.8740, -1.3364].
+  EXPECT_MATRIX_NEAR(quat::error(kPaperQg, kPaperQ0), Vec3(2.9199, -0.8740, -1.3364), 1e-3);
+  // Case 2 new goal: e'_Q0 = [3.5039, -1.0488, -1.6036].
+  const Quat g2 = Quat(0.7442, 0.5414, -0.0343, 0.3897).normalized();
+  EXPECT_MATRIX_NEAR(quat::error(g2, kPaperQ0), Vec3(3.5039, -1.0488, -1.6036), 1e-3);
+  // Fig. 6 goal: e'_Q0 = [5.2725, -0.4505, -0.5420] (norm > pi: no flip). The
+  // printed goal has 4 digits; at |e| near 2 pi the log amplifies that
+  // rounding to 1.3e-3 in e_Q.
+  const Quat g6 = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
+  EXPECT_MATRIX_NEAR(quat::error(g6, kPaperQ0), Vec3(5.2725, -0.4505, -0.5420), 2e-3);
+  // Section 5 experiment: e_Q0 = [1.682, -0.2751, 1.1065].
+  const Quat q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443).normalized();
+  const Quat qg = Quat(0.146, 0.5587, 0.5857, 0.5688).normalized();
+  EXPECT_MATRIX_NEAR(quat::error(qg, q0), Vec3(1.682, -0.2751, 1.1065), 2e-3);
+}
+
+TEST(Quaternion, CorrectedEq15InvertsTheError) {
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Vec3 e = quat::error(kPaperQg, q);
+    EXPECT_MATRIX_NEAR(quat::from_error(kPaperQg, e), q, 1e-13);
+  }
+  // The printed (15), exp(+1/2 e_Q) * Qg, does not give Q back.
+  const Vec3 e = quat::error(kPaperQg, kPaperQ0);
+  const Quat printed = quat::mul(quat::exp(0.5 * e), kPaperQg);
+  EXPECT_GT((printed - kPaperQ0).norm(), 0.1);
+}
+
+TEST(Quaternion, IntegrationUsesBaseFrameOmega) {
+  // Constant base-frame omega about z for 1 s from q0: Q(1) = exp(1/2 omega) * q0.
+  const Quat q0 = test::axis_angle(0.4, Vec3(1, 0, 0));
+  const Vec3 omega(0, 0, 0.8);
+  Quat q = q0;
+  for (int k = 0; k < 1000; ++k) q = quat::integrate(q, omega, 1e-3);
+  EXPECT_MATRIX_NEAR(q, quat::mul(quat::exp(0.5 * omega), q0), 1e-12);
+  // and omega = 2 vec(dQ/dt conj(Q)) recovers it.
+  const Quat qdot = 0.5 * quat::mul(quat::pure(omega), q0);
+  EXPECT_MATRIX_NEAR(2.0 * quat::vec(quat::mul(qdot, quat::conj(q0))), omega, 1e-15);
+}
+
+TEST(Quaternion, DexpMatchesFiniteDifferences) {
+  std::mt19937 rng(3);
+  for (double r : {0.0, 1e-8, 1e-3, 0.0199, 0.0201, 0.3, 1.5, 3.0, M_PI - 1e-3, 4.0}) {
+    const Vec3 u = r * test::random_vector(rng).normalized();
+    const Mat43 fd = numerical_jacobian<4, 3>([](const Vec3& v) { return quat::exp(v); }, u);
+    EXPECT_MATRIX_NEAR(quat::dexp_du(u), fd, 1e-9) << "|u| = " << r;
+  }
+}
+
+TEST(Quaternion, DqDlogIsEq19AndMatchesFiniteDifferences) {
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Vec3 l = quat::log(q);
+    const Mat43 fd = numerical_jacobian<4, 3>([](const Vec3& v) { return quat::exp(v); }, l);
+    EXPECT_MATRIX_NEAR(quat::dq_dlog(q), fd, 1e-9);
+    // Eq. (19) written out, where theta is not 0.
+    const double theta = l.norm();
+    if (theta > 1e-6) {
+      const Vec3 n = l / theta;
+      Mat43 printed;
+      printed.row(0) = -std::sin(theta) * n.transpose();
+      printed.bottomRows<3>() = std::sin(theta) / theta * (Mat3::Identity() - n * n.transpose()) +
+                                std::cos(theta) * n * n.transpose();
+      EXPECT_MATRIX_NEAR(quat::dq_dlog(q), printed, 1e-12);
+    }
+  }
+  Mat43 at_identity = Mat43::Zero();
+  at_identity.bottomRows<3>().setIdentity();
+  EXPECT_MATRIX_NEAR(quat::dq_dlog(quat::identity()), at_identity, 0.0);
+}
+
+TEST(Quaternion, DlogDqMatchesFiniteDifferencesAlongTheSphere) {
+  std::mt19937 rng(4);
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Mat34 J = quat::dlog_dq(q);
+    // A tangent direction of S^3 at q, and log along the unit-norm curve.
+    for (int trial = 0; trial < 3; ++trial) {
+      Quat d(test::random_vector(rng)[0], 0, 0, 0);
+      d.tail<3>() = test::random_vector(rng);
+      d -= d.dot(q) * q;
+      const auto along = [&](double h) { return quat::log((q + h * d).normalized()); };
+      const double theta = quat::log(q).norm();
+      const double h = theta > 3.0 ? 1e-9 : 1e-6;  // the Jacobian grows as theta -> pi
+      const Vec3 fd = numerical_derivative(along, 0.0, h);
+      const double scale = std::max(1.0, fd.norm());
+      EXPECT_MATRIX_NEAR(Vec3(J * d), fd, 2e-7 * scale);
+    }
+  }
+}
+
+TEST(Quaternion, DlogDqIsALeftInverseOfDqDlog) {
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Mat3 product = quat::dlog_dq(q) * quat::dq_dlog(q);
+    const double theta = quat::log(q).norm();
+    const double tol = theta > 3.0 ? 1e-8 : 1e-12;
+    EXPECT_MATRIX_NEAR(product, Mat3::Identity(), tol);
+    // J_logQ J_Q is idempotent (a projection) and not symmetric.
+    // Rounding grows with |J_Q|^2, which is huge as theta -> pi.
+    const Eigen::Matrix4d P = quat::dq_dlog(q) * quat::dlog_dq(q);
+    const double size = std::max(1.0, quat::dlog_dq(q).norm());
+    EXPECT_MATRIX_NEAR(Eigen::Matrix4d(P * P), P, 1e-13 * size * size);
+  }
+}
+
+TEST(Quaternion, PrintedEq20SignBreaksTheInverse) {
+  // Eq. (20) as printed: -(sin t + t cos t) / sin^2 t n.
+  const Quat q = test::axis_angle(1.1, Vec3(0.2, -0.5, 0.8));
+  const Vec3 l = quat::log(q);
+  const double t = l.norm();
+  const Vec3 n = l / t;
+  Mat34 printed;
+  printed.col(0) = -(std::sin(t) + t * std::cos(t)) / (std::sin(t) * std::sin(t)) * n;
+  printed.rightCols<3>() = t / std::sin(t) * Mat3::Identity();
+  EXPECT_GT((printed * quat::dq_dlog(q) - Mat3::Identity()).norm(), 0.1);
+  Mat34 corrected = printed;
+  corrected.col(0) = -(std::sin(t) - t * std::cos(t)) / (std::sin(t) * std::sin(t)) * n;
+  EXPECT_MATRIX_NEAR(corrected, quat::dlog_dq(q), 1e-12);
+}
+
+TEST(Quaternion, SecondDerivativeOfExpMatchesFiniteDifferences) {
+  std::mt19937 rng(5);
+  for (double r : {0.0, 1e-6, 0.05, 0.0999, 0.1001, 0.8, 2.5, 3.1}) {
+    const Vec3 u0 = r * test::random_vector(rng).normalized();
+    const Vec3 u1 = test::random_vector(rng), u2 = test::random_vector(rng);
+    const auto u = [&](double t) { return Vec3(u0 + t * u1 + 0.5 * t * t * u2); };
+    const auto first = [&](double t) { return Quat(quat::dexp_du(u(t)) * (u1 + t * u2)); };
+    const Quat fd = numerical_derivative(first, 0.0, 1e-5);
+    EXPECT_MATRIX_NEAR(quat::d2exp_dt2(u0, u1, u2), fd, 1e-8) << "|u| = " << r;
+  }
+}
+
+TEST(Quaternion, RelationsBetweenErrorRateAndMotion) {
+  for (double t : {0.0, 0.4, 1.3, 2.2}) {
+    SCOPED_TRACE(t);
+    const Quat q = curve(t), qdot = curve_rate(t);
+    const Vec3 omega = curve_omega(t);
+    const auto e_at = [](double s) { return quat::error(kPaperQg, curve(s)); };
+    const Vec3 e = e_at(t);
+    const Vec3 edot = numerical_derivative(e_at, t, 1e-5);
+    const Vec3 eddot = numerical_derivative([&](double s) { return Vec3(numerical_derivative(e_at, s, 1e-4)); }, t, 1e-4);
+    const Vec3 domega = numerical_derivative([](double s) { return curve_omega(s); }, t, 1e-4);
+
+    EXPECT_MATRIX_NEAR(quat::edot_from_qdot(kPaperQg, q, qdot), edot, 1e-8);      // (22)
+    EXPECT_MATRIX_NEAR(quat::edot_from_omega(kPaperQg, q, omega), edot, 1e-8);    // (22) with omega
+    EXPECT_MATRIX_NEAR(quat::qdot_from_edot(kPaperQg, q, edot), qdot, 1e-8);      // (21)
+    EXPECT_MATRIX_NEAR(quat::omega_from_edot(e, edot), omega, 1e-8);              // (16) + (21)
+    EXPECT_MATRIX_NEAR(quat::omega_map(e) * edot, omega, 1e-8);
+    EXPECT_MATRIX_NEAR(quat::domega_from_eddot(e, edot, eddot), domega, 2e-6);
+    EXPECT_MATRIX_NEAR(quat::eddot_from_domega(e, edot, domega), eddot, 2e-6);
+  }
+}
+
+TEST(Quaternion, RelationsHoldNearTheGoal) {
+  // theta -> 0 of Qg conj(Q): Q a hair away from the goal.
+  const Quat q = quat::mul(quat::exp(Vec3(1e-9, -2e-9, 0.5e-9)), kPaperQg);
+  const Vec3 omega(0.3, -0.1, 0.2);
+  const Vec3 edot = quat::edot_from_omega(kPaperQg, q, omega);
+  EXPECT_MATRIX_NEAR(edot, Vec3(-omega), 1e-8);  // near the goal de_Q/dt = -omega
+  EXPECT_MATRIX_NEAR(quat::omega_from_edot(quat::error(kPaperQg, q), edot), omega, 1e-12);
+}
+
+TEST(Quaternion, MakeContinuousFlipsOnlyWhereNeeded) {
+  QuatStack q(4, 4);
+  q.row(0) = Quat(1, 0, 0, 0).transpose();
+  q.row(1) = -test::axis_angle(0.1, Vec3(1, 0, 0)).transpose();
+  q.row(2) = -test::axis_angle(0.2, Vec3(1, 0, 0)).transpose();
+  q.row(3) = test::axis_angle(0.3, Vec3(1, 0, 0)).transpose();
+  quat::make_continuous(q);
+  for (int k = 1; k < 4; ++k) EXPECT_GE(q.row(k).dot(q.row(k - 1)), 0.0);
+  EXPECT_MATRIX_NEAR(q.row(3).transpose(), test::axis_angle(0.3, Vec3(1, 0, 0)), 1e-15);
+}
+
+TEST(Quaternion, CheckedUnitNormalisesOrRejects) {
+  EXPECT_MATRIX_NEAR(quat::checked_unit(Quat(1.001, 0, 0, 0), "q"), quat::identity(), 1e-15);
+  try {
+    quat::checked_unit(Quat(1.5, 0, 0, 0), "goal");
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "goal");
+    EXPECT_NE(std::string(e.what()).find("not a unit quaternion"), std::string::npos);
+  }
+  EXPECT_THROW(quat::checked_unit(Quat(NAN, 0, 0, 0), "q"), InvalidArgument);
+}
