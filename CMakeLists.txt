@@ -5,7 +5,12 @@ project(qdmp VERSION 0.1.0 LANGUAGES CXX)
 # by scikit-build-core), the gtest suites and the benchmarks. Nothing is
 # downloaded: Eigen, KDL, gtest and Google Benchmark come from Debian's packages,
 # pybind11 from the Python environment.
-option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${SKBUILD})
+if(DEFINED SKBUILD)
+  set(qdmp_python_default ON)
+else()
+  set(qdmp_python_default OFF)
+endif()
+option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${qdmp_python_default})
 option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
 option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
 

@@ -1,0 +1,95 @@
+"""Argument checks of the Python layer: shapes and dtypes, with the argument's name.
+
+Values (NaN, norms, monotonic time, gains) are checked once, in C++, whose
+messages also name the argument; here we make sure the arrays have the shape
+the C++ side expects, so that every wrong input raises ``ValueError``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+
+__all__ = ["real_array", "finite_number", "quaternions", "vectors", "vector", "time_vector", "positive", "count", "optional_vector"]
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a C-contiguous float64 array; ValueError if it is not real numbers."""
+    if value is None:
+        raise ValueError(f"{name}: is required, got None")
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise ValueError(f"{name}: must be an array of real numbers ({exc})") from None
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+        raise ValueError(f"{name}: must be an array of real numbers, got dtype {arr.dtype}")
+    if np.iscomplexobj(arr):
+        raise ValueError(f"{name}: must be real, got complex numbers")
+    arr = np.asarray(arr, dtype=np.float64, order="C")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise ValueError(f"{name}: contains NaN or Inf at index {tuple(int(i) for i in bad)}")
+    return arr
+
+
+def _rows(name: str, value: Any, width: int, what: str) -> Tuple[np.ndarray, bool]:
+    arr = real_array(name, value)
+    if arr.ndim == 1 and arr.shape[0] == width:
+        return arr[np.newaxis, :], True
+    if arr.ndim == 2 and arr.shape[1] == width:
+        return arr, False
+    raise ValueError(f"{name}: must be {what} of shape ({width},) or a stack of shape (N, {width}), got shape {arr.shape}")
+
+
+def quaternions(name: str, value: Any) -> Tuple[np.ndarray, bool]:
+    """A stack (N, 4) of [w, x, y, z] rows and whether a single (4,) was given."""
+    return _rows(name, value, 4, "a quaternion [w, x, y, z]")
+
+
+def vectors(name: str, value: Any, width: int = 3) -> Tuple[np.ndarray, bool]:
+    """A stack (N, width) and whether a single (width,) was given."""
+    return _rows(name, value, width, "a vector")
+
+
+def vector(name: str, value: Any, size: int) -> np.ndarray:
+    arr = real_array(name, value)
+    if arr.shape != (size,):
+        raise ValueError(f"{name}: must have shape ({size},), got shape {arr.shape}")
+    return arr
+
+
+def optional_vector(name: str, value: Any, size: int) -> Optional[np.ndarray]:
+    return None if value is None else vector(name, value, size)
+
+
+def time_vector(name: str, value: Any) -> np.ndarray:
+    arr = real_array(name, value)
+    if arr.ndim != 1:
+        raise ValueError(f"{name}: must be one-dimensional (N,), got shape {arr.shape}")
+    return arr
+
+
+def finite_number(name: str, value: Any) -> float:
+    arr = real_array(name, value)
+    if arr.ndim != 0:
+        raise ValueError(f"{name}: must be a single number, got shape {arr.shape}")
+    return float(arr)
+
+
+def positive(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number > 0, got {value!r}") from None
+    if not np.isfinite(number) or number <= 0.0:
+        raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+    return number
+
+
+def count(name: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name}: must be >= {minimum}, got {value}")
+    return int(value)

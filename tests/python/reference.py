@@ -1,0 +1,264 @@
+"""A slow, plain-numpy reference of the paper's equations: the oracle for the C++ core.
+
+Written from the paper (with the errata of docs/errata.md), independently of
+the C++ code, and discretised the same way (semi-implicit Euler, derivatives
+evaluated at the new state, all kernels, locally weighted regression) so that
+the two must agree to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ALPHA_X = -np.log(0.01)
+
+
+def qmul(a, b):
+    w1, v1, w2, v2 = a[0], a[1:], b[0], b[1:]
+    return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
+
+
+def qconj(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def qlog(q):
+    v = q[1:]
+    s = np.linalg.norm(v)
+    if s == 0.0:
+        return np.zeros(3) if q[0] >= 0 else np.array([np.pi, 0.0, 0.0])
+    return np.arctan2(s, q[0]) * v / s
+
+
+def qexp(v):
+    r = np.linalg.norm(v)
+    if r == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[np.cos(r)], np.sin(r) * v / r])
+
+
+def qerror(goal, q):
+    return 2.0 * qlog(qmul(goal, qconj(q)))
+
+
+def J_logQ(u):
+    """Eq. (19) at log Q = u (any u), by its closed form."""
+    r = np.linalg.norm(u)
+    if r < 1e-8:
+        J = np.zeros((4, 3))
+        J[1:] = np.eye(3)
+        return J
+    n = u / r
+    J = np.zeros((4, 3))
+    J[0] = -np.sin(r) * n
+    J[1:] = np.sin(r) / r * (np.eye(3) - np.outer(n, n)) + np.cos(r) * np.outer(n, n)
+    return J
+
+
+def J_Q(q):
+    """Eq. (20) with the corrected sign."""
+    v = q[1:]
+    s = np.linalg.norm(v)
+    if s < 1e-8:
+        return np.hstack([np.zeros((3, 1)), np.eye(3)])
+    t = np.arctan2(s, q[0])
+    n = v / s
+    return np.hstack([(-(np.sin(t) - t * np.cos(t)) / np.sin(t) ** 2 * n)[:, None], t / np.sin(t) * np.eye(3)])
+
+
+def omega_from_edot(e, edot):
+    """(16) and (21) with Q = exp(-e/2) Qg: omega = -vec(conj(P) J_logQ(P) edot), P = exp(e/2)."""
+    P = qexp(0.5 * e)
+    return -qmul(qconj(P), J_logQ(0.5 * e) @ edot)[1:]
+
+
+def edot_from_omega(goal, q, omega):
+    """(22): edot = -2 J_Q(P) (P dQ conj(Q)), dQ = 1/2 [0, omega] Q."""
+    P = qmul(goal, qconj(q))
+    return -J_Q(P) @ qmul(P, np.concatenate([[0.0], omega]))
+
+
+def _d2exp(u, du, ddu):
+    """d^2/dt^2 exp(u(t)) by differentiating exp twice (closed form, small-angle series)."""
+    r = np.linalg.norm(u)
+    if r < 1e-2:
+        s, c2, c3 = 1 - r * r / 6 + r ** 4 / 120, -1 / 3 + r * r / 30 - r ** 4 / 840, 1 / 15 - r * r / 210
+    else:
+        s = np.sin(r) / r
+        c2 = (np.cos(r) - s) / r ** 2
+        c3 = -(s + 3 * c2) / r ** 2
+    a = u @ du
+    w = -s * (du @ du + u @ ddu) - c2 * a * a
+    v = s * ddu + 2 * c2 * a * du + (c2 * (du @ du + u @ ddu) + c3 * a * a) * u
+    return np.concatenate([[w], v])
+
+
+def domega_from_eddot(e, edot, eddot):
+    P = qexp(0.5 * e)
+    return -2.0 * qmul(qconj(P), _d2exp(0.5 * e, 0.5 * edot, 0.5 * eddot))[1:]
+
+
+def eddot_from_domega(e, edot, domega):
+    M = np.column_stack([domega_from_eddot(e, np.zeros(3), np.eye(3)[c]) for c in range(3)])
+    rest = domega_from_eddot(e, edot, np.zeros(3))
+    return np.linalg.solve(M, domega - rest)
+
+
+def gradient(t, y):
+    """Second-order non-uniform central differences, first-order ends."""
+    y = np.asarray(y, dtype=float)
+    out = np.empty_like(y)
+    out[0] = (y[1] - y[0]) / (t[1] - t[0])
+    out[-1] = (y[-1] - y[-2]) / (t[-1] - t[-2])
+    hp = (t[2:] - t[1:-1])[:, None]
+    hm = (t[1:-1] - t[:-2])[:, None]
+    out[1:-1] = (hm * (y[2:] - y[1:-1]) / hp + hp * (y[1:-1] - y[:-2]) / hm) / (hm + hp)
+    return out
+
+
+def angular_velocity(t, q):
+    rates = np.array([qerror(q[k + 1], q[k]) / (t[k + 1] - t[k]) for k in range(len(t) - 1)])
+    omega = np.empty((len(t), 3))
+    omega[0], omega[-1] = rates[0], rates[-1]
+    hp = (t[2:] - t[1:-1])[:, None]
+    hm = (t[1:-1] - t[:-2])[:, None]
+    omega[1:-1] = (hm * rates[1:] + hp * rates[:-1]) / (hm + hp)
+    return omega
+
+
+class Basis:
+    def __init__(self, n, alpha_x=ALPHA_X):
+        if n == 1:
+            self.c, self.h = np.array([np.exp(-0.5 * alpha_x)]), np.array([1.0])
+            return
+        self.c = np.exp(-alpha_x * np.arange(n) / (n - 1))
+        d = np.diff(self.c)
+        self.h = np.append(1.0 / d ** 2, 1.0 / d[-1] ** 2)
+
+    def psi(self, x):
+        return np.exp(-self.h * (x - self.c) ** 2)
+
+    def forcing(self, x, w):
+        p = self.psi(x)
+        return (p @ w) / p.sum() * x
+
+    def fit_lwr(self, x, target):
+        P = np.array([self.psi(xi) for xi in x])  # (T, N)
+        num = (P * x[:, None]).T @ target
+        den = (P * x[:, None] ** 2).sum(axis=0)
+        return num / den[:, None]
+
+
+def scaled_mask(displacement, samples, atol=1e-3, rtol=0.05):
+    rng = samples.max(axis=0) - samples.min(axis=0)
+    return np.abs(displacement) > np.maximum(atol, rtol * rng)
+
+
+class OrientationReference:
+    """Both formulations, fit and rollout, following the paper line by line."""
+
+    def __init__(self, formulation, n_kernels=60, alpha_z=60.0, beta_z=15.0, alpha_x=ALPHA_X):
+        self.formulation, self.az, self.bz, self.ax = formulation, alpha_z, beta_z, alpha_x
+        self.basis = Basis(n_kernels, alpha_x)
+
+    def fit(self, t, q):
+        q = np.array(q, dtype=float)
+        q /= np.linalg.norm(q, axis=1)[:, None]
+        for k in range(1, len(q)):
+            if q[k] @ q[k - 1] < 0:
+                q[k] = -q[k]
+        s = t - t[0]
+        tau = s[-1]
+        omega = angular_velocity(s, q)
+        domega = gradient(s, omega)
+        goal, q0 = q[-1], q[0]
+        e = np.array([qerror(goal, qk) for qk in q])
+        e0 = e[0]
+        self.mask = scaled_mask(e0, e)
+        scale = np.where(self.mask, e0, 1.0)
+        x = np.exp(-self.ax * s / tau)
+        target = np.empty((len(t), 3))
+        for k in range(len(t)):
+            if self.formulation == "ude":  # (12)
+                f = tau ** 2 * domega[k] - self.az * (self.bz * e[k] - tau * omega[k])
+            else:  # corrected (23)
+                de = edot_from_omega(goal, q[k], omega[k])
+                dde = eddot_from_domega(e[k], de, domega[k])
+                f = tau ** 2 * dde + self.az * (self.bz * e[k] + tau * de)
+            target[k] = f / scale
+        self.w = self.basis.fit_lwr(x, target)
+        self.tau, self.q0, self.goal = tau, q0, goal
+        return self
+
+    def rollout(self, dt, duration, goal=None):
+        goal = self.goal if goal is None else np.asarray(goal, float) / np.linalg.norm(goal)
+        if goal @ self.goal < 0:
+            goal = -goal
+        tau, az, bz = self.tau, self.az, self.bz
+        e0 = qerror(goal, self.q0)
+        scale = np.where(self.mask, e0, 1.0)
+        n = int(np.floor(duration / dt + 1e-9)) + 1
+        x, q = 1.0, self.q0.copy()
+        e, z, eta = e0.copy(), np.zeros(3), np.zeros(3)
+        out_q, out_w = np.empty((n, 4)), np.empty((n, 3))
+
+        def evaluate():
+            f = self.basis.forcing(x, self.w)
+            if self.formulation == "ude":
+                rate = (az * (bz * qerror(goal, q) - eta) + scale * f) / tau
+                return rate, eta / tau
+            rate = (-az * (bz * e + z) + scale * f) / tau
+            return rate, omega_from_edot(e, z / tau)
+
+        rate, w = evaluate()
+        for k in range(n):
+            if k > 0:
+                x *= np.exp(-self.ax / tau * dt)
+                if self.formulation == "ude":
+                    eta = eta + dt * rate
+                    q = qmul(qexp(0.5 * dt * eta / tau), q)
+                    q /= np.linalg.norm(q)
+                else:
+                    z = z + dt * rate
+                    e = e + dt * z / tau
+                    q = qmul(qexp(-0.5 * e), goal)
+                rate, w = evaluate()
+            out_q[k], out_w[k] = q, w
+        return out_q, out_w
+
+
+class PositionReference:
+    def __init__(self, n_kernels=60, alpha_z=60.0, beta_z=15.0, alpha_x=ALPHA_X):
+        self.az, self.bz, self.ax = alpha_z, beta_z, alpha_x
+        self.basis = Basis(n_kernels, alpha_x)
+
+    def fit(self, t, y):
+        s = t - t[0]
+        tau = s[-1]
+        yd = gradient(s, y)
+        ydd = gradient(s, yd)
+        y0, g = y[0], y[-1]
+        self.mask = scaled_mask(g - y0, y)
+        scale = np.where(self.mask, g - y0, 1.0)
+        x = np.exp(-self.ax * s / tau)
+        target = (tau ** 2 * ydd - self.az * (self.bz * (g - y) - tau * yd)) / scale  # (5)
+        self.w = self.basis.fit_lwr(x, target)
+        self.tau, self.y0, self.goal = tau, y0, g
+        return self
+
+    def rollout(self, dt, duration, goal=None):
+        goal = self.goal if goal is None else np.asarray(goal, float)
+        tau = self.tau
+        scale = np.where(self.mask, goal - self.y0, 1.0)
+        n = int(np.floor(duration / dt + 1e-9)) + 1
+        x, y, z = 1.0, self.y0.copy(), np.zeros_like(self.y0)
+        out = np.empty((n, len(y)))
+        rate = (self.az * (self.bz * (goal - y) - z) + scale * self.basis.forcing(x, self.w)) / tau
+        for k in range(n):
+            if k > 0:
+                x *= np.exp(-self.ax / tau * dt)
+                z = z + dt * rate
+                y = y + dt * z / tau
+                rate = (self.az * (self.bz * (goal - y) - z) + scale * self.basis.forcing(x, self.w)) / tau
+            out[k] = y
+        return out

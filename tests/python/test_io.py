@@ -1,0 +1,107 @@
+"""Model files: round trips and rejection of corrupt, truncated or unknown files."""
+
+import json
+
+import numpy as np
+import pytest
+
+import qdmp
+
+
+@pytest.fixture()
+def saved(tmp_path, small_demo):
+    dmp = qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q)
+    path = tmp_path / "m.json"
+    dmp.save(path)
+    return path
+
+
+def _rewrite(path, change):
+    d = json.loads(path.read_text())
+    change(d)
+    path.write_text(json.dumps(d))
+
+
+def test_file_is_versioned_json(saved):
+    d = json.loads(saved.read_text())
+    assert d["format"] == qdmp.FORMAT_NAME and d["version"] == qdmp.FORMAT_VERSION
+    assert d["kind"] == "orientation" and d["formulation"] == "error"
+    assert np.array(d["weights"]).shape == (10, 3)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda d: d.update(version=99), "unknown format version"),
+        (lambda d: d.update(format="other"), "not a qdmp model"),
+        (lambda d: d.pop("weights"), "missing field 'weights'"),
+        (lambda d: d.update(weights=[[1.0, 2.0]]), "'weights' must have shape"),
+        (lambda d: d.update(q0=[1.0, 0.0, 0.0]), "'q0' must have shape"),
+        (lambda d: d.update(q0=[3.0, 0.0, 0.0, 0.0]), "q0: is not a unit quaternion"),
+        (lambda d: d.update(tau=-1.0), "tau"),
+        (lambda d: d.update(kind="spline"), "'kind' has unknown value"),
+        (lambda d: d.update(formulation="x"), "'formulation' has unknown value"),
+        (lambda d: d.update(alpha_z="60"), "'alpha_z' must be a finite number"),
+        (lambda d: d.update(scaled=[1, 0, 1]), "'scaled' must be a list of 3 booleans"),
+    ],
+)
+def test_corrupt_files_raise_value_error(saved, change, message):
+    _rewrite(saved, change)
+    with pytest.raises(ValueError, match=message):
+        qdmp.load(saved)
+
+
+def test_truncated_and_binary_files(saved, tmp_path):
+    text = saved.read_text()
+    saved.write_text(text[: len(text) // 2])
+    with pytest.raises(ValueError, match="not a valid qdmp model file"):
+        qdmp.load(saved)
+    junk = tmp_path / "junk.json"
+    junk.write_bytes(b"\x80\x81\xff\x00")
+    with pytest.raises(ValueError):
+        qdmp.load(junk)
+    arr = tmp_path / "list.json"
+    arr.write_text("[1, 2, 3]")
+    with pytest.raises(ValueError, match="must be a JSON object"):
+        qdmp.load(arr)
+
+
+def test_save_leaves_no_temporary_files(tmp_path, small_demo):
+    dmp = qdmp.PositionDMP(5).fit(small_demo.t, small_demo.y)
+    dmp.save(tmp_path / "p.json")
+    dmp.save(tmp_path / "p.json")  # overwrite
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json"]
+
+
+def test_untrained_model_cannot_be_saved(tmp_path):
+    with pytest.raises(ValueError, match="not trained"):
+        qdmp.OrientationDMP().save(tmp_path / "x.json")
+
+
+def test_demo_loaders_round_trip(tmp_path, small_demo):
+    from qdmp.data import save_demo
+
+    for name in ("demo.csv", "demo.npy"):
+        path = tmp_path / name
+        save_demo(small_demo, path)
+        back = qdmp.load_demo(path)
+        assert np.allclose(back.t, small_demo.t) and np.allclose(back.q, small_demo.q)
+        assert np.allclose(back.y, small_demo.y)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("", "is empty"),
+        ("a,b,c\n1,2,3\n", "header must be"),
+        ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,1,0,0\n", "line 3 has 4 fields"),
+        ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,x,0,0,0\n2,1,0,0,0\n", "not a number"),
+        ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,nan,0,0,0\n2,1,0,0,0\n", "NaN or Inf"),
+        ("t,qw,qx,qy,qz\n0,1,0,0,0\n", "at least 3 samples"),
+    ],
+)
+def test_bad_demo_files(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        qdmp.load_demo(path)
