@@ -36,7 +36,8 @@ if(QDMP_BUILD_PYTHON)
   pybind11_add_module(_core
     python/src/module.cpp
     python/src/bind_quat.cpp
-    python/src/bind_dmp.cpp)
+    python/src/bind_dmp.cpp
+    python/src/bind_sim.cpp)
   target_link_libraries(_core PRIVATE qdmp::core)
   install(TARGETS _core DESTINATION qdmp)
 endif()
@@ -48,7 +49,8 @@ if(QDMP_BUILD_TESTS)
   add_executable(qdmp_tests
     tests/cpp/test_quaternion.cpp
     tests/cpp/test_basis.cpp
-    tests/cpp/test_dmp.cpp)
+    tests/cpp/test_dmp.cpp
+    tests/cpp/test_modulation.cpp)
   target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
   # Its own binary: it replaces malloc to count every heap allocation.

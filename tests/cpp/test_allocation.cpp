@@ -7,6 +7,7 @@
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/example_demo.hpp"
+#include "qdmp/sim.hpp"
 
 // Every heap allocation of this binary goes through malloc, calloc or realloc
 // (operator new and Eigen's aligned_malloc call malloc), so counting them here
@@ -110,4 +111,17 @@ TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
   cin.position.y_robot = &robot;
   cin.orientation.q_robot = &qr;
   EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) cart.step(1e-3, cin); }), 0);
+}
+
+TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP dmp(Formulation::Error, 60);
+  dmp.fit(demo.t, demo.q);
+  dmp.set_modulation(everything_on(Stop::Tau));
+  dmp.reset();
+  const Eigen::Index n = 3000;
+  Eigen::VectorXd t(n), x(n), tau(n);
+  QuatStack qd(n, 4), qr(n, 4);
+  Vec3Stack wd(n, 3), wr(n, 3);
+  EXPECT_EQ(allocations_in([&] { simulate(dmp, SimulatedRobot{}, TrapezoidalDisturbance{}, 1e-3, t, qd, qr, wd, wr, x, tau); }), 0);
 }

@@ -29,14 +29,18 @@ struct Gains {
 };
 
 // A gate multiplying the linear (spring-damper) part of the transformation
-// system. `None` is the paper's system. `Phase` multiplies it by (1 - x): at
-// the start the spring and damper are off, so a start at rest against a demo
-// recorded while moving no longer gives the initial acceleration spike of the
-// paper's fig. 4; as x -> 0 the full linear system takes over and guarantees
-// convergence. Training uses the same gate, so the demo is still reproduced.
+// system. `None` is the paper's system. `Phase` multiplies it by (1 - x)^2:
+// at the start the spring and damper are off and open smoothly, so the DMP
+// starts with the demo's own acceleration instead of the spike of the paper's
+// fig. 4 (the damper acting on a start at rest against a demo already moving,
+// and the regression error of a huge spring term near x = 1); as x -> 0 the
+// full linear system takes over and guarantees convergence. Training uses the
+// same gate. The price: while the gate is closed the DMP runs open loop, so a
+// start that differs from the demo's (at rest against moving) is corrected
+// later and the early deviation from the demo is larger.
 enum class LinearGate { None, Phase };
 
-inline double gate_value(LinearGate gate, double x) { return gate == LinearGate::Phase ? 1.0 - x : 1.0; }
+inline double gate_value(LinearGate gate, double x) { return gate == LinearGate::Phase ? (1.0 - x) * (1.0 - x) : 1.0; }
 
 // How `fit` learns the forcing term.
 //

@@ -12,3 +12,4 @@
 #include "qdmp/phase.hpp"
 #include "qdmp/position_dmp.hpp"
 #include "qdmp/quaternion.hpp"
+#include "qdmp/sim.hpp"

@@ -1,0 +1,84 @@
+"""A simulated robot under disturbance, eq. (29), run with an orientation DMP (loop in C++).
+
+``D (omega_robot - omega_dmp) + K 2 log(Q_robot conj(Q_dmp)) = u_dist`` with
+``K = 50``, ``D = 2 sqrt(50)`` by default, and a trapezoidal disturbance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+
+from . import _core
+from ._validate import finite_number, positive, real_array, vector
+from .dmp import OrientationDMP
+
+__all__ = ["Trapezoid", "SimResult", "run"]
+
+
+@dataclass(frozen=True)
+class Trapezoid:
+    """A trapezoidal disturbance (paper fig. 7): 0 until ``start``, linear rise
+    over ``rise`` s, flat ``hold`` s, linear fall over ``fall`` s, times
+    ``amplitude`` (3,) per direction."""
+
+    start: float = 0.3
+    rise: float = 0.1
+    hold: float = 0.4
+    fall: float = 0.1
+    amplitude: Any = (20.0, 20.0, 20.0)
+
+    def __call__(self, t: Any) -> np.ndarray:
+        """The disturbance at times ``t`` (M,), (M, 3)."""
+        times = np.atleast_1d(real_array("t", t))
+        return _core.sim.trapezoid(times, float(self.start), float(self.rise), float(self.hold), float(self.fall),
+                                   vector("amplitude", self.amplitude, 3))
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Samples of a simulated run: times, DMP and robot orientations and
+    angular velocities, the phase ``x`` and the effective ``tau``."""
+
+    t: np.ndarray
+    q_dmp: np.ndarray
+    q_robot: np.ndarray
+    omega_dmp: np.ndarray
+    omega_robot: np.ndarray
+    x: np.ndarray
+    tau: np.ndarray
+
+
+def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None, *,
+        disturbance: Optional[Trapezoid] = None, stop: Optional[str] = None, gain: float = 0.0,
+        coupling: Optional[str] = None, coupling_gain: float = 0.0, stiffness: float = 50.0,
+        damping: float = 2.0 * np.sqrt(50.0), q0: Any = None, goal: Any = None,
+        tau: Optional[float] = None) -> SimResult:
+    """Steps the DMP and the robot of eq. (29) together for ``duration`` seconds.
+
+    ``stop="phase"`` uses phase stopping (26), ``stop="tau"`` temporal-scaling
+    adaptation (27), with gain ``gain``; ``coupling="spatial"`` adds the
+    spatial coupling of (28). The DMP's own modulation is restored afterwards.
+    """
+    if not isinstance(dmp, OrientationDMP):
+        raise ValueError(f"dmp: must be a qdmp.OrientationDMP, got {type(dmp).__name__}")
+    dmp._require_fitted()
+    disturbance = Trapezoid(amplitude=(0.0, 0.0, 0.0)) if disturbance is None else disturbance
+    if not isinstance(disturbance, Trapezoid):
+        raise ValueError(f"disturbance: must be a qdmp.sim.Trapezoid, got {type(disturbance).__name__}")
+    dt = positive("dt", dt)
+    saved = dmp._modulation
+    try:
+        dmp.set_modulation(stop=stop, stop_gain=gain, coupling=coupling, coupling_gain=coupling_gain)
+        dmp.reset(q0=q0, goal=goal, tau=tau)
+        span = dmp._core.tau if duration is None else finite_number("duration", duration)
+        n = _core.rollout_samples(dt, span)
+        out = _core.sim.run(dmp._core, dt, n, positive("stiffness", stiffness), positive("damping", damping),
+                            float(disturbance.start), float(disturbance.rise), float(disturbance.hold),
+                            float(disturbance.fall), vector("amplitude", disturbance.amplitude, 3))
+    finally:
+        dmp._modulation = saved
+        dmp._core.modulation = saved
+    return SimResult(*out)
