@@ -57,4 +57,8 @@ if(QDMP_BUILD_TESTS)
   add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
   target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
+  # The README's C++ quick start, built and run so that it stays true.
+  add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
+  target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)
+  add_test(NAME readme_quickstart COMMAND qdmp_quickstart)
 endif()

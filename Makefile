@@ -49,7 +49,7 @@ venv: system-deps $(VENV)/.tools
 # Builds and installs the package with its test and plot extras; the CMake
 # build directory under build/ is kept, so a rebuild is incremental.
 install: venv
-	$(PIP) install -q --no-build-isolation ".[test,plot]"
+	$(PIP) install -q --no-build-isolation ".[test,plot,lasa]"
 
 bench: install
 	$(PIP) install -q ".[bench]" --no-build-isolation

@@ -23,7 +23,7 @@ import numpy as np
 from . import _core
 from ._validate import real_array
 
-__all__ = ["Demo", "default_demo", "load_demo", "save_demo", "DEMO_COLUMNS"]
+__all__ = ["Demo", "default_demo", "load_demo", "save_demo", "angular_velocity", "DEMO_COLUMNS"]
 
 DEMO_COLUMNS = ("t", "qw", "qx", "qy", "qz", "x", "y", "z")
 
@@ -37,16 +37,28 @@ class Demo:
     y: Optional[np.ndarray] = None
 
 
-def default_demo(*, duration: float = 1.0, samples: int = 1001, axis_excursion: float = 2.0,
-                 start_progress: float = 0.1, noise: float = 0.002, filter_cutoff: float = 12.0, seed: int = 1,
+def default_demo(*, duration: float = 1.0, samples: int = 1001, axis_excursion: float = 1.2,
+                 wind_up: float = 0.5, start_progress: float = 0.1, noise: float = 0.002, filter_cutoff: float = 12.0, seed: int = 1,
                  q0: Any = None, goal: Any = None) -> Demo:
     """The embedded, deterministic kinesthetic-like demo (docs/demo.md)."""
     t, q, y = _core.kinesthetic_demo(duration=float(duration), samples=int(samples),
-                                     axis_excursion=float(axis_excursion), start_progress=float(start_progress),
+                                     axis_excursion=float(axis_excursion), wind_up=float(wind_up),
+                                     start_progress=float(start_progress),
                                      noise=float(noise), filter_cutoff=float(filter_cutoff), seed=int(seed),
                                      q0=None if q0 is None else real_array("q0", q0),
                                      goal=None if goal is None else real_array("goal", goal))
     return Demo(t=t, q=q, y=y)
+
+
+def angular_velocity(t: Any, q: Any) -> tuple:
+    """Base-frame angular velocity and acceleration of sampled quaternions,
+    estimated as ``OrientationDMP.fit`` does: ``(omega, domega)``, (N, 3) each."""
+    from ._validate import quaternions, time_vector
+
+    times = time_vector("t", t)
+    stack, _ = quaternions("q", q)
+    omega = _core.angular_velocity(times, stack)
+    return omega, _core.gradient(times, omega)
 
 
 def _from_table(table: np.ndarray, where: str) -> Demo:

@@ -319,13 +319,27 @@ void bind_cartesian(py::module_& m) {
 }
 
 void bind_demo(py::module_& m) {
+  m.def("angular_velocity",
+        [](const Eigen::VectorXd& t, const QuatStack& q) {
+          check_time(t);
+          return angular_velocity(t, checked_quaternions(q, t.size(), "q"));
+        },
+        py::arg("t"), py::arg("q"));
+  m.def("gradient",
+        [](const Eigen::VectorXd& t, const RowMatrix& y) {
+          check_time(t);
+          check_samples(y, t.size(), y.cols(), "y");
+          return gradient(t, y);
+        },
+        py::arg("t"), py::arg("y"));
   m.def("kinesthetic_demo",
-        [](double duration, int samples, double axis_excursion, double start_progress, double noise,
+        [](double duration, int samples, double axis_excursion, double wind_up, double start_progress, double noise,
            double filter_cutoff, std::uint32_t seed, OptQuat q0, OptQuat goal) {
           DemoSpec spec;
           spec.duration = duration;
           spec.samples = samples;
           spec.axis_excursion = axis_excursion;
+          spec.wind_up = wind_up;
           spec.start_progress = start_progress;
           spec.noise = noise;
           spec.filter_cutoff = filter_cutoff;
@@ -336,7 +350,8 @@ void bind_demo(py::module_& m) {
           return py::make_tuple(d.t, d.q, d.y);
         },
         py::arg("duration") = DemoSpec{}.duration, py::arg("samples") = DemoSpec{}.samples,
-        py::arg("axis_excursion") = DemoSpec{}.axis_excursion, py::arg("start_progress") = DemoSpec{}.start_progress,
+        py::arg("axis_excursion") = DemoSpec{}.axis_excursion, py::arg("wind_up") = DemoSpec{}.wind_up,
+        py::arg("start_progress") = DemoSpec{}.start_progress,
         py::arg("noise") = DemoSpec{}.noise, py::arg("filter_cutoff") = DemoSpec{}.filter_cutoff,
         py::arg("seed") = DemoSpec{}.seed, py::arg("q0") = py::none(), py::arg("goal") = py::none());
 }

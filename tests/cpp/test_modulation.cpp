@@ -143,10 +143,11 @@ TEST(Modulation, SpatialCouplingPullsTheDmpTowardTheRobot) {
       for (int k = 0; k < 300; ++k) dmp.step(1e-3, in);
       return quat::error(blocked, dmp.sample().q).norm();
     };
-    const double free_gap = gap_after(0.0), coupled_gap = gap_after(20.0);
-    std::printf("%s: DMP distance from a blocked robot after 0.3 s: free %.3f rad, coupled %.3f rad\n",
-                formulation_name(f), free_gap, coupled_gap);
-    EXPECT_LT(coupled_gap, 0.75 * free_gap);
+    const double free_gap = gap_after(0.0), coupled_gap = gap_after(20.0), strong_gap = gap_after(100.0);
+    std::printf("%s: DMP distance from a blocked robot after 0.3 s: free %.3f, gain 20 %.3f, gain 100 %.3f rad\n",
+                formulation_name(f), free_gap, coupled_gap, strong_gap);
+    EXPECT_LT(coupled_gap, 0.9 * free_gap);
+    EXPECT_LT(strong_gap, 0.7 * coupled_gap);
   }
 }
 

@@ -72,14 +72,15 @@ def test_phase_stopping_holds_the_phase(fitted):
 def test_spatial_coupling_keeps_the_dmp_near_a_blocked_robot(fitted, formulation):
     dmp = fitted[formulation]
     gaps = []
-    for coupling in (None, "spatial"):
-        dmp.set_modulation(coupling=coupling, coupling_gain=20.0)
+    for coupling, gain in ((None, 0.0), ("spatial", 20.0), ("spatial", 100.0)):
+        dmp.set_modulation(coupling=coupling, coupling_gain=gain)
         dmp.reset()
         for _ in range(300):
             s = dmp.step(1e-3, q_robot=dmp.q0)
         gaps.append(np.linalg.norm(quat.error(dmp.q0, s.q)))
     dmp.set_modulation()
-    assert gaps[1] < 0.75 * gaps[0]
+    print(formulation, "gap to a blocked robot: free, gain 20, gain 100:", np.round(gaps, 3))
+    assert gaps[1] < 0.9 * gaps[0] and gaps[2] < 0.7 * gaps[1]
 
 
 def test_coupling_slots(fitted):

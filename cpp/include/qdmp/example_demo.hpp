@@ -20,7 +20,12 @@ struct DemoSpec {
   int samples = 1001;                                // dt = duration / (samples - 1)
   // Excursion of the error trajectory off the straight (fixed-axis) path, in
   // rad: the rotation axis turns along the way, as in a hand-guided motion.
-  double axis_excursion = 2.0;
+  double axis_excursion = 1.2;
+  // The hand first turns further away from the goal: the error's component
+  // along e0 is scaled by 1 + wind_up sin(pi p), so |e_Q| rises above its
+  // start (beyond pi, where the classic formulation is least linear) before
+  // it falls.
+  double wind_up = 0.5;
   // The recording starts this fraction into a minimum-jerk motion, so the
   // first sample is already moving (the end is at rest).
   double start_progress = 0.1;
@@ -36,6 +41,7 @@ struct DemoSpec {
     require_positive(duration, "duration");
     require(samples >= 3, "samples", "must be >= 3");
     require(std::isfinite(axis_excursion), "axis_excursion", "must be finite");
+    require(std::isfinite(wind_up) && wind_up > -1.0, "wind_up", "must be a finite number > -1");
     require(std::isfinite(start_progress) && start_progress >= 0.0 && start_progress < 1.0, "start_progress",
             "must be in [0, 1)");
     require(std::isfinite(noise) && noise >= 0.0, "noise", "must be a finite number >= 0");
@@ -82,7 +88,8 @@ inline void zero_phase_lowpass(Eigen::Ref<RowMatrix> rows, double dt, double cut
 }
 }  // namespace detail
 
-// The demo: error trajectory e(t) = e0 (1 - p) + a sin(pi p) b1 + a/2 sin(2 pi p) b2
+// The demo: error trajectory
+// e(t) = e0 (1 - p) (1 + w sin(pi p)) + a sin(pi p) b1 + a/2 sin(2 pi p) b2
 // with p(t) the recorded part of a minimum-jerk profile and b1, b2 unit
 // vectors orthogonal to e0 = 2 log(Qg conj(Q0)); Q(t) = exp(-e(t)/2) Qg.
 // Positions follow p(t) from y0 to y_goal with a small arc.
@@ -101,7 +108,7 @@ inline Demo kinesthetic_demo(const DemoSpec& spec = DemoSpec{}) {
     const double t = k * dt;
     const double u = spec.start_progress + (1.0 - spec.start_progress) * t / spec.duration;
     const double p = (detail::minimum_jerk(u) - s0) / (1.0 - s0);
-    const Vec3 e = (1.0 - p) * e0 + spec.axis_excursion * std::sin(M_PI * p) * b1 +
+    const Vec3 e = (1.0 - p) * (1.0 + spec.wind_up * std::sin(M_PI * p)) * e0 + spec.axis_excursion * std::sin(M_PI * p) * b1 +
                    0.5 * spec.axis_excursion * std::sin(2.0 * M_PI * p) * b2;
     demo.t[k] = t;
     demo.q.row(k) = quat::from_error(goal, e).transpose();

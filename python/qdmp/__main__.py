@@ -1,0 +1,7 @@
+"""``python -m qdmp`` runs the command line."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,148 @@
+"""The ``qdmp`` command: ``reproduce`` the paper's study, ``fit`` and ``rollout`` your own demos."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from typing import List, Optional
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .experiments import DEFAULT_SCENARIOS, SCENARIOS, Context, run_scenario
+    from .report import write_report
+
+    names = args.only or list(DEFAULT_SCENARIOS)
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        print(f"qdmp reproduce: unknown scenario {', '.join(unknown)}; choose from {', '.join(SCENARIOS)}",
+              file=sys.stderr)
+        return 2
+    os.makedirs(args.out, exist_ok=True)
+    ctx = Context(out=args.out)
+    done = []
+    start = time.perf_counter()
+    for name in names:
+        t0 = time.perf_counter()
+        try:
+            outcome = run_scenario(name, ctx)
+        except RuntimeError as exc:
+            print(f"[{name}] skipped: {exc}", flush=True)
+            continue
+        seconds = time.perf_counter() - t0
+        done.append((name, SCENARIOS[name].__doc__ or name, outcome, seconds))
+        print(f"[{name}] {len(outcome.records)} records, {len(outcome.figures)} figures, {seconds:.2f} s", flush=True)
+    records = [r for _, _, o, _ in done for r in o.records]
+    with open(os.path.join(args.out, "metrics.json"), "w", encoding="utf-8") as f:
+        json.dump(records, f, indent=1)
+    note = ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
+            "turns along the way, filtered recording noise, a recording that starts while already moving; "
+            f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s.")
+    write_report(os.path.join(args.out, "report.md"), done, note)
+    from .report import claims
+
+    for claim, measured, verdict in claims(records):
+        print(f"  {verdict:>15}: {claim}")
+    print(f"wrote {args.out}/metrics.json, {args.out}/report.md and the figures in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from . import CartesianDMP, OrientationDMP, load_demo
+
+    demo = load_demo(args.demo)
+    kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
+    if demo.y is not None and not args.orientation_only:
+        dmp = CartesianDMP(**kwargs).fit(demo.t, demo.y, demo.q)
+    else:
+        dmp = OrientationDMP(**kwargs).fit(demo.t, demo.q)
+    dmp.save(args.out)
+    print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demo.t)} samples, "
+          f"tau = {dmp.tau:.3f} s; wrote {args.out}")
+    return 0
+
+
+def _parse_quaternion(text: str) -> np.ndarray:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--goal: expected w,x,y,z numbers, got {text!r}") from None
+    if len(values) != 4:
+        raise argparse.ArgumentTypeError(f"--goal: expected 4 numbers w,x,y,z, got {len(values)}")
+    return np.array(values)
+
+
+def _rollout(args: argparse.Namespace) -> int:
+    from . import CartesianDMP, load
+    from .data import DEMO_COLUMNS
+
+    dmp = load(args.model)
+    if isinstance(dmp, CartesianDMP):
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, q_goal=args.goal)
+        table = np.hstack([tr.t[:, None], tr.q, tr.y])
+        header = ",".join(DEMO_COLUMNS) + ",wx,wy,wz"
+        table = np.hstack([table, tr.omega])
+    elif hasattr(dmp, "formulation"):
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, goal=args.goal)
+        table = np.hstack([tr.t[:, None], tr.q, tr.omega])
+        header = ",".join(DEMO_COLUMNS[:5]) + ",wx,wy,wz"
+    else:
+        print("qdmp rollout: position-only models are not supported by this command", file=sys.stderr)
+        return 2
+    np.savetxt(args.out, table, delimiter=",", header=header, comments="", fmt="%.10g")
+    print(f"wrote {len(tr.t)} samples to {args.out}")
+    if args.plot:
+        from . import quat
+        from .plots import STYLE, plot_components
+
+        goal = dmp.goal if not isinstance(dmp, CartesianDMP) else dmp._core.orientation_model.goal
+        goal = args.goal if args.goal is not None else np.asarray(goal)
+        plot_components(args.plot, f"rollout of {os.path.basename(args.model)}", "e",
+                        [("DMP", tr.t, quat.error(goal, tr.q), STYLE["error"])])
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="qdmp", description="Cartesian DMPs with a correct quaternion formulation.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("reproduce", help="run the paper's simulation study: figures, metrics.json, report.md")
+    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios")
+    r.set_defaults(func=_reproduce)
+    f = sub.add_parser("fit", help="fit a DMP to a demo file (CSV or NPY: t,qw,qx,qy,qz[,x,y,z])")
+    f.add_argument("demo")
+    f.add_argument("--out", required=True, help="model file to write (JSON)")
+    f.add_argument("--formulation", choices=("error", "ude"), default="error")
+    f.add_argument("--kernels", type=int, default=60)
+    f.add_argument("--alpha-z", type=float, default=60.0)
+    f.add_argument("--orientation-only", action="store_true", help="ignore position columns")
+    f.set_defaults(func=_fit)
+    o = sub.add_parser("rollout", help="roll out a saved model to CSV")
+    o.add_argument("model")
+    o.add_argument("--goal", type=_parse_quaternion, help="new orientation goal w,x,y,z")
+    o.add_argument("--tau", type=float, help="new duration tau [s]")
+    o.add_argument("--dt", type=float, default=1e-3)
+    o.add_argument("--out", required=True, help="CSV file to write")
+    o.add_argument("--plot", help="also write the error trajectory as a PNG")
+    o.set_defaults(func=_rollout)
+    return p
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, OSError) as exc:
+        print(f"qdmp {args.command}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

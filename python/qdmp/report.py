@@ -1,0 +1,129 @@
+"""report.md: a table per scenario, the figures, and the paper's claims next to what qdmp measured."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Tuple
+
+import numpy as np
+
+__all__ = ["claims", "write_report"]
+
+Record = Dict[str, Any]
+
+
+def _find(records: List[Record], **match: Any) -> Optional[Record]:
+    for r in records:
+        if all(r.get(k) == v for k, v in match.items()):
+            return r
+    return None
+
+
+def _verdict(ok: bool, partly: bool = False) -> str:
+    return "reproduced" if ok else ("partly" if partly else "not reproduced")
+
+
+def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
+    """(claim, what qdmp measured, verdict) for each claim of the paper whose scenario ran."""
+    out: List[Tuple[str, str, str]] = []
+    e1, u1 = _find(records, scenario="case1", formulation="error"), _find(records, scenario="case1", formulation="ude")
+    if e1 and u1:
+        ratio = u1["max_dev_rad"] / e1["max_dev_rad"]
+        osc = u1["omega_reversals"] > e1["omega_reversals"]
+        out.append(("Case 1 (alpha_z = 60): the classic formulation oscillates and deviates from the demo; the "
+                    "proposed one follows it (figs. 1, 3, 4)",
+                    f"max deviation: Ude {u1['max_dev_rad']:.3f} rad, proposed {e1['max_dev_rad']:.3f} rad "
+                    f"({ratio:.1f}x); extra omega reversals: Ude {u1['omega_reversals']}, proposed {e1['omega_reversals']}",
+                    _verdict(ratio > 3 and osc, ratio > 1.5)))
+    u2o = _find(records, scenario="case2", formulation="ude", target="original goal")
+    e2o = _find(records, scenario="case2", formulation="error", target="original goal")
+    if u2o and e2o:
+        calm = u2o["omega_reversals"] <= max(e2o["omega_reversals"], 0)
+        close = u2o["max_dev_rad"] < 3 * e2o["max_dev_rad"]
+        out.append(("Case 2 (alpha_z = 15): the classic formulation reproduces the demo to the original goal "
+                    "without oscillation (fig. 2)",
+                    f"Ude max deviation {u2o['max_dev_rad']:.3f} rad (proposed {e2o['max_dev_rad']:.3f} rad), extra "
+                    f"omega reversals {u2o['omega_reversals']}",
+                    _verdict(calm and close, calm or close)))
+    u2n = _find(records, scenario="case2", formulation="ude", target="new goal")
+    e2n = _find(records, scenario="case2", formulation="error", target="new goal")
+    if u2n and e2n:
+        ratio = u2n["max_dev_rad"] / e2n["max_dev_rad"]
+        out.append(("Case 2: to the new goal Q'_g the classic formulation oscillates again (fig. 2)",
+                    f"max deviation from S_g e_Q,d: Ude {u2n['max_dev_rad']:.3f} rad, proposed "
+                    f"{e2n['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude "
+                    f"{u2n['omega_reversals']}, proposed {e2n['omega_reversals']}",
+                    _verdict(ratio > 3 and u2n["omega_reversals"] > e2n["omega_reversals"], ratio > 1.5)))
+    e6 = _find(records, scenario="newgoal", formulation="error")
+    if e6:
+        scale = np.array(e6["component_scale"])
+        err = float(np.abs(scale - [1.8, 0.5, 0.4]).max())
+        out.append(("The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
+                    f"measured per-component scale {scale.tolist()} (S_g of the embedded demo "
+                    f"{e6['expected_scale']}); largest difference from the paper's rounded values {err:.3f}",
+                    _verdict(err < 0.05, err < 0.1)))
+    t2 = _find(records, scenario="tau2", formulation="error")
+    if t2:
+        out.append(("tau = 2 stretches the motion in time (fig. 5)",
+                    f"the tau = 2 run equals the tau = 1 run stretched in time to {t2['stretch_error_rad']:.1e} rad",
+                    _verdict(t2["stretch_error_rad"] < 1e-6)))
+    ps = _find(records, scenario="phase_stop")
+    if ps:
+        ok = ps["tau_max"] > 10 and ps["final_error_rad"] < 1e-3 and ps["robot_final_error_rad"] < 1e-3
+        out.append(("Under the trapezoidal disturbance tau rises to large values (max 48.58), the DMP waits, then "
+                    "completes the motion (figs. 7, 8)",
+                    f"max tau {ps['tau_max']:.2f}; final error DMP {ps['final_error_rad']:.1e} rad, robot "
+                    f"{ps['robot_final_error_rad']:.1e} rad. The peak value depends on the disturbance's size, which "
+                    "the paper does not state", _verdict(ok)))
+    follow = [r for r in records if r.get("formulation") == "error" and r["scenario"] in ("case1", "case2", "newgoal", "tau2")]
+    if follow:
+        worst = max(r["max_dev_rad"] for r in follow)
+        out.append(("The proposed formulation follows the (scaled) demo in every scenario",
+                    f"largest deviation over {len(follow)} runs: {worst:.3f} rad", _verdict(worst < 0.15, worst < 0.3)))
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    return str(value)
+
+
+COLUMNS = ("formulation", "target", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad", "final_error_rad",
+           "omega_reversals", "tau_max", "component_scale")
+LASA_COLUMNS = ("scale", "goal", "alpha_z", "formulation", "demos", "median_max_dev_rad", "worst_max_dev_rad",
+                "worst_shape", "worst_max_abs_scale")
+
+
+def _table(rows: List[Record], columns: Tuple[str, ...]) -> List[str]:
+    cols = [c for c in columns if any(c in r for r in rows)]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
+    return lines
+
+
+def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_note: str) -> None:
+    """``scenarios``: (name, docstring, Outcome, seconds) in run order."""
+    records = [r for _, _, o, _ in scenarios for r in o.records]
+    lines = ["# qdmp reproduction of the paper's simulation study", "",
+             "Generated by `qdmp reproduce`. Every number below was measured in this run.", "", demo_note, "",
+             "Deviation: the largest (max) and RMS distance, in rad, between the DMP's error trajectory "
+             "e_Q = 2 log(Qg conj(Q)) and the demo's (scaled by S_g for a new goal, stretched for tau = 2), "
+             "at the demo's sampling. omega_reversals: sign changes of the angular-velocity components beyond "
+             "the demo's own (5% hysteresis).", ""]
+    lines += ["## Claims of the paper", "", "| claim | measured | verdict |", "|---|---|---|"]
+    for claim, measured, verdict in claims(records):
+        lines.append(f"| {claim} | {measured} | **{verdict}** |")
+    for name, doc, outcome, seconds in scenarios:
+        lines += ["", f"## {name}", "", doc.strip().splitlines()[0], "", f"(ran in {seconds:.2f} s)", ""]
+        lines += _table(outcome.records, LASA_COLUMNS if name == "lasa" else COLUMNS)
+        for note in outcome.notes:
+            lines += ["", note]
+        for fig in outcome.figures:
+            lines += ["", f"![{fig}]({fig})"]
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("\n".join(lines) + "\n")

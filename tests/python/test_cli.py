@@ -1,0 +1,78 @@
+"""The qdmp command line: each subcommand on tiny inputs, and errors on bad files."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import qdmp
+from qdmp.cli import main
+from qdmp.data import save_demo
+
+
+def test_reproduce_one_scenario_writes_metrics_report_and_figures(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "newgoal", "tau2"]) == 0
+    out = capsys.readouterr().out
+    assert "[newgoal]" in out and "[tau2]" in out
+    records = json.loads((tmp_path / "metrics.json").read_text())
+    assert {r["scenario"] for r in records} == {"newgoal", "tau2"}
+    for r in records:
+        for key in ("scenario", "formulation", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad",
+                    "final_error_rad", "omega_reversals", "tau_max"):
+            assert key in r
+    report = (tmp_path / "report.md").read_text()
+    assert "## Claims of the paper" in report and "newgoal_error.png" in report
+    assert (tmp_path / "newgoal_error.png").stat().st_size > 10_000
+
+
+def test_reproduce_rejects_an_unknown_scenario(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "case9"]) == 2
+    assert "unknown scenario case9" in capsys.readouterr().err
+
+
+def test_fit_and_rollout_round_trip(tmp_path, small_demo):
+    demo_path, model, traj, plot = (tmp_path / n for n in ("demo.csv", "m.json", "traj.csv", "traj.png"))
+    save_demo(small_demo, demo_path)
+    assert main(["fit", str(demo_path), "--out", str(model), "--kernels", "20"]) == 0
+    assert isinstance(qdmp.load(model), qdmp.CartesianDMP)
+    assert main(["rollout", str(model), "--goal", "0.3635,0.6599,-0.5918,0.2867", "--tau", "2", "--out", str(traj),
+                 "--plot", str(plot)]) == 0
+    table = np.loadtxt(traj, delimiter=",", skiprows=1)
+    assert table.shape == (2001, 11)
+    assert np.isclose(table[-1, 0], 2.0)
+    assert plot.stat().st_size > 5_000
+
+
+def test_fit_orientation_only(tmp_path, small_demo):
+    demo_path, model, traj = (tmp_path / n for n in ("demo.npy", "m.json", "t.csv"))
+    save_demo(small_demo, demo_path)
+    assert main(["fit", str(demo_path), "--out", str(model), "--orientation-only", "--formulation", "ude"]) == 0
+    assert qdmp.load(model).formulation == "ude"
+    assert main(["rollout", str(model), "--out", str(traj)]) == 0
+
+
+@pytest.mark.parametrize("content", ["", "t,a\n1,2\n", "not,a,demo\n"])
+def test_fit_reports_a_bad_file(tmp_path, capsys, content):
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    assert main(["fit", str(path), "--out", str(tmp_path / "m.json")]) == 1
+    assert "qdmp fit:" in capsys.readouterr().err
+
+
+def test_rollout_reports_a_bad_model(tmp_path, capsys):
+    path = tmp_path / "m.json"
+    path.write_text('{"format": "qdmp-model", "version": 7}')
+    assert main(["rollout", str(path), "--out", str(tmp_path / "t.csv")]) == 1
+    assert "unknown format version" in capsys.readouterr().err
+
+
+def test_bad_goal_argument(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["rollout", "m.json", "--goal", "1,2,3", "--out", "x.csv"])
+
+
+def test_module_entry_point_runs():
+    out = subprocess.run([sys.executable, "-m", "qdmp", "--help"], capture_output=True, text=True)
+    assert out.returncode == 0 and "reproduce" in out.stdout
