@@ -30,6 +30,25 @@ target_include_directories(qdmp_core INTERFACE
 target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen)
 target_compile_features(qdmp_core INTERFACE cxx_std_17)
 
+# qdmp::robot: KDL kinematics, URDF loading (urdfdom) and the control loop.
+# Debian's orocos_kdl CMake config exports no imported target, so both
+# libraries are found by name.
+find_library(QDMP_KDL_LIBRARY orocos-kdl REQUIRED)
+find_path(QDMP_KDL_INCLUDE_DIR kdl/chain.hpp REQUIRED)
+find_library(QDMP_URDFDOM_LIBRARY urdfdom_model REQUIRED)
+find_path(QDMP_URDFDOM_INCLUDE_DIR urdf_parser/urdf_parser.h REQUIRED)
+add_library(qdmp_robot STATIC
+  cpp/src/robot/kinematics.cpp
+  cpp/src/robot/urdf.cpp
+  cpp/src/robot/rt_loop.cpp)
+add_library(qdmp::robot ALIAS qdmp_robot)
+set_target_properties(qdmp_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(qdmp_robot PUBLIC ${QDMP_KDL_INCLUDE_DIR} ${QDMP_URDFDOM_INCLUDE_DIR})
+target_link_libraries(qdmp_robot PUBLIC qdmp::core ${QDMP_KDL_LIBRARY} ${QDMP_URDFDOM_LIBRARY})
+
+add_executable(qdmp-rt cpp/apps/qdmp_rt.cpp)
+target_link_libraries(qdmp-rt PRIVATE qdmp::robot)
+
 if(QDMP_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
@@ -37,9 +56,11 @@ if(QDMP_BUILD_PYTHON)
     python/src/module.cpp
     python/src/bind_quat.cpp
     python/src/bind_dmp.cpp
-    python/src/bind_sim.cpp)
-  target_link_libraries(_core PRIVATE qdmp::core)
+    python/src/bind_sim.cpp
+    python/src/bind_robot.cpp)
+  target_link_libraries(_core PRIVATE qdmp::core qdmp::robot)
   install(TARGETS _core DESTINATION qdmp)
+  install(TARGETS qdmp-rt DESTINATION ${SKBUILD_SCRIPTS_DIR})
 endif()
 
 if(QDMP_BUILD_TESTS)
@@ -50,15 +71,19 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_quaternion.cpp
     tests/cpp/test_basis.cpp
     tests/cpp/test_dmp.cpp
-    tests/cpp/test_modulation.cpp)
-  target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+    tests/cpp/test_modulation.cpp
+    tests/cpp/test_robot.cpp)
+  target_link_libraries(qdmp_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
+  target_compile_definitions(qdmp_tests PRIVATE QDMP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
   gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
   # Its own binary: it replaces malloc to count every heap allocation.
   add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
-  target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+  target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
   gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
   # The README's C++ quick start, built and run so that it stays true.
   add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
   target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)
   add_test(NAME readme_quickstart COMMAND qdmp_quickstart)
+  add_test(NAME qdmp_rt_help COMMAND qdmp-rt --help)
+  add_test(NAME qdmp_rt_free_run COMMAND qdmp-rt --duration 0.2 --free-run)
 endif()

@@ -9,7 +9,8 @@ PIP := $(PY) -m pip
 CMAKE := $(VENV)/bin/cmake
 CPP_BUILD := build/cpp
 JOBS ?= 2
-APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev liborocos-kdl-dev libgtest-dev
+APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev liborocos-kdl-dev liburdfdom-dev \
+  libgtest-dev
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
 .PHONY: demo test test-cpp test-python bench system-deps venv install clean

@@ -4,7 +4,7 @@ Quaternions are [w, x, y, z]; angular velocity is in the base frame. See
 docs/conventions.md and the README for the conventions and a quick start.
 """
 
-from . import quat, sim
+from . import quat, robot, sim
 from .data import default_demo, load_demo
 from .dmp import (
     DEFAULT_ALPHA_X,
@@ -20,7 +20,7 @@ from .io import FORMAT_NAME, FORMAT_VERSION, load
 __version__ = "0.1.0"
 
 __all__ = [
-    "quat", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
+    "quat", "robot", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
     "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
     "load_demo", "__version__",
 ]

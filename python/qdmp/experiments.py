@@ -230,6 +230,48 @@ def phase_stop(ctx: Context) -> Outcome:
     return Outcome([rec], figures, notes)
 
 
+def lwr4p(ctx: Context) -> Outcome:
+    """Paper section 5, figs. 9, 10: both formulations on the simulated LWR4+ through the 1 kHz loop."""
+    from .robot import EXPERIMENT_SEED, LWR4p, run_loop
+
+    demo = default_demo(duration=5.0, samples=5001, q0=PAPER["lwr4p_q0"], goal=PAPER["lwr4p_goal"])
+    goal = demo.q[-1]
+    e_demo = quat.error(goal, demo.q)
+    omega_demo = angular_velocity(demo.t, demo.q)[0]
+    arm = LWR4p()
+    position, _ = arm.fk(EXPERIMENT_SEED)
+    records, e_curves, w_curves, notes = [], [], [], []
+    for f in FORMULATIONS:
+        dmp = OrientationDMP(formulation=f, **CASE1).fit(demo.t, demo.q)
+        q0 = arm.inverse_kinematics(position, dmp.q0, EXPERIMENT_SEED)
+        r = run_loop(dmp, arm, q0)
+        e_robot = quat.error(goal, r.orientation)
+        omega_robot = angular_velocity(r.t, r.orientation)[0]
+        drift = float(np.linalg.norm(r.position - r.position[0], axis=1).max())
+        gap = float(np.linalg.norm(quat.error(r.q_dmp, r.orientation), axis=1).max())
+        records.append(_record("lwr4p", f, CASE1, dmp.tau, e_robot, e_demo, r.orientation[-1], goal, omega_robot,
+                               omega_demo, position_drift_m=drift, robot_dmp_gap_rad=gap,
+                               limit_flags=int(r.limit_flags.max()),
+                               cycle_median_us=round(r.timing["compute_median_s"] * 1e6, 2)))
+        e_curves.append((_label(f) + " (robot)", r.t, e_robot, STYLE[f]))
+        w_curves.append((_label(f) + " (robot)", r.t, omega_robot, STYLE[f]))
+        notes.append(f"{f}: flange position drift {drift:.1e} m, robot-to-DMP orientation gap {gap:.1e} rad; "
+                     f"{r.timing['summary']}")
+    notes.insert(0, "The demo: the embedded generator from the experiment's Q0 to Qg over 5 s (a hand-guided pace "
+                    "the arm's joint-velocity limits allow). The LWR4+ starts at the IK solution for Q0 from the seed "
+                    f"{EXPERIMENT_SEED.tolist()}; the loop runs back to back (no sleeping) at a 1 ms period.")
+    figures = []
+    if ctx.plots:
+        figures.append(plot_components(ctx.path("lwr4p_error.png"),
+                                       "Simulated LWR4+ at 1 kHz: quaternion error (fig. 9)", "e",
+                                       [("demonstration", demo.t, e_demo, STYLE["demo"])] + e_curves))
+        figures.append(plot_components(ctx.path("lwr4p_omega.png"),
+                                       "Simulated LWR4+ at 1 kHz: angular velocity (fig. 10)", r"\omega",
+                                       [("demonstration", demo.t, omega_demo, STYLE["demo"])] + w_curves,
+                                       unit="rad/s"))
+    return Outcome(records, figures, notes)
+
+
 def lasa(ctx: Context) -> Outcome:
     """LASA handwriting shapes on S^3 (DESIGN.md section 6), both formulations,
     two gain settings, tangent curves scaled x1, x2, x3, to the original and a rotated goal."""
@@ -292,9 +334,10 @@ def lasa(ctx: Context) -> Outcome:
 
 
 SCENARIOS: Dict[str, Callable[[Context], Outcome]] = {
-    "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lasa": lasa,
+    "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lwr4p": lwr4p,
+    "lasa": lasa,
 }
-DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lasa")
+DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa")
 
 
 def run_scenario(name: str, ctx: Context) -> Outcome:

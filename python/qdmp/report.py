@@ -74,6 +74,18 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
                     f"max tau {ps['tau_max']:.2f}; final error DMP {ps['final_error_rad']:.1e} rad, robot "
                     f"{ps['robot_final_error_rad']:.1e} rad. The peak value depends on the disturbance's size, which "
                     "the paper does not state", _verdict(ok)))
+    el, ul = _find(records, scenario="lwr4p", formulation="error"), _find(records, scenario="lwr4p", formulation="ude")
+    if el and ul:
+        ratio = ul["max_dev_rad"] / el["max_dev_rad"]
+        out.append(("Experiment (section 5, LWR4+ at 1 kHz): the proposed formulation follows the demo, the classic one "
+                    "oscillates (figs. 9, 10) — here on a simulated arm",
+                    f"robot's max deviation from the demo: Ude {ul['max_dev_rad']:.3f} rad, proposed "
+                    f"{el['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude {ul['omega_reversals']}, "
+                    f"proposed {el['omega_reversals']}; flange drift {max(el['position_drift_m'], ul['position_drift_m']):.1e} m"
+                    + ("" if ratio > 1.5 else ". Why not: this start and goal are |e_Q0| = 2.03 rad apart (< pi), where "
+                       "the classic formulation is nearly linear, and the generated demo at a pace the arm allows "
+                       "keeps it there; the paper's recording is not available"),
+                    _verdict(ratio > 3 and ul["omega_reversals"] > el["omega_reversals"], ratio > 1.5)))
     follow = [r for r in records if r.get("formulation") == "error" and r["scenario"] in ("case1", "case2", "newgoal", "tau2")]
     if follow:
         worst = max(r["max_dev_rad"] for r in follow)
@@ -93,7 +105,7 @@ def _fmt(value: Any) -> str:
 
 
 COLUMNS = ("formulation", "target", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad", "final_error_rad",
-           "omega_reversals", "tau_max", "component_scale")
+           "omega_reversals", "tau_max", "component_scale", "position_drift_m", "robot_dmp_gap_rad", "cycle_median_us")
 LASA_COLUMNS = ("scale", "goal", "alpha_z", "formulation", "demos", "median_max_dev_rad", "worst_max_dev_rad",
                 "worst_shape", "worst_max_abs_scale")
 

@@ -7,6 +7,8 @@
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/example_demo.hpp"
+#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/rt_loop.hpp"
 #include "qdmp/sim.hpp"
 
 // Every heap allocation of this binary goes through malloc, calloc or realloc
@@ -124,4 +126,48 @@ TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
   QuatStack qd(n, 4), qr(n, 4);
   Vec3Stack wd(n, 3), wr(n, 3);
   EXPECT_EQ(allocations_in([&] { simulate(dmp, SimulatedRobot{}, TrapezoidalDisturbance{}, 1e-3, t, qd, qr, wd, wr, x, tau); }), 0);
+}
+
+TEST(Allocation, ControlLoopCycleAllocatesNothing) {
+  using namespace qdmp::robot;
+  DemoSpec spec;
+  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
+  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
+  spec.duration = 5.0;  // a hand-guided motion of a few seconds, within the arm's joint-velocity limits
+  spec.samples = 5001;
+  KinematicChain arm = lwr4p();
+  JointVector nominal(7);
+  nominal << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;
+  spec.y0 = arm.forward(nominal).position;
+  spec.y_goal = spec.y0 + Eigen::Vector3d(0.03, 0.02, -0.03);
+  const Demo demo = kinesthetic_demo(spec);
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    dmp.set_modulation(everything_on(Stop::Tau));
+    dmp.reset();
+    SimulatedArm robot(inverse_kinematics(arm, Pose{arm.forward(nominal).position, dmp.model().q0}, nominal), 0.01);
+    LoopConfig config;
+    config.wall_clock = false;
+    config.damping.manipulability_damping = true;
+    ControlLoop loop(arm, robot, dmp, config);
+    loop.prepare();
+    EXPECT_EQ(allocations_in([&] {
+                for (Eigen::Index k = 0; k < loop.cycles(); ++k) loop.cycle(k);
+              }),
+              0)
+        << formulation_name(f);
+  }
+  CartesianDMP cart(Formulation::Error, 60);
+  cart.fit(demo.t, demo.y, demo.q);
+  cart.reset();
+  SimulatedArm robot(inverse_kinematics(arm, Pose{spec.y0, cart.orientation_model().q0}, nominal));
+  LoopConfig config;
+  config.wall_clock = false;
+  ControlLoop loop(arm, robot, cart, config);
+  loop.prepare();
+  EXPECT_EQ(allocations_in([&] {
+              for (Eigen::Index k = 0; k < loop.cycles(); ++k) loop.cycle(k);
+            }),
+            0);
 }

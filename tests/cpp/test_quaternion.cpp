@@ -259,3 +259,15 @@ TEST(Quaternion, CheckedUnitNormalisesOrRejects) {
   }
   EXPECT_THROW(quat::checked_unit(Quat(NAN, 0, 0, 0), "q"), InvalidArgument);
 }
+
+TEST(Quaternion, RotationMatrixRoundTrip) {
+  for (const auto& [name, q] : fixtures()) {
+    SCOPED_TRACE(name);
+    const Mat3 R = quat::to_rotation_matrix(q);
+    EXPECT_MATRIX_NEAR(Mat3(R * R.transpose()), Mat3::Identity(), 1e-14);
+    EXPECT_MATRIX_NEAR(quat::same_hemisphere(quat::from_rotation_matrix(R), q), q, 1e-12);
+    // R rotates vectors as q * [0, v] * conj(q).
+    const Vec3 v(0.3, -1.2, 0.5);
+    EXPECT_MATRIX_NEAR(Vec3(R * v), quat::vec(quat::mul(quat::mul(q, quat::pure(v)), quat::conj(q))), 1e-14);
+  }
+}

@@ -209,6 +209,37 @@ inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domeg
   return omega_map(e).partialPivLu().solve(domega - velocity_part);
 }
 
+// The unit quaternion [w, x, y, z] of a rotation matrix (Shepperd's method:
+// the largest of w, x, y, z is computed first, so no branch divides by ~0).
+inline Quat from_rotation_matrix(const Mat3& R) {
+  const double trace = R.trace();
+  Quat q;
+  if (trace >= R(0, 0) && trace >= R(1, 1) && trace >= R(2, 2)) {
+    const double s = 2.0 * std::sqrt(1.0 + trace);
+    q << 0.25 * s, (R(2, 1) - R(1, 2)) / s, (R(0, 2) - R(2, 0)) / s, (R(1, 0) - R(0, 1)) / s;
+  } else if (R(0, 0) >= R(1, 1) && R(0, 0) >= R(2, 2)) {
+    const double s = 2.0 * std::sqrt(1.0 + R(0, 0) - R(1, 1) - R(2, 2));
+    q << (R(2, 1) - R(1, 2)) / s, 0.25 * s, (R(0, 1) + R(1, 0)) / s, (R(0, 2) + R(2, 0)) / s;
+  } else if (R(1, 1) >= R(2, 2)) {
+    const double s = 2.0 * std::sqrt(1.0 + R(1, 1) - R(0, 0) - R(2, 2));
+    q << (R(0, 2) - R(2, 0)) / s, (R(0, 1) + R(1, 0)) / s, 0.25 * s, (R(1, 2) + R(2, 1)) / s;
+  } else {
+    const double s = 2.0 * std::sqrt(1.0 + R(2, 2) - R(0, 0) - R(1, 1));
+    q << (R(1, 0) - R(0, 1)) / s, (R(0, 2) + R(2, 0)) / s, (R(1, 2) + R(2, 1)) / s, 0.25 * s;
+  }
+  return q.normalized();
+}
+
+// The rotation matrix of a unit quaternion.
+inline Mat3 to_rotation_matrix(const Quat& q) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  Mat3 R;
+  R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+       2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+       2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+  return R;
+}
+
 // Accepts q if its norm is within kUnitNormTolerance of 1 and returns it
 // normalised; otherwise throws InvalidArgument naming the argument.
 inline Quat checked_unit(const Quat& q, const char* argument) {

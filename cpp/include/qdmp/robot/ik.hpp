@@ -1,0 +1,124 @@
+// Differential inverse kinematics: damped least-squares pseudo-inverse,
+// joint limits (clamped and reported, never silently), closed-loop
+// correction (CLIK), and a position IK built on them.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <cmath>
+
+#include "qdmp/errors.hpp"
+#include "qdmp/quaternion.hpp"
+#include "qdmp/robot/kinematics.hpp"
+
+namespace qdmp::robot {
+
+// qdot = J^T (J J^T + lambda^2 I)^-1 twist. With `manipulability_damping`,
+// lambda^2 = damping^2 (1 - (w / threshold)^2) when the manipulability
+// w = sqrt(det(J J^T)) falls below `threshold`, and a small floor otherwise
+// (Nakamura & Hanafusa), so the solution is exact away from singularities
+// and bounded near them.
+struct DampingOptions {
+  double damping = 1e-2;
+  bool manipulability_damping = false;
+  double threshold = 1e-2;
+  static constexpr double kFloor = 1e-10;
+
+  void validate() const {
+    require(std::isfinite(damping) && damping >= 0.0, "damping", "must be a finite number >= 0");
+    require_positive(threshold, "threshold");
+  }
+};
+
+inline double manipulability(const Jacobian6& J) {
+  const Eigen::Matrix<double, 6, 6> A = J * J.transpose();
+  return std::sqrt(std::max(0.0, A.determinant()));
+}
+
+// Writes qdot (size J.cols(), preallocated). Allocates nothing.
+inline void damped_pinv_solve(const Jacobian6& J, const Vec6& twist, const DampingOptions& options,
+                              JointVector& qdot) {
+  Eigen::Matrix<double, 6, 6> A;
+  A.noalias() = J * J.transpose();
+  double lambda2 = options.damping * options.damping;
+  if (options.manipulability_damping) {
+    const double w = std::sqrt(std::max(0.0, A.determinant()));
+    const double ratio = w / options.threshold;
+    lambda2 = ratio < 1.0 ? lambda2 * (1.0 - ratio * ratio) : 0.0;
+  }
+  A.diagonal().array() += lambda2 + DampingOptions::kFloor;
+  const Vec6 y = A.ldlt().solve(twist);
+  qdot.noalias() = J.transpose() * y;
+}
+
+// What apply_limits changed, for the log.
+struct LimitReport {
+  bool velocity_scaled = false;
+  bool position_clamped = false;
+  unsigned char flags() const { return (velocity_scaled ? 1u : 0u) | (position_clamped ? 2u : 0u); }
+};
+
+// Scales qdot uniformly (keeping its direction) so that no joint exceeds its
+// velocity limit, then stops any joint whose next position q + qdot dt would
+// leave [lower, upper] exactly at the limit. Allocates nothing.
+inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const JointLimits& limits, double dt) {
+  LimitReport report;
+  double scale = 1.0;
+  for (Eigen::Index i = 0; i < qdot.size(); ++i) {
+    const double v = std::abs(qdot[i]);
+    if (v > limits.velocity[i]) scale = std::min(scale, limits.velocity[i] / v);
+  }
+  if (scale < 1.0) {
+    qdot *= scale;
+    report.velocity_scaled = true;
+  }
+  for (Eigen::Index i = 0; i < qdot.size(); ++i) {
+    const double next = q[i] + dt * qdot[i];
+    if (next > limits.upper[i]) {
+      qdot[i] = (limits.upper[i] - q[i]) / dt;
+      report.position_clamped = true;
+    } else if (next < limits.lower[i]) {
+      qdot[i] = (limits.lower[i] - q[i]) / dt;
+      report.position_clamped = true;
+    }
+  }
+  return report;
+}
+
+// The CLIK twist: the reference velocity plus gains times the pose error,
+// [v_ref + Kp (p_ref - p); omega_ref + Ko 2 log(Q_ref conj(Q))], base frame.
+inline Vec6 clik_twist(const Pose& reference, const Eigen::Vector3d& v_ref, const Vec3& omega_ref, const Pose& measured,
+                       double position_gain, double orientation_gain) {
+  Vec6 twist;
+  twist.head<3>() = v_ref + position_gain * (reference.position - measured.position);
+  const Quat q_ref = quat::same_hemisphere(reference.orientation, measured.orientation);
+  twist.tail<3>() = omega_ref + orientation_gain * quat::error(q_ref, measured.orientation);
+  return twist;
+}
+
+// Joint angles reaching `target` from `q_init` by damped Newton steps on the
+// CLIK error (limits respected); throws InvalidArgument when it does not
+// converge to `tolerance` (m and rad) within `max_iterations`.
+inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
+                                      double tolerance = 1e-10, int max_iterations = 500) {
+  chain.check_joints(q_init, "q_init");
+  JointVector q = q_init, dq(chain.dof());
+  Jacobian6 J(6, chain.dof());
+  Pose p;
+  DampingOptions options;
+  options.damping = 1e-3;
+  for (int it = 0; it < max_iterations; ++it) {
+    chain.forward(q, p);
+    const Vec6 err = clik_twist(target, Eigen::Vector3d::Zero(), Vec3::Zero(), p, 1.0, 1.0);
+    if (err.norm() < tolerance) return q;
+    chain.jacobian(q, J);
+    damped_pinv_solve(J, err, options, dq);
+    apply_limits(q, dq, JointLimits{chain.limits().lower, chain.limits().upper,
+                                    JointVector::Constant(chain.dof(), 1e9)}, 1.0);
+    q += dq;
+  }
+  fail("target", "inverse kinematics did not converge (unreachable pose or a joint limit in the way)");
+}
+
+}  // namespace qdmp::robot

@@ -1,0 +1,130 @@
+// The real-time-style control loop: each fixed period, read the robot, step
+// the DMP, map its velocity to the joints through the damped pseudo-inverse
+// (with CLIK), respect the limits and command the robot. No heap allocation,
+// no locking and no I/O inside a cycle: the log is preallocated and written
+// out after the run.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/orientation_dmp.hpp"
+#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/kinematics.hpp"
+
+namespace qdmp::robot {
+
+// What the loop needs of a robot: measured joint angles, and a joint-velocity
+// command for the next period. A real driver (FRI, ...) implements this.
+class RobotInterface {
+ public:
+  virtual ~RobotInterface() = default;
+  virtual int dof() const = 0;
+  virtual void read(JointVector& q) = 0;
+  virtual void write(const JointVector& qdot, double period) = 0;
+};
+
+// A simulated arm: the commanded joint velocities integrated over the period,
+// optionally through a first-order joint servo with the given time constant.
+class SimulatedArm final : public RobotInterface {
+ public:
+  explicit SimulatedArm(const JointVector& q0, double servo_time_constant = 0.0)
+      : q_(q0), v_(JointVector::Zero(q0.size())), time_constant_(servo_time_constant) {
+    require(q0.size() > 0 && q0.allFinite(), "q0", "must be finite joint angles");
+    require(std::isfinite(servo_time_constant) && servo_time_constant >= 0.0, "servo_time_constant",
+            "must be a finite number >= 0 (0: ideal velocity tracking)");
+  }
+  int dof() const override { return static_cast<int>(q_.size()); }
+  void read(JointVector& q) override { q = q_; }
+  void write(const JointVector& qdot, double period) override {
+    if (time_constant_ == 0.0) {
+      q_ += period * qdot;
+      return;
+    }
+    const double a = 1.0 - std::exp(-period / time_constant_);
+    v_ += a * (qdot - v_);
+    q_ += period * v_;
+  }
+  const JointVector& joints() const { return q_; }
+
+ private:
+  JointVector q_, v_;
+  double time_constant_;
+};
+
+struct LoopConfig {
+  double period = 1e-3;    // s
+  double duration = 1.0;   // s; the run has floor(duration / period) + 1 cycles
+  bool wall_clock = true;  // sleep to absolute deadlines (CLOCK_MONOTONIC); false: run back to back
+  bool realtime = true;    // with wall_clock: try mlockall and SCHED_FIFO, fall back with a message
+  int priority = 80;
+  DampingOptions damping;
+  bool clik = true;
+  double position_gain = 100.0;     // 1/s
+  double orientation_gain = 100.0;  // 1/s
+  bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
+
+  void validate() const;
+};
+
+// Timing of a run, in seconds. Reported, never asserted.
+struct TimingStats {
+  long cycles = 0;
+  double compute_median = 0, compute_p99 = 0, compute_max = 0;
+  double lateness_median = 0, lateness_p99 = 0, lateness_max = 0;
+  long deadline_misses = 0;
+  bool realtime = false;
+  std::string realtime_message;
+  std::string summary() const;
+};
+
+// The preallocated log, one row a cycle (a ring of `capacity` rows).
+struct LoopLog {
+  Eigen::VectorXd t;
+  RowMatrix q, qdot, position;
+  QuatStack orientation, q_dmp;
+  Vec3Stack omega_dmp;
+  RowMatrix y_dmp;
+  Eigen::VectorXd compute, lateness;
+  Eigen::Matrix<unsigned char, Eigen::Dynamic, 1> limit_flags;  // bit 0: velocity scaled, bit 1: position clamped
+
+  void allocate(Eigen::Index rows, int dof);
+  Eigen::Index rows() const { return t.size(); }
+  bool write_csv(const std::string& path) const;
+};
+
+class ControlLoop {
+ public:
+  // Orientation from the DMP; the flange position held where it starts.
+  ControlLoop(KinematicChain& chain, RobotInterface& robot, OrientationDMP& dmp, const LoopConfig& config);
+  // Position and orientation from a Cartesian DMP (3-D positions).
+  ControlLoop(KinematicChain& chain, RobotInterface& robot, CartesianDMP& dmp, const LoopConfig& config);
+
+  Eigen::Index cycles() const { return cycles_; }
+  // Allocates the log and reads the start pose; run() calls it.
+  void prepare();
+  // One cycle at index k (k < cycles()): read, FK, Jacobian, IK, limits,
+  // command, log, DMP step. Allocates nothing.
+  void cycle(Eigen::Index k);
+  // prepare(), then every cycle at its deadline; the DMP should be reset().
+  TimingStats run();
+  const LoopLog& log() const { return log_; }
+
+ private:
+  void init(const LoopConfig& config);
+
+  KinematicChain& chain_;
+  RobotInterface& robot_;
+  OrientationDMP* orientation_dmp_ = nullptr;
+  CartesianDMP* cartesian_dmp_ = nullptr;
+  LoopConfig config_;
+  Eigen::Index cycles_ = 0;
+  LoopLog log_;
+  JointVector q_, qdot_;
+  Jacobian6 jacobian_;
+  Pose measured_, reference_;
+  Eigen::Vector3d hold_position_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace qdmp::robot

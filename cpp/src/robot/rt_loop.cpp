@@ -1,0 +1,247 @@
+// ControlLoop: the cycle, the clock, real-time setup and timing statistics.
+#include "qdmp/robot/rt_loop.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+namespace qdmp::robot {
+
+namespace {
+
+double now_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+timespec to_timespec(double seconds) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(seconds);
+  ts.tv_nsec = static_cast<long>((seconds - static_cast<double>(ts.tv_sec)) * 1e9);
+  if (ts.tv_nsec >= 1000000000L) {
+    ts.tv_sec += 1;
+    ts.tv_nsec -= 1000000000L;
+  }
+  return ts;
+}
+
+// mlockall and SCHED_FIFO for the run's duration, undone afterwards.
+class RealtimeScope {
+ public:
+  RealtimeScope(bool wanted, int priority) {
+    if (!wanted) {
+      message = "real-time scheduling not requested: normal priority";
+      return;
+    }
+    std::string problems;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) locked_ = true;
+    else problems += std::string("mlockall failed (") + std::strerror(errno) + "); ";
+    sched_param param{};
+    param.sched_priority = priority;
+    if (sched_getparam(0, &previous_param_) == 0) previous_policy_ = sched_getscheduler(0);
+    if (sched_setscheduler(0, SCHED_FIFO, &param) == 0) fifo_ = true;
+    else problems += std::string("SCHED_FIFO refused (") + std::strerror(errno) + ")";
+    active = fifo_ && locked_;
+    message = active ? "SCHED_FIFO priority " + std::to_string(priority) + ", memory locked"
+                     : "running at normal priority: " + problems;
+  }
+  ~RealtimeScope() {
+    if (fifo_) sched_setscheduler(0, previous_policy_, &previous_param_);
+    if (locked_) munlockall();
+  }
+  bool active = false;
+  std::string message;
+
+ private:
+  bool locked_ = false, fifo_ = false;
+  int previous_policy_ = SCHED_OTHER;
+  sched_param previous_param_{};
+};
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const std::size_t i = std::min(values.size() - 1, static_cast<std::size_t>(p * (values.size() - 1) + 0.5));
+  return values[i];
+}
+
+}  // namespace
+
+void LoopConfig::validate() const {
+  require_positive(period, "period");
+  require(std::isfinite(duration) && duration >= 0.0, "duration", "must be a finite number >= 0");
+  require(priority >= 1 && priority <= 99, "priority", "must be in 1..99");
+  damping.validate();
+  require(std::isfinite(position_gain) && position_gain >= 0.0, "position_gain", "must be a finite number >= 0");
+  require(std::isfinite(orientation_gain) && orientation_gain >= 0.0, "orientation_gain",
+          "must be a finite number >= 0");
+  require(position_gain * period < 2.0 && orientation_gain * period < 2.0, "orientation_gain",
+          "CLIK gain times period must stay below 2 for the discrete loop to be stable");
+}
+
+std::string TimingStats::summary() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%ld cycles; compute median %.2f us, p99 %.2f us, max %.2f us; wake-up lateness median %.1f us, "
+                "p99 %.1f us, max %.1f us; %ld deadline misses; %s",
+                cycles, compute_median * 1e6, compute_p99 * 1e6, compute_max * 1e6, lateness_median * 1e6,
+                lateness_p99 * 1e6, lateness_max * 1e6, deadline_misses, realtime_message.c_str());
+  return buf;
+}
+
+void LoopLog::allocate(Eigen::Index n, int dof) {
+  t.setZero(n);
+  q.setZero(n, dof);
+  qdot.setZero(n, dof);
+  position.setZero(n, 3);
+  orientation.setZero(n, 4);
+  q_dmp.setZero(n, 4);
+  omega_dmp.setZero(n, 3);
+  y_dmp.setZero(n, 3);
+  compute.setZero(n);
+  lateness.setZero(n);
+  limit_flags.setZero(n);
+}
+
+bool LoopLog::write_csv(const std::string& path) const {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "t");
+  for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",q%ld", static_cast<long>(j + 1));
+  std::fprintf(f, ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,compute_s,lateness_s,limits\n");
+  for (Eigen::Index k = 0; k < rows(); ++k) {
+    std::fprintf(f, "%.6f", t[k]);
+    for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",%.9g", q(k, j));
+    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.9g", position(k, c));
+    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", orientation(k, c));
+    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", q_dmp(k, c));
+    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.9g", omega_dmp(k, c));
+    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[k], lateness[k], static_cast<int>(limit_flags[k]));
+  }
+  return std::fclose(f) == 0;
+}
+
+ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, OrientationDMP& dmp, const LoopConfig& config)
+    : chain_(chain), robot_(robot), orientation_dmp_(&dmp) {
+  init(config);
+}
+
+ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, CartesianDMP& dmp, const LoopConfig& config)
+    : chain_(chain), robot_(robot), cartesian_dmp_(&dmp) {
+  require(dmp.position_model().dims() == 3, "dmp", "a Cartesian DMP driving the arm needs 3-D positions");
+  init(config);
+}
+
+void ControlLoop::init(const LoopConfig& config) {
+  config.validate();
+  if (robot_.dof() != chain_.dof())
+    fail("robot", "has " + std::to_string(robot_.dof()) + " joints but the chain has " + std::to_string(chain_.dof()));
+  config_ = config;
+  cycles_ = rollout_samples(config.period, config.duration);
+}
+
+void ControlLoop::prepare() {
+  const int n = chain_.dof();
+  log_.allocate(cycles_, n);
+  q_.setZero(n);
+  qdot_.setZero(n);
+  jacobian_.setZero(6, n);
+  robot_.read(q_);
+  chain_.check_joints(q_, "robot");
+  chain_.forward(q_, measured_);
+  hold_position_ = measured_.position;
+}
+
+void ControlLoop::cycle(Eigen::Index k) {
+  robot_.read(q_);
+  chain_.forward(q_, measured_);
+  chain_.jacobian(q_, jacobian_);
+
+  Eigen::Vector3d v_ref = Eigen::Vector3d::Zero();
+  Vec3 omega_ref;
+  if (cartesian_dmp_) {
+    const CartesianSample& s = cartesian_dmp_->sample();
+    reference_.position = s.y.head<3>();
+    v_ref = s.yd.head<3>();
+    reference_.orientation = s.q;
+    omega_ref = s.omega;
+    log_.t[k] = s.t;
+  } else {
+    const OrientationSample& s = orientation_dmp_->sample();
+    reference_.position = hold_position_;
+    reference_.orientation = s.q;
+    omega_ref = s.omega;
+    log_.t[k] = s.t;
+  }
+  Vec6 twist;
+  if (config_.clik) {
+    twist = clik_twist(reference_, v_ref, omega_ref, measured_, config_.position_gain, config_.orientation_gain);
+  } else {
+    twist << v_ref, omega_ref;
+  }
+  damped_pinv_solve(jacobian_, twist, config_.damping, qdot_);
+  const LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
+  robot_.write(qdot_, config_.period);
+
+  log_.q.row(k) = q_.transpose();
+  log_.qdot.row(k) = qdot_.transpose();
+  log_.position.row(k) = measured_.position.transpose();
+  log_.orientation.row(k) = quat::same_hemisphere(measured_.orientation, reference_.orientation).transpose();
+  log_.q_dmp.row(k) = reference_.orientation.transpose();
+  log_.omega_dmp.row(k) = omega_ref.transpose();
+  log_.y_dmp.row(k) = reference_.position.transpose();
+  log_.limit_flags[k] = limits.flags();
+
+  const Quat* robot_orientation = config_.feed_robot_to_dmp ? &measured_.orientation : nullptr;
+  if (cartesian_dmp_) {
+    CartesianInput in;
+    in.orientation.q_robot = robot_orientation;
+    cartesian_dmp_->step(config_.period, in);
+  } else {
+    OrientationInput in;
+    in.q_robot = robot_orientation;
+    orientation_dmp_->step(config_.period, in);
+  }
+}
+
+TimingStats ControlLoop::run() {
+  prepare();
+  TimingStats stats;
+  RealtimeScope rt(config_.wall_clock && config_.realtime, config_.priority);
+  stats.realtime = rt.active;
+  stats.realtime_message = config_.wall_clock ? rt.message : "free-running (no wall clock): no real-time scheduling";
+  const double start = now_seconds() + config_.period;
+  for (Eigen::Index k = 0; k < cycles_; ++k) {
+    const double deadline = start + static_cast<double>(k) * config_.period;
+    if (config_.wall_clock) {
+      const timespec wake = to_timespec(deadline);
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, nullptr) == EINTR) {
+      }
+    }
+    const double woke = now_seconds();
+    cycle(k);
+    const double done = now_seconds();
+    log_.compute[k] = done - woke;
+    log_.lateness[k] = config_.wall_clock ? std::max(0.0, woke - deadline) : 0.0;
+    if (config_.wall_clock && done > deadline + config_.period) ++stats.deadline_misses;
+  }
+  const std::vector<double> compute(log_.compute.data(), log_.compute.data() + log_.compute.size());
+  const std::vector<double> lateness(log_.lateness.data(), log_.lateness.data() + log_.lateness.size());
+  stats.cycles = static_cast<long>(cycles_);
+  stats.compute_median = percentile(compute, 0.5);
+  stats.compute_p99 = percentile(compute, 0.99);
+  stats.compute_max = percentile(compute, 1.0);
+  stats.lateness_median = percentile(lateness, 0.5);
+  stats.lateness_p99 = percentile(lateness, 0.99);
+  stats.lateness_max = percentile(lateness, 1.0);
+  return stats;
+}
+
+}  // namespace qdmp::robot

@@ -1,0 +1,143 @@
+"""The KUKA LWR4+ (or any serial arm) through KDL, and the control loop driven by a DMP.
+
+Jacobians have rows ``[v; omega]`` at the flange, in the base frame (KDL's
+convention); orientations are quaternions ``[w, x, y, z]``. The loop runs in
+C++ with the GIL released: each period it reads the (simulated) robot, maps
+the DMP's twist to joint velocities with a damped least-squares pseudo-inverse
+and a closed-loop correction (CLIK), clamps to the joint limits (and reports
+it), commands the robot, and steps the DMP with the measured orientation.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from ._validate import finite_number, positive, real_array, vector
+from .dmp import CartesianDMP, OrientationDMP
+
+__all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED"]
+
+# IK seed for the paper's experiment start (section 5): its solution keeps
+# every joint at least 26% of its range from its limits over the whole run.
+EXPERIMENT_SEED = np.array([-1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7])
+
+
+class KinematicChain:
+    """A serial chain of revolute joints: from standard DH rows ``(N, 4)`` =
+    ``[a, alpha, d, theta]`` with joint limits, or from a URDF file."""
+
+    def __init__(self, dh: Any = None, lower: Any = None, upper: Any = None, velocity: Any = None, *,
+                 _chain: Any = None) -> None:
+        if _chain is not None:
+            self._chain = _chain
+            return
+        rows = real_array("dh", dh)
+        if rows.ndim != 2 or rows.shape[1] != 4 or rows.shape[0] < 1:
+            raise ValueError(f"dh: must have shape (N, 4) = [a, alpha, d, theta] rows, got {rows.shape}")
+        n = rows.shape[0]
+        self._chain = _core.robot.KinematicChain(rows, vector("lower", lower, n), vector("upper", upper, n),
+                                                 vector("velocity", velocity, n))
+
+    @classmethod
+    def from_urdf(cls, path: Any, base_link: str, tip_link: str) -> "KinematicChain":
+        """Reads a URDF file with urdfdom (no ROS); the joints from base_link to tip_link."""
+        return cls(_chain=_core.robot.KinematicChain.from_urdf(os.fspath(path), str(base_link), str(tip_link)))
+
+    @property
+    def dof(self) -> int:
+        return self._chain.dof
+
+    @property
+    def limits(self) -> Dict[str, np.ndarray]:
+        return {"lower": self._chain.lower, "upper": self._chain.upper, "velocity": self._chain.velocity_limits}
+
+    def _joints(self, name: str, q: Any) -> np.ndarray:
+        return vector(name, q, self.dof)
+
+    def fk(self, q: Any) -> Tuple[np.ndarray, np.ndarray]:
+        """Flange ``(position (3,), quaternion (4,))`` at joint angles q."""
+        return self._chain.fk(self._joints("q", q))
+
+    def jacobian(self, q: Any) -> np.ndarray:
+        """Geometric Jacobian (6, dof): rows [v; omega], base frame."""
+        return self._chain.jacobian(self._joints("q", q))
+
+    def ik_velocity(self, q: Any, v: Any, omega: Any, damping: float = 1e-2, *, manipulability_damping: bool = False,
+                    threshold: float = 1e-2) -> np.ndarray:
+        """Joint velocities for the twist (v, omega): ``J^T (J J^T + lambda^2 I)^-1 [v; omega]``."""
+        return self._chain.ik_velocity(self._joints("q", q), vector("v", v, 3), vector("omega", omega, 3),
+                                       float(damping), bool(manipulability_damping), positive("threshold", threshold))
+
+    def inverse_kinematics(self, position: Any, orientation: Any, q_init: Any, *, tolerance: float = 1e-10,
+                           max_iterations: int = 500) -> np.ndarray:
+        """Joint angles reaching the pose, by damped Newton steps from q_init (limits respected)."""
+        return self._chain.inverse_kinematics(vector("position", position, 3), vector("orientation", orientation, 4),
+                                              self._joints("q_init", q_init), positive("tolerance", tolerance),
+                                              int(max_iterations))
+
+    def apply_limits(self, q: Any, qdot: Any, dt: float) -> Tuple[np.ndarray, bool, bool]:
+        """``(qdot_limited, velocity_scaled, position_clamped)``: never silent."""
+        return self._chain.apply_limits(self._joints("q", q), self._joints("qdot", qdot), positive("dt", dt))
+
+
+class LWR4p(KinematicChain):
+    """The KUKA LWR4+: standard DH (DESIGN.md section 7); at q = 0 the flange is at z = 1.1785 m."""
+
+    def __init__(self) -> None:
+        super().__init__(_chain=_core.robot.KinematicChain.lwr4p())
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    """Per-cycle log of a loop run and its timing statistics (seconds)."""
+
+    t: np.ndarray
+    q_joints: np.ndarray
+    qdot: np.ndarray
+    position: np.ndarray
+    orientation: np.ndarray
+    q_dmp: np.ndarray
+    omega_dmp: np.ndarray
+    y_dmp: np.ndarray
+    limit_flags: np.ndarray  # bit 0: velocity scaled, bit 1: position clamped
+    compute_time: np.ndarray
+    lateness: np.ndarray
+    timing: Dict[str, Any]
+
+
+def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional[float] = None, period: float = 1e-3,
+             *, wall_clock: bool = False, realtime: bool = False, damping: float = 1e-2,
+             manipulability_damping: bool = False, clik: bool = True, position_gain: float = 100.0,
+             orientation_gain: float = 100.0, feed_robot_to_dmp: bool = True,
+             servo_time_constant: float = 0.0, reset: bool = True) -> LoopResult:
+    """Drives a simulated ``robot`` from joint angles ``q_joints0`` with ``dmp``.
+
+    An :class:`~qdmp.OrientationDMP` commands the orientation while the flange
+    position is held; a :class:`~qdmp.CartesianDMP` commands both.
+    ``wall_clock=True`` sleeps to absolute 1 kHz deadlines
+    (``clock_nanosleep``); ``realtime=True`` then also tries mlockall and
+    SCHED_FIFO (reported in ``timing["realtime_message"]``). The DMP is reset
+    first unless ``reset=False``.
+    """
+    if not isinstance(robot, KinematicChain):
+        raise ValueError(f"robot: must be a qdmp.robot.KinematicChain (e.g. LWR4p()), got {type(robot).__name__}")
+    if not isinstance(dmp, (OrientationDMP, CartesianDMP)):
+        raise ValueError(f"dmp: must be a qdmp.OrientationDMP or CartesianDMP, got {type(dmp).__name__}")
+    dmp._require_fitted()
+    if reset:
+        dmp.reset()
+    span = dmp.tau if duration is None else finite_number("duration", duration)
+    config = _core.robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
+                                    realtime=bool(realtime), damping=float(damping),
+                                    manipulability_damping=bool(manipulability_damping), clik=bool(clik),
+                                    position_gain=float(position_gain), orientation_gain=float(orientation_gain),
+                                    feed_robot_to_dmp=bool(feed_robot_to_dmp))
+    q0 = vector("q_joints0", q_joints0, robot.dof)
+    runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
+    out = runner(dmp._core, robot._chain, q0, config, float(servo_time_constant))
+    return LoopResult(*out)

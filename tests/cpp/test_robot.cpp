@@ -1,0 +1,201 @@
+// The LWR4+ through KDL: FK against hand-computed poses and an independent DH
+// product, the Jacobian against finite differences of FK, the damped
+// pseudo-inverse, limits, URDF loading, and the control loop's tracking.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "helpers.hpp"
+#include "qdmp/example_demo.hpp"
+#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/kinematics.hpp"
+#include "qdmp/robot/rt_loop.hpp"
+
+using namespace qdmp;
+using namespace qdmp::robot;
+
+namespace {
+
+// Standard DH written out: T_i = Rz(theta) Tz(d) Tx(a) Rx(alpha).
+Eigen::Matrix4d dh_product(const std::vector<DHRow>& rows, const JointVector& q) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const double th = q[i] + rows[i].theta, ca = std::cos(rows[i].alpha), sa = std::sin(rows[i].alpha);
+    Eigen::Matrix4d A;
+    A << std::cos(th), -std::sin(th) * ca, std::sin(th) * sa, rows[i].a * std::cos(th),
+        std::sin(th), std::cos(th) * ca, -std::cos(th) * sa, rows[i].a * std::sin(th),
+        0, sa, ca, rows[i].d,
+        0, 0, 0, 1;
+    T = T * A;
+  }
+  return T;
+}
+
+JointVector random_joints(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  JointVector q(7);
+  for (int i = 0; i < 7; ++i) q[i] = u(rng);
+  return q;
+}
+
+// A seed for the IK of the experiment's start: the solution keeps every joint
+// at least 26% of its range from its limits over the whole run.
+JointVector nominal() { return (JointVector(7) << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7).finished(); }
+
+}  // namespace
+
+TEST(Robot, ForwardKinematicsAtZeroIsStraightUp) {
+  KinematicChain arm = lwr4p();
+  const Pose p = arm.forward(JointVector::Zero(7));
+  EXPECT_MATRIX_NEAR(p.position, Eigen::Vector3d(0, 0, 1.1785), 1e-12);
+  EXPECT_MATRIX_NEAR(p.orientation, quat::identity(), 1e-12);
+  // Joint 1 turns about the base z axis: the straight arm stays where it is.
+  JointVector q = JointVector::Zero(7);
+  q[0] = 0.7;
+  EXPECT_MATRIX_NEAR(arm.forward(q).position, Eigen::Vector3d(0, 0, 1.1785), 1e-12);
+  // Joint 2 at +90 deg lays the arm horizontal at shoulder height 0.3105 m.
+  q.setZero();
+  q[1] = M_PI / 2;
+  const Pose side = arm.forward(q);
+  EXPECT_NEAR(side.position.z(), 0.3105, 1e-12);
+  EXPECT_NEAR(side.position.head<2>().norm(), 0.868, 1e-12);
+}
+
+TEST(Robot, ForwardKinematicsMatchesTheDHProduct) {
+  KinematicChain arm = lwr4p();
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const JointVector q = random_joints(rng);
+    const Eigen::Matrix4d T = dh_product(lwr4p_dh(), q);
+    const Pose p = arm.forward(q);
+    EXPECT_MATRIX_NEAR(p.position, Eigen::Vector3d(T.block<3, 1>(0, 3)), 1e-12);
+    EXPECT_MATRIX_NEAR(quat::to_rotation_matrix(p.orientation), Mat3(T.block<3, 3>(0, 0)), 1e-12);
+  }
+}
+
+TEST(Robot, JacobianMatchesFiniteDifferencesOfForwardKinematics) {
+  KinematicChain arm = lwr4p();
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 10; ++trial) {
+    const JointVector q = random_joints(rng);
+    const Jacobian6 J = arm.jacobian(q);
+    const double h = 1e-6;
+    for (int j = 0; j < 7; ++j) {
+      JointVector qp = q, qm = q;
+      qp[j] += h;
+      qm[j] -= h;
+      const Pose a = arm.forward(qp), b = arm.forward(qm);
+      const Eigen::Vector3d v = (a.position - b.position) / (2 * h);
+      // omega in the base frame: 2 log(Q(q + h) conj(Q(q - h))) / 2h.
+      const Vec3 w = quat::error(quat::same_hemisphere(a.orientation, b.orientation), b.orientation) / (2 * h);
+      EXPECT_MATRIX_NEAR(Eigen::Vector3d(J.block<3, 1>(0, j)), v, 1e-8);
+      EXPECT_MATRIX_NEAR(Vec3(J.block<3, 1>(3, j)), w, 1e-8);
+    }
+  }
+}
+
+TEST(Robot, DampedPseudoInverseReproducesTheTwistAndStaysBoundedNearSingularity) {
+  KinematicChain arm = lwr4p();
+  const JointVector q = nominal();
+  const Jacobian6 J = arm.jacobian(q);
+  Vec6 twist;
+  twist << 0.05, -0.02, 0.03, 0.4, -0.2, 0.3;
+  JointVector qdot(7);
+  DampingOptions exact;
+  exact.damping = 1e-6;
+  damped_pinv_solve(J, twist, exact, qdot);
+  EXPECT_MATRIX_NEAR(Vec6(J * qdot), twist, 1e-9);
+  // Straight arm (q = 0) is singular: the damped solution stays bounded.
+  const Jacobian6 Js = arm.jacobian(JointVector::Zero(7));
+  for (bool manip : {false, true}) {
+    DampingOptions d;
+    d.damping = 0.05;
+    d.manipulability_damping = manip;
+    damped_pinv_solve(Js, twist, d, qdot);
+    EXPECT_TRUE(qdot.allFinite());
+    EXPECT_LT(qdot.norm(), 100.0) << "manipulability damping " << manip;
+  }
+  EXPECT_LT(manipulability(Js), 1e-6);
+  EXPECT_GT(manipulability(J), 1e-3);
+}
+
+TEST(Robot, LimitsAreRespectedAndFlagged) {
+  const JointLimits limits = lwr4p_limits();
+  JointVector q = JointVector::Zero(7), qdot = JointVector::Zero(7);
+  qdot[0] = 10.0;  // far above 110 deg/s
+  qdot[1] = 1.0;
+  LimitReport r = apply_limits(q, qdot, limits, 1e-3);
+  EXPECT_TRUE(r.velocity_scaled);
+  EXPECT_FALSE(r.position_clamped);
+  EXPECT_NEAR(qdot[0], limits.velocity[0], 1e-12);
+  EXPECT_NEAR(qdot[1], limits.velocity[0] / 10.0, 1e-12);  // direction kept
+  q[3] = limits.upper[3] - 1e-4;
+  qdot.setZero();
+  qdot[3] = 1.0;
+  r = apply_limits(q, qdot, limits, 1e-3);
+  EXPECT_TRUE(r.position_clamped);
+  EXPECT_NEAR(q[3] + 1e-3 * qdot[3], limits.upper[3], 1e-15);
+  EXPECT_EQ(r.flags(), 2);
+}
+
+TEST(Robot, UrdfChainMatchesTheBuiltInLwr4p) {
+  KinematicChain from_file = KinematicChain::from_urdf(QDMP_TEST_DATA "/lwr4p.urdf", "base", "flange");
+  KinematicChain built_in = lwr4p();
+  ASSERT_EQ(from_file.dof(), 7);
+  EXPECT_MATRIX_NEAR(from_file.limits().upper, built_in.limits().upper, 1e-12);
+  EXPECT_MATRIX_NEAR(from_file.limits().velocity, built_in.limits().velocity, 1e-12);
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    const JointVector q = random_joints(rng);
+    const Pose a = from_file.forward(q), b = built_in.forward(q);
+    EXPECT_MATRIX_NEAR(a.position, b.position, 1e-12);
+    EXPECT_MATRIX_NEAR(quat::same_hemisphere(a.orientation, b.orientation), b.orientation, 1e-12);
+    EXPECT_MATRIX_NEAR(from_file.jacobian(q), built_in.jacobian(q), 1e-12);
+  }
+  EXPECT_THROW(KinematicChain::from_urdf(QDMP_TEST_DATA "/lwr4p.urdf", "base", "hand"), InvalidArgument);
+  EXPECT_THROW(KinematicChain::from_urdf(QDMP_TEST_DATA "/missing.urdf", "base", "flange"), InvalidArgument);
+}
+
+TEST(Robot, InverseKinematicsReachesTheExperimentStart) {
+  KinematicChain arm = lwr4p();
+  const Quat q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443).normalized();
+  const Pose target{arm.forward(nominal()).position, q0};
+  const JointVector q = inverse_kinematics(arm, target, nominal());
+  const Pose reached = arm.forward(q);
+  EXPECT_MATRIX_NEAR(reached.position, target.position, 1e-9);
+  EXPECT_LT(quat::error(quat::same_hemisphere(q0, reached.orientation), reached.orientation).norm(), 1e-9);
+  EXPECT_TRUE((q.array() <= arm.limits().upper.array()).all() && (q.array() >= arm.limits().lower.array()).all());
+}
+
+TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
+  KinematicChain arm = lwr4p();
+  DemoSpec spec;
+  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
+  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
+  spec.duration = 5.0;  // a hand-guided motion of a few seconds, within the arm's joint-velocity limits
+  spec.samples = 5001;
+  const Demo demo = kinesthetic_demo(spec);
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    dmp.reset();
+    const Pose target{arm.forward(nominal()).position, dmp.model().q0};
+    SimulatedArm robot(inverse_kinematics(arm, target, nominal()));
+    LoopConfig config;
+    config.wall_clock = false;
+    config.duration = dmp.tau();
+    ControlLoop loop(arm, robot, dmp, config);
+    const TimingStats stats = loop.run();
+    const LoopLog& log = loop.log();
+    double drift = 0, gap = 0;
+    for (Eigen::Index k = 0; k < log.rows(); ++k) {
+      drift = std::max(drift, (log.position.row(k) - log.position.row(0)).norm());
+      gap = std::max(gap, quat::error(log.q_dmp.row(k).transpose(), log.orientation.row(k).transpose()).norm());
+    }
+    std::printf("%s: position drift %.2e m, orientation gap to the DMP %.2e rad, limit flags %d; %s\n",
+                formulation_name(f), drift, gap, int(log.limit_flags.maxCoeff()), stats.summary().c_str());
+    EXPECT_LT(drift, 1e-3);
+    EXPECT_LT(gap, 1e-3);
+    EXPECT_EQ(stats.cycles, 5001);
+  }
+}

@@ -1,0 +1,114 @@
+"""qdmp.robot: LWR4+ kinematics against finite differences, IK, limits, URDF, and the loop."""
+
+import os
+
+import numpy as np
+import pytest
+
+import qdmp
+from qdmp import quat
+from qdmp.robot import EXPERIMENT_SEED, KinematicChain, LWR4p, run_loop
+
+DATA = os.path.join(os.path.dirname(__file__), "..", "data")
+EXP_Q0 = [0.6659, 0.5281, 0.4669, -0.2443]
+EXP_GOAL = [0.146, 0.5587, 0.5857, 0.5688]
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return LWR4p()
+
+
+@pytest.fixture(scope="module")
+def experiment_demo():
+    return qdmp.default_demo(duration=5.0, samples=5001, q0=EXP_Q0, goal=EXP_GOAL)
+
+
+def test_fk_at_zero(arm):
+    p, q = arm.fk(np.zeros(7))
+    assert np.allclose(p, [0, 0, 1.1785]) and np.allclose(q, [1, 0, 0, 0])
+    assert arm.jacobian(np.zeros(7)).shape == (6, 7)
+
+
+def test_jacobian_against_finite_differences(arm):
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.5, 1.5, 7)
+    J = arm.jacobian(q)
+    h = 1e-6
+    for j in range(7):
+        dq = np.zeros(7)
+        dq[j] = h
+        (pa, qa), (pb, qb) = arm.fk(q + dq), arm.fk(q - dq)
+        if qa @ qb < 0:
+            qa = -qa
+        assert np.allclose(J[:3, j], (pa - pb) / (2 * h), atol=1e-8)
+        assert np.allclose(J[3:, j], quat.error(qa, qb) / (2 * h), atol=1e-8)
+
+
+def test_ik_velocity_reproduces_the_twist(arm):
+    q = EXPERIMENT_SEED
+    v, w = np.array([0.02, -0.01, 0.03]), np.array([0.3, 0.1, -0.2])
+    qdot = arm.ik_velocity(q, v, w, damping=1e-7)
+    assert np.allclose(arm.jacobian(q) @ qdot, np.r_[v, w], atol=1e-9)
+
+
+def test_limits_are_flagged(arm):
+    qdot, scaled, clamped = arm.apply_limits(np.zeros(7), np.full(7, 10.0), 1e-3)
+    assert scaled and not clamped
+    assert np.all(np.abs(qdot) <= arm.limits["velocity"] + 1e-12)
+
+
+def test_urdf_chain_matches(arm):
+    chain = KinematicChain.from_urdf(os.path.join(DATA, "lwr4p.urdf"), "base", "flange")
+    q = np.linspace(-1, 1, 7)
+    assert np.allclose(chain.fk(q)[0], arm.fk(q)[0])
+    with pytest.raises(ValueError, match="tip_link"):
+        KinematicChain.from_urdf(os.path.join(DATA, "lwr4p.urdf"), "base", "nowhere")
+
+
+def test_dh_chain_and_bad_input():
+    chain = KinematicChain([[0, 0, 0.5, 0], [0.3, 0, 0, 0]], lower=[-3, -3], upper=[3, 3], velocity=[1, 1])
+    assert chain.dof == 2
+    assert np.allclose(chain.fk([0, 0])[0], [0.3, 0, 0.5])
+    with pytest.raises(ValueError, match="dh"):
+        KinematicChain([[0, 0, 0.5]], lower=[-1], upper=[1], velocity=[1])
+    with pytest.raises(ValueError, match="q"):
+        chain.fk([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="limits"):
+        KinematicChain([[0, 0, 0.5, 0]], lower=[1], upper=[-1], velocity=[1])
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_experiment_holds_the_position_and_follows_the_dmp(arm, experiment_demo, formulation):
+    dmp = qdmp.OrientationDMP(formulation=formulation).fit(experiment_demo.t, experiment_demo.q)
+    p, _ = arm.fk(EXPERIMENT_SEED)
+    q0 = arm.inverse_kinematics(p, dmp.q0, EXPERIMENT_SEED)
+    r = run_loop(dmp, arm, q0)
+    drift = np.linalg.norm(r.position - r.position[0], axis=1).max()
+    gap = np.linalg.norm(quat.error(r.q_dmp, r.orientation), axis=1).max()
+    print(f"{formulation}: drift {drift:.2e} m, gap {gap:.2e} rad; {r.timing['summary']}")
+    assert drift < 1e-3 and gap < 1e-3
+    assert r.q_joints.shape == (5001, 7) and not r.limit_flags.any()
+    assert r.timing["cycles"] == 5001 and r.timing["compute_median_s"] > 0
+
+
+def test_loop_with_a_cartesian_dmp(arm):
+    p, _ = arm.fk(EXPERIMENT_SEED)
+    demo = qdmp.default_demo(duration=3.0, samples=3001, q0=EXP_Q0, goal=EXP_GOAL)
+    y = p + np.outer(np.linspace(0, 1, len(demo.t)) ** 2, [0.03, 0.02, -0.03])
+    dmp = qdmp.CartesianDMP(30).fit(demo.t, y, demo.q)
+    q0 = arm.inverse_kinematics(p, demo.q[0], EXPERIMENT_SEED)
+    r = run_loop(dmp, arm, q0)
+    assert np.linalg.norm(r.position - r.y_dmp, axis=1).max() < 1e-3
+
+
+def test_run_loop_rejects_bad_arguments(arm, experiment_demo):
+    dmp = qdmp.OrientationDMP(10).fit(experiment_demo.t, experiment_demo.q)
+    with pytest.raises(ValueError, match="robot"):
+        run_loop(dmp, "kuka", np.zeros(7))
+    with pytest.raises(ValueError, match="q_joints0"):
+        run_loop(dmp, arm, np.zeros(6))
+    with pytest.raises(ValueError, match="period"):
+        run_loop(dmp, arm, np.zeros(7), period=0.0)
+    with pytest.raises(ValueError, match="orientation_gain"):
+        run_loop(dmp, arm, np.zeros(7), orientation_gain=5000.0)
