@@ -271,3 +271,16 @@ TEST(Quaternion, RotationMatrixRoundTrip) {
     EXPECT_MATRIX_NEAR(Vec3(R * v), quat::vec(quat::mul(quat::mul(q, quat::pure(v)), quat::conj(q))), 1e-14);
   }
 }
+
+TEST(Quaternion, MotionFromErrorEqualsTheSeparateRelations) {
+  std::mt19937 rng(9);
+  for (double r : {0.0, 1e-9, 0.01, 0.05, 0.15, 1.0, 3.0, 5.5}) {
+    const Vec3 e = r * test::random_vector(rng).normalized();
+    const Vec3 de = test::random_vector(rng), dde = test::random_vector(rng);
+    quat::ErrorMotion m;
+    quat::motion_from_error(kPaperQg, e, de, dde, m);
+    EXPECT_MATRIX_NEAR(m.q, quat::from_error(kPaperQg, e), 1e-14) << "|e| = " << r;
+    EXPECT_MATRIX_NEAR(m.omega, quat::omega_from_edot(e, de), 1e-13) << "|e| = " << r;
+    EXPECT_MATRIX_NEAR(m.domega, quat::domega_from_eddot(e, de, dde), 1e-12) << "|e| = " << r;
+  }
+}

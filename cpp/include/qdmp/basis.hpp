@@ -63,38 +63,54 @@ class GaussianBasis {
     return std::min(n - 1, static_cast<int>(std::lround(i)));
   }
 
-  // Calls visit(i, psi_i) for the kernels that matter at x: the nearest one,
-  // then outwards on each side until the activation has fallen below the
-  // truncation (it falls monotonically once past x on either side).
-  template <class Visit>
-  void for_active(double x, Visit&& visit) const {
+  // The kernel nearest to x, walking from `hint` (the previous answer): O(1)
+  // when x moves a little, as it does from one step to the next.
+  int nearest_from(double x, int hint) const {
     const int n = size();
-    const int i0 = nearest(x);
-    const double psi0 = activation(i0, x);
-    const double floor = kRelativeTruncation * psi0;
-    visit(i0, psi0);
+    int i = std::min(std::max(hint, 0), n - 1);
+    while (i + 1 < n && std::abs(x - centres_[i + 1]) < std::abs(x - centres_[i])) ++i;
+    while (i > 0 && std::abs(x - centres_[i - 1]) < std::abs(x - centres_[i])) --i;
+    return i;
+  }
+
+  // Calls visit(i, psi_i) for the kernels that matter at x: the nearest one,
+  // then outwards on each side while Psi_i >= kRelativeTruncation * Psi_nearest,
+  // tested on the exponents so that no left-out kernel is evaluated (past x
+  // the exponent grows monotonically on either side). `hint`, when given, is
+  // the nearest kernel of the previous call and is updated.
+  template <class Visit>
+  void for_active(double x, Visit&& visit, int* hint = nullptr) const {
+    const int n = size();
+    const int i0 = hint ? (*hint = nearest_from(x, *hint)) : nearest(x);
+    const double d0 = x - centres_[i0];
+    const double e0 = widths_[i0] * d0 * d0;
+    const double limit = e0 + kLogTruncation;
+    visit(i0, std::exp(-e0));
     for (int i = i0 - 1; i >= 0; --i) {
-      const double psi = activation(i, x);
-      if (psi < floor && centres_[i] >= x) break;
-      visit(i, psi);
+      const double d = x - centres_[i], e = widths_[i] * d * d;
+      if (e > limit && centres_[i] >= x) break;
+      visit(i, std::exp(-e));
     }
     for (int i = i0 + 1; i < n; ++i) {
-      const double psi = activation(i, x);
-      if (psi < floor && centres_[i] <= x) break;
-      visit(i, psi);
+      const double d = x - centres_[i], e = widths_[i] * d * d;
+      if (e > limit && centres_[i] <= x) break;
+      visit(i, std::exp(-e));
     }
   }
 
   // f(x) = sum_i w_i Psi_i(x) / sum_i Psi_i(x) * x (2), for every column of the
   // weights (one kernel a row) at once. `out` must have weights.cols() rows.
   template <class Weights, class Out>
-  void forcing(double x, const Weights& weights, Out& out) const {
+  void forcing(double x, const Weights& weights, Out& out, int* hint = nullptr) const {
     out.setZero();
     double sum = 0.0;
-    for_active(x, [&](int i, double psi) {
-      sum += psi;
-      out += psi * weights.row(i).transpose();
-    });
+    for_active(
+        x,
+        [&](int i, double psi) {
+          sum += psi;
+          out += psi * weights.row(i).transpose();
+        },
+        hint);
     if (sum > 0.0) out *= x / sum;
     else out = x * weights.row(nearest(x)).transpose();  // every activation underflowed
   }
@@ -167,6 +183,7 @@ class GaussianBasis {
 
  private:
   double alpha_x_ = 0.0;
+  static constexpr double kLogTruncation = 23.025850929940457;  // -ln(kRelativeTruncation)
   Eigen::VectorXd centres_, widths_;
 };
 

@@ -90,7 +90,7 @@ class CartesianDMP {
     if (in.position.y_robot) position_.check_vector(*in.position.y_robot, "y_robot");
     if (in.position.z_c) position_.check_vector(*in.position.z_c, "z_c");
     if (in.position.y_c) position_.check_vector(*in.position.y_c, "y_c");
-    x_ = advance_phase(x_, timing_.phase_rate, dt);
+    x_ = stepper_.advance(x_, timing_.phase_rate, dt);
     position_.integrate(dt, timing_.tau);
     orientation_.integrate(dt, timing_.tau);
     sample_.t += dt;
@@ -142,6 +142,7 @@ class CartesianDMP {
   OrientationSystem orientation_;
   Modulation modulation_;
   Timing timing_;
+  PhaseStepper stepper_;
   CartesianSample sample_;
   double tau_ = 1.0;
   double x_ = 1.0;

@@ -123,6 +123,7 @@ class OrientationSystem {
       target.row(k) = f.cwiseQuotient(scale).transpose();
     }
     model_.weights = basis_.fit(x, target, options.regression, options.ridge);
+    weights_ = model_.weights;
     model_.tau = tau;
     model_.q0 = q0;
     model_.goal = goal;
@@ -140,6 +141,7 @@ class OrientationSystem {
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
     model_ = checked;
+    weights_ = model_.weights;
     basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
   }
 
@@ -174,6 +176,7 @@ class OrientationSystem {
   void reset(const Quat& q0, const Quat& goal, const Vec3& omega0, double tau) {
     q_ = q0;
     q0_ = q0;
+    kernel_hint_ = 0;
     goal_ = goal;
     goal_target_ = goal;
     filter_gain_ = 0.0;
@@ -208,7 +211,8 @@ class OrientationSystem {
     } else {
       z_ += dt * rate_;
       e_ += (dt / tau) * (z_ + coupling_e_);
-      q_ = quat::from_error(goal_, e_);
+      // Q itself is computed with omega in evaluate(); the goal filter needs it now.
+      if (filter_gain_ > 0.0) q_ = quat::from_error(goal_, e_);
     }
     if (filter_gain_ > 0.0) filter_goal(dt);
   }
@@ -216,7 +220,8 @@ class OrientationSystem {
   // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
   double distance2(const OrientationInput& in) const {
     if (!in.q_robot) return 0.0;
-    return quat::error(quat::same_hemisphere(*in.q_robot, q_), q_).squaredNorm();
+    const Quat q = current_q();
+    return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
   }
 
   // The derivatives at the current state, for phase x and this step's tau.
@@ -224,7 +229,7 @@ class OrientationSystem {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
     Vec3 f;
-    basis_.forcing(x, model_.weights, f);
+    basis_.forcing(x, weights_, f, &kernel_hint_);
     const Vec3 push = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
     coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
@@ -236,13 +241,14 @@ class OrientationSystem {
       domega_ = rate_ / tau;
     } else {
       if (spatial) {
-        const Vec3 e_robot = quat::error(goal_, quat::same_hemisphere(*in.q_robot, q_));
+        const Vec3 e_robot = quat::error(goal_, quat::same_hemisphere(*in.q_robot, current_q()));
         coupling_e_ += m.coupling_gain * (e_robot - e_);
       }
       rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) / tau;  // (14), (28)
-      const Vec3 de = (z_ + coupling_e_) / tau;
-      omega_ = quat::omega_from_edot(e_, de);
-      domega_ = quat::domega_from_eddot(e_, de, rate_ / tau);
+      quat::motion_from_error(goal_, e_, (z_ + coupling_e_) / tau, rate_ / tau, motion_);
+      q_ = motion_.q;
+      omega_ = motion_.omega;
+      domega_ = motion_.domega;
     }
   }
 
@@ -256,6 +262,11 @@ class OrientationSystem {
   Vec3 error() const { return model_.formulation == Formulation::Error ? e_ : quat::error(goal_, q_); }
 
  private:
+  // The orientation of the current state: the error formulation's q_ is only
+  // refreshed in evaluate(), so between integrate() and evaluate() it is
+  // recomputed from e_Q.
+  Quat current_q() const { return model_.formulation == Formulation::Error ? quat::from_error(goal_, e_) : q_; }
+
   void update_scale() {
     const Vec3 e0 = quat::error(goal_, q0_);
     scaling_factors(e0, model_.scaled, scale_);
@@ -284,6 +295,8 @@ class OrientationSystem {
 
   OrientationModel model_;
   GaussianBasis basis_;
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> weights_;  // model_.weights, laid out for the step
+  int kernel_hint_ = 0;
   Quat q_ = quat::identity(), q0_ = quat::identity();
   Quat goal_ = quat::identity(), goal_target_ = quat::identity();
   double filter_gain_ = 0.0;
@@ -292,6 +305,7 @@ class OrientationSystem {
   Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
   Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
   Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
+  quat::ErrorMotion motion_;
 };
 
 // One sample of an orientation DMP's output.
@@ -376,7 +390,7 @@ class OrientationDMP {
   // and then evaluates them at the new one with this step's inputs.
   const OrientationSample& step(double dt, const OrientationInput& in = OrientationInput{}) {
     require_positive(dt, "dt");
-    x_ = advance_phase(x_, timing_.phase_rate, dt);
+    x_ = stepper_.advance(x_, timing_.phase_rate, dt);
     system_.integrate(dt, timing_.tau);
     sample_.t += dt;
     evaluate(in);
@@ -435,6 +449,7 @@ class OrientationDMP {
   OrientationSystem system_;
   Modulation modulation_;
   Timing timing_;
+  PhaseStepper stepper_;
   OrientationSample sample_;
   double tau_ = 1.0;
   double x_ = 1.0;

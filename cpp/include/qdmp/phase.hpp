@@ -21,4 +21,21 @@ inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
 // x(t + dt) for a rate held constant over the step: exact, and x stays > 0.
 inline double advance_phase(double x, double rate, double dt) { return x * std::exp(-rate * dt); }
 
+// advance_phase with the factor exp(-rate dt) kept while rate and dt repeat,
+// as they do in a fixed-period loop without phase stopping.
+class PhaseStepper {
+ public:
+  double advance(double x, double rate, double dt) {
+    if (rate != rate_ || dt != dt_) {
+      rate_ = rate;
+      dt_ = dt;
+      factor_ = std::exp(-rate * dt);
+    }
+    return x * factor_;
+  }
+
+ private:
+  double rate_ = -1.0, dt_ = -1.0, factor_ = 1.0;
+};
+
 }  // namespace qdmp

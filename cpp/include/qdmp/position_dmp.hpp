@@ -137,6 +137,7 @@ class PositionSystem {
   void reset(const Eigen::VectorXd& y0, const Eigen::VectorXd& goal, const Eigen::VectorXd& yd0, double tau) {
     y_ = y0;
     y0_ = y0;
+    kernel_hint_ = 0;
     goal_ = goal;
     goal_target_ = goal;
     filter_gain_ = 0.0;
@@ -172,7 +173,7 @@ class PositionSystem {
   void evaluate(double x, double tau, const Modulation& m, const PositionInput& in) {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
-    basis_.forcing(x, model_.weights, f_);
+    basis_.forcing(x, model_.weights, f_, &kernel_hint_);
     rate_ = gate * g.alpha_z * (g.beta_z * (goal_ - y_) - z_) + scale_.cwiseProduct(f_);  // (1)
     if (in.z_c) rate_ += *in.z_c;
     rate_ /= tau;
@@ -201,6 +202,7 @@ class PositionSystem {
   PositionModel model_;
   GaussianBasis basis_;
   double filter_gain_ = 0.0;
+  int kernel_hint_ = 0;
   Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_, f_;
 };
 
@@ -266,7 +268,7 @@ class PositionDMP {
     if (in.y_robot) system_.check_vector(*in.y_robot, "y_robot");
     if (in.z_c) system_.check_vector(*in.z_c, "z_c");
     if (in.y_c) system_.check_vector(*in.y_c, "y_c");
-    x_ = advance_phase(x_, timing_.phase_rate, dt);
+    x_ = stepper_.advance(x_, timing_.phase_rate, dt);
     system_.integrate(dt, timing_.tau);
     sample_.t += dt;
     evaluate(in);
@@ -322,6 +324,7 @@ class PositionDMP {
   PositionSystem system_;
   Modulation modulation_;
   Timing timing_;
+  PhaseStepper stepper_;
   PositionSample sample_;
   double tau_ = 1.0;
   double x_ = 1.0;

@@ -174,6 +174,45 @@ inline Vec3 domega_from_eddot(const Vec3& e, const Vec3& edot, const Vec3& eddot
   return -2.0 * vec(mul(conj(exp(u)), ddP));
 }
 
+// Orientation, base-frame omega and angular acceleration of the error state
+// (e_Q, de_Q, d2e_Q) toward a fixed goal, in one pass: Q = exp(-e/2) * Qg
+// (corrected 15), omega = -2 vec(conj(P) dP), domega = -2 vec(conj(P) d2P),
+// P = exp(e/2). Equal to from_error, omega_from_edot and domega_from_eddot,
+// but with one sine and one cosine: the error formulation's step calls it.
+struct ErrorMotion {
+  Quat q;
+  Vec3 omega, domega;
+};
+
+inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, ErrorMotion& out) {
+  const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
+  const double r = u.norm();
+  const double sn = std::sin(r), cs = std::cos(r);
+  double s, k2, k3;
+  if (r < detail::kSeriesAngleC3) {
+    const double r2 = r * r;
+    s = r < detail::kSeriesAngle ? 1.0 - r2 / 6.0 + r2 * r2 / 120.0 : sn / r;
+    k2 = r < detail::kSeriesAngle ? -1.0 / 3.0 + r2 / 30.0 - r2 * r2 / 840.0 : (cs - s) / r2;
+    k3 = 1.0 / 15.0 - r2 / 210.0 + r2 * r2 / 7560.0;
+  } else {
+    const double r2 = r * r;
+    s = sn / r;
+    k2 = (cs - s) / r2;
+    k3 = -(s + 3.0 * k2) / r2;
+  }
+  const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
+  const Quat P(cs, s * u.x(), s * u.y(), s * u.z());
+  Quat dP, ddP;
+  dP[0] = -s * u_du;
+  dP.tail<3>() = s * du + (k2 * u_du) * u;
+  ddP[0] = -s * (du2 + u_ddu) - k2 * u_du * u_du;
+  ddP.tail<3>() = s * ddu + (2.0 * k2 * u_du) * du + (k2 * (du2 + u_ddu) + k3 * u_du * u_du) * u;
+  const Quat Pc = conj(P);
+  out.q = mul(Pc, goal);
+  out.omega = -2.0 * vec(mul(Pc, dP));
+  out.domega = -2.0 * vec(mul(Pc, ddP));
+}
+
 // dQ/dt from the error rate, eq. (21): -1/2 Q * conj(Qg) * J_logQ(Qg conj(Q)) de_Q * Q.
 inline Quat qdot_from_edot(const Quat& goal, const Quat& q, const Vec3& edot) {
   const Quat P = mul(goal, conj(q));

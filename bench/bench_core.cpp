@@ -1,0 +1,192 @@
+// C++ benchmarks of the hot paths (Google Benchmark). `make bench` runs them
+// with repetitions and bench/summarize_cpp.py prints medians against the
+// targets of DESIGN.md section 5 and the slopes of the sweeps.
+#include <benchmark/benchmark.h>
+
+#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/example_demo.hpp"
+#include "qdmp/orientation_dmp.hpp"
+#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/rt_loop.hpp"
+
+using namespace qdmp;
+
+namespace {
+
+const Demo& demo() {
+  static const Demo d = kinesthetic_demo();
+  return d;
+}
+
+Demo demo_with(int samples) {
+  DemoSpec spec;
+  spec.samples = samples;
+  return kinesthetic_demo(spec);
+}
+
+const Quat kQ = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
+const Quat kG = Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized();
+
+}  // namespace
+
+static void BM_quat_log(benchmark::State& s) {
+  Quat q = kQ;
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(quat::log(q));
+  }
+}
+BENCHMARK(BM_quat_log);
+
+static void BM_quat_exp(benchmark::State& s) {
+  Vec3 v(0.3, -0.2, 0.9);
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(v);
+    benchmark::DoNotOptimize(quat::exp(v));
+  }
+}
+BENCHMARK(BM_quat_exp);
+
+static void BM_quat_error(benchmark::State& s) {
+  Quat q = kQ, g = kG;
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(quat::error(g, q));
+  }
+}
+BENCHMARK(BM_quat_error);
+
+static void BM_quat_dq_dlog(benchmark::State& s) {
+  Quat q = kQ;
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(quat::dq_dlog(q));
+  }
+}
+BENCHMARK(BM_quat_dq_dlog);
+
+static void BM_quat_dlog_dq(benchmark::State& s) {
+  Quat q = kQ;
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(quat::dlog_dq(q));
+  }
+}
+BENCHMARK(BM_quat_dlog_dq);
+
+// One online step; the run is reset every 1000 steps (outside the timing) so
+// the phase covers the whole motion.
+template <class Dmp, class Step>
+void step_loop(benchmark::State& s, Dmp& dmp, Step&& step) {
+  int k = 0;
+  for (auto _ : s) {
+    if (++k == 1000) {
+      s.PauseTiming();
+      dmp.reset();
+      k = 0;
+      s.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(step());
+  }
+}
+
+static void BM_step_orientation(benchmark::State& s) {
+  const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
+  OrientationDMP dmp(f, static_cast<int>(s.range(1)));
+  dmp.fit(demo().t, demo().q);
+  if (s.range(2)) {
+    Modulation m;
+    m.stop = Stop::Tau;
+    m.stop_gain = 10.0;
+    m.coupling = Coupling::Spatial;
+    m.coupling_gain = 2.0;
+    dmp.set_modulation(m);
+  }
+  dmp.reset();
+  const Quat robot = demo().q.row(0).transpose();
+  OrientationInput in;
+  if (s.range(2)) in.q_robot = &robot;
+  step_loop(s, dmp, [&] { return dmp.step(1e-3, in).q[0]; });
+  s.SetLabel(std::string(formulation_name(f)) + (s.range(2) ? " +tau stop +spatial coupling" : ""));
+}
+BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}});
+BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}})->Name("sweep_kernels_step");
+
+static void BM_step_position(benchmark::State& s) {
+  PositionDMP dmp(60);
+  dmp.fit(demo().t, demo().y);
+  dmp.reset();
+  step_loop(s, dmp, [&] { return dmp.step(1e-3).y[0]; });
+}
+BENCHMARK(BM_step_position);
+
+static void BM_step_cartesian(benchmark::State& s) {
+  CartesianDMP dmp(Formulation::Error, 60);
+  dmp.fit(demo().t, demo().y, demo().q);
+  dmp.reset();
+  step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+}
+BENCHMARK(BM_step_cartesian);
+
+static void BM_rollout_1000(benchmark::State& s) {
+  OrientationDMP dmp(s.range(0) ? Formulation::Ude : Formulation::Error, 60);
+  dmp.fit(demo().t, demo().q);
+  OrientationTrajectory out{Eigen::VectorXd(1001), QuatStack(1001, 4), Vec3Stack(1001, 3), Vec3Stack(1001, 3)};
+  for (auto _ : s) {
+    dmp.reset();
+    dmp.rollout_into(1e-3, out.t, out.q, out.omega, out.domega);
+    benchmark::DoNotOptimize(out.q.data());
+  }
+  s.SetLabel(s.range(0) ? "ude" : "error");
+}
+BENCHMARK(BM_rollout_1000)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+static void BM_fit(benchmark::State& s) {
+  const Demo d = s.range(1) == 1000 ? demo() : demo_with(static_cast<int>(s.range(1)) + 1);
+  OrientationDMP dmp(Formulation::Error, static_cast<int>(s.range(0)));
+  for (auto _ : s) {
+    dmp.fit(d.t, d.q);
+    benchmark::DoNotOptimize(dmp.model().weights.data());
+  }
+}
+BENCHMARK(BM_fit)->Args({60, 1000})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_fit)->ArgsProduct({{10, 30, 60, 120, 240}, {1000}})->Name("sweep_kernels_fit")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_fit)->ArgsProduct({{60}, {1000, 10000, 100000}})->Name("sweep_samples_fit")->Unit(benchmark::kMicrosecond);
+
+static void BM_loop_cycle(benchmark::State& s) {
+  using namespace qdmp::robot;
+  DemoSpec spec;
+  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
+  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
+  spec.duration = 5.0;
+  spec.samples = 5001;
+  const Demo d = kinesthetic_demo(spec);
+  KinematicChain arm = lwr4p();
+  JointVector seed(7);
+  seed << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;
+  OrientationDMP dmp(Formulation::Error, 60);
+  dmp.fit(d.t, d.q);
+  const JointVector q0 = inverse_kinematics(arm, Pose{arm.forward(seed).position, dmp.model().q0}, seed);
+  LoopConfig config;
+  config.wall_clock = false;
+  config.duration = 5.0;
+  SimulatedArm robot(q0);
+  dmp.reset();
+  ControlLoop loop(arm, robot, dmp, config);
+  loop.prepare();
+  Eigen::Index k = 0;
+  for (auto _ : s) {
+    loop.cycle(k);
+    if (++k == loop.cycles()) {
+      s.PauseTiming();
+      dmp.reset();
+      robot = SimulatedArm(q0);
+      k = 0;
+      s.ResumeTiming();
+    }
+  }
+  s.SetLabel("DMP step + FK + Jacobian + damped pinv + limits");
+}
+BENCHMARK(BM_loop_cycle);
+
+BENCHMARK_MAIN();
