@@ -13,6 +13,7 @@ endif()
 option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${qdmp_python_default})
 option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
 option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
+option(QDMP_SANITIZE "Sanitizer build: leave out the tests that replace malloc, replay the fuzz regressions" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -72,14 +73,22 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_basis.cpp
     tests/cpp/test_dmp.cpp
     tests/cpp/test_modulation.cpp
-    tests/cpp/test_robot.cpp)
+    tests/cpp/test_robot.cpp
+    tests/cpp/test_robustness.cpp)
   target_link_libraries(qdmp_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
   target_compile_definitions(qdmp_tests PRIVATE QDMP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
   gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
-  # Its own binary: it replaces malloc to count every heap allocation.
-  add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
-  target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
+  if(NOT QDMP_SANITIZE)
+    # Its own binary: it replaces malloc to count every heap allocation.
+    add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
+    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
+    gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
+  else()
+    # The fuzz target's regression inputs, replayed through a plain driver.
+    add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
+    target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core)
+    add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
+  endif()
   # The README's C++ quick start, built and run so that it stays true.
   add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
   target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)

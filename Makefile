@@ -13,7 +13,7 @@ APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev libo
   libgtest-dev
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
-.PHONY: demo test test-cpp test-python bench system-deps venv install clean
+.PHONY: demo test test-cpp test-python test-sanitize fuzz bench system-deps venv install clean
 
 demo: install
 	$(VENV)/bin/qdmp reproduce --out results
@@ -28,6 +28,28 @@ test-cpp: system-deps venv
 
 test-python: install
 	$(PY) -m pytest -q tests/python
+
+# The gtest suites and the fuzz regressions under AddressSanitizer and
+# UndefinedBehaviorSanitizer (the allocation tests, which replace malloc, are
+# left out of this build).
+SANITIZE_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+test-sanitize: system-deps venv
+	$(CMAKE) -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQDMP_BUILD_TESTS=ON \
+	  -DQDMP_SANITIZE=ON -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
+	$(CMAKE) --build build/sanitize -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(VENV)/bin/ctest --test-dir build/sanitize --output-on-failure -j$(JOBS)
+
+# libFuzzer (clang) on the DMPs with ASan and UBSan, for FUZZ_SECONDS; the
+# corpus is kept in build/fuzz-corpus, crashes land in tests/fuzz/regressions/.
+FUZZ_SECONDS ?= 60
+fuzz: system-deps
+	@$(MAKE) --no-print-directory system-deps APT_PACKAGES="clang libclang-rt-14-dev"
+	mkdir -p build/fuzz-corpus tests/fuzz/regressions
+	clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+	  -I cpp/include -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
+	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=tests/fuzz/regressions/ \
+	  -print_final_stats=1 build/fuzz-corpus tests/fuzz/regressions
 
 # Debian packages, installed only when one is missing.
 system-deps:
@@ -52,13 +74,19 @@ venv: system-deps $(VENV)/.tools
 install: venv
 	$(PIP) install -q --no-build-isolation ".[test,plot,lasa]"
 
+# C++ benchmarks (Google Benchmark from Debian), then qdmp against its peers
+# in Python. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, where the machine sets
+# them, slow a current numpy: they are unset for the peer comparison only.
 bench: install
-	$(PIP) install -q ".[bench]" --no-build-isolation
+	@$(MAKE) --no-print-directory system-deps APT_PACKAGES="libbenchmark-dev"
+	$(PIP) install -q --no-build-isolation ".[bench]"
 	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_BENCH=ON \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
-	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
-	$(CPP_BUILD)/qdmp_bench
-	$(PY) bench/compare.py
+	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench
+	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+	  --benchmark_min_time=0.2 --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
+	$(PY) bench/summarize_cpp.py build/bench_cpp.json | tee bench/latest_cpp.txt
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(PY) bench/compare.py
 
 clean:
 	rm -rf build results

@@ -171,3 +171,23 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
             }),
             0);
 }
+
+TEST(Allocation, LongOnlineRunWithGoalSwitchesAndResetsAllocatesNothing) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP dmp(Formulation::Error, 60);
+  dmp.fit(demo.t, demo.q);
+  dmp.set_modulation(everything_on(Stop::Phase));
+  dmp.reset();
+  const Quat goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
+  const Quat robot = demo.q.row(0).transpose();
+  OrientationInput in;
+  in.q_robot = &robot;
+  EXPECT_EQ(allocations_in([&] {
+              for (int k = 1; k <= 200000; ++k) {
+                if (k % 20000 == 0) dmp.set_goal(goal, 10.0);
+                if (k % 50000 == 0) dmp.reset();
+                dmp.step(1e-3, in);
+              }
+            }),
+            0);
+}

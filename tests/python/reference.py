@@ -149,13 +149,22 @@ class Basis:
         return num / den[:, None]
 
 
+MAX_STEP_RATIO = 0.1  # a step longer than this many time constants alpha_z / tau is split
+
+
+def substeps(dt, rate):
+    r = dt * rate
+    return 1 if r <= MAX_STEP_RATIO else int(np.ceil(r / MAX_STEP_RATIO))
+
+
 def scaled_mask(displacement, samples, atol=1e-3, rtol=0.05):
     rng = samples.max(axis=0) - samples.min(axis=0)
     return np.abs(displacement) > np.maximum(atol, rtol * rng)
 
 
 class OrientationReference:
-    """Both formulations, fit and rollout, following the paper line by line."""
+    """Both formulations, fit and rollout, following the paper line by line
+    (with qdmp's substeps: a step longer than 0.1 tau / alpha_z is split)."""
 
     def __init__(self, formulation, n_kernels=60, alpha_z=60.0, beta_z=15.0, alpha_x=ALPHA_X):
         self.formulation, self.az, self.bz, self.ax = formulation, alpha_z, beta_z, alpha_x
@@ -211,18 +220,21 @@ class OrientationReference:
             return rate, omega_from_edot(e, z / tau)
 
         rate, w = evaluate()
+        m = substeps(dt, az / tau)
+        h = dt / m
         for k in range(n):
             if k > 0:
-                x *= np.exp(-self.ax / tau * dt)
-                if self.formulation == "ude":
-                    eta = eta + dt * rate
-                    q = qmul(qexp(0.5 * dt * eta / tau), q)
-                    q /= np.linalg.norm(q)
-                else:
-                    z = z + dt * rate
-                    e = e + dt * z / tau
-                    q = qmul(qexp(-0.5 * e), goal)
-                rate, w = evaluate()
+                for _ in range(m):
+                    x *= np.exp(-self.ax / tau * h)
+                    if self.formulation == "ude":
+                        eta = eta + h * rate
+                        q = qmul(qexp(0.5 * h * eta / tau), q)
+                        q /= np.linalg.norm(q)
+                    else:
+                        z = z + h * rate
+                        e = e + h * z / tau
+                        q = qmul(qexp(-0.5 * e), goal)
+                    rate, w = evaluate()
             out_q[k], out_w[k] = q, w
         return out_q, out_w
 
@@ -254,11 +266,14 @@ class PositionReference:
         x, y, z = 1.0, self.y0.copy(), np.zeros_like(self.y0)
         out = np.empty((n, len(y)))
         rate = (self.az * (self.bz * (goal - y) - z) + scale * self.basis.forcing(x, self.w)) / tau
+        m = substeps(dt, self.az / tau)
+        h = dt / m
         for k in range(n):
             if k > 0:
-                x *= np.exp(-self.ax / tau * dt)
-                z = z + dt * rate
-                y = y + dt * z / tau
-                rate = (self.az * (self.bz * (goal - y) - z) + scale * self.basis.forcing(x, self.w)) / tau
+                for _ in range(m):
+                    x *= np.exp(-self.ax / tau * h)
+                    z = z + h * rate
+                    y = y + h * z / tau
+                    rate = (self.az * (self.bz * (goal - y) - z) + scale * self.basis.forcing(x, self.w)) / tau
             out[k] = y
         return out

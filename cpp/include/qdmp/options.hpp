@@ -87,6 +87,19 @@ void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& 
   for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : 1.0;
 }
 
+// The explicit integration of a transformation system stays stable and
+// accurate while dt * alpha_z / tau (and dt * filter gain) is at most this; a
+// longer step is split into equal substeps, each with the step's inputs, so
+// a tiny tau or a coarse dt still gives a finite, accurate run.
+constexpr double kMaxStepRatio = 0.1;
+
+inline int substeps(double dt, double rate) {
+  const double r = dt * rate;
+  if (!(r > kMaxStepRatio)) return 1;
+  if (!(r < 1e7 * kMaxStepRatio)) fail("dt", "is more than 1e7 stable substeps long for this tau: use a smaller dt");
+  return static_cast<int>(std::ceil(r / kMaxStepRatio));
+}
+
 // Number of samples of a rollout of `duration` at step dt, both ends included.
 inline Eigen::Index rollout_samples(double dt, double duration) {
   require_positive(dt, "dt");

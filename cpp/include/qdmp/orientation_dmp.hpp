@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <optional>
 #include <string>
 
@@ -185,7 +186,8 @@ class OrientationSystem {
       eta_ = tau * omega0;
     } else {
       e_ = quat::error(goal_, q_);
-      z_ = tau * quat::edot_from_omega(goal_, q_, omega0);
+      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi).
+      z_ = omega0.isZero(0.0) ? Vec3::Zero() : Vec3(tau * quat::edot_from_omega(goal_, q_, omega0));
     }
     omega_ = omega0;
     domega_.setZero();
@@ -216,6 +218,9 @@ class OrientationSystem {
     }
     if (filter_gain_ > 0.0) filter_goal(dt);
   }
+
+  // The fastest rate of the system (1/s): alpha_z / tau or the goal filter's gain.
+  double fastest_rate(double tau) const { return std::max(model_.gains.alpha_z / tau, filter_gain_); }
 
   // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
   double distance2(const OrientationInput& in) const {
@@ -390,8 +395,13 @@ class OrientationDMP {
   // and then evaluates them at the new one with this step's inputs.
   const OrientationSample& step(double dt, const OrientationInput& in = OrientationInput{}) {
     require_positive(dt, "dt");
-    x_ = stepper_.advance(x_, timing_.phase_rate, dt);
-    system_.integrate(dt, timing_.tau);
+    const int n = substeps(dt, system_.fastest_rate(timing_.tau));
+    const double h = dt / n;
+    for (int i = 0; i < n; ++i) {
+      if (i > 0) evaluate(in);
+      x_ = stepper_.advance(x_, timing_.phase_rate, h);
+      system_.integrate(h, timing_.tau);
+    }
     sample_.t += dt;
     evaluate(in);
     return sample_;

@@ -166,6 +166,9 @@ class PositionSystem {
     }
   }
 
+  // The fastest rate of the system (1/s); the goal filter is solved exactly.
+  double fastest_rate(double tau) const { return model_.gains.alpha_z / tau; }
+
   double distance2(const PositionInput& in) const {
     return in.y_robot ? (*in.y_robot - y_).squaredNorm() : 0.0;
   }
@@ -268,8 +271,13 @@ class PositionDMP {
     if (in.y_robot) system_.check_vector(*in.y_robot, "y_robot");
     if (in.z_c) system_.check_vector(*in.z_c, "z_c");
     if (in.y_c) system_.check_vector(*in.y_c, "y_c");
-    x_ = stepper_.advance(x_, timing_.phase_rate, dt);
-    system_.integrate(dt, timing_.tau);
+    const int n = substeps(dt, system_.fastest_rate(timing_.tau));
+    const double h = dt / n;
+    for (int i = 0; i < n; ++i) {
+      if (i > 0) evaluate(in);
+      x_ = stepper_.advance(x_, timing_.phase_rate, h);
+      system_.integrate(h, timing_.tau);
+    }
     sample_.t += dt;
     evaluate(in);
     return sample_;

@@ -44,12 +44,26 @@ constexpr double kSeriesAngleC3 = 1e-1;
 
 // sin(r) / r
 inline double sinc(double r) {
-  if (r < kSeriesAngle) { const double r2 = r * r; return 1.0 - r2 / 6.0 + r2 * r2 / 120.0; }
+  if (r < kSeriesAngle) {
+    const double r2 = r * r;
+    return 1.0 - r2 / 6.0 * (1.0 - r2 / 20.0 * (1.0 - r2 / 42.0));
+  }
   return std::sin(r) / r;
+}
+// cos(r), by its series where sinc uses one (the exponential map of a 1 ms step).
+inline double cosine(double r) {
+  if (r < kSeriesAngle) {
+    const double r2 = r * r;
+    return 1.0 - r2 / 2.0 * (1.0 - r2 / 12.0 * (1.0 - r2 / 30.0 * (1.0 - r2 / 56.0)));
+  }
+  return std::cos(r);
 }
 // (cos r - sin r / r) / r^2, so that d/du [sinc(|u|) u] = sinc I + c2 u u^T
 inline double c2(double r) {
-  if (r < kSeriesAngle) { const double r2 = r * r; return -1.0 / 3.0 + r2 / 30.0 - r2 * r2 / 840.0; }
+  if (r < kSeriesAngle) {
+    const double r2 = r * r;
+    return -1.0 / 3.0 + r2 / 30.0 - r2 * r2 / 840.0 + r2 * r2 * r2 / 45360.0;
+  }
   return (std::cos(r) - std::sin(r) / r) / (r * r);
 }
 // c2'(r) / r = -(sinc + 3 c2) / r^2, the third coefficient of d^2 exp
@@ -91,7 +105,7 @@ inline Vec3 log(const Quat& q) {
 inline Quat exp(const Vec3& v) {
   const double r = v.norm();
   Quat q;
-  q[0] = std::cos(r);
+  q[0] = detail::cosine(r);
   q.tail<3>() = detail::sinc(r) * v;
   return q;
 }

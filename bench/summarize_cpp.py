@@ -1,0 +1,57 @@
+"""Prints the C++ benchmark medians (Google Benchmark JSON) against DESIGN.md's
+targets, and the growth of the kernel-count and demo-length sweeps as the
+slope of log(time) against log(size) (1 = linear, 0 = constant)."""
+
+import json
+import sys
+
+import numpy as np
+
+TARGETS_NS = {  # DESIGN.md section 5
+    "BM_step_orientation/0/60/0": (200, "orientation step, error formulation, 60 kernels"),
+    "BM_step_orientation/1/60/0": (200, "orientation step, Ude, 60 kernels"),
+    "BM_loop_cycle": (5000, "1 kHz cycle: DMP step + FK + Jacobian + damped pinv"),
+}
+
+
+def main(path: str) -> int:
+    data = json.load(open(path))
+    medians = {}
+    labels = {}
+    for b in data["benchmarks"]:
+        if b.get("aggregate_name") == "median":
+            name = b["run_name"]
+            scale = {"ns": 1.0, "us": 1e3, "ms": 1e6}[b["time_unit"]]
+            medians[name] = b["real_time"] * scale
+            labels[name] = b.get("label", "")
+    ctx = data["context"]
+    print(f"C++ benchmarks: {ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, median of "
+          f"{data['benchmarks'][0].get('repetitions', '?')} repetitions")
+    print(f"{'benchmark':44} {'median':>12}  {'target':>10}  note")
+    for name, ns in medians.items():
+        if name.startswith("sweep_"):
+            continue
+        target = TARGETS_NS.get(name)
+        shown = f"{ns / 1e3:9.2f} us" if ns >= 1e4 else f"{ns:9.1f} ns"
+        verdict = ""
+        if target:
+            verdict = f"{'met' if ns <= target[0] else 'MISSED'} (<= {target[0]} ns)"
+        print(f"{name:44} {shown:>12}  {verdict:>10}  {labels[name]}")
+    print()
+    for prefix, what in (("sweep_kernels_step", "step vs kernels"), ("sweep_kernels_fit", "fit vs kernels"),
+                         ("sweep_samples_fit", "fit vs demo samples")):
+        rows = sorted((int(n.split("/")[2 if "kernels_step" in prefix else (1 if "kernels" in prefix else 2)]), t)
+                      for n, t in medians.items() if n.startswith(prefix))
+        if len(rows) < 2:
+            continue
+        x = np.log([r[0] for r in rows])
+        y = np.log([r[1] for r in rows])
+        slope = np.polyfit(x, y, 1)[0]
+        kind = "constant" if slope < 0.2 else ("linear" if slope < 1.2 else "super-linear")
+        pts = ", ".join(f"{n}: {t / 1e3:.2f} us" for n, t in rows)
+        print(f"{what:22} slope {slope:5.2f} ({kind}; at most linear: {'yes' if slope < 1.2 else 'NO'})  [{pts}]")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

@@ -1,0 +1,187 @@
+// Hard but valid input, and a soak run: every case gives a finite, sensible
+// trajectory (or a clear error), and a million online steps stay finite and unit.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "helpers.hpp"
+#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/example_demo.hpp"
+#include "qdmp/sim.hpp"
+
+using namespace qdmp;
+
+namespace {
+
+bool finite(const OrientationTrajectory& tr) {
+  return tr.q.allFinite() && tr.omega.allFinite() && tr.domega.allFinite();
+}
+
+double final_error(const OrientationTrajectory& tr, const Quat& goal) {
+  return quat::error(quat::same_hemisphere(goal, Quat(tr.q.row(tr.q.rows() - 1).transpose())),
+                     tr.q.row(tr.q.rows() - 1).transpose())
+      .norm();
+}
+
+const Formulation kBoth[] = {Formulation::Error, Formulation::Ude};
+
+}  // namespace
+
+TEST(Robustness, TinyAndHugeTauAndCoarseSteps) {
+  const Demo demo = kinesthetic_demo();
+  for (Formulation f : kBoth) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    const Quat goal = dmp.model().goal;
+    // tau = 1 ms at dt = 1 ms: alpha_z dt / tau = 60, split into substeps.
+    OrientationStart tiny;
+    tiny.tau = 1e-3;
+    const OrientationTrajectory a = dmp.rollout(1e-3, 0.01, tiny);
+    EXPECT_TRUE(finite(a)) << formulation_name(f);
+    EXPECT_LT(final_error(a, goal), 1e-3) << formulation_name(f);
+    // A coarse dt equals a fine one at the same instants (to integration accuracy).
+    const OrientationTrajectory coarse = dmp.rollout(0.05, 1.0), fine = dmp.rollout(1e-3, 1.0);
+    for (Eigen::Index k = 0; k < coarse.t.size(); ++k)
+      EXPECT_LT(quat::error(coarse.q.row(k).transpose(), fine.q.row(50 * k).transpose()).norm(), 0.1)
+          << formulation_name(f) << " t " << coarse.t[k];
+    // tau = 1e6 s: barely moves, stays finite.
+    OrientationStart huge;
+    huge.tau = 1e6;
+    const OrientationTrajectory h = dmp.rollout(1.0, 10.0, huge);
+    EXPECT_TRUE(finite(h));
+    EXPECT_LT(quat::error(h.q.row(h.q.rows() - 1).transpose(), dmp.model().q0).norm(), 1e-3);
+  }
+}
+
+TEST(Robustness, RotationsNear2PiAndAntipodalGoals) {
+  // A demo whose error starts at |e| = 6 rad (a 344 degree turn the long way).
+  DemoSpec spec;
+  spec.goal = Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized();
+  spec.q0 = quat::mul(quat::exp(Vec3(-3.0 * Vec3(0.6, -0.3, 0.74).normalized())), spec.goal);
+  spec.noise = 0.0;
+  spec.wind_up = 0.0;
+  spec.axis_excursion = 0.3;
+  const Demo demo = kinesthetic_demo(spec);
+  for (Formulation f : kBoth) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    EXPECT_GT(quat::error(dmp.model().goal, dmp.model().q0).norm(), 5.9);
+    const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
+    EXPECT_TRUE(finite(tr)) << formulation_name(f);
+    EXPECT_LT(final_error(tr, dmp.model().goal), 1e-2) << formulation_name(f);
+    // The antipodal goal is the same rotation: aligned, it replays the demo.
+    OrientationStart anti;
+    anti.goal = Quat(-dmp.model().goal);
+    EXPECT_TRUE(test::matrices_near(dmp.rollout(1e-3, 1.0, anti).q, dmp.rollout(1e-3, 1.0).q, 0.0));
+    // Kept on the other hemisphere on purpose, it is still a finite run to that goal.
+    anti.align_goal = false;
+    const OrientationTrajectory other = dmp.rollout(1e-3, 3.0, anti);
+    EXPECT_TRUE(finite(other)) << formulation_name(f);
+  }
+}
+
+TEST(Robustness, GoalEqualToStartOnOneOrAllAxes) {
+  // A demo that returns to its start (e_Q0 = 0 on all axes): every component
+  // is unscaled and the loop is replayed back to the start.
+  const int n = 801;
+  Eigen::VectorXd t(n);
+  QuatStack q(n, 4);
+  const Quat start = Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized();
+  for (int k = 0; k < n; ++k) {
+    t[k] = k / (n - 1.0);
+    const double p = detail::minimum_jerk(t[k]);
+    q.row(k) = quat::mul(quat::exp(Vec3(0.6 * std::sin(M_PI * p), 0.4 * std::sin(2 * M_PI * p), 0)), start).transpose();
+  }
+  for (Formulation f : kBoth) {
+    OrientationDMP loop(f, 60);
+    loop.fit(t, q);
+    EXPECT_FALSE(loop.model().scaled.any());
+    const OrientationTrajectory tr = loop.rollout(t[1] - t[0], 2.0);
+    EXPECT_TRUE(finite(tr));
+    double dev = 0;
+    for (Eigen::Index k = 0; k < n; ++k)
+      dev = std::max(dev, quat::error(q.row(k).transpose(), tr.q.row(k).transpose()).norm());
+    EXPECT_LT(dev, 0.05) << formulation_name(f);
+    EXPECT_LT(final_error(tr, start), 1e-3) << formulation_name(f);
+  }
+  // A trained DMP sent to a goal equal to its start: with the goal kept as
+  // given, no motion is asked for (S_g = 0); aligned to the trained goal's
+  // hemisphere it is a full turn, still finite and ending at that rotation.
+  const Demo demo = kinesthetic_demo();
+  for (Formulation f : kBoth) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    OrientationStart same;
+    same.goal = dmp.model().q0;
+    same.align_goal = false;
+    const OrientationTrajectory still = dmp.rollout(1e-3, 2.0, same);
+    EXPECT_TRUE(finite(still));
+    EXPECT_LT(final_error(still, dmp.model().q0), 1e-6) << formulation_name(f);
+    same.align_goal = true;
+    const OrientationTrajectory turn = dmp.rollout(1e-3, 3.0, same);
+    EXPECT_TRUE(finite(turn)) << formulation_name(f);
+    EXPECT_LT(final_error(turn, dmp.model().q0), 1e-2) << formulation_name(f);
+    // A goal that differs from the start about one axis only.
+    const Vec3 e0 = quat::error(dmp.model().goal, dmp.model().q0);
+    OrientationStart one_axis;
+    one_axis.goal = quat::mul(quat::exp(0.5 * Vec3(e0.x(), 0, 0)), dmp.model().q0);
+    one_axis.align_goal = false;
+    const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0, one_axis);
+    EXPECT_TRUE(finite(tr));
+    EXPECT_LT(final_error(tr, *one_axis.goal), 1e-2) << formulation_name(f);
+  }
+}
+
+TEST(Robustness, VeryShortAndVeryLongDemos) {
+  for (int samples : {5, 12, 100001}) {
+    DemoSpec spec;
+    spec.samples = samples;
+    const Demo demo = kinesthetic_demo(spec);
+    for (Formulation f : kBoth) {
+      OrientationDMP dmp(f, 60);
+      dmp.fit(demo.t, demo.q);
+      EXPECT_TRUE(dmp.model().weights.allFinite()) << samples;
+      const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
+      EXPECT_TRUE(finite(tr)) << samples << " " << formulation_name(f);
+      EXPECT_LT(final_error(tr, dmp.model().goal), 1e-2) << samples << " " << formulation_name(f);
+    }
+  }
+}
+
+TEST(Robustness, SoakOfAMillionOnlineSteps) {
+  const Demo demo = kinesthetic_demo();
+  const Quat goals[] = {Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized(),
+                        Quat(0.7442, 0.5414, -0.0343, 0.3897).normalized(),
+                        Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()};
+  for (Formulation f : kBoth) {
+    OrientationDMP dmp(f, 60);
+    dmp.fit(demo.t, demo.q);
+    Modulation m;
+    m.stop = Stop::Phase;
+    m.stop_gain = 50.0;
+    m.coupling = Coupling::Spatial;
+    m.coupling_gain = 1.0;
+    dmp.set_modulation(m);
+    dmp.reset();
+    const SimulatedRobot robot;
+    TrapezoidalDisturbance disturbance;
+    Quat qr = dmp.sample().q;
+    double worst_norm_error = 0.0;
+    bool all_finite = true;
+    for (long k = 1; k <= 1000000; ++k) {
+      if (k % 100000 == 0) dmp.set_goal(goals[(k / 100000) % 3], 10.0);
+      if (k % 250000 == 0) dmp.reset();
+      const OrientationSample& s = dmp.sample();
+      const double local_t = std::fmod(static_cast<double>(k) * 1e-3, 5.0);
+      qr = quat::integrate(qr, robot.omega(qr, s.q, s.omega, disturbance(local_t)), 1e-3);
+      qr.normalize();
+      OrientationInput in;
+      in.q_robot = &qr;
+      const OrientationSample& out = dmp.step(1e-3, in);
+      all_finite = all_finite && out.q.allFinite() && out.omega.allFinite() && std::isfinite(out.x);
+      worst_norm_error = std::max(worst_norm_error, std::abs(out.q.norm() - 1.0));
+    }
+    EXPECT_TRUE(all_finite) << formulation_name(f);
+    EXPECT_LT(worst_norm_error, 1e-12) << formulation_name(f);
+  }
+}

@@ -1,0 +1,100 @@
+"""Every rejected input of docs/errors.md, one test per row: the table in the
+docs and the cases here must list the same ids, and each case must raise
+ValueError with the documented message."""
+
+import os
+import re
+
+import numpy as np
+import pytest
+
+import qdmp
+from qdmp import quat
+
+DOC = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "errors.md")
+
+
+def _demo():
+    return qdmp.default_demo(samples=101)
+
+
+def _fitted(**kw):
+    d = _demo()
+    return qdmp.OrientationDMP(10, **kw).fit(d.t, d.q)
+
+
+def _pos():
+    d = _demo()
+    return qdmp.PositionDMP(10).fit(d.t, d.y)
+
+
+CASES = {
+    "t-nan": lambda: qdmp.OrientationDMP().fit([0, np.nan, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
+    "t-order": lambda: qdmp.OrientationDMP().fit([0, 2, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
+    "t-span": lambda: qdmp.OrientationDMP().fit([1, 1, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
+    "t-short": lambda: qdmp.OrientationDMP().fit([0, 1], np.tile([1.0, 0, 0, 0], (2, 1))),
+    "t-empty": lambda: qdmp.OrientationDMP().fit([], np.zeros((0, 4))),
+    "t-shape": lambda: qdmp.OrientationDMP().fit(np.zeros((3, 2)), np.tile([1.0, 0, 0, 0], (3, 1))),
+    "q-shape": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.ones((3, 3))),
+    "q-rows": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.0, 0, 0, 0], (4, 1))),
+    "q-norm": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.5, 0, 0, 0], (3, 1))),
+    "q-nan": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [[1, 0, 0, 0], [np.inf, 0, 0, 0], [1, 0, 0, 0]]),
+    "q-dtype": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [["a", "b", "c", "d"]] * 3),
+    "omega-pair": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, omega=np.zeros((101, 3))),
+    "omega-shape": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, omega=np.zeros((101, 2)),
+                                                     domega=np.zeros((101, 2))),
+    "y-shape": lambda: qdmp.PositionDMP().fit(_demo().t, _demo().y[:50]),
+    "n_kernels": lambda: qdmp.OrientationDMP(n_kernels=0),
+    "n_kernels-type": lambda: qdmp.OrientationDMP(n_kernels=2.5),
+    "alpha_z": lambda: qdmp.OrientationDMP(alpha_z=0.0),
+    "beta_z": lambda: qdmp.OrientationDMP(beta_z=-1.0),
+    "alpha_x": lambda: qdmp.OrientationDMP(alpha_x=float("inf")),
+    "formulation": lambda: qdmp.OrientationDMP(formulation="pastor"),
+    "gate": lambda: qdmp.OrientationDMP(gate="sigmoid"),
+    "regression": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, regression="gp"),
+    "stop": lambda: qdmp.OrientationDMP(stop="brake"),
+    "stop_gain": lambda: qdmp.OrientationDMP(stop="tau", stop_gain=0.0),
+    "coupling_gain": lambda: qdmp.OrientationDMP(coupling="spatial", coupling_gain=float("nan")),
+    "untrained": lambda: qdmp.OrientationDMP().rollout(),
+    "dt": lambda: _fitted().rollout(dt=0.0),
+    "dt-step": lambda: _fitted().step(-1e-3),
+    "tau": lambda: _fitted().rollout(tau=-2.0),
+    "duration": lambda: _fitted().rollout(duration=-1.0),
+    "goal-shape": lambda: _fitted().rollout(goal=[1.0, 0.0, 0.0]),
+    "goal-norm": lambda: _fitted().rollout(goal=[0.1, 0.0, 0.0, 0.0]),
+    "q0-norm": lambda: _fitted().reset(q0=[3.0, 0.0, 0.0, 0.0]),
+    "goal_change": lambda: _fitted().rollout(goal_change=0.5),
+    "filter_gain": lambda: _fitted().set_goal([1.0, 0, 0, 0], filter_gain=-1.0),
+    "q_robot": lambda: _fitted().step(1e-3, q_robot=[1.0, 0.0]),
+    "position-goal": lambda: _pos().rollout(goal=[0.1, 0.2]),
+    "load-version": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 2}),
+    "load-format": lambda: qdmp.io.from_dict({"format": "pickle"}),
+    "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
+    "quat-shape": lambda: quat.log(np.zeros((2, 3))),
+    "quat-rows": lambda: quat.mul(np.ones((2, 4)), np.ones((3, 4))),
+    "demo-header": lambda: qdmp.data._from_table(np.zeros((5, 6)), "demo.csv"),
+    "robot-joints": lambda: qdmp.robot.LWR4p().fk(np.zeros(6)),
+    "robot-gain": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), np.zeros(7), orientation_gain=1e4),
+}
+
+
+def _doc_rows():
+    rows = {}
+    for line in open(DOC, encoding="utf-8"):
+        m = re.match(r"\|\s*`([\w\-]+)`\s*\|[^|]*\|[^|]*\|\s*`(.+?)`\s*\|", line)
+        if m:
+            rows[m.group(1)] = m.group(2)
+    return rows
+
+
+def test_docs_and_cases_list_the_same_inputs():
+    rows = _doc_rows()
+    assert set(rows) == set(CASES), (set(rows) ^ set(CASES))
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_rejected_input_raises_the_documented_message(case):
+    message = _doc_rows()[case]
+    with pytest.raises(ValueError) as info:
+        CASES[case]()
+    assert message in str(info.value), f"{case}: got {info.value!s}"
