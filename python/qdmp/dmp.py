@@ -201,7 +201,35 @@ class _DMPBase:
                     scaling_atol=float(scaling_atol), scaling_rtol=float(scaling_rtol))
 
 
-class OrientationDMP(_DMPBase):
+class _SingleModel(_DMPBase):
+    """The trained model of a DMP with one transformation system."""
+
+    @property
+    def tau(self) -> float:
+        """The demo's duration (the trained tau)."""
+        self._require_fitted()
+        return self._core.model.tau
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The trained goal (last demo sample)."""
+        self._require_fitted()
+        return np.array(self._core.model.goal)
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Forcing-term weights, (n_kernels, components)."""
+        self._require_fitted()
+        return np.array(self._core.model.weights)
+
+    @property
+    def scaled(self) -> np.ndarray:
+        """Which components get spatial scaling (bool per component)."""
+        self._require_fitted()
+        return np.array(self._core.model.scaled, dtype=bool)
+
+
+class OrientationDMP(_SingleModel):
     """An orientation DMP on unit quaternions [w, x, y, z].
 
     ``formulation="error"``: the quaternion-error DMP of the paper, eq. (14):
@@ -268,36 +296,11 @@ class OrientationDMP(_DMPBase):
         self._fitted = True
         return self
 
-    # -- the trained model -------------------------------------------------
-    @property
-    def tau(self) -> float:
-        """The demo's duration (the trained tau)."""
-        self._require_fitted()
-        return self._core.model.tau
-
     @property
     def q0(self) -> np.ndarray:
         """The trained start orientation (first demo sample)."""
         self._require_fitted()
         return np.array(self._core.model.q0)
-
-    @property
-    def goal(self) -> np.ndarray:
-        """The trained goal orientation (last demo sample)."""
-        self._require_fitted()
-        return np.array(self._core.model.goal)
-
-    @property
-    def weights(self) -> np.ndarray:
-        """Forcing-term weights, (n_kernels, 3)."""
-        self._require_fitted()
-        return np.array(self._core.model.weights)
-
-    @property
-    def scaled(self) -> np.ndarray:
-        """Which components of the error get spatial scaling (3,) bool."""
-        self._require_fitted()
-        return np.array(self._core.model.scaled, dtype=bool)
 
     # -- running -----------------------------------------------------------
     def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, omega0: Any = None,
@@ -375,7 +378,7 @@ class OrientationDMP(_DMPBase):
         return np.array(self._core.forcing(float(x)))
 
 
-class PositionDMP(_DMPBase):
+class PositionDMP(_SingleModel):
     """A position DMP, eqs. (1)-(5), in any number of dimensions D on one phase.
 
     Spatial scaling by ``(g - y0)`` per dimension, with the degenerate-scaling
@@ -423,29 +426,10 @@ class PositionDMP(_DMPBase):
         return int(self._core.dims)
 
     @property
-    def tau(self) -> float:
-        self._require_fitted()
-        return self._core.model.tau
-
-    @property
     def y0(self) -> np.ndarray:
+        """The trained start (first demo sample)."""
         self._require_fitted()
         return np.array(self._core.model.y0)
-
-    @property
-    def goal(self) -> np.ndarray:
-        self._require_fitted()
-        return np.array(self._core.model.goal)
-
-    @property
-    def weights(self) -> np.ndarray:
-        self._require_fitted()
-        return np.array(self._core.model.weights)
-
-    @property
-    def scaled(self) -> np.ndarray:
-        self._require_fitted()
-        return np.array(self._core.model.scaled, dtype=bool)
 
     def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None) -> None:
         """Starts an online run; unset values take the trained ones."""
