@@ -114,14 +114,16 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
              *, wall_clock: bool = False, realtime: bool = False, damping: float = 1e-2,
              manipulability_damping: bool = False, clik: bool = True, position_gain: float = 100.0,
              orientation_gain: float = 100.0, feed_robot_to_dmp: bool = True,
-             servo_time_constant: float = 0.0, reset: bool = True) -> LoopResult:
+             servo_time_constant: float = 0.0, log_capacity: int = 0, reset: bool = True) -> LoopResult:
     """Drives a simulated ``robot`` from joint angles ``q_joints0`` with ``dmp``.
 
     An :class:`~qdmp.OrientationDMP` commands the orientation while the flange
     position is held; a :class:`~qdmp.CartesianDMP` commands both.
     ``wall_clock=True`` sleeps to absolute 1 kHz deadlines
     (``clock_nanosleep``); ``realtime=True`` then also tries mlockall and
-    SCHED_FIFO (reported in ``timing["realtime_message"]``). The DMP is reset
+    SCHED_FIFO (reported in ``timing["realtime_message"]``). The pose log is a
+    preallocated ring: ``log_capacity=N`` keeps the last N cycles (0: all);
+    compute time and lateness are kept for every cycle. The DMP is reset
     first unless ``reset=False``.
     """
     if not isinstance(robot, KinematicChain):
@@ -136,7 +138,8 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
                                     realtime=bool(realtime), damping=float(damping),
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
                                     position_gain=float(position_gain), orientation_gain=float(orientation_gain),
-                                    feed_robot_to_dmp=bool(feed_robot_to_dmp))
+                                    feed_robot_to_dmp=bool(feed_robot_to_dmp),
+                                    log_capacity=int(log_capacity))
     q0 = vector("q_joints0", q_joints0, robot.dof)
     runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
     out = runner(dmp._core, robot._chain, q0, config, float(servo_time_constant))

@@ -41,7 +41,7 @@ py::tuple run(Dmp& dmp, KinematicChain& chain, const JointVector& q0, const Loop
     py::gil_scoped_release release;
     stats = loop.run();
   }
-  const LoopLog& log = loop.log();
+  const LoopLog log = loop.log().ordered();
   return py::make_tuple(log.t, log.q, log.qdot, log.position, log.orientation, log.q_dmp, log.omega_dmp,
                         log.y_dmp, log.limit_flags, log.compute, log.lateness, timing_dict(stats));
 }
@@ -109,7 +109,7 @@ void bind_robot(py::module_& m) {
   py::class_<LoopConfig>(r, "LoopConfig")
       .def(py::init([](double period, double duration, bool wall_clock, bool realtime, double damping,
                        bool manipulability_damping, bool clik, double position_gain, double orientation_gain,
-                       bool feed_robot_to_dmp) {
+                       bool feed_robot_to_dmp, long log_capacity) {
              LoopConfig c;
              c.period = period;
              c.duration = duration;
@@ -121,12 +121,13 @@ void bind_robot(py::module_& m) {
              c.position_gain = position_gain;
              c.orientation_gain = orientation_gain;
              c.feed_robot_to_dmp = feed_robot_to_dmp;
+             c.log_capacity = log_capacity;
              c.validate();
              return c;
            }),
            py::arg("period"), py::arg("duration"), py::arg("wall_clock"), py::arg("realtime"), py::arg("damping"),
            py::arg("manipulability_damping"), py::arg("clik"), py::arg("position_gain"), py::arg("orientation_gain"),
-           py::arg("feed_robot_to_dmp"));
+           py::arg("feed_robot_to_dmp"), py::arg("log_capacity"));
 
   r.def("run_orientation", &run<OrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
         py::arg("config"), py::arg("servo_time_constant"));

@@ -199,3 +199,29 @@ TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
     EXPECT_EQ(stats.cycles, 5001);
   }
 }
+
+TEST(Robot, LogRingKeepsTheLastCycles) {
+  KinematicChain arm = lwr4p();
+  DemoSpec spec;
+  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
+  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
+  spec.duration = 5.0;
+  spec.samples = 5001;
+  const Demo demo = kinesthetic_demo(spec);
+  OrientationDMP dmp(Formulation::Error, 20);
+  dmp.fit(demo.t, demo.q);
+  dmp.reset();
+  SimulatedArm robot(inverse_kinematics(arm, Pose{arm.forward(nominal()).position, dmp.model().q0}, nominal()));
+  LoopConfig config;
+  config.wall_clock = false;
+  config.duration = 0.5;
+  config.log_capacity = 100;
+  ControlLoop loop(arm, robot, dmp, config);
+  const TimingStats stats = loop.run();
+  EXPECT_EQ(stats.cycles, 501);
+  EXPECT_EQ(loop.log().rows(), 100);
+  const LoopLog ordered = loop.log().ordered();
+  EXPECT_NEAR(ordered.t[0], 0.401, 1e-9);
+  EXPECT_NEAR(ordered.t[99], 0.500, 1e-9);
+  EXPECT_EQ(ordered.compute.size(), 501);
+}

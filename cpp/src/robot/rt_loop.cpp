@@ -96,7 +96,7 @@ std::string TimingStats::summary() const {
   return buf;
 }
 
-void LoopLog::allocate(Eigen::Index n, int dof) {
+void LoopLog::allocate(Eigen::Index n, Eigen::Index cycles, int dof) {
   t.setZero(n);
   q.setZero(n, dof);
   qdot.setZero(n, dof);
@@ -105,12 +105,33 @@ void LoopLog::allocate(Eigen::Index n, int dof) {
   q_dmp.setZero(n, 4);
   omega_dmp.setZero(n, 3);
   y_dmp.setZero(n, 3);
-  compute.setZero(n);
-  lateness.setZero(n);
   limit_flags.setZero(n);
+  compute.setZero(cycles);
+  lateness.setZero(cycles);
+  written = 0;
+}
+
+LoopLog LoopLog::ordered() const {
+  LoopLog out = *this;
+  const Eigen::Index n = rows(), first = written > capacity() ? written % capacity() : 0;
+  auto rotate = [&](const auto& from, auto& to) {
+    to.resize(n, from.cols());
+    for (Eigen::Index k = 0; k < n; ++k) to.row(k) = from.row((first + k) % capacity());
+  };
+  rotate(t, out.t);
+  rotate(q, out.q);
+  rotate(qdot, out.qdot);
+  rotate(position, out.position);
+  rotate(orientation, out.orientation);
+  rotate(q_dmp, out.q_dmp);
+  rotate(omega_dmp, out.omega_dmp);
+  rotate(y_dmp, out.y_dmp);
+  rotate(limit_flags, out.limit_flags);
+  return out;
 }
 
 bool LoopLog::write_csv(const std::string& path) const {
+  if (written > capacity()) return ordered().write_csv(path);
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (!f) return false;
   std::fprintf(f, "t");
@@ -123,7 +144,8 @@ bool LoopLog::write_csv(const std::string& path) const {
     for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", orientation(k, c));
     for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", q_dmp(k, c));
     for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.9g", omega_dmp(k, c));
-    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[k], lateness[k], static_cast<int>(limit_flags[k]));
+    const Eigen::Index cycle = written - rows() + k;
+    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[cycle], lateness[cycle], static_cast<int>(limit_flags[k]));
   }
   return std::fclose(f) == 0;
 }
@@ -143,13 +165,15 @@ void ControlLoop::init(const LoopConfig& config) {
   config.validate();
   if (robot_.dof() != chain_.dof())
     fail("robot", "has " + std::to_string(robot_.dof()) + " joints but the chain has " + std::to_string(chain_.dof()));
+  require(config.log_capacity >= 0, "log_capacity", "must be >= 0 (0: keep every cycle)");
   config_ = config;
   cycles_ = rollout_samples(config.period, config.duration);
 }
 
 void ControlLoop::prepare() {
   const int n = chain_.dof();
-  log_.allocate(cycles_, n);
+  const Eigen::Index capacity = config_.log_capacity > 0 ? std::min<Eigen::Index>(config_.log_capacity, cycles_) : cycles_;
+  log_.allocate(capacity, cycles_, n);
   q_.setZero(n);
   qdot_.setZero(n);
   jacobian_.setZero(6, n);
@@ -172,13 +196,13 @@ void ControlLoop::cycle(Eigen::Index k) {
     v_ref = s.yd.head<3>();
     reference_.orientation = s.q;
     omega_ref = s.omega;
-    log_.t[k] = s.t;
+    log_.t[log_.slot(k)] = s.t;
   } else {
     const OrientationSample& s = orientation_dmp_->sample();
     reference_.position = hold_position_;
     reference_.orientation = s.q;
     omega_ref = s.omega;
-    log_.t[k] = s.t;
+    log_.t[log_.slot(k)] = s.t;
   }
   Vec6 twist;
   if (config_.clik) {
@@ -190,14 +214,16 @@ void ControlLoop::cycle(Eigen::Index k) {
   const LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
   robot_.write(qdot_, config_.period);
 
-  log_.q.row(k) = q_.transpose();
-  log_.qdot.row(k) = qdot_.transpose();
-  log_.position.row(k) = measured_.position.transpose();
-  log_.orientation.row(k) = quat::same_hemisphere(measured_.orientation, reference_.orientation).transpose();
-  log_.q_dmp.row(k) = reference_.orientation.transpose();
-  log_.omega_dmp.row(k) = omega_ref.transpose();
-  log_.y_dmp.row(k) = reference_.position.transpose();
-  log_.limit_flags[k] = limits.flags();
+  const Eigen::Index row = log_.slot(k);
+  log_.q.row(row) = q_.transpose();
+  log_.qdot.row(row) = qdot_.transpose();
+  log_.position.row(row) = measured_.position.transpose();
+  log_.orientation.row(row) = quat::same_hemisphere(measured_.orientation, reference_.orientation).transpose();
+  log_.q_dmp.row(row) = reference_.orientation.transpose();
+  log_.omega_dmp.row(row) = omega_ref.transpose();
+  log_.y_dmp.row(row) = reference_.position.transpose();
+  log_.limit_flags[row] = limits.flags();
+  log_.written = k + 1;
 
   const Quat* robot_orientation = config_.feed_robot_to_dmp ? &measured_.orientation : nullptr;
   if (cartesian_dmp_) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 
 #include "qdmp/cartesian_dmp.hpp"
@@ -64,6 +65,7 @@ struct LoopConfig {
   double position_gain = 100.0;     // 1/s
   double orientation_gain = 100.0;  // 1/s
   bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
+  long log_capacity = 0;            // rows of the pose log ring: 0 keeps every cycle, N the last N
 
   void validate() const;
 };
@@ -79,7 +81,9 @@ struct TimingStats {
   std::string summary() const;
 };
 
-// The preallocated log, one row a cycle (a ring of `capacity` rows).
+// The preallocated log: a ring of `capacity` rows, one a cycle (the last
+// `capacity` cycles are kept), plus the compute time and wake-up lateness of
+// every cycle. Rows come out in time order from ordered().
 struct LoopLog {
   Eigen::VectorXd t;
   RowMatrix q, qdot, position;
@@ -89,8 +93,14 @@ struct LoopLog {
   Eigen::VectorXd compute, lateness;
   Eigen::Matrix<unsigned char, Eigen::Dynamic, 1> limit_flags;  // bit 0: velocity scaled, bit 1: position clamped
 
-  void allocate(Eigen::Index rows, int dof);
-  Eigen::Index rows() const { return t.size(); }
+  Eigen::Index written = 0;  // cycles logged so far
+
+  void allocate(Eigen::Index capacity, Eigen::Index cycles, int dof);
+  Eigen::Index capacity() const { return t.size(); }
+  Eigen::Index rows() const { return std::min(written, capacity()); }
+  Eigen::Index slot(Eigen::Index cycle) const { return cycle % capacity(); }
+  // The ring rotated so that row 0 is the oldest kept cycle (allocates; after the run).
+  LoopLog ordered() const;
   bool write_csv(const std::string& path) const;
 };
 
