@@ -44,6 +44,11 @@ TEST(Robustness, TinyAndHugeTauAndCoarseSteps) {
     for (Eigen::Index k = 0; k < coarse.t.size(); ++k)
       EXPECT_LT(quat::error(coarse.q.row(k).transpose(), fine.q.row(50 * k).transpose()).norm(), 0.1)
           << formulation_name(f) << " t " << coarse.t[k];
+    // A step of more than 1000 substeps is refused, with the dt that would do.
+    OrientationStart extreme;
+    extreme.tau = 1e-6;
+    dmp.reset(extreme);
+    EXPECT_THROW(dmp.step(1e-3), InvalidArgument);
     // tau = 1e6 s: barely moves, stays finite.
     OrientationStart huge;
     huge.tau = 1e6;

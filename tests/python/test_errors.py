@@ -58,6 +58,7 @@ CASES = {
     "untrained": lambda: qdmp.OrientationDMP().rollout(),
     "dt": lambda: _fitted().rollout(dt=0.0),
     "dt-step": lambda: _fitted().step(-1e-3),
+    "dt-substeps": lambda: _fitted().rollout(dt=1e-3, tau=1e-7, duration=0.01),
     "tau": lambda: _fitted().rollout(tau=-2.0),
     "duration": lambda: _fitted().rollout(duration=-1.0),
     "goal-shape": lambda: _fitted().rollout(goal=[1.0, 0.0, 0.0]),

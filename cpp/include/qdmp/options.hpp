@@ -93,10 +93,16 @@ void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& 
 // a tiny tau or a coarse dt still gives a finite, accurate run.
 constexpr double kMaxStepRatio = 0.1;
 
+// At most this many substeps a step (about 0.2 ms of work): a step that would
+// need more is an error rather than a silent stall of a control loop.
+constexpr int kMaxSubsteps = 1000;
+
 inline int substeps(double dt, double rate) {
   const double r = dt * rate;
   if (!(r > kMaxStepRatio)) return 1;
-  if (!(r < 1e7 * kMaxStepRatio)) fail("dt", "is more than 1e7 stable substeps long for this tau: use a smaller dt");
+  if (!(r <= kMaxSubsteps * kMaxStepRatio))
+    fail("dt", "is too long for this tau and these gains (it would need more than 1000 substeps): use dt <= " +
+                   std::to_string(kMaxSubsteps * kMaxStepRatio / rate));
   return static_cast<int>(std::ceil(r / kMaxStepRatio));
 }
 
