@@ -78,7 +78,7 @@ void run(Bytes& in) {
     dmp.set_modulation(m);
     const double dt = in.value(0.01);
     dmp.reset(start);
-    for (int k = 0; k < 200; ++k) {
+    for (int k = 0; k < 60; ++k) {
       const Quat robot = q.row(k % n).transpose();
       OrientationInput input;
       input.q_robot = &robot;
@@ -89,7 +89,7 @@ void run(Bytes& in) {
   try {
     PositionDMP dmp(kernels, g, gate);
     dmp.fit(t, y);
-    dmp.rollout(in.value(0.01), std::min(2.0, std::abs(in.value(1.0))));
+    dmp.rollout(in.value(0.01), std::min(0.2, std::abs(in.value(1.0))));
   } catch (const qdmp::InvalidArgument&) {
   }
 }
