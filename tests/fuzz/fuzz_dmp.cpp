@@ -63,7 +63,6 @@ void run(Bytes& in) {
   const Quat a = q.row(0).transpose(), b = q.row(n - 1).transpose();
   (void)quat::error(a, b);
   (void)quat::dlog_dq(a.normalized());
-  (void)quat::motion_from_error;
   try {
     OrientationDMP dmp(f, kernels, g, gate);
     dmp.fit(t, q);
