@@ -90,14 +90,14 @@ class CartesianDMP {
     if (in.position.y_robot) position_.check_vector(*in.position.y_robot, "y_robot");
     if (in.position.z_c) position_.check_vector(*in.position.z_c, "z_c");
     if (in.position.y_c) position_.check_vector(*in.position.y_c, "y_c");
-    const int n = substeps(dt, std::max(position_.fastest_rate(timing_.tau), orientation_.fastest_rate(timing_.tau)));
-    const double h = dt / n;
-    for (int i = 0; i < n; ++i) {
-      if (i > 0) evaluate(in);
-      x_ = stepper_.advance(x_, timing_.phase_rate, h);
-      position_.integrate(h, timing_.tau);
-      orientation_.integrate(h, timing_.tau);
-    }
+    advance_in_substeps(
+        dt, std::max(position_.fastest_rate(timing_.tau), orientation_.fastest_rate(timing_.tau)), stepper_, x_,
+        timing_,
+        [&](double h) {
+          position_.integrate(h, timing_.tau);
+          orientation_.integrate(h, timing_.tau);
+        },
+        [&] { evaluate(in); });
     sample_.t += dt;
     evaluate(in);
     return sample_;

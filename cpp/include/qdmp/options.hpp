@@ -106,6 +106,22 @@ inline int substeps(double dt, double rate) {
   return static_cast<int>(std::ceil(r / kMaxStepRatio));
 }
 
+// One step of a DMP over dt, shared by every DMP: in substeps(dt, rate)
+// equal substeps h, advance the phase at the current timing's rate and
+// integrate the transformation systems with integrate(h); between substeps
+// evaluate() refreshes the derivatives (and `timing`) with the step's inputs.
+template <class Stepper, class Timing, class Integrate, class Evaluate>
+void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, double& x, const Timing& timing,
+                         Integrate&& integrate, Evaluate&& evaluate) {
+  const int n = substeps(dt, fastest_rate);
+  const double h = dt / n;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) evaluate();
+    x = stepper.advance(x, timing.phase_rate, h);
+    integrate(h);
+  }
+}
+
 // Number of samples of a rollout of `duration` at step dt, both ends included.
 inline Eigen::Index rollout_samples(double dt, double duration) {
   require_positive(dt, "dt");

@@ -395,13 +395,9 @@ class OrientationDMP {
   // and then evaluates them at the new one with this step's inputs.
   const OrientationSample& step(double dt, const OrientationInput& in = OrientationInput{}) {
     require_positive(dt, "dt");
-    const int n = substeps(dt, system_.fastest_rate(timing_.tau));
-    const double h = dt / n;
-    for (int i = 0; i < n; ++i) {
-      if (i > 0) evaluate(in);
-      x_ = stepper_.advance(x_, timing_.phase_rate, h);
-      system_.integrate(h, timing_.tau);
-    }
+    advance_in_substeps(
+        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
+        [&](double h) { system_.integrate(h, timing_.tau); }, [&] { evaluate(in); });
     sample_.t += dt;
     evaluate(in);
     return sample_;

@@ -271,13 +271,9 @@ class PositionDMP {
     if (in.y_robot) system_.check_vector(*in.y_robot, "y_robot");
     if (in.z_c) system_.check_vector(*in.z_c, "z_c");
     if (in.y_c) system_.check_vector(*in.y_c, "y_c");
-    const int n = substeps(dt, system_.fastest_rate(timing_.tau));
-    const double h = dt / n;
-    for (int i = 0; i < n; ++i) {
-      if (i > 0) evaluate(in);
-      x_ = stepper_.advance(x_, timing_.phase_rate, h);
-      system_.integrate(h, timing_.tau);
-    }
+    advance_in_substeps(
+        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
+        [&](double h) { system_.integrate(h, timing_.tau); }, [&] { evaluate(in); });
     sample_.t += dt;
     evaluate(in);
     return sample_;
