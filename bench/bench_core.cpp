@@ -6,7 +6,7 @@
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/example_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
-#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 
 using namespace qdmp;
@@ -155,18 +155,12 @@ BENCHMARK(BM_fit)->ArgsProduct({{60}, {1000, 10000, 100000}})->Name("sweep_sampl
 
 static void BM_loop_cycle(benchmark::State& s) {
   using namespace qdmp::robot;
-  DemoSpec spec;
-  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
-  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
-  spec.duration = 5.0;
-  spec.samples = 5001;
+  DemoSpec spec = experiment_demo_spec();
   const Demo d = kinesthetic_demo(spec);
   KinematicChain arm = lwr4p();
-  JointVector seed(7);
-  seed << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;
   OrientationDMP dmp(Formulation::Error, 60);
   dmp.fit(d.t, d.q);
-  const JointVector q0 = inverse_kinematics(arm, Pose{arm.forward(seed).position, dmp.model().q0}, seed);
+  const JointVector q0 = experiment_start(arm, dmp.model().q0);
   LoopConfig config;
   config.wall_clock = false;
   config.duration = 5.0;

@@ -8,7 +8,7 @@
 
 #include "qdmp/example_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
-#include "qdmp/robot/ik.hpp"
+#include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 
@@ -92,11 +92,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    DemoSpec spec;
-    spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
-    spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
-    spec.duration = 5.0;  // a hand-guided motion of a few seconds, within the arm's joint-velocity limits
-    spec.samples = 5001;
+    const DemoSpec spec = experiment_demo_spec();
     const Demo demo = kinesthetic_demo(spec);
     OrientationDMP dmp(formulation, 60, Gains{60.0, 15.0, kDefaultAlphaX});
     dmp.fit(demo.t, demo.q);
@@ -104,10 +100,7 @@ int main(int argc, char** argv) {
     config.duration = duration >= 0.0 ? duration : dmp.tau();
 
     KinematicChain arm = lwr4p();
-    JointVector nominal(7);
-    nominal << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;  // IK seed: the run keeps every joint >= 26% of its range from its limits
-    const Pose target{arm.forward(nominal).position, dmp.model().q0};
-    SimulatedArm robot(inverse_kinematics(arm, target, nominal), servo);
+    SimulatedArm robot(experiment_start(arm, dmp.model().q0), servo);
 
     ControlLoop loop(arm, robot, dmp, config);
     const TimingStats stats = loop.run();

@@ -241,7 +241,7 @@ class OrientationDMP(_SingleModel):
 
     Gains default to the paper's case 1 (alpha_z = 60) and critically damped,
     ``beta_z = alpha_z / 4``. ``gate="phase"`` multiplies the linear part by
-    ``1 - x`` (removes the initial acceleration spike of the paper's fig. 4).
+    ``(1 - x)^2`` (removes the initial acceleration spike of the paper's fig. 4).
     ``stop``/``coupling``: see :meth:`set_modulation`.
     """
 

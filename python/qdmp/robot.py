@@ -23,8 +23,9 @@ from .dmp import CartesianDMP, OrientationDMP
 __all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED"]
 
 # IK seed for the paper's experiment start (section 5): its solution keeps
-# every joint at least 26% of its range from its limits over the whole run.
-EXPERIMENT_SEED = np.array([-1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7])
+# every joint at least 26% of its range from its limits over the whole run
+# (cpp/include/qdmp/robot/experiment.hpp).
+EXPERIMENT_SEED: np.ndarray = np.array(_core.robot.EXPERIMENT_SEED)
 
 
 class KinematicChain:

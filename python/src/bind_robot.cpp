@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"
@@ -129,6 +130,7 @@ void bind_robot(py::module_& m) {
            py::arg("manipulability_damping"), py::arg("clik"), py::arg("position_gain"), py::arg("orientation_gain"),
            py::arg("feed_robot_to_dmp"), py::arg("log_capacity"));
 
+  r.attr("EXPERIMENT_SEED") = experiment_seed();
   r.def("run_orientation", &run<OrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
         py::arg("config"), py::arg("servo_time_constant"));
   r.def("run_cartesian", &run<CartesianDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),

@@ -7,6 +7,7 @@
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/example_demo.hpp"
+#include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 #include "qdmp/sim.hpp"
@@ -130,14 +131,9 @@ TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
 
 TEST(Allocation, ControlLoopCycleAllocatesNothing) {
   using namespace qdmp::robot;
-  DemoSpec spec;
-  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
-  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
-  spec.duration = 5.0;  // a hand-guided motion of a few seconds, within the arm's joint-velocity limits
-  spec.samples = 5001;
+  DemoSpec spec = experiment_demo_spec();
   KinematicChain arm = lwr4p();
-  JointVector nominal(7);
-  nominal << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;
+  const JointVector nominal = experiment_seed();
   spec.y0 = arm.forward(nominal).position;
   spec.y_goal = spec.y0 + Eigen::Vector3d(0.03, 0.02, -0.03);
   const Demo demo = kinesthetic_demo(spec);

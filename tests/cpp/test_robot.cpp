@@ -7,6 +7,7 @@
 
 #include "helpers.hpp"
 #include "qdmp/example_demo.hpp"
+#include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"
@@ -38,9 +39,7 @@ JointVector random_joints(std::mt19937& rng) {
   return q;
 }
 
-// A seed for the IK of the experiment's start: the solution keeps every joint
-// at least 26% of its range from its limits over the whole run.
-JointVector nominal() { return (JointVector(7) << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7).finished(); }
+JointVector nominal() { return experiment_seed(); }
 
 }  // namespace
 
@@ -169,11 +168,7 @@ TEST(Robot, InverseKinematicsReachesTheExperimentStart) {
 
 TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
   KinematicChain arm = lwr4p();
-  DemoSpec spec;
-  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
-  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
-  spec.duration = 5.0;  // a hand-guided motion of a few seconds, within the arm's joint-velocity limits
-  spec.samples = 5001;
+  DemoSpec spec = experiment_demo_spec();
   const Demo demo = kinesthetic_demo(spec);
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     OrientationDMP dmp(f, 60);
@@ -202,11 +197,7 @@ TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
 
 TEST(Robot, LogRingKeepsTheLastCycles) {
   KinematicChain arm = lwr4p();
-  DemoSpec spec;
-  spec.q0 = Quat(0.6659, 0.5281, 0.4669, -0.2443);
-  spec.goal = Quat(0.146, 0.5587, 0.5857, 0.5688);
-  spec.duration = 5.0;
-  spec.samples = 5001;
+  DemoSpec spec = experiment_demo_spec();
   const Demo demo = kinesthetic_demo(spec);
   OrientationDMP dmp(Formulation::Error, 20);
   dmp.fit(demo.t, demo.q);

@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import qdmp._core
 import typing
-__all__: list[str] = ['KinematicChain', 'LoopConfig', 'run_cartesian', 'run_orientation']
+__all__: list[str] = ['EXPERIMENT_SEED', 'KinematicChain', 'LoopConfig', 'run_cartesian', 'run_orientation']
 class KinematicChain:
     @staticmethod
     def from_urdf(path: str, base_link: str, tip_link: str) -> KinematicChain:
@@ -47,3 +47,4 @@ def run_cartesian(dmp: qdmp._core.CartesianDMP, chain: KinematicChain, q_joints0
     ...
 def run_orientation(dmp: qdmp._core.OrientationDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
     ...
+EXPERIMENT_SEED: numpy.ndarray
