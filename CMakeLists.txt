@@ -1,16 +1,21 @@
 cmake_minimum_required(VERSION 3.18)
-project(qdmp VERSION 0.1.0 LANGUAGES CXX)
+# The version of qdmp is written here and only here: pyproject.toml reads it
+# (scikit-build-core's regex provider), the C++ headers get it through the
+# generated qdmp/version.hpp and Python through qdmp._core.__version__.
+project(qdmp VERSION 0.2.0 LANGUAGES CXX)
 
-# One build for everything: the header library, the Python module (when built
-# by scikit-build-core), the gtest suites and the benchmarks. Nothing is
-# downloaded: Eigen, KDL, gtest and Google Benchmark come from Debian's packages,
-# pybind11 from the Python environment.
+# One build for everything: the header library, the robot library and its
+# program, the Python module (when built by scikit-build-core), the gtest
+# suites and the benchmarks. Nothing is downloaded: Eigen, nlohmann-json, KDL,
+# urdfdom, gtest and Google Benchmark come from Debian's packages, pybind11
+# from the Python environment.
 if(DEFINED SKBUILD)
   set(qdmp_python_default ON)
 else()
   set(qdmp_python_default OFF)
 endif()
 option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${qdmp_python_default})
+option(QDMP_BUILD_ROBOT "Build qdmp::robot (KDL, urdfdom) and qdmp-rt" ON)
 option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
 option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
 option(QDMP_SANITIZE "Sanitizer build: leave out the tests that replace malloc, replay the fuzz regressions" OFF)
@@ -21,67 +26,130 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+include(GNUInstallDirs)
+
+# Warnings on for qdmp's own code, not for its users.
+function(qdmp_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+endfunction()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.2 REQUIRED)
 
+configure_file(cpp/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/qdmp/version.hpp @ONLY)
+
+# qdmp::core: the header library (Eigen and nlohmann-json only).
 add_library(qdmp_core INTERFACE)
 add_library(qdmp::core ALIAS qdmp_core)
+set_target_properties(qdmp_core PROPERTIES EXPORT_NAME core)
 target_include_directories(qdmp_core INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(qdmp_core INTERFACE cxx_std_17)
+set(qdmp_export_targets qdmp_core)
 
 # qdmp::robot: KDL kinematics, URDF loading (urdfdom) and the control loop.
 # Debian's orocos_kdl CMake config exports no imported target, so both
 # libraries are found by name.
-find_library(QDMP_KDL_LIBRARY orocos-kdl REQUIRED)
-find_path(QDMP_KDL_INCLUDE_DIR kdl/chain.hpp REQUIRED)
-find_library(QDMP_URDFDOM_LIBRARY urdfdom_model REQUIRED)
-find_path(QDMP_URDFDOM_INCLUDE_DIR urdf_parser/urdf_parser.h REQUIRED)
-add_library(qdmp_robot STATIC
-  cpp/src/robot/kinematics.cpp
-  cpp/src/robot/urdf.cpp
-  cpp/src/robot/rt_loop.cpp)
-add_library(qdmp::robot ALIAS qdmp_robot)
-set_target_properties(qdmp_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(qdmp_robot PUBLIC ${QDMP_KDL_INCLUDE_DIR} ${QDMP_URDFDOM_INCLUDE_DIR})
-target_link_libraries(qdmp_robot PUBLIC qdmp::core ${QDMP_KDL_LIBRARY} ${QDMP_URDFDOM_LIBRARY})
+if(QDMP_BUILD_ROBOT)
+  find_library(QDMP_KDL_LIBRARY orocos-kdl REQUIRED)
+  find_path(QDMP_KDL_INCLUDE_DIR kdl/chain.hpp REQUIRED)
+  find_library(QDMP_URDFDOM_LIBRARY urdfdom_model REQUIRED)
+  find_path(QDMP_URDFDOM_INCLUDE_DIR urdf_parser/urdf_parser.h REQUIRED)
+  add_library(qdmp_robot STATIC
+    cpp/src/robot/kinematics.cpp
+    cpp/src/robot/urdf.cpp
+    cpp/src/robot/rt_loop.cpp)
+  add_library(qdmp::robot ALIAS qdmp_robot)
+  set_target_properties(qdmp_robot PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME robot)
+  target_include_directories(qdmp_robot PUBLIC ${QDMP_KDL_INCLUDE_DIR} ${QDMP_URDFDOM_INCLUDE_DIR})
+  target_link_libraries(qdmp_robot PUBLIC qdmp::core ${QDMP_KDL_LIBRARY} ${QDMP_URDFDOM_LIBRARY})
+  qdmp_warnings(qdmp_robot)
 
-add_executable(qdmp-rt cpp/apps/qdmp_rt.cpp)
-target_link_libraries(qdmp-rt PRIVATE qdmp::robot)
+  add_executable(qdmp-rt cpp/apps/qdmp_rt.cpp)
+  target_link_libraries(qdmp-rt PRIVATE qdmp::robot)
+  qdmp_warnings(qdmp-rt)
+  list(APPEND qdmp_export_targets qdmp_robot)
+endif()
 
 if(QDMP_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core
-    python/src/module.cpp
-    python/src/bind_quat.cpp
-    python/src/bind_dmp.cpp
-    python/src/bind_sim.cpp
-    python/src/bind_robot.cpp)
-  target_link_libraries(_core PRIVATE qdmp::core qdmp::robot)
+  set(qdmp_binding_sources python/src/module.cpp python/src/bind_quat.cpp python/src/bind_dmp.cpp
+    python/src/bind_sim.cpp)
+  if(QDMP_BUILD_ROBOT)
+    list(APPEND qdmp_binding_sources python/src/bind_robot.cpp)
+  endif()
+  pybind11_add_module(_core ${qdmp_binding_sources})
+  target_link_libraries(_core PRIVATE qdmp::core)
+  if(QDMP_BUILD_ROBOT)
+    target_link_libraries(_core PRIVATE qdmp::robot)
+    target_compile_definitions(_core PRIVATE QDMP_WITH_ROBOT=1)
+  endif()
+  qdmp_warnings(_core)
+endif()
+
+if(DEFINED SKBUILD)
+  # The wheel: the Python module and qdmp-rt on the environment's PATH.
   install(TARGETS _core DESTINATION qdmp)
-  install(TARGETS qdmp-rt DESTINATION ${SKBUILD_SCRIPTS_DIR})
+  if(QDMP_BUILD_ROBOT)
+    install(TARGETS qdmp-rt DESTINATION ${SKBUILD_SCRIPTS_DIR})
+  endif()
+else()
+  # The C++ package: headers, the robot library, qdmp-rt and the CMake
+  # config for find_package(qdmp) -> qdmp::core, qdmp::robot.
+  install(DIRECTORY cpp/include/qdmp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/qdmp/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/qdmp)
+  install(TARGETS ${qdmp_export_targets} EXPORT qdmpTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  if(QDMP_BUILD_ROBOT)
+    install(TARGETS qdmp-rt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+  set(qdmp_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/qdmp)
+  install(EXPORT qdmpTargets NAMESPACE qdmp:: DESTINATION ${qdmp_cmake_dir})
+  include(CMakePackageConfigHelpers)
+  configure_package_config_file(cmake/qdmpConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake
+    INSTALL_DESTINATION ${qdmp_cmake_dir})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
+    DESTINATION ${qdmp_cmake_dir})
 endif()
 
 if(QDMP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  add_executable(qdmp_tests
+  set(qdmp_test_sources
     tests/cpp/test_quaternion.cpp
     tests/cpp/test_basis.cpp
     tests/cpp/test_dmp.cpp
+    tests/cpp/test_cartesian.cpp
+    tests/cpp/test_model_json.cpp
     tests/cpp/test_modulation.cpp
-    tests/cpp/test_robot.cpp
     tests/cpp/test_robustness.cpp)
-  target_link_libraries(qdmp_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
+  if(QDMP_BUILD_ROBOT)
+    list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
+  endif()
+  add_executable(qdmp_tests ${qdmp_test_sources})
+  target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+  if(QDMP_BUILD_ROBOT)
+    target_link_libraries(qdmp_tests PRIVATE qdmp::robot)
+  endif()
   target_compile_definitions(qdmp_tests PRIVATE QDMP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
+  qdmp_warnings(qdmp_tests)
   gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
   if(NOT QDMP_SANITIZE)
     # Its own binary: it replaces malloc to count every heap allocation.
     add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
-    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp::robot GTest::gtest GTest::gtest_main)
+    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+    if(QDMP_BUILD_ROBOT)
+      target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::robot)
+      target_compile_definitions(qdmp_allocation_tests PRIVATE QDMP_WITH_ROBOT=1)
+    endif()
+    qdmp_warnings(qdmp_allocation_tests)
     gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
   else()
     # The fuzz target's regression inputs, replayed through a plain driver.
@@ -92,9 +160,12 @@ if(QDMP_BUILD_TESTS)
   # The README's C++ quick start, built and run so that it stays true.
   add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
   target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)
+  qdmp_warnings(qdmp_quickstart)
   add_test(NAME readme_quickstart COMMAND qdmp_quickstart)
-  add_test(NAME qdmp_rt_help COMMAND qdmp-rt --help)
-  add_test(NAME qdmp_rt_free_run COMMAND qdmp-rt --duration 0.2 --free-run)
+  if(QDMP_BUILD_ROBOT)
+    add_test(NAME qdmp_rt_help COMMAND qdmp-rt --help)
+    add_test(NAME qdmp_rt_free_run COMMAND qdmp-rt --duration 0.2 --free-run)
+  endif()
 endif()
 
 if(QDMP_BUILD_BENCH)

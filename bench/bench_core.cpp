@@ -4,7 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/rt_loop.hpp"
@@ -92,7 +92,7 @@ void step_loop(benchmark::State& s, Dmp& dmp, Step&& step) {
 
 static void BM_step_orientation(benchmark::State& s) {
   const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
-  OrientationDMP dmp(f, static_cast<int>(s.range(1)));
+  OrientationDMP dmp(static_cast<int>(s.range(1)), Gains{}, f);
   dmp.fit(demo().t, demo().q);
   if (s.range(2)) {
     Modulation m;
@@ -121,7 +121,7 @@ static void BM_step_position(benchmark::State& s) {
 BENCHMARK(BM_step_position);
 
 static void BM_step_cartesian(benchmark::State& s) {
-  CartesianDMP dmp(Formulation::Error, 60);
+  CartesianDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo().t, demo().y, demo().q);
   dmp.reset();
   step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
@@ -129,7 +129,7 @@ static void BM_step_cartesian(benchmark::State& s) {
 BENCHMARK(BM_step_cartesian);
 
 static void BM_rollout_1000(benchmark::State& s) {
-  OrientationDMP dmp(s.range(0) ? Formulation::Ude : Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, s.range(0) ? Formulation::Ude : Formulation::Error);
   dmp.fit(demo().t, demo().q);
   OrientationTrajectory out{Eigen::VectorXd(1001), QuatStack(1001, 4), Vec3Stack(1001, 3), Vec3Stack(1001, 3)};
   for (auto _ : s) {
@@ -143,7 +143,7 @@ BENCHMARK(BM_rollout_1000)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 static void BM_fit(benchmark::State& s) {
   const Demo d = s.range(1) == 1000 ? demo() : demo_with(static_cast<int>(s.range(1)) + 1);
-  OrientationDMP dmp(Formulation::Error, static_cast<int>(s.range(0)));
+  OrientationDMP dmp(static_cast<int>(s.range(0)), Gains{}, Formulation::Error);
   for (auto _ : s) {
     dmp.fit(d.t, d.q);
     benchmark::DoNotOptimize(dmp.model().weights.data());
@@ -158,7 +158,7 @@ static void BM_loop_cycle(benchmark::State& s) {
   DemoSpec spec = experiment_demo_spec();
   const Demo d = kinesthetic_demo(spec);
   KinematicChain arm = lwr4p();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(d.t, d.q);
   const JointVector q0 = experiment_start(arm, dmp.model().q0);
   LoopConfig config;

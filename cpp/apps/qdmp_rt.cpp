@@ -1,31 +1,47 @@
-// qdmp-rt: the paper's experiment (section 5) on a simulated KUKA LWR4+ in a
-// 1 kHz loop. The orientation DMP drives the flange from Q0 to Qg while the
-// flange position is held; prints the timing summary, optionally writes the log.
+// qdmp-rt: a DMP driving a simulated arm in a 1 kHz loop. Without --model it
+// runs the paper's experiment (section 5) on the KUKA LWR4+; with --model it
+// runs the user's saved orientation or Cartesian model (qdmp.save or
+// qdmp::save_model) on the LWR4+ or a URDF chain. Prints the tracking and
+// timing summary, optionally writes the per-cycle log.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
+#include <variant>
 
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/model_json.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"
+#include "qdmp/version.hpp"
 
 namespace {
 
 const char* kHelp =
     "usage: qdmp-rt [options]\n"
     "\n"
-    "Runs the paper's experiment (section 5) on a simulated KUKA LWR4+: an orientation DMP,\n"
-    "trained on the embedded demo from Q0 = [0.6659, 0.5281, 0.4669, -0.2443] to\n"
-    "Qg = [0.146, 0.5587, 0.5857, 0.5688] over 5 s, drives the flange orientation while its position is held;\n"
-    "each cycle reads the robot, steps the DMP, maps the twist to joint velocities with the damped\n"
-    "pseudo-inverse (with CLIK) and commands the arm. Prints the tracking and timing summary.\n"
+    "Runs a DMP on a simulated arm in a fixed-period loop: each cycle reads the robot, steps the DMP,\n"
+    "maps the twist to joint velocities with the damped pseudo-inverse (with CLIK), applies the\n"
+    "joint limits and commands the arm. Prints the tracking and timing summary.\n"
+    "\n"
+    "Without --model: the paper's experiment (section 5) on a KUKA LWR4+. An orientation DMP trained on\n"
+    "the embedded demo from Q0 = [0.6659, 0.5281, 0.4669, -0.2443] to Qg = [0.146, 0.5587, 0.5857, 0.5688]\n"
+    "over 5 s drives the flange orientation while its position is held.\n"
     "\n"
     "options:\n"
-    "  --formulation error|ude   orientation DMP formulation (default error)\n"
-    "  --duration SECONDS        run length (default: the demo's tau, 5 s)\n"
+    "  --model FILE.json         run a saved model (orientation: the flange position is held;\n"
+    "                            cartesian: 3-D positions and orientation), starting from the IK\n"
+    "                            solution of the model's start pose\n"
+    "  --urdf FILE --base LINK --tip LINK\n"
+    "                            the arm from a URDF file (default: the KUKA LWR4+)\n"
+    "  --q-init q1,...,qn        IK seed, rad (default: the experiment's seed on the LWR4+, else the\n"
+    "                            middle of each joint's range)\n"
+    "  --formulation error|ude   orientation DMP formulation of the embedded experiment (default error)\n"
+    "  --duration SECONDS        run length (default: the model's tau)\n"
     "  --period SECONDS          control period (default 0.001)\n"
     "  --free-run                do not sleep between cycles (timing only measures compute)\n"
     "  --no-realtime             do not try mlockall / SCHED_FIFO\n"
@@ -33,19 +49,151 @@ const char* kHelp =
     "  --damping LAMBDA          damping of the pseudo-inverse (default 0.01)\n"
     "  --servo SECONDS           first-order joint servo time constant of the simulated arm (default 0)\n"
     "  --log FILE.csv            write the per-cycle log after the run\n"
+    "  --version                 print the version\n"
     "  --help                    this text\n"
     "\n"
     "Real-time scheduling needs root or CAP_SYS_NICE; without it the loop runs at normal priority\n"
     "and says so. A real robot is added by implementing qdmp::robot::RobotInterface.\n";
 
-double number(const char* flag, const char* value) {
+[[noreturn]] void usage_error(const std::string& what) {
+  std::fprintf(stderr, "qdmp-rt: %s (see --help)\n", what.c_str());
+  std::exit(2);
+}
+
+double number(const std::string& flag, const char* value) {
+  if (!value) usage_error(flag + " needs a number");
   char* end = nullptr;
-  const double v = value ? std::strtod(value, &end) : 0.0;
-  if (!value || *end != '\0') {
-    std::fprintf(stderr, "qdmp-rt: %s needs a number\n", flag);
-    std::exit(2);
-  }
+  const double v = std::strtod(value, &end);
+  if (end == value || *end != '\0' || !std::isfinite(v)) usage_error(flag + " needs a finite number, got '" + value + "'");
   return v;
+}
+
+Eigen::VectorXd numbers(const std::string& flag, const char* value) {
+  if (!value) usage_error(flag + " needs comma-separated numbers");
+  std::vector<double> out;
+  std::string text(value);
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    out.push_back(number(flag, item.c_str()));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return Eigen::Map<Eigen::VectorXd>(out.data(), static_cast<Eigen::Index>(out.size()));
+}
+
+const char* required(const std::string& flag, const char* value) {
+  if (!value) usage_error(flag + " needs a value");
+  return value;
+}
+
+struct Options {
+  qdmp::Formulation formulation = qdmp::Formulation::Error;
+  qdmp::robot::LoopConfig config;
+  std::optional<double> duration;
+  double servo = 0.0;
+  std::string log_path, model_path, urdf_path, base_link, tip_link;
+  std::optional<Eigen::VectorXd> q_init;
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const char* next = i + 1 < argc ? argv[i + 1] : nullptr;
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      std::exit(0);
+    } else if (a == "--version") {
+      std::printf("qdmp-rt %s\n", qdmp::kVersion);
+      std::exit(0);
+    } else if (a == "--formulation") {
+      const std::string f = required(a, next);
+      if (f != "ude" && f != "error") usage_error("--formulation must be error or ude");
+      o.formulation = f == "ude" ? qdmp::Formulation::Ude : qdmp::Formulation::Error;
+      ++i;
+    } else if (a == "--duration") {
+      o.duration = number(a, next), ++i;
+    } else if (a == "--period") {
+      o.config.period = number(a, next), ++i;
+    } else if (a == "--damping") {
+      o.config.damping.damping = number(a, next), ++i;
+    } else if (a == "--servo") {
+      o.servo = number(a, next), ++i;
+    } else if (a == "--log") {
+      o.log_path = required(a, next), ++i;
+    } else if (a == "--model") {
+      o.model_path = required(a, next), ++i;
+    } else if (a == "--urdf") {
+      o.urdf_path = required(a, next), ++i;
+    } else if (a == "--base") {
+      o.base_link = required(a, next), ++i;
+    } else if (a == "--tip") {
+      o.tip_link = required(a, next), ++i;
+    } else if (a == "--q-init") {
+      o.q_init = numbers(a, next), ++i;
+    } else if (a == "--free-run") {
+      o.config.wall_clock = false;
+    } else if (a == "--no-realtime") {
+      o.config.realtime = false;
+    } else if (a == "--no-clik") {
+      o.config.clik = false;
+    } else {
+      usage_error("unknown option " + a);
+    }
+  }
+  if (!o.urdf_path.empty() && (o.base_link.empty() || o.tip_link.empty())) usage_error("--urdf needs --base and --tip");
+  if (o.urdf_path.empty() && (!o.base_link.empty() || !o.tip_link.empty())) usage_error("--base and --tip go with --urdf");
+  if (!o.model_path.empty() && argc > 1) {
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "--formulation") usage_error("--formulation is the model's own with --model");
+  }
+  return o;
+}
+
+// The IK seed: --q-init, the experiment's seed on the LWR4+, or mid-range.
+qdmp::robot::JointVector seed(const Options& o, const qdmp::robot::KinematicChain& arm) {
+  if (o.q_init) {
+    if (o.q_init->size() != arm.dof())
+      usage_error("--q-init has " + std::to_string(o.q_init->size()) + " values but the arm has " +
+                  std::to_string(arm.dof()) + " joints");
+    return *o.q_init;
+  }
+  if (o.urdf_path.empty()) return qdmp::robot::experiment_seed();
+  return 0.5 * (arm.limits().lower + arm.limits().upper);
+}
+
+template <class Dmp>
+int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp::robot::JointVector& q_start,
+        const char* what) {
+  using namespace qdmp;
+  using namespace qdmp::robot;
+  LoopConfig config = o.config;
+  dmp.reset();
+  config.duration = o.duration ? *o.duration : dmp.tau();
+  SimulatedArm robot(q_start, o.servo);
+  ControlLoop loop(arm, robot, dmp, config);
+  const TimingStats stats = loop.run();
+  const LoopLog& log = loop.log();
+  double position_gap = 0.0, orientation_gap = 0.0;
+  for (Eigen::Index k = 0; k < log.rows(); ++k) {
+    position_gap = std::max(position_gap, (log.position.row(k) - log.y_dmp.row(k)).norm());
+    orientation_gap =
+        std::max(orientation_gap, quat::error(log.q_dmp.row(k).transpose(), log.orientation.row(k).transpose()).norm());
+  }
+  std::printf("qdmp-rt: %s, %ld cycles of %.3f ms\n", what, stats.cycles, config.period * 1e3);
+  std::printf("tracking: flange position gap to the reference max %.3e m, orientation gap to the DMP max %.3e rad\n",
+              position_gap, orientation_gap);
+  std::printf("timing: %s\n", stats.summary().c_str());
+  if (!o.log_path.empty()) {
+    if (!log.write_csv(o.log_path)) {
+      std::fprintf(stderr, "qdmp-rt: cannot write %s\n", o.log_path.c_str());
+      return 1;
+    }
+    std::printf("wrote %s\n", o.log_path.c_str());
+  }
+  return 0;
 }
 
 }  // namespace
@@ -53,79 +201,42 @@ double number(const char* flag, const char* value) {
 int main(int argc, char** argv) {
   using namespace qdmp;
   using namespace qdmp::robot;
-  Formulation formulation = Formulation::Error;
-  LoopConfig config;
-  double duration = -1.0, servo = 0.0;
-  std::string log_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const char* next = i + 1 < argc ? argv[i + 1] : nullptr;
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    } else if (a == "--formulation" && next) {
-      formulation = std::string(next) == "ude" ? Formulation::Ude : Formulation::Error;
-      if (std::string(next) != "ude" && std::string(next) != "error") {
-        std::fprintf(stderr, "qdmp-rt: --formulation must be error or ude\n");
-        return 2;
-      }
-      ++i;
-    } else if (a == "--duration") {
-      duration = number("--duration", next), ++i;
-    } else if (a == "--period") {
-      config.period = number("--period", next), ++i;
-    } else if (a == "--damping") {
-      config.damping.damping = number("--damping", next), ++i;
-    } else if (a == "--servo") {
-      servo = number("--servo", next), ++i;
-    } else if (a == "--log" && next) {
-      log_path = next, ++i;
-    } else if (a == "--free-run") {
-      config.wall_clock = false;
-    } else if (a == "--no-realtime") {
-      config.realtime = false;
-    } else if (a == "--no-clik") {
-      config.clik = false;
-    } else {
-      std::fprintf(stderr, "qdmp-rt: unknown option %s (see --help)\n", a.c_str());
-      return 2;
-    }
-  }
+  const Options o = parse(argc, argv);
   try {
-    const DemoSpec spec = experiment_demo_spec();
-    const Demo demo = kinesthetic_demo(spec);
-    OrientationDMP dmp(formulation, 60, Gains{60.0, 15.0, kDefaultAlphaX});
-    dmp.fit(demo.t, demo.q);
-    dmp.reset();
-    config.duration = duration >= 0.0 ? duration : dmp.tau();
-
-    KinematicChain arm = lwr4p();
-    SimulatedArm robot(experiment_start(arm, dmp.model().q0), servo);
-
-    ControlLoop loop(arm, robot, dmp, config);
-    const TimingStats stats = loop.run();
-    const LoopLog& log = loop.log();
-    double position_drift = 0.0, orientation_gap = 0.0;
-    for (Eigen::Index k = 0; k < log.rows(); ++k) {
-      position_drift = std::max(position_drift, (log.position.row(k) - log.position.row(0)).norm());
-      orientation_gap = std::max(orientation_gap, quat::error(log.q_dmp.row(k).transpose(),
-                                                              log.orientation.row(k).transpose()).norm());
+    KinematicChain arm = o.urdf_path.empty() ? lwr4p() : KinematicChain::from_urdf(o.urdf_path, o.base_link, o.tip_link);
+    const JointVector q_seed = seed(o, arm);
+    const Eigen::Vector3d seed_position = arm.forward(q_seed).position;
+    if (o.model_path.empty()) {
+      const Demo demo = kinesthetic_demo(experiment_demo_spec());
+      OrientationDMP dmp(60, Gains{60.0, 15.0, kDefaultAlphaX}, o.formulation);
+      dmp.fit(demo.t, demo.q);
+      const JointVector q_start = inverse_kinematics(arm, Pose{seed_position, dmp.model().q0}, q_seed);
+      const std::string what = std::string("the paper's experiment, ") + formulation_name(o.formulation) + " formulation";
+      return run(dmp, o, arm, q_start, what.c_str());
     }
-    std::printf("qdmp-rt: %s formulation, %ld cycles of %.3f ms\n", formulation_name(formulation), stats.cycles,
-                config.period * 1e3);
-    std::printf("tracking: flange position drift max %.3e m, orientation gap to the DMP max %.3e rad\n",
-                position_drift, orientation_gap);
-    std::printf("timing: %s\n", stats.summary().c_str());
-    if (!log_path.empty()) {
-      if (!log.write_csv(log_path)) {
-        std::fprintf(stderr, "qdmp-rt: cannot write %s\n", log_path.c_str());
-        return 1;
-      }
-      std::printf("wrote %s\n", log_path.c_str());
+    AnyDMP model = load_model(o.model_path);
+    if (auto* orientation = std::get_if<OrientationDMP>(&model)) {
+      const JointVector q_start = inverse_kinematics(arm, Pose{seed_position, orientation->model().q0}, q_seed);
+      const std::string what = o.model_path + " (orientation, " + formulation_name(orientation->model().formulation) +
+                               "; flange position held)";
+      return run(*orientation, o, arm, q_start, what.c_str());
     }
+    if (auto* cartesian = std::get_if<CartesianDMP>(&model)) {
+      if (cartesian->system().dims() != 3)
+        throw InvalidArgument(o.model_path, "holds a Cartesian model of " + std::to_string(cartesian->system().dims()) +
+                                                "-D positions; the arm needs 3-D positions");
+      const CartesianModel& m = cartesian->model();
+      const Eigen::Vector3d y0 = m.position.y0.head<3>();
+      const JointVector q_start = inverse_kinematics(arm, Pose{y0, m.orientation.q0}, q_seed);
+      const std::string what = o.model_path + " (cartesian, " + formulation_name(m.orientation.formulation) + ")";
+      return run(*cartesian, o, arm, q_start, what.c_str());
+    }
+    throw InvalidArgument(o.model_path, "holds a position model; qdmp-rt runs orientation or Cartesian models");
+  } catch (const InvalidArgument& e) {
+    std::fprintf(stderr, "qdmp-rt: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qdmp-rt: %s\n", e.what());
     return 1;
   }
-  return 0;
 }

@@ -2,14 +2,14 @@
 // roll it out to a new goal, then run it online, one 1 ms step at a time.
 #include <cstdio>
 
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
 
 int main() {
   using namespace qdmp;
   const Demo demo = kinesthetic_demo();  // t (N), q (N x 4) [w, x, y, z]
 
-  OrientationDMP dmp(Formulation::Error, /*n_kernels=*/60, Gains{60.0, 15.0, kDefaultAlphaX});
+  OrientationDMP dmp(/*n_kernels=*/60, Gains{60.0, 15.0, kDefaultAlphaX}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
 
   OrientationStart start;

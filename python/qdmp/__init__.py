@@ -4,7 +4,9 @@ Quaternions are [w, x, y, z]; angular velocity is in the base frame. See
 docs/conventions.md and the README for the conventions and a quick start.
 """
 
-from . import quat, robot, sim
+from typing import Any
+
+from . import _core, quat, sim
 from .data import default_demo, load_demo
 from .dmp import (
     DEFAULT_ALPHA_X,
@@ -15,12 +17,23 @@ from .dmp import (
     PositionDMP,
     PositionTrajectory,
 )
-from .io import FORMAT_NAME, FORMAT_VERSION, load
+from .io import FORMAT_NAME, FORMAT_VERSION, load, save
 
-__version__ = "0.1.0"
+__version__: str = _core.__version__  # written once, in CMakeLists.txt
+
+
+def __getattr__(name: str) -> Any:
+    # qdmp.robot is imported on first use: a qdmp built without its robot part
+    # (KDL, urdfdom) still imports, and qdmp.robot then says what is missing.
+    if name == "robot":
+        import importlib
+
+        return importlib.import_module(".robot", __name__)
+    raise AttributeError(f"module 'qdmp' has no attribute {name!r}")
+
 
 __all__ = [
-    "quat", "robot", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
-    "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
+    "quat", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
+    "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "save", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
     "load_demo", "__version__",
 ]

@@ -64,7 +64,7 @@ def _fit(args: argparse.Namespace) -> int:
         dmp = OrientationDMP(**kwargs).fit(demo.t, demo.q)
     dmp.save(args.out)
     print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demo.t)} samples, "
-          f"tau = {dmp.tau:.3f} s; wrote {args.out}")
+          f"tau = {dmp.model.tau if not isinstance(dmp, CartesianDMP) else dmp.model.position.tau:.3f} s; wrote {args.out}")
     return 0
 
 
@@ -101,8 +101,7 @@ def _rollout(args: argparse.Namespace) -> int:
         from . import quat
         from .plots import STYLE, plot_components
 
-        goal = dmp.goal if not isinstance(dmp, CartesianDMP) else dmp._core.orientation_model.goal
-        goal = args.goal if args.goal is not None else np.asarray(goal)
+        goal = dmp.q_goal if isinstance(dmp, CartesianDMP) else dmp.goal  # the run's goal, hemisphere-aligned
         plot_components(args.plot, f"rollout of {os.path.basename(args.model)}", "e",
                         [("DMP", tr.t, quat.error(goal, tr.q), STYLE["error"])])
         print(f"wrote {args.plot}")

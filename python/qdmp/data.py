@@ -37,16 +37,22 @@ class Demo:
     y: Optional[np.ndarray] = None
 
 
-def default_demo(*, duration: float = 1.0, samples: int = 1001, axis_excursion: float = 1.2,
-                 wind_up: float = 0.5, start_progress: float = 0.1, noise: float = 0.002, filter_cutoff: float = 12.0, seed: int = 1,
-                 q0: Any = None, goal: Any = None) -> Demo:
-    """The embedded, deterministic kinesthetic-like demo (docs/demo.md)."""
-    t, q, y = _core.kinesthetic_demo(duration=float(duration), samples=int(samples),
-                                     axis_excursion=float(axis_excursion), wind_up=float(wind_up),
-                                     start_progress=float(start_progress),
-                                     noise=float(noise), filter_cutoff=float(filter_cutoff), seed=int(seed),
-                                     q0=None if q0 is None else real_array("q0", q0),
-                                     goal=None if goal is None else real_array("goal", goal))
+def default_demo(**spec: Any) -> Demo:
+    """The embedded, deterministic kinesthetic-like demo (docs/demo.md).
+
+    Keyword arguments change its specification, with the defaults of the C++
+    ``DemoSpec``: ``duration`` (1 s), ``samples`` (1001), ``axis_excursion``
+    (1.2 rad), ``wind_up`` (0.5), ``start_progress`` (0.1), ``noise``
+    (0.002 rad), ``filter_cutoff`` (12 Hz), ``seed`` (1), ``q0`` and ``goal``
+    (the paper's case-1 start and goal).
+    """
+    for key in ("q0", "goal"):
+        if spec.get(key) is not None:
+            spec[key] = real_array(key, spec[key])
+    try:
+        t, q, y = _core.kinesthetic_demo(**spec)
+    except TypeError as exc:
+        raise ValueError(f"default_demo: {exc}") from None
     return Demo(t=t, q=q, y=y)
 
 

@@ -1,19 +1,23 @@
 """Position, orientation and Cartesian DMPs: a typed, validating layer over the C++ core.
 
-Equations cited are those of the paper (Koutras & Doulgeri, "A correct
-formulation for the orientation dynamic movement primitives ..."), with the
-errata of ``docs/errata.md`` applied.
+One wrapper serves the three kinds, as one runner does in C++: the kinds
+differ only in what they fit, where a run starts, what a goal is and what a
+step takes. Names mean the same as in C++: ``model`` is the trained model (its
+``tau``, start, ``goal``, ``weights``); ``tau``, ``goal``, ``phase`` and
+``sample`` belong to the current run. Equations cited are those of the paper
+(Koutras & Doulgeri, "A correct formulation for the orientation dynamic
+movement primitives ..."), with the errata of ``docs/errata.md`` applied.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
-from ._validate import count, finite_number, optional_vector, positive, quaternions, real_array, time_vector, vector, vectors
+from ._validate import count, finite_number, optional_vector, positive, quaternions, real_array, time_vector, vectors
 
 __all__ = [
     "DEFAULT_ALPHA_X", "OrientationDMP", "PositionDMP", "CartesianDMP",
@@ -22,14 +26,19 @@ __all__ = [
 
 DEFAULT_ALPHA_X: float = _core.DEFAULT_ALPHA_X  # -ln(0.01): x(tau) = 0.01
 
-_FORMULATIONS = {"error": _core.Formulation.ERROR, "ude": _core.Formulation.UDE}
-_GATES = {"none": _core.LinearGate.NONE, "phase": _core.LinearGate.PHASE}
-_REGRESSIONS = {"lwr": _core.Regression.LOCALLY_WEIGHTED, "ridge": _core.Regression.RIDGE}
-_STOPS = {None: _core.Stop.NONE, "phase": _core.Stop.PHASE, "tau": _core.Stop.TAU}
-_COUPLINGS = {None: _core.Coupling.NONE, "spatial": _core.Coupling.SPATIAL}
+FORMULATIONS = {"error": _core.Formulation.ERROR, "ude": _core.Formulation.UDE}
+GATES = {"none": _core.LinearGate.NONE, "phase": _core.LinearGate.PHASE}
+REGRESSIONS = {"lwr": _core.Regression.LOCALLY_WEIGHTED, "ridge": _core.Regression.RIDGE}
+STOPS = {None: _core.Stop.NONE, "phase": _core.Stop.PHASE, "tau": _core.Stop.TAU}
+COUPLINGS = {None: _core.Coupling.NONE, "spatial": _core.Coupling.SPATIAL}
+
+# The defaults of fit and of the gains, read from the C++ structs that define them.
+_FIT = _core.FitOptions()
+_GAINS = _core.Gains()
 
 
-def _choice(name: str, value: Any, table: dict) -> Any:
+def choice(name: str, value: Any, table: Dict[Any, Any]) -> Any:
+    """``table[value]``, or ValueError naming ``name`` and the choices."""
     key = value.lower() if isinstance(value, str) else value
     if key not in table:
         options = ", ".join(repr(k) for k in table)
@@ -37,12 +46,17 @@ def _choice(name: str, value: Any, table: dict) -> Any:
     return table[key]
 
 
-def _name_of(value: Any, table: dict) -> Any:
+def name_of(value: Any, table: Dict[Any, Any]) -> Any:
+    """The key of ``value`` in ``table`` (the inverse of :func:`choice`)."""
     return next(k for k, v in table.items() if v == value)
 
 
 def _optional_positive(name: str, value: Any) -> Optional[float]:
     return None if value is None else positive(name, value)
+
+
+def _optional_duration(value: Any) -> Optional[float]:
+    return None if value is None else finite_number("duration", value)
 
 
 def _optional_quaternion(name: str, value: Any) -> Optional[np.ndarray]:
@@ -55,20 +69,41 @@ def _optional_quaternion(name: str, value: Any) -> Optional[np.ndarray]:
 
 
 def _filter_gain(value: Any) -> float:
-    if value is None:
-        return 0.0
-    return positive("filter_gain", value)
-
-
-def _goal_change(value: Any) -> Tuple[Any, Any]:
-    if value is None:
-        return None, None
+    """alpha_g of the goal filter (25): 0 switches at once, > 0 filters (as in C++)."""
     try:
-        time, goal = value
+        gain = float(value)
     except (TypeError, ValueError):
-        raise ValueError("goal_change: must be a pair (t_switch, goal)") from None
-    time = finite_number("goal_change", time)
-    return time, goal
+        raise ValueError(f"filter_gain: must be a number >= 0 (0: switch at once), got {value!r}") from None
+    if not np.isfinite(gain) or gain < 0.0:
+        raise ValueError(f"filter_gain: must be a finite number >= 0 (0: switch at once), got {value!r}")
+    return gain
+
+
+def _switch_time(goal_change: Any, form: str = "a pair (t_switch, goal)") -> Tuple[Optional[float], Tuple[Any, ...]]:
+    """``(t_switch, goal parts)`` of a ``goal_change`` tuple of the given form, or ``(None, ())``."""
+    if goal_change is None:
+        return None, ()
+    parts = form.count(",") + 1
+    if not isinstance(goal_change, (tuple, list)) or len(goal_change) != parts:
+        raise ValueError(f"goal_change: must be {form}")
+    return finite_number("goal_change", goal_change[0]), tuple(goal_change[1:])
+
+
+def _stack(name: str, value: Any, rows: int, width: int) -> np.ndarray:
+    arr, _ = quaternions(name, value) if width == 4 else vectors(name, value, width)
+    if arr.shape != (rows, width) or np.ndim(value) != 2:
+        raise ValueError(f"{name}: must have shape ({rows}, {width}) to match t, got shape {np.shape(value)}")
+    return arr
+
+
+def _rows(name: str, value: Any, rows: int) -> np.ndarray:
+    """Samples (N, D), a 1-D (N,) taken as one column."""
+    arr = real_array(name, value)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[0] != rows or arr.shape[1] < 1:
+        raise ValueError(f"{name}: must have shape ({rows}, D) to match t, got shape {np.shape(value)}")
+    return arr
 
 
 @dataclass(frozen=True)
@@ -111,125 +146,174 @@ class CartesianTrajectory:
     domega: np.ndarray
 
 
-class _DMPBase:
-    """Constructor arguments and modulation settings shared by every DMP."""
+class _DMP:
+    """What every DMP kind has; the C++ object behind it is ``self._core``."""
 
-    def __init__(self, n_kernels: int, alpha_z: float, beta_z: Optional[float], alpha_x: float, gate: str,
-                 stop: Optional[str], stop_gain: float, coupling: Optional[str], coupling_gain: float) -> None:
-        self._n_kernels = count("n_kernels", n_kernels)
-        alpha_z = positive("alpha_z", alpha_z)
-        beta_z = alpha_z / 4.0 if beta_z is None else positive("beta_z", beta_z)
-        self._gains = _core.Gains(alpha_z=alpha_z, beta_z=beta_z, alpha_x=positive("alpha_x", alpha_x))
-        self._gate = _choice("gate", gate, _GATES)
-        self._modulation = self._make_modulation(stop, stop_gain, coupling, coupling_gain)
-        self._fitted = False
+    _trajectory: Any = None
+
+    def __init__(self, core: Any) -> None:
+        self._core = core
+
+    @classmethod
+    def _from_core(cls, core: Any) -> "_DMP":
+        dmp = cls.__new__(cls)
+        _DMP.__init__(dmp, core)
+        return dmp
 
     @staticmethod
-    def _make_modulation(stop: Optional[str], stop_gain: float, coupling: Optional[str], coupling_gain: float) -> Any:
-        stop_kind = _choice("stop", stop, _STOPS)
-        coupling_kind = _choice("coupling", coupling, _COUPLINGS)
-        stop_gain = float(stop_gain) if stop is None else positive("stop_gain", stop_gain)
-        coupling_gain = float(coupling_gain) if coupling is None else positive("coupling_gain", coupling_gain)
-        return _core.Modulation(stop=stop_kind, stop_gain=stop_gain, coupling=coupling_kind,
-                                coupling_gain=coupling_gain)
+    def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
+        alpha_z = positive("alpha_z", alpha_z)
+        beta_z = alpha_z / 4.0 if beta_z is None else positive("beta_z", beta_z)
+        gains = _core.Gains(alpha_z=alpha_z, beta_z=beta_z, alpha_x=positive("alpha_x", alpha_x))
+        return count("n_kernels", n_kernels, maximum=_core.MAX_KERNELS), gains, choice("gate", gate, GATES)
+
+    # -- settings ------------------------------------------------------------
+    @property
+    def n_kernels(self) -> int:
+        return int(self._core.n_kernels)
+
+    @property
+    def alpha_z(self) -> float:
+        return float(self._core.gains.alpha_z)
+
+    @property
+    def beta_z(self) -> float:
+        return float(self._core.gains.beta_z)
+
+    @property
+    def alpha_x(self) -> float:
+        return float(self._core.gains.alpha_x)
+
+    @property
+    def gate(self) -> str:
+        return name_of(self._core.gate, GATES)
+
+    @property
+    def stop(self) -> Optional[str]:
+        return name_of(self._core.modulation.stop, STOPS)
+
+    @property
+    def stop_gain(self) -> float:
+        return float(self._core.modulation.stop_gain)
+
+    @property
+    def coupling(self) -> Optional[str]:
+        return name_of(self._core.modulation.coupling, COUPLINGS)
+
+    @property
+    def coupling_gain(self) -> float:
+        return float(self._core.modulation.coupling_gain)
 
     def set_modulation(self, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                       coupling_gain: float = 0.0) -> None:
+                       coupling_gain: float = 0.0, rotation_weight: Optional[float] = None) -> None:
         """Chooses the online modulation used by ``step(..., robot state)``.
 
         ``stop="phase"``: phase stopping, eq. (26), ``stop_gain`` = alpha_px.
         ``stop="tau"``: temporal-scaling adaptation, eq. (27), ``stop_gain`` = alpha_ptau.
         ``coupling="spatial"``: the spatial coupling term of eq. (28),
         ``coupling_gain`` = alpha_pe, pulling the DMP toward the robot.
+        ``rotation_weight`` (Cartesian DMPs, default 1): the pose distance is
+        ``|y_robot - y|^2 + (rotation_weight |2 log(q_robot conj(q))|)^2``.
+        All or nothing: a bad value leaves the modulation as it was.
         """
-        self._modulation = self._make_modulation(stop, stop_gain, coupling, coupling_gain)
-        self._core.modulation = self._modulation
+        self._core.modulation = self._modulation(stop, stop_gain, coupling, coupling_gain, rotation_weight)
 
-    @property
-    def n_kernels(self) -> int:
-        return self._n_kernels
+    def _modulation(self, stop: Optional[str], stop_gain: Any, coupling: Optional[str], coupling_gain: Any,
+                    rotation_weight: Any = None) -> Any:
+        stop_kind = choice("stop", stop, STOPS)
+        coupling_kind = choice("coupling", coupling, COUPLINGS)
+        stop_gain = finite_number("stop_gain", stop_gain) if stop is None else positive("stop_gain", stop_gain)
+        coupling_gain = (finite_number("coupling_gain", coupling_gain) if coupling is None
+                         else positive("coupling_gain", coupling_gain))
+        weight = (self._core.modulation.rotation_weight if rotation_weight is None
+                  else finite_number("rotation_weight", rotation_weight))
+        return _core.Modulation(stop=stop_kind, stop_gain=stop_gain, coupling=coupling_kind,
+                                coupling_gain=coupling_gain, rotation_weight=weight)
 
-    @property
-    def alpha_z(self) -> float:
-        return self._gains.alpha_z
-
-    @property
-    def beta_z(self) -> float:
-        return self._gains.beta_z
-
-    @property
-    def alpha_x(self) -> float:
-        return self._gains.alpha_x
-
-    @property
-    def gate(self) -> str:
-        return _name_of(self._gate, _GATES)
-
-    @property
-    def stop(self) -> Optional[str]:
-        return _name_of(self._modulation.stop, _STOPS)
-
-    @property
-    def stop_gain(self) -> float:
-        return self._modulation.stop_gain
-
-    @property
-    def coupling(self) -> Optional[str]:
-        return _name_of(self._modulation.coupling, _COUPLINGS)
-
-    @property
-    def coupling_gain(self) -> float:
-        return self._modulation.coupling_gain
-
+    # -- the trained model -------------------------------------------------
     @property
     def is_fitted(self) -> bool:
-        return self._fitted
+        return bool(self._core.trained)
 
     def _require_fitted(self) -> None:
-        if not self._fitted:
+        if not self._core.trained:
             raise ValueError("dmp: is not trained: call fit() first (or qdmp.load a saved model)")
 
+    @property
+    def model(self) -> Any:
+        """The trained model (a copy): ``tau``, the start (``q0``/``y0``),
+        ``goal``, ``weights`` (n_kernels, components), ``scaled``, ``gains``;
+        a Cartesian model has ``.position`` and ``.orientation``."""
+        self._require_fitted()
+        return self._core.model
+
+    @staticmethod
+    def _fit_options(regression: str, ridge: float, scaling_atol: float, scaling_rtol: float) -> Any:
+        return _core.FitOptions(regression=choice("regression", regression, REGRESSIONS),
+                                ridge=finite_number("ridge", ridge), scaling_atol=finite_number("scaling_atol", scaling_atol),
+                                scaling_rtol=finite_number("scaling_rtol", scaling_rtol))
+
     def save(self, path: Any) -> None:
-        """Writes the model as versioned JSON (atomically: write, then rename)."""
+        """Writes the model as versioned JSON (see :func:`qdmp.save`)."""
         from .io import save
 
         save(self, path)
 
-    @staticmethod
-    def _fit_kwargs(regression: str, ridge: float, scaling_atol: float, scaling_rtol: float) -> dict:
-        return dict(regression=_choice("regression", regression, _REGRESSIONS), ridge=float(ridge),
-                    scaling_atol=float(scaling_atol), scaling_rtol=float(scaling_rtol))
-
-
-class _SingleModel(_DMPBase):
-    """The trained model of a DMP with one transformation system."""
-
+    # -- the current run ---------------------------------------------------
     @property
     def tau(self) -> float:
-        """The demo's duration (the trained tau)."""
+        """The current run's nominal tau: the trained one after ``fit``, or
+        what ``reset``/``rollout`` set (tau adaptation changes ``sample.tau``)."""
         self._require_fitted()
-        return self._core.model.tau
+        return float(self._core.tau)
 
     @property
-    def goal(self) -> np.ndarray:
-        """The trained goal (last demo sample)."""
+    def phase(self) -> float:
+        """The current run's phase x."""
         self._require_fitted()
-        return np.array(self._core.model.goal)
+        return float(self._core.phase)
 
     @property
-    def weights(self) -> np.ndarray:
-        """Forcing-term weights, (n_kernels, components)."""
+    def sample(self) -> Any:
+        """The current sample of the run (a copy: it does not change with later steps)."""
         self._require_fitted()
-        return np.array(self._core.model.weights)
+        return self._core.sample
 
-    @property
-    def scaled(self) -> np.ndarray:
-        """Which components get spatial scaling (bool per component)."""
+    def _step(self, dt: Any, *inputs: Tuple[str, Any, Any]) -> Any:
+        """One step; ``inputs`` are (name, value, checker) in the core's order.
+        The fast path converts nothing; a TypeError from the binding is turned
+        into a ValueError that names the bad argument."""
         self._require_fitted()
-        return np.array(self._core.model.scaled, dtype=bool)
+        try:
+            return self._core.step(dt, *(value for _, value, _ in inputs))
+        except TypeError:
+            positive("dt", dt)
+            for name, value, check in inputs:
+                if value is not None:
+                    check(name, value)
+            raise
+
+    def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
+        self._require_fitted()
+        out = self._core.rollout(dt=positive("dt", dt), duration=_optional_duration(duration),
+                                 switch_time=switch_time, **start)
+        return self._trajectory(*out)
+
+    def __repr__(self) -> str:
+        parts = [f"n_kernels={self.n_kernels}", f"alpha_z={self.alpha_z:g}", f"beta_z={self.beta_z:g}"]
+        if hasattr(self._core, "formulation"):
+            parts.append(f"formulation={name_of(self._core.formulation, FORMULATIONS)!r}")
+        if self.gate != "none":
+            parts.append(f"gate={self.gate!r}")
+        if self.stop is not None:
+            parts.append(f"stop={self.stop!r}, stop_gain={self.stop_gain:g}")
+        if self.coupling is not None:
+            parts.append(f"coupling={self.coupling!r}, coupling_gain={self.coupling_gain:g}")
+        state = f"trained, tau={self._core.tau:g}" if self._core.trained else "untrained"
+        return f"{type(self).__name__}({', '.join(parts)}) <{state}>"
 
 
-class OrientationDMP(_SingleModel):
+class OrientationDMP(_DMP):
     """An orientation DMP on unit quaternions [w, x, y, z].
 
     ``formulation="error"``: the quaternion-error DMP of the paper, eq. (14):
@@ -245,23 +329,26 @@ class OrientationDMP(_SingleModel):
     ``stop``/``coupling``: see :meth:`set_modulation`.
     """
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = 60.0, beta_z: Optional[float] = None,
+    _trajectory = OrientationTrajectory
+
+    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0) -> None:
-        super().__init__(n_kernels, alpha_z, beta_z, alpha_x, gate, stop, stop_gain, coupling, coupling_gain)
-        self._formulation = _choice("formulation", formulation, _FORMULATIONS)
-        self._core = _core.OrientationDMP(formulation=self._formulation, n_kernels=self._n_kernels,
-                                          gains=self._gains, gate=self._gate)
-        self._core.modulation = self._modulation
+        n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
+        super().__init__(_core.OrientationDMP(n_kernels=n, gains=gains,
+                                              formulation=choice("formulation", formulation, FORMULATIONS),
+                                              gate=gate_kind))
+        self.set_modulation(stop, stop_gain, coupling, coupling_gain)
 
     @property
     def formulation(self) -> str:
-        return _name_of(self._formulation, _FORMULATIONS)
+        return name_of(self._core.formulation, FORMULATIONS)
 
-    def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *, regression: str = "lwr",
-            ridge: float = 1e-9, scaling_atol: float = 1e-3, scaling_rtol: float = 0.05) -> "OrientationDMP":
-        """Learns the forcing term from one demonstration.
+    def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
+            regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
+            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "OrientationDMP":
+        """Learns the forcing term from one demonstration; then ``reset()``.
 
         ``t`` (N,) strictly increasing seconds; ``q`` (N, 4) unit quaternions
         [w, x, y, z] (normalised, and made sign-continuous, q_k . q_{k-1} >= 0);
@@ -277,55 +364,49 @@ class OrientationDMP(_SingleModel):
         kernel) or ``"ridge"`` (regularised least squares, ``ridge`` = lambda).
         A component whose demo displacement is at most
         ``max(scaling_atol, scaling_rtol * its range)`` gets no spatial
-        scaling (docs/conventions.md, "degenerate scaling").
+        scaling (docs/conventions.md, "degenerate scaling"). All or nothing:
+        a fit that fails leaves the DMP as it was.
         """
         t_arr = time_vector("t", t)
-        q_arr, _ = quaternions("q", q)
-        if q_arr.shape[0] != t_arr.shape[0] or np.ndim(q) != 2:
-            raise ValueError(f"q: must have shape ({t_arr.shape[0]}, 4) to match t, got shape {np.shape(q)}")
+        q_arr = _stack("q", q, t_arr.shape[0], 4)
         if (omega is None) != (domega is None):
             raise ValueError("omega: give omega and domega together, or neither")
-        w = dw = None
-        if omega is not None:
-            w, _ = vectors("omega", omega)
-            dw, _ = vectors("domega", domega)
-            for name, arr in (("omega", w), ("domega", dw)):
-                if arr.shape != (t_arr.shape[0], 3):
-                    raise ValueError(f"{name}: must have shape ({t_arr.shape[0]}, 3), got shape {arr.shape}")
-        self._core.fit(t_arr, q_arr, w, dw, **self._fit_kwargs(regression, ridge, scaling_atol, scaling_rtol))
-        self._fitted = True
+        n = t_arr.shape[0]
+        w = None if omega is None else _stack("omega", omega, n, 3)
+        dw = None if domega is None else _stack("domega", domega, n, 3)
+        self._core.fit(t_arr, q_arr, w, dw, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @property
-    def q0(self) -> np.ndarray:
-        """The trained start orientation (first demo sample)."""
+    def goal(self) -> np.ndarray:
+        """The current run's goal (moving under the goal filter); the trained one is ``model.goal``."""
         self._require_fitted()
-        return np.array(self._core.model.q0)
+        return np.array(self._core.goal)
 
-    # -- running -----------------------------------------------------------
     def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, omega0: Any = None,
               align_goal: bool = True) -> None:
         """Starts an online run (see :meth:`step`). Unset values take the trained ones.
 
         A given ``goal`` is moved to the trained goal's hemisphere (unless
-        ``align_goal=False``) and ``q0`` to the trained start's; a new goal
-        scales each error component by ``S_g`` (paper section 3.2), a new tau
-        stretches the run in time. ``omega0``: initial angular velocity (rest
-        by default).
+        ``align_goal=False``; this holds for ``set_goal`` during the run too)
+        and ``q0`` to the trained start's; a new goal scales each error
+        component by ``S_g`` (paper section 3.2), a new tau stretches the run
+        in time. ``omega0``: initial angular velocity (rest by default).
         """
         self._require_fitted()
         self._core.reset(q0=_optional_quaternion("q0", q0), goal=_optional_quaternion("goal", goal),
-                         tau=_optional_positive("tau", tau), omega0=optional_vector("omega0", omega0, 3),
+                         omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
                          align_goal=bool(align_goal))
 
-    def set_goal(self, goal: Any, filter_gain: Optional[float] = None, align: bool = True) -> None:
-        """Changes the goal during a run: at once (``filter_gain=None``) or through
-        the goal filter of eq. (25), ``omega_g = alpha_g 2 log(Qg_new conj(Qg))``."""
+    def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
+        """Changes the goal during a run: at once (``filter_gain=0``) or through
+        the goal filter of eq. (25), ``omega_g = alpha_g 2 log(Qg_new conj(Qg))``
+        with ``alpha_g = filter_gain``."""
         self._require_fitted()
         g = _optional_quaternion("goal", goal)
         if g is None:
             raise ValueError("goal: is required, got None")
-        self._core.set_goal(g, filter_gain=_filter_gain(filter_gain), align=bool(align))
+        self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
     def step(self, dt: float, q_robot: Any = None, z_c: Any = None, e_c: Any = None) -> Any:
         """Advances the run by ``dt`` and returns the new sample
@@ -337,40 +418,27 @@ class OrientationDMP(_SingleModel):
         added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
         and ``eta``).
         """
-        try:
-            return self._core.step(dt, q_robot, z_c, e_c)
-        except TypeError:
-            positive("dt", dt)
-            _optional_quaternion("q_robot", q_robot)
-            optional_vector("z_c", z_c, 3)
-            optional_vector("e_c", e_c, 3)
-            raise
-
-    @property
-    def sample(self) -> Any:
-        """The current sample of the online run."""
-        return self._core.sample
+        return self._step(dt, ("q_robot", q_robot, _optional_quaternion),
+                          ("z_c", z_c, lambda n, v: optional_vector(n, v, 3)),
+                          ("e_c", e_c, lambda n, v: optional_vector(n, v, 3)))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, omega0: Any = None, align_goal: bool = True,
-                goal_change: Optional[Tuple[float, Any]] = None,
-                filter_gain: Optional[float] = None) -> OrientationTrajectory:
+                goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> OrientationTrajectory:
         """A whole run in one call, integrated at ``dt`` in C++.
 
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
         trained one or ``tau``), both ends included. Starts at rest unless
         ``omega0`` is given. ``goal_change=(t_switch, goal)`` switches the goal
-        at ``t_switch``, through the filter (25) when ``filter_gain`` is given.
+        before the first sample with t >= t_switch, through the filter (25)
+        when ``filter_gain > 0``.
         """
-        self._require_fitted()
-        switch_time, switch_goal = _goal_change(goal_change)
-        t, q, w, dw = self._core.rollout(
-            dt=positive("dt", dt), duration=None if duration is None else finite_number("duration", duration),
-            q0=_optional_quaternion("q0", q0), goal=_optional_quaternion("goal", goal),
-            tau=_optional_positive("tau", tau), omega0=optional_vector("omega0", omega0, 3),
-            align_goal=bool(align_goal), switch_time=switch_time,
-            switch_goal=_optional_quaternion("goal_change", switch_goal), filter_gain=_filter_gain(filter_gain))
-        return OrientationTrajectory(t=t, q=q, omega=w, domega=dw)
+        switch_time, parts = _switch_time(goal_change)
+        return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0),
+                             goal=_optional_quaternion("goal", goal), omega0=optional_vector("omega0", omega0, 3),
+                             tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
+                             switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None),
+                             filter_gain=_filter_gain(filter_gain))
 
     def forcing(self, x: float) -> np.ndarray:
         """The learned forcing term F(x) of eq. (2), (3,)."""
@@ -378,44 +446,41 @@ class OrientationDMP(_SingleModel):
         return np.array(self._core.forcing(float(x)))
 
 
-class PositionDMP(_SingleModel):
+class PositionDMP(_DMP):
     """A position DMP, eqs. (1)-(5), in any number of dimensions D on one phase.
 
     Spatial scaling by ``(g - y0)`` per dimension, with the degenerate-scaling
     policy of :meth:`OrientationDMP.fit`.
     """
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = 60.0, beta_z: Optional[float] = None,
+    _trajectory = PositionTrajectory
+
+    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, *, gate: str = "none", stop: Optional[str] = None,
                  stop_gain: float = 0.0, coupling: Optional[str] = None, coupling_gain: float = 0.0) -> None:
-        super().__init__(n_kernels, alpha_z, beta_z, alpha_x, gate, stop, stop_gain, coupling, coupling_gain)
-        self._core = _core.PositionDMP(n_kernels=self._n_kernels, gains=self._gains, gate=self._gate)
-        self._core.modulation = self._modulation
+        n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
+        super().__init__(_core.PositionDMP(n_kernels=n, gains=gains, gate=gate_kind))
+        self.set_modulation(stop, stop_gain, coupling, coupling_gain)
 
-    def fit(self, t: Any, y: Any, yd: Any = None, ydd: Any = None, *, regression: str = "lwr", ridge: float = 1e-9,
-            scaling_atol: float = 1e-3, scaling_rtol: float = 0.05) -> "PositionDMP":
+    def fit(self, t: Any, y: Any, yd: Any = None, ydd: Any = None, *,
+            regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
+            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "PositionDMP":
         """Learns eq. (5) from one demo: ``t`` (N,), ``y`` (N, D) or (N,); ``yd``,
-        ``ydd`` (N, D) or None to estimate them by second-order differences."""
+        ``ydd`` like ``y`` or None to estimate them by second-order differences.
+        Options as :meth:`OrientationDMP.fit`."""
         t_arr = time_vector("t", t)
-        y_arr = real_array("y", y)
-        if y_arr.ndim == 1:
-            y_arr = y_arr[:, None]
-        if y_arr.ndim != 2 or y_arr.shape[0] != t_arr.shape[0] or y_arr.shape[1] < 1:
-            raise ValueError(f"y: must have shape ({t_arr.shape[0]}, D) to match t, got shape {np.shape(y)}")
+        y_arr = _rows("y", y, t_arr.shape[0])
         if (yd is None) != (ydd is None):
             raise ValueError("yd: give yd and ydd together, or neither")
         d1 = d2 = None
         if yd is not None:
             d1, d2 = (self._like(name, value, y_arr.shape) for name, value in (("yd", yd), ("ydd", ydd)))
-        self._core.fit(t_arr, y_arr, d1, d2, **self._fit_kwargs(regression, ridge, scaling_atol, scaling_rtol))
-        self._fitted = True
+        self._core.fit(t_arr, y_arr, d1, d2, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @staticmethod
     def _like(name: str, value: Any, shape: Tuple[int, ...]) -> np.ndarray:
-        arr = real_array(name, value)
-        if arr.ndim == 1:
-            arr = arr[:, None]
+        arr = _rows(name, value, shape[0])
         if arr.shape != shape:
             raise ValueError(f"{name}: must have shape {shape} like y, got shape {np.shape(value)}")
         return arr
@@ -426,133 +491,156 @@ class PositionDMP(_SingleModel):
         return int(self._core.dims)
 
     @property
-    def y0(self) -> np.ndarray:
-        """The trained start (first demo sample)."""
+    def goal(self) -> np.ndarray:
+        """The current run's goal (moving under the goal filter); the trained one is ``model.goal``."""
         self._require_fitted()
-        return np.array(self._core.model.y0)
+        return np.array(self._core.goal)
+
+    def _vector(self, name: str, value: Any) -> Optional[np.ndarray]:
+        return optional_vector(name, value, self.dims)
 
     def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None) -> None:
-        """Starts an online run; unset values take the trained ones."""
+        """Starts an online run; unset values take the trained ones (``yd0``: rest)."""
         self._require_fitted()
-        d = self.dims
-        self._core.reset(y0=optional_vector("y0", y0, d), goal=optional_vector("goal", goal, d),
-                         tau=_optional_positive("tau", tau), yd0=optional_vector("yd0", yd0, d))
+        self._core.reset(y0=self._vector("y0", y0), goal=self._vector("goal", goal), yd0=self._vector("yd0", yd0),
+                         tau=_optional_positive("tau", tau))
 
-    def set_goal(self, goal: Any, filter_gain: Optional[float] = None) -> None:
-        """Changes the goal during a run, at once or through a first-order filter."""
+    def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
+        """Changes the goal during a run: at once (``filter_gain=0``) or through
+        a first-order filter of gain ``filter_gain``."""
         self._require_fitted()
-        self._core.set_goal(vector("goal", goal, self.dims), filter_gain=_filter_gain(filter_gain))
+        g = self._vector("goal", goal)
+        if g is None:
+            raise ValueError("goal: is required, got None")
+        self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
     def step(self, dt: float, y_robot: Any = None, z_c: Any = None, y_c: Any = None) -> Any:
         """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``).
         ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
         ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
-        try:
-            return self._core.step(dt, y_robot, z_c, y_c)
-        except TypeError:
-            positive("dt", dt)
-            for name, value in (("y_robot", y_robot), ("z_c", z_c), ("y_c", y_c)):
-                optional_vector(name, value, self.dims)
-            raise
-
-    @property
-    def sample(self) -> Any:
-        return self._core.sample
+        return self._step(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
+                          ("y_c", y_c, self._vector))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, yd0: Any = None, goal_change: Optional[Tuple[float, Any]] = None,
-                filter_gain: Optional[float] = None) -> PositionTrajectory:
+                filter_gain: float = 0.0) -> PositionTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`)."""
         self._require_fitted()
-        d = self.dims
-        switch_time, switch_goal = _goal_change(goal_change)
-        t, y, yd, ydd = self._core.rollout(
-            dt=positive("dt", dt), duration=None if duration is None else finite_number("duration", duration),
-            y0=optional_vector("y0", y0, d), goal=optional_vector("goal", goal, d),
-            tau=_optional_positive("tau", tau), yd0=optional_vector("yd0", yd0, d), switch_time=switch_time,
-            switch_goal=optional_vector("goal_change", switch_goal, d), filter_gain=_filter_gain(filter_gain))
-        return PositionTrajectory(t=t, y=y, yd=yd, ydd=ydd)
+        switch_time, parts = _switch_time(goal_change)
+        return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0), goal=self._vector("goal", goal),
+                             yd0=self._vector("yd0", yd0), tau=_optional_positive("tau", tau),
+                             switch_goal=self._vector("goal_change", parts[0] if parts else None),
+                             filter_gain=_filter_gain(filter_gain))
 
 
-class CartesianDMP(_DMPBase):
+class CartesianDMP(_DMP):
     """Position (D-dimensional) and orientation DMPs sharing one phase.
 
-    The modulation (phase stopping, tau adaptation) uses the squared sum of
-    the position and orientation distances between robot and DMP.
+    Every capability of the single DMPs, for both parts at once: new goals,
+    goal switches with the filter (25), initial velocities, coupling terms,
+    and phase stopping / tau adaptation / spatial coupling driven by the pose
+    distance ``|y_robot - y|^2 + (rotation_weight |2 log(q_robot conj(q))|)^2``
+    (``rotation_weight`` in length per radian, default 1; see :meth:`set_modulation`).
     """
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = 60.0, beta_z: Optional[float] = None,
+    _trajectory = CartesianTrajectory
+
+    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0) -> None:
-        super().__init__(n_kernels, alpha_z, beta_z, alpha_x, gate, stop, stop_gain, coupling, coupling_gain)
-        self._formulation = _choice("formulation", formulation, _FORMULATIONS)
-        self._core = _core.CartesianDMP(formulation=self._formulation, n_kernels=self._n_kernels,
-                                        gains=self._gains, gate=self._gate)
-        self._core.modulation = self._modulation
+                 coupling_gain: float = 0.0, rotation_weight: float = 1.0) -> None:
+        n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
+        super().__init__(_core.CartesianDMP(n_kernels=n, gains=gains,
+                                            formulation=choice("formulation", formulation, FORMULATIONS),
+                                            gate=gate_kind))
+        self.set_modulation(stop, stop_gain, coupling, coupling_gain, rotation_weight)
 
     @property
     def formulation(self) -> str:
-        return _name_of(self._formulation, _FORMULATIONS)
+        return name_of(self._core.formulation, FORMULATIONS)
 
-    def fit(self, t: Any, y: Any, q: Any, *, regression: str = "lwr", ridge: float = 1e-9,
-            scaling_atol: float = 1e-3, scaling_rtol: float = 0.05) -> "CartesianDMP":
-        """Learns both parts from one demo: ``t`` (N,), ``y`` (N, D), ``q`` (N, 4)."""
+    @property
+    def rotation_weight(self) -> float:
+        return float(self._core.modulation.rotation_weight)
+
+    def fit(self, t: Any, y: Any, q: Any, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
+            ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
+            scaling_rtol: float = _FIT.scaling_rtol) -> "CartesianDMP":
+        """Learns both parts from one demo: ``t`` (N,), ``y`` (N, D), ``q`` (N, 4).
+        Both are fitted before either is kept. Options as :meth:`OrientationDMP.fit`."""
         t_arr = time_vector("t", t)
-        y_arr = real_array("y", y)
-        if y_arr.ndim != 2 or y_arr.shape[0] != t_arr.shape[0]:
-            raise ValueError(f"y: must have shape ({t_arr.shape[0]}, D) to match t, got shape {np.shape(y)}")
-        q_arr, _ = quaternions("q", q)
-        if q_arr.shape[0] != t_arr.shape[0] or np.ndim(q) != 2:
-            raise ValueError(f"q: must have shape ({t_arr.shape[0]}, 4) to match t, got shape {np.shape(q)}")
-        self._core.fit(t_arr, y_arr, q_arr, **self._fit_kwargs(regression, ridge, scaling_atol, scaling_rtol))
-        self._fitted = True
+        y_arr = _rows("y", y, t_arr.shape[0])
+        q_arr = _stack("q", q, t_arr.shape[0], 4)
+        self._core.fit(t_arr, y_arr, q_arr, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @property
     def dims(self) -> int:
         self._require_fitted()
-        return int(np.size(self._core.position_model.y0))
+        return int(self._core.dims)
 
     @property
-    def tau(self) -> float:
+    def y_goal(self) -> np.ndarray:
+        """The current run's position goal; the trained one is ``model.position.goal``."""
         self._require_fitted()
-        return self._core.position_model.tau
+        return np.array(self._core.y_goal)
+
+    @property
+    def q_goal(self) -> np.ndarray:
+        """The current run's orientation goal; the trained one is ``model.orientation.goal``."""
+        self._require_fitted()
+        return np.array(self._core.q_goal)
+
+    def _vector(self, name: str, value: Any) -> Optional[np.ndarray]:
+        return optional_vector(name, value, self.dims)
 
     def reset(self, y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, tau: Any = None, *,
-              align_goal: bool = True) -> None:
+              yd0: Any = None, omega0: Any = None, align_goal: bool = True) -> None:
+        """Starts an online run; unset values take the trained ones (see the single DMPs' ``reset``)."""
         self._require_fitted()
-        d = self.dims
-        self._core.reset(y0=optional_vector("y0", y0, d), y_goal=optional_vector("y_goal", y_goal, d),
-                         q0=_optional_quaternion("q0", q0), q_goal=_optional_quaternion("q_goal", q_goal),
+        self._core.reset(y0=self._vector("y0", y0), y_goal=self._vector("y_goal", y_goal),
+                         yd0=self._vector("yd0", yd0), q0=_optional_quaternion("q0", q0),
+                         q_goal=_optional_quaternion("q_goal", q_goal), omega0=optional_vector("omega0", omega0, 3),
                          tau=_optional_positive("tau", tau), align_goal=bool(align_goal))
 
-    def set_goal(self, y_goal: Any, q_goal: Any, filter_gain: Optional[float] = None, align: bool = True) -> None:
+    def set_goal(self, y_goal: Any = None, q_goal: Any = None, filter_gain: float = 0.0) -> None:
+        """Changes the position goal, the orientation goal or both during a run:
+        at once (``filter_gain=0``) or through the goal filter (25)."""
         self._require_fitted()
-        g = _optional_quaternion("q_goal", q_goal)
-        if g is None:
-            raise ValueError("q_goal: is required, got None")
-        self._core.set_goal(vector("y_goal", y_goal, self.dims), g, filter_gain=_filter_gain(filter_gain),
-                            align=bool(align))
+        if y_goal is None and q_goal is None:
+            raise ValueError("y_goal: give y_goal, q_goal or both")
+        self._core.set_goal(y_goal=self._vector("y_goal", y_goal), q_goal=_optional_quaternion("q_goal", q_goal),
+                            filter_gain=_filter_gain(filter_gain))
 
-    def step(self, dt: float, y_robot: Any = None, q_robot: Any = None) -> Any:
-        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd, q, omega, domega``)."""
-        try:
-            return self._core.step(dt, y_robot, q_robot)
-        except TypeError:
-            positive("dt", dt)
-            optional_vector("y_robot", y_robot, self.dims)
-            _optional_quaternion("q_robot", q_robot)
-            raise
+    def step(self, dt: float, y_robot: Any = None, q_robot: Any = None, *, z_c_position: Any = None,
+             y_c: Any = None, z_c_orientation: Any = None, e_c: Any = None) -> Any:
+        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd, q, omega, domega``).
+
+        ``y_robot``, ``q_robot``: the measured pose, for phase stopping, tau
+        adaptation and spatial coupling (the pose distance of the class doc).
+        Coupling terms of eq. (28): ``z_c_position``, ``y_c`` for the position
+        part, ``z_c_orientation``, ``e_c`` for the orientation part.
+        """
+        vec3 = lambda n, v: optional_vector(n, v, 3)  # noqa: E731
+        return self._step(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
+                          ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
+                          ("z_c_orientation", z_c_orientation, vec3), ("e_c", e_c, vec3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
-                y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *,
-                align_goal: bool = True) -> CartesianTrajectory:
+                y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *, yd0: Any = None,
+                omega0: Any = None, align_goal: bool = True,
+                goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0) -> CartesianTrajectory:
+        """A whole run in one call (see :meth:`OrientationDMP.rollout`).
+        ``goal_change=(t_switch, y_goal, q_goal)``, either goal may be None."""
         self._require_fitted()
-        d = self.dims
-        out = self._core.rollout(
-            dt=positive("dt", dt), duration=None if duration is None else finite_number("duration", duration),
-            y0=optional_vector("y0", y0, d), y_goal=optional_vector("y_goal", y_goal, d),
-            q0=_optional_quaternion("q0", q0), q_goal=_optional_quaternion("q_goal", q_goal),
-            tau=_optional_positive("tau", tau), align_goal=bool(align_goal))
-        return CartesianTrajectory(*out)
+        switch_time, parts = _switch_time(goal_change, "a triple (t_switch, y_goal, q_goal)")
+        if switch_time is not None and parts[0] is None and parts[1] is None:
+            raise ValueError("goal_change: needs y_goal, q_goal or both")
+        y_switch, q_switch = parts if parts else (None, None)
+        return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0),
+                             y_goal=self._vector("y_goal", y_goal), yd0=self._vector("yd0", yd0),
+                             q0=_optional_quaternion("q0", q0), q_goal=_optional_quaternion("q_goal", q_goal),
+                             omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
+                             align_goal=bool(align_goal), switch_y_goal=self._vector("goal_change", y_switch),
+                             switch_q_goal=_optional_quaternion("goal_change", q_switch),
+                             filter_gain=_filter_gain(filter_gain))

@@ -95,8 +95,8 @@ def _record(scenario: str, formulation: str, gains: Dict[str, float], tau: float
 
 def _scale(dmp: OrientationDMP, goal: np.ndarray) -> np.ndarray:
     """S_g of the paper: diag(2 log(Qg' conj(Q0))) diag(2 log(Qg conj(Q0)))^-1."""
-    g = goal if goal @ dmp.goal >= 0 else -goal
-    return quat.error(g, dmp.q0) / quat.error(dmp.goal, dmp.q0)
+    g = goal if goal @ dmp.model.goal >= 0 else -goal
+    return quat.error(g, dmp.model.q0) / quat.error(dmp.model.goal, dmp.model.q0)
 
 
 def _omega_of(error_trajectory: np.ndarray, dt: float) -> np.ndarray:
@@ -110,8 +110,8 @@ def case1(ctx: Context) -> Outcome:
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q)
         tr = dmp.rollout(dt=ctx.dt)
-        e = tr.error(dmp.goal)
-        records.append(_record("case1", f, CASE1, dmp.tau, e, ctx.e_demo, tr.q[-1], dmp.goal, tr.omega,
+        e = tr.error(dmp.model.goal)
+        records.append(_record("case1", f, CASE1, dmp.model.tau, e, ctx.e_demo, tr.q[-1], dmp.model.goal, tr.omega,
                                ctx.omega_demo))
         e_curves.append((_label(f), tr.t, e, STYLE[f]))
         w_curves.append((_label(f), tr.t, tr.omega, STYLE[f]))
@@ -132,12 +132,12 @@ def case2(ctx: Context) -> Outcome:
     goal2 = PAPER["case2_goal"] / np.linalg.norm(PAPER["case2_goal"])
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE2).fit(ctx.demo.t, ctx.demo.q)
-        for name, goal in (("original goal", dmp.goal), ("new goal", goal2)):
-            g = goal if goal @ dmp.goal >= 0 else -goal
+        for name, goal in (("original goal", dmp.model.goal), ("new goal", goal2)):
+            g = goal if goal @ dmp.model.goal >= 0 else -goal
             tr = dmp.rollout(dt=ctx.dt, goal=g)
             e = tr.error(g)
             reference = ctx.e_demo * _scale(dmp, g)
-            records.append(_record("case2", f, CASE2, dmp.tau, e, reference, tr.q[-1], g, tr.omega,
+            records.append(_record("case2", f, CASE2, dmp.model.tau, e, reference, tr.q[-1], g, tr.omega,
                                    _omega_of(reference, ctx.dt), target=name))
             style = dict(STYLE[f], alpha=1.0 if name == "new goal" else 0.45)
             curves.append((f"{_label(f)}, {name}", tr.t, e, style))
@@ -158,14 +158,14 @@ def tau2(ctx: Context) -> Outcome:
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q)
         fast = dmp.rollout(dt=ctx.dt)
-        slow = dmp.rollout(dt=2 * ctx.dt, tau=2 * dmp.tau)
-        e_slow = slow.error(dmp.goal)
-        stretch = float(np.abs(e_slow - fast.error(dmp.goal)).max())
-        records.append(_record("tau2", f, CASE1, 2 * dmp.tau, e_slow, ctx.e_demo, slow.q[-1], dmp.goal,
+        slow = dmp.rollout(dt=2 * ctx.dt, tau=2 * dmp.model.tau)
+        e_slow = slow.error(dmp.model.goal)
+        stretch = float(np.abs(e_slow - fast.error(dmp.model.goal)).max())
+        records.append(_record("tau2", f, CASE1, 2 * dmp.model.tau, e_slow, ctx.e_demo, slow.q[-1], dmp.model.goal,
                                slow.omega * 2, ctx.omega_demo, stretch_error_rad=stretch))
         notes.append(f"{f}: the tau = 2 run differs from the tau = 1 run stretched in time by at most {stretch:.1e} rad.")
         if f == "error":
-            curves += [("proposed, tau = 1", fast.t, fast.error(dmp.goal), dict(color="tab:blue", linewidth=1.2)),
+            curves += [("proposed, tau = 1", fast.t, fast.error(dmp.model.goal), dict(color="tab:blue", linewidth=1.2)),
                        ("proposed, tau = 2", slow.t, e_slow, dict(color="tab:purple", linewidth=1.6)),
                        ("demonstration stretched to tau = 2", 2 * ctx.demo.t, ctx.e_demo,
                         dict(color="grey", linestyle=":", linewidth=1.6))]
@@ -187,8 +187,8 @@ def newgoal(ctx: Context) -> Outcome:
         e = tr.error(goal6)
         s_g = _scale(dmp, goal6)
         reference = ctx.e_demo * s_g
-        measured = per_component_scale(base.error(dmp.goal), e)
-        records.append(_record("newgoal", f, CASE1, dmp.tau, e, reference, tr.q[-1], goal6, tr.omega,
+        measured = per_component_scale(base.error(dmp.model.goal), e)
+        records.append(_record("newgoal", f, CASE1, dmp.model.tau, e, reference, tr.q[-1], goal6, tr.omega,
                                _omega_of(reference, ctx.dt),
                                component_scale=[round(float(v), 4) for v in measured],
                                expected_scale=[round(float(v), 4) for v in s_g]))
@@ -196,7 +196,7 @@ def newgoal(ctx: Context) -> Outcome:
         if f == "error":
             curves.insert(1, ("demonstration scaled by S_g", ctx.demo.t, reference,
                               dict(color="grey", linestyle=":", linewidth=1.6)))
-            curves.append(("proposed, original goal", base.t, base.error(dmp.goal),
+            curves.append(("proposed, original goal", base.t, base.error(dmp.model.goal),
                            dict(color="tab:blue", alpha=0.4, linewidth=1.2)))
     figures = []
     if ctx.plots:
@@ -209,10 +209,10 @@ def phase_stop(ctx: Context) -> Outcome:
     """Paper figs. 7, 8: tau adaptation (27) with the robot (29) under a trapezoidal disturbance."""
     dmp = OrientationDMP(formulation="error", **CASE1).fit(ctx.demo.t, ctx.demo.q)
     r = sim.run(dmp, dt=ctx.dt, duration=6.0, disturbance=DISTURBANCE, stop="tau", gain=TAU_GAIN)
-    e_dmp, e_robot = quat.error(dmp.goal, r.q_dmp), quat.error(dmp.goal, r.q_robot)
+    e_dmp, e_robot = quat.error(dmp.model.goal, r.q_dmp), quat.error(dmp.model.goal, r.q_robot)
     free = dmp.rollout(dt=ctx.dt, duration=6.0)
-    rec = _record("phase_stop", "error", CASE1, dmp.tau, e_dmp[: len(ctx.e_demo)], free.error(dmp.goal)[: len(ctx.e_demo)],
-                  r.q_dmp[-1], dmp.goal, None, None, robot_final_error_rad=float(np.linalg.norm(e_robot[-1])),
+    rec = _record("phase_stop", "error", CASE1, dmp.model.tau, e_dmp[: len(ctx.e_demo)], free.error(dmp.model.goal)[: len(ctx.e_demo)],
+                  r.q_dmp[-1], dmp.model.goal, None, None, robot_final_error_rad=float(np.linalg.norm(e_robot[-1])),
                   stop="tau", stop_gain=TAU_GAIN, disturbance_amplitude=list(DISTURBANCE.amplitude))
     rec["tau_max"] = float(r.tau.max())
     notes = [f"The disturbance: {DISTURBANCE}; tau adaptation gain alpha_ptau = {TAU_GAIN}. "
@@ -243,13 +243,13 @@ def lwr4p(ctx: Context) -> Outcome:
     records, e_curves, w_curves, notes = [], [], [], []
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE1).fit(demo.t, demo.q)
-        q0 = arm.inverse_kinematics(position, dmp.q0, EXPERIMENT_SEED)
+        q0 = arm.inverse_kinematics(position, dmp.model.q0, EXPERIMENT_SEED)
         r = run_loop(dmp, arm, q0)
         e_robot = quat.error(goal, r.orientation)
         omega_robot = angular_velocity(r.t, r.orientation)[0]
         drift = float(np.linalg.norm(r.position - r.position[0], axis=1).max())
         gap = float(np.linalg.norm(quat.error(r.q_dmp, r.orientation), axis=1).max())
-        records.append(_record("lwr4p", f, CASE1, dmp.tau, e_robot, e_demo, r.orientation[-1], goal, omega_robot,
+        records.append(_record("lwr4p", f, CASE1, dmp.model.tau, e_robot, e_demo, r.orientation[-1], goal, omega_robot,
                                omega_demo, position_drift_m=drift, robot_dmp_gap_rad=gap,
                                limit_flags=int(r.limit_flags.max()),
                                cycle_median_us=round(r.timing["compute_median_s"] * 1e6, 2)))
@@ -301,10 +301,10 @@ def lasa(ctx: Context) -> Outcome:
                 for f in FORMULATIONS:
                     dmp = OrientationDMP(formulation=f, **gains).fit(t - t[0], q)
                     for goal_name, goal in (("original", goal_d), ("rotated", quat.mul(rotated, goal_d))):
-                        g = goal if goal @ dmp.goal >= 0 else -goal
+                        g = goal if goal @ dmp.model.goal >= 0 else -goal
                         tr = dmp.rollout(dt=float(t[1] - t[0]), duration=float(t[-1] - t[0]), goal=g)
                         m = min(len(tr.t), len(e_d))
-                        s_g = np.where(dmp.scaled, _scale(dmp, g), 1.0)
+                        s_g = np.where(dmp.model.scaled, _scale(dmp, g), 1.0)
                         # Distance on SO(3) to the scaled demo's orientations, which stays
                         # meaningful where S_g e_Q,d leaves the |e| < 2 pi range of log.
                         q_ref = quat.from_error(g, e_d[:m] * s_g)

@@ -20,12 +20,31 @@ from . import _core
 from ._validate import finite_number, positive, real_array, vector
 from .dmp import CartesianDMP, OrientationDMP
 
-__all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED"]
+if not hasattr(_core, "robot"):
+    raise ImportError("qdmp.robot: this qdmp was built without its robot part (KDL and urdfdom); install "
+                      "liborocos-kdl-dev and liburdfdom-dev and rebuild with QDMP_BUILD_ROBOT=ON (the default)")
+
+__all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED", "experiment_demo",
+           "experiment_start"]
 
 # IK seed for the paper's experiment start (section 5): its solution keeps
 # every joint at least 26% of its range from its limits over the whole run
-# (cpp/include/qdmp/robot/experiment.hpp).
+# (defined once, in cpp/include/qdmp/robot/experiment.hpp).
 EXPERIMENT_SEED: np.ndarray = np.array(_core.robot.EXPERIMENT_SEED)
+
+
+def experiment_demo() -> Any:
+    """The demo of the paper's experiment (section 5): the embedded generator
+    from its Q0 to Qg over 5 s, a pace the arm's joint-velocity limits allow."""
+    from .data import Demo
+
+    t, q, y = _core.robot.experiment_demo()
+    return Demo(t=t, q=q, y=y)
+
+
+def experiment_start(robot: "KinematicChain", q0: Any) -> np.ndarray:
+    """Joint angles with the flange at the experiment seed's position and orientation ``q0``."""
+    return np.array(_core.robot.experiment_start(robot._chain, vector("q0", q0, 4)))
 
 
 class KinematicChain:

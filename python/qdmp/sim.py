@@ -69,16 +69,15 @@ def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None,
     if not isinstance(disturbance, Trapezoid):
         raise ValueError(f"disturbance: must be a qdmp.sim.Trapezoid, got {type(disturbance).__name__}")
     dt = positive("dt", dt)
-    saved = dmp._modulation
+    saved = dmp._core.modulation
     try:
         dmp.set_modulation(stop=stop, stop_gain=gain, coupling=coupling, coupling_gain=coupling_gain)
         dmp.reset(q0=q0, goal=goal, tau=tau)
-        span = dmp._core.tau if duration is None else finite_number("duration", duration)
+        span = dmp.tau if duration is None else finite_number("duration", duration)
         n = _core.rollout_samples(dt, span)
         out = _core.sim.run(dmp._core, dt, n, positive("stiffness", stiffness), positive("damping", damping),
                             float(disturbance.start), float(disturbance.rise), float(disturbance.hold),
                             float(disturbance.fall), vector("amplitude", disturbance.amplitude, 3))
     finally:
-        dmp._modulation = saved
         dmp._core.modulation = saved
     return SimResult(*out)

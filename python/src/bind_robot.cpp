@@ -130,7 +130,14 @@ void bind_robot(py::module_& m) {
            py::arg("manipulability_damping"), py::arg("clik"), py::arg("position_gain"), py::arg("orientation_gain"),
            py::arg("feed_robot_to_dmp"), py::arg("log_capacity"));
 
+  // The paper's experiment setting, defined once in robot/experiment.hpp.
   r.attr("EXPERIMENT_SEED") = experiment_seed();
+  r.def("experiment_demo", [] {
+    const Demo d = kinesthetic_demo(experiment_demo_spec());
+    return py::make_tuple(d.t, d.q, d.y);
+  });
+  r.def("experiment_start", &experiment_start, py::arg("chain"), py::arg("q0"),
+        "Joint angles with the flange at the experiment seed's position and orientation q0.");
   r.def("run_orientation", &run<OrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
         py::arg("config"), py::arg("servo_time_constant"));
   r.def("run_cartesian", &run<CartesianDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "qdmp/basis.hpp"
 #include "qdmp/quaternion.hpp"
 
 namespace qdmp::test {
@@ -28,6 +29,21 @@ template <class A, class B>
 
 #define EXPECT_MATRIX_NEAR(a, b, tol) EXPECT_TRUE(::qdmp::test::matrices_near((a), (b), (tol)))
 
+// The forcing term (2) summed over every kernel, without the truncation of
+// GaussianBasis::forcing: the oracle of the basis tests.
+template <class Weights, class Out>
+void forcing_all_kernels(const GaussianBasis& basis, double x, const Weights& weights, Out& out) {
+  out.setZero();
+  double sum = 0.0;
+  for (int i = 0; i < basis.size(); ++i) {
+    const double psi = basis.activation(i, x);
+    sum += psi;
+    out += psi * weights.row(i).transpose();
+  }
+  if (sum > 0.0) out *= x / sum;
+  else out = x * weights.row(basis.nearest(x)).transpose();
+}
+
 struct NamedQuat {
   std::string name;
   Quat q;
@@ -43,9 +59,9 @@ inline std::vector<NamedQuat> fixtures(int n_random = 20) {
       {"near identity 1e-5", axis_angle(1e-5, Vec3(-1, 0.5, 2))},
       {"small 1e-2", axis_angle(1e-2, Vec3(0, 1, 0))},
       {"series edge 0.02", axis_angle(0.02, Vec3(1, 1, 0))},
-      {"w ~ 0", axis_angle(M_PI / 2 - 1e-7, Vec3(0.3, -0.2, 0.9))},
+      {"w ~ 0", axis_angle(kPi / 2 - 1e-7, Vec3(0.3, -0.2, 0.9))},
       {"w < 0", axis_angle(2.5, Vec3(1, -1, 1))},
-      {"theta -> pi", axis_angle(M_PI - 1e-4, Vec3(0.2, 0.7, -0.1))},
+      {"theta -> pi", axis_angle(kPi - 1e-4, Vec3(0.2, 0.7, -0.1))},
       {"paper Q0", Quat(-0.0092, -0.7126, 0.7015, 0.0090).normalized()},
       {"paper Qg", Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()},
   };

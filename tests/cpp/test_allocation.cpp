@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/rt_loop.hpp"
@@ -76,7 +76,7 @@ TEST(Allocation, OrientationStepAllocatesNothing) {
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (Stop stop : {Stop::None, Stop::Phase, Stop::Tau}) {
       for (LinearGate gate : {LinearGate::None, LinearGate::Phase}) {
-        OrientationDMP dmp(f, 60, Gains{}, gate);
+        OrientationDMP dmp(60, Gains{}, f, gate);
         dmp.fit(demo.t, demo.q);
         dmp.set_modulation(everything_on(stop));
         dmp.reset();
@@ -106,7 +106,7 @@ TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
   PositionInput pin{&robot, &zc, &yc};
   EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) pos.step(1e-3, pin); }), 0);
 
-  CartesianDMP cart(Formulation::Error, 60);
+  CartesianDMP cart(60, Gains{}, Formulation::Error);
   cart.fit(demo.t, demo.y, demo.q);
   cart.set_modulation(everything_on(Stop::Phase));
   const Quat qr = quat::exp(Vec3(0.1, 0.2, 0.3));
@@ -118,7 +118,7 @@ TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
 
 TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.set_modulation(everything_on(Stop::Tau));
   dmp.reset();
@@ -138,7 +138,7 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
   spec.y_goal = spec.y0 + Eigen::Vector3d(0.03, 0.02, -0.03);
   const Demo demo = kinesthetic_demo(spec);
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     dmp.set_modulation(everything_on(Stop::Tau));
     dmp.reset();
@@ -154,10 +154,10 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
               0)
         << formulation_name(f);
   }
-  CartesianDMP cart(Formulation::Error, 60);
+  CartesianDMP cart(60, Gains{}, Formulation::Error);
   cart.fit(demo.t, demo.y, demo.q);
   cart.reset();
-  SimulatedArm robot(inverse_kinematics(arm, Pose{spec.y0, cart.orientation_model().q0}, nominal));
+  SimulatedArm robot(inverse_kinematics(arm, Pose{spec.y0, cart.model().orientation.q0}, nominal));
   LoopConfig config;
   config.wall_clock = false;
   ControlLoop loop(arm, robot, cart, config);
@@ -170,7 +170,7 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
 
 TEST(Allocation, LongOnlineRunWithGoalSwitchesAndResetsAllocatesNothing) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.set_modulation(everything_on(Stop::Phase));
   dmp.reset();

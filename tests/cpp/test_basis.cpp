@@ -34,7 +34,7 @@ TEST(Basis, TruncatedForcingEqualsTheFullSum) {
     for (double x : {1.0, 0.999, 0.7, 0.3, 0.05, 0.0101, 0.01, 0.005, 1e-4, 1e-9}) {
       Vec3 fast, full;
       basis.forcing(x, w, fast);
-      basis.forcing_all_kernels(x, w, full);
+      test::forcing_all_kernels(basis, x, w, full);
       EXPECT_MATRIX_NEAR(fast, full, 1e-8 * 100.0) << "n = " << n << ", x = " << x;
     }
   }
@@ -47,7 +47,7 @@ TEST(Basis, LocallyWeightedRegressionFitsASmoothTarget) {
   for (int k = 0; k < n_samples; ++k) {
     const double t = k / (n_samples - 1.0);
     x[k] = phase_at(t, 1.0, kDefaultAlphaX);
-    target(k, 0) = std::sin(2 * M_PI * t) + 0.5 * t;
+    target(k, 0) = std::sin(2 * kPi * t) + 0.5 * t;
   }
   const GaussianBasis basis(60, kDefaultAlphaX);
   for (Regression r : {Regression::LocallyWeighted, Regression::RidgeLeastSquares}) {

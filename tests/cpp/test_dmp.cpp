@@ -6,7 +6,7 @@
 
 #include "helpers.hpp"
 #include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 
@@ -45,7 +45,7 @@ Deviation deviations(const Demo& demo, const Gains& gains, const Quat& goal) {
   const Vec3 s = e0_new.cwiseQuotient(e0_demo);  // S_g
   const Vec3Stack e_scaled = e_demo * s.asDiagonal();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60, gains);
+    OrientationDMP dmp(60, gains, f);
     dmp.fit(demo.t, demo.q);
     OrientationStart start;
     start.goal = goal;
@@ -83,7 +83,7 @@ TEST(OrientationDMP, ErrorFormulationFollowsTheScaledDemoToANewGoal) {
 TEST(OrientationDMP, BothFormulationsReachTheGoal) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60, Gains{15.0, 3.75, kDefaultAlphaX});
+    OrientationDMP dmp(60, Gains{15.0, 3.75, kDefaultAlphaX}, f);
     dmp.fit(demo.t, demo.q);
     OrientationStart start;
     start.goal = kFig6Goal;
@@ -98,7 +98,7 @@ TEST(OrientationDMP, BothFormulationsReachTheGoal) {
 TEST(OrientationDMP, RolloutEqualsRepeatedSteps) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 30, case1());
+    OrientationDMP dmp(30, case1(), f);
     dmp.fit(demo.t, demo.q);
     const OrientationTrajectory tr = dmp.rollout(2e-3, 0.5);
     dmp.reset();
@@ -114,7 +114,7 @@ TEST(OrientationDMP, RolloutEqualsRepeatedSteps) {
 TEST(OrientationDMP, OmegaAndDomegaAreTheDerivativesOfTheOutput) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60, case1());
+    OrientationDMP dmp(60, case1(), f);
     dmp.fit(demo.t, demo.q);
     const double dt = 1e-4;
     const OrientationTrajectory tr = dmp.rollout(dt, 1.0);
@@ -132,7 +132,7 @@ TEST(OrientationDMP, OmegaAndDomegaAreTheDerivativesOfTheOutput) {
 TEST(OrientationDMP, TemporalScalingStretchesTheRun) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60, case1());
+    OrientationDMP dmp(60, case1(), f);
     dmp.fit(demo.t, demo.q);
     const OrientationTrajectory fast = dmp.rollout(1e-4, 1.0);
     OrientationStart slow_start;
@@ -156,7 +156,7 @@ TEST(OrientationDMP, OneAxisDemoIsReproducedWithoutBlowUp) {
     q.row(k) = quat::exp(Vec3(0, 0, 0.5 * 2.0 * p)).transpose();
   }
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60, case1());
+    OrientationDMP dmp(60, case1(), f);
     dmp.fit(t, q);
     EXPECT_FALSE(dmp.model().scaled[0]);
     EXPECT_FALSE(dmp.model().scaled[1]);
@@ -190,8 +190,8 @@ TEST(OrientationDMP, RejectsBadDemos) {
   t_bad[2] = 0.5;
   EXPECT_THROW(dmp.fit(t_bad, q), InvalidArgument);
   EXPECT_THROW(dmp.fit(t.head(2), q.topRows(2)), InvalidArgument);
-  EXPECT_THROW(OrientationDMP(Formulation::Error, 0), InvalidArgument);
-  EXPECT_THROW(OrientationDMP(Formulation::Error, 10, Gains{-1.0, 1.0, 1.0}), InvalidArgument);
+  EXPECT_THROW(OrientationDMP(0, Gains{}, Formulation::Error), InvalidArgument);
+  EXPECT_THROW(OrientationDMP(10, Gains{-1.0, 1.0, 1.0}, Formulation::Error), InvalidArgument);
   dmp.fit(t, q);
   EXPECT_THROW(dmp.step(0.0), InvalidArgument);
   EXPECT_THROW(dmp.step(-1e-3), InvalidArgument);
@@ -221,12 +221,12 @@ TEST(PositionDMP, ReproducesAndScalesToANewGoal) {
 
 TEST(CartesianDMP, SharesOnePhaseAndMatchesTheSeparateDMPs) {
   const Demo demo = kinesthetic_demo();
-  CartesianDMP cart(Formulation::Error, 40, case1());
+  CartesianDMP cart(40, case1(), Formulation::Error);
   cart.fit(demo.t, demo.y, demo.q);
   const CartesianTrajectory tr = cart.rollout(1e-3);
   PositionDMP pos(40, case1());
   pos.fit(demo.t, demo.y);
-  OrientationDMP ori(Formulation::Error, 40, case1());
+  OrientationDMP ori(40, case1(), Formulation::Error);
   ori.fit(demo.t, demo.q);
   EXPECT_MATRIX_NEAR(tr.y, pos.rollout(1e-3).y, 1e-12);
   EXPECT_MATRIX_NEAR(tr.q, ori.rollout(1e-3).q, 1e-12);

@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "helpers.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 #include "qdmp/sim.hpp"
@@ -38,7 +38,7 @@ double max_step(const Vec3Stack& w) { return (w.bottomRows(w.rows() - 1) - w.top
 
 TEST(Modulation, Fig6GoalScalesEachErrorComponent) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   const OrientationTrajectory base = dmp.rollout(1e-3);
   OrientationStart start;
@@ -68,11 +68,11 @@ TEST(Modulation, Fig6GoalScalesEachErrorComponent) {
 TEST(Modulation, FilteredGoalSwitchReachesTheGoalWithContinuousOmega) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     const Quat new_goal = quat::mul(quat::exp(Vec3(0.2, -0.3, 0.1)), dmp.model().goal);
-    const OrientationTrajectory filtered = dmp.rollout(1e-3, 3.0, OrientationStart{}, GoalSwitch{0.4, new_goal, 20.0});
-    const OrientationTrajectory instant = dmp.rollout(1e-3, 3.0, OrientationStart{}, GoalSwitch{0.4, new_goal, 0.0});
+    const OrientationTrajectory filtered = dmp.rollout(1e-3, 3.0, OrientationStart{}, GoalSwitch<Quat>{0.4, new_goal, 20.0});
+    const OrientationTrajectory instant = dmp.rollout(1e-3, 3.0, OrientationStart{}, GoalSwitch<Quat>{0.4, new_goal, 0.0});
     const Quat end = filtered.q.row(filtered.q.rows() - 1).transpose();
     EXPECT_LT(quat::error(new_goal, end).norm(), 1e-3) << formulation_name(f);
     const double jump_filtered = max_step(filtered.omega), jump_instant = max_step(instant.omega);
@@ -84,7 +84,7 @@ TEST(Modulation, FilteredGoalSwitchReachesTheGoalWithContinuousOmega) {
 
 TEST(Modulation, TauAdaptationWaitsUnderDisturbanceThenCompletes) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   Modulation m;
   m.stop = Stop::Tau;
@@ -107,7 +107,7 @@ TEST(Modulation, TauAdaptationWaitsUnderDisturbanceThenCompletes) {
 
 TEST(Modulation, PhaseStoppingSlowsOnlyThePhase) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.reset();
   const SimRun free_run = simulate_for(dmp, 1.0, TrapezoidalDisturbance{});
@@ -127,7 +127,7 @@ TEST(Modulation, SpatialCouplingPullsTheDmpTowardTheRobot) {
   // the blocked robot is the case that shows what the coupling does.)
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     const Quat blocked = dmp.model().q0;
     auto gap_after = [&](double gain) {
@@ -155,7 +155,7 @@ TEST(Modulation, PrintedCouplingSignPushesTheErrorAway) {
   // Erratum of (28): with e_C = +a 2 log(Q_robot conj(Q_dmp)) the DMP's error
   // moves away from the robot's; qdmp's e_C = a (e_robot - e_dmp) moves toward it.
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   const Quat goal = dmp.model().goal;
   const Quat robot = quat::mul(quat::exp(Vec3(0.05, 0.0, 0.0)), dmp.model().q0);  // a robot a bit off
@@ -180,7 +180,7 @@ TEST(Modulation, PrintedCouplingSignPushesTheErrorAway) {
 
 TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(Formulation::Error, 60);
+  OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.reset();
   const Vec3 e_c(0.3, 0.0, 0.0), z_c(0.0, 5.0, 0.0);
@@ -189,7 +189,7 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
   in.e_c = &e_c;
   dmp.step(1e-3, in);  // the derivative now includes e_c / tau
   dmp.step(1e-3, in);
-  OrientationDMP plain(Formulation::Error, 60);
+  OrientationDMP plain(60, Gains{}, Formulation::Error);
   plain.fit(demo.t, demo.q);
   plain.step(1e-3);
   plain.step(1e-3);
@@ -205,7 +205,7 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
 TEST(Modulation, PhaseGateRemovesTheInitialAccelerationSpike) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP plain(f, 60, Gains{}, LinearGate::None), gated(f, 60, Gains{}, LinearGate::Phase);
+    OrientationDMP plain(60, Gains{}, f, LinearGate::None), gated(60, Gains{}, f, LinearGate::Phase);
     plain.fit(demo.t, demo.q);
     gated.fit(demo.t, demo.q);
     const OrientationTrajectory a = plain.rollout(1e-3), b = gated.rollout(1e-3);
@@ -224,7 +224,7 @@ TEST(Modulation, PositionGoalFilterAndTauAdaptation) {
   PositionDMP dmp(60);
   dmp.fit(demo.t, demo.y);
   const Eigen::VectorXd goal = Eigen::Vector3d(0.6, 0.3, 0.5);
-  const PositionTrajectory tr = dmp.rollout(1e-3, 3.0, PositionStart{}, PositionGoalSwitch{0.5, goal, 10.0});
+  const PositionTrajectory tr = dmp.rollout(1e-3, 3.0, PositionStart{}, GoalSwitch<Eigen::VectorXd>{0.5, goal, 10.0});
   EXPECT_LT((tr.y.row(tr.y.rows() - 1).transpose() - goal).norm(), 1e-3);
   Modulation m;
   m.stop = Stop::Tau;

@@ -49,11 +49,11 @@ TEST(Quaternion, ExpOfLogIsIdentityAndLogIsInRange) {
   for (const auto& [name, q] : fixtures()) {
     SCOPED_TRACE(name);
     const Vec3 l = quat::log(q);
-    EXPECT_LE(l.norm(), M_PI);
+    EXPECT_LE(l.norm(), kPi);
     EXPECT_MATRIX_NEAR(quat::exp(l), q, 1e-14);
   }
   // No flip to w >= 0: log of a w < 0 quaternion has theta > pi/2.
-  EXPECT_GT(quat::log(test::axis_angle(2.5, Vec3(1, 0, 0))).norm(), M_PI / 2);
+  EXPECT_GT(quat::log(test::axis_angle(2.5, Vec3(1, 0, 0))).norm(), kPi / 2);
   // theta = pi exactly: an axis is chosen and exp(log) still holds.
   EXPECT_MATRIX_NEAR(quat::exp(quat::log(Quat(-1, 0, 0, 0))), Quat(-1, 0, 0, 0), 1e-15);
   EXPECT_MATRIX_NEAR(quat::log(quat::identity()), Vec3::Zero(), 0.0);
@@ -61,7 +61,7 @@ TEST(Quaternion, ExpOfLogIsIdentityAndLogIsInRange) {
 
 TEST(Quaternion, LogOfExpIsIdentityInsidePi) {
   std::mt19937 rng(2);
-  for (double r : {0.0, 1e-12, 1e-7, 1e-3, 0.0199, 0.0201, 0.5, 1.5, 3.0, M_PI - 1e-6}) {
+  for (double r : {0.0, 1e-12, 1e-7, 1e-3, 0.0199, 0.0201, 0.5, 1.5, 3.0, kPi - 1e-6}) {
     const Vec3 v = r * test::random_vector(rng).normalized();
     EXPECT_MATRIX_NEAR(quat::log(quat::exp(v)), v, 1e-13 * std::max(1.0, r)) << "r = " << r;
   }
@@ -116,7 +116,7 @@ TEST(Quaternion, IntegrationUsesBaseFrameOmega) {
 
 TEST(Quaternion, DexpMatchesFiniteDifferences) {
   std::mt19937 rng(3);
-  for (double r : {0.0, 1e-8, 1e-3, 0.0199, 0.0201, 0.3, 1.5, 3.0, M_PI - 1e-3, 4.0}) {
+  for (double r : {0.0, 1e-8, 1e-3, 0.0199, 0.0201, 0.3, 1.5, 3.0, kPi - 1e-3, 4.0}) {
     const Vec3 u = r * test::random_vector(rng).normalized();
     const Mat43 fd = numerical_jacobian<4, 3>([](const Vec3& v) { return quat::exp(v); }, u);
     EXPECT_MATRIX_NEAR(quat::dexp_du(u), fd, 1e-9) << "|u| = " << r;

@@ -6,7 +6,7 @@
 #include <random>
 
 #include "helpers.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
@@ -54,7 +54,7 @@ TEST(Robot, ForwardKinematicsAtZeroIsStraightUp) {
   EXPECT_MATRIX_NEAR(arm.forward(q).position, Eigen::Vector3d(0, 0, 1.1785), 1e-12);
   // Joint 2 at +90 deg lays the arm horizontal at shoulder height 0.3105 m.
   q.setZero();
-  q[1] = M_PI / 2;
+  q[1] = kPi / 2;
   const Pose side = arm.forward(q);
   EXPECT_NEAR(side.position.z(), 0.3105, 1e-12);
   EXPECT_NEAR(side.position.head<2>().norm(), 0.868, 1e-12);
@@ -171,7 +171,7 @@ TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
   DemoSpec spec = experiment_demo_spec();
   const Demo demo = kinesthetic_demo(spec);
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     dmp.reset();
     const Pose target{arm.forward(nominal()).position, dmp.model().q0};
@@ -199,7 +199,7 @@ TEST(Robot, LogRingKeepsTheLastCycles) {
   KinematicChain arm = lwr4p();
   DemoSpec spec = experiment_demo_spec();
   const Demo demo = kinesthetic_demo(spec);
-  OrientationDMP dmp(Formulation::Error, 20);
+  OrientationDMP dmp(20, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.reset();
   SimulatedArm robot(inverse_kinematics(arm, Pose{arm.forward(nominal()).position, dmp.model().q0}, nominal()));

@@ -6,7 +6,7 @@
 
 #include "helpers.hpp"
 #include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/example_demo.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/sim.hpp"
 
 using namespace qdmp;
@@ -30,7 +30,7 @@ const Formulation kBoth[] = {Formulation::Error, Formulation::Ude};
 TEST(Robustness, TinyAndHugeTauAndCoarseSteps) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : kBoth) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     const Quat goal = dmp.model().goal;
     // tau = 1 ms at dt = 1 ms: alpha_z dt / tau = 60, split into substeps.
@@ -68,7 +68,7 @@ TEST(Robustness, RotationsNear2PiAndAntipodalGoals) {
   spec.axis_excursion = 0.3;
   const Demo demo = kinesthetic_demo(spec);
   for (Formulation f : kBoth) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     EXPECT_GT(quat::error(dmp.model().goal, dmp.model().q0).norm(), 5.9);
     const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
@@ -95,10 +95,10 @@ TEST(Robustness, GoalEqualToStartOnOneOrAllAxes) {
   for (int k = 0; k < n; ++k) {
     t[k] = k / (n - 1.0);
     const double p = detail::minimum_jerk(t[k]);
-    q.row(k) = quat::mul(quat::exp(Vec3(0.6 * std::sin(M_PI * p), 0.4 * std::sin(2 * M_PI * p), 0)), start).transpose();
+    q.row(k) = quat::mul(quat::exp(Vec3(0.6 * std::sin(kPi * p), 0.4 * std::sin(2 * kPi * p), 0)), start).transpose();
   }
   for (Formulation f : kBoth) {
-    OrientationDMP loop(f, 60);
+    OrientationDMP loop(60, Gains{}, f);
     loop.fit(t, q);
     EXPECT_FALSE(loop.model().scaled.any());
     const OrientationTrajectory tr = loop.rollout(t[1] - t[0], 2.0);
@@ -114,7 +114,7 @@ TEST(Robustness, GoalEqualToStartOnOneOrAllAxes) {
   // hemisphere it is a full turn, still finite and ending at that rotation.
   const Demo demo = kinesthetic_demo();
   for (Formulation f : kBoth) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     OrientationStart same;
     same.goal = dmp.model().q0;
@@ -143,7 +143,7 @@ TEST(Robustness, VeryShortAndVeryLongDemos) {
     spec.samples = samples;
     const Demo demo = kinesthetic_demo(spec);
     for (Formulation f : kBoth) {
-      OrientationDMP dmp(f, 60);
+      OrientationDMP dmp(60, Gains{}, f);
       dmp.fit(demo.t, demo.q);
       EXPECT_TRUE(dmp.model().weights.allFinite()) << samples;
       const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
@@ -159,7 +159,7 @@ TEST(Robustness, SoakOfAMillionOnlineSteps) {
                         Quat(0.7442, 0.5414, -0.0343, 0.3897).normalized(),
                         Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()};
   for (Formulation f : kBoth) {
-    OrientationDMP dmp(f, 60);
+    OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q);
     Modulation m;
     m.stop = Stop::Phase;

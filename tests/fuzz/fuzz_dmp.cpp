@@ -64,7 +64,7 @@ void run(Bytes& in) {
   (void)quat::error(a, b);
   (void)quat::dlog_dq(a.normalized());
   try {
-    OrientationDMP dmp(f, kernels, g, gate);
+    OrientationDMP dmp(kernels, g, f, gate);
     dmp.fit(t, q);
     OrientationStart start;
     if (in.byte() % 2) start.goal = Quat(in.value(1.0), in.value(1.0), in.value(1.0), in.value(1.0));

@@ -15,10 +15,10 @@ def test_orientation_matches_numpy_reference(small_demo, formulation):
     d = small_demo
     dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation).fit(d.t, d.q)
     oracle = ref.OrientationReference(formulation, n_kernels=25).fit(d.t, d.q)
-    assert np.allclose(dmp.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
+    assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
     for goal in (None, FIG6_GOAL):
         tr = dmp.rollout(dt=2e-3, goal=goal)
-        q_ref, w_ref = oracle.rollout(2e-3, dmp.tau, goal=goal)
+        q_ref, w_ref = oracle.rollout(2e-3, dmp.model.tau, goal=goal)
         assert tr.q.shape == q_ref.shape
         assert np.abs(tr.q - q_ref).max() < 1e-8
         assert np.abs(tr.omega - w_ref).max() < 1e-6
@@ -31,7 +31,7 @@ def test_position_matches_numpy_reference(small_demo):
     goal = np.array([0.3, 0.4, 0.5])
     for g in (None, goal):
         tr = dmp.rollout(dt=1e-3, goal=g)
-        assert np.abs(tr.y - oracle.rollout(1e-3, dmp.tau, goal=g)).max() < 1e-9
+        assert np.abs(tr.y - oracle.rollout(1e-3, dmp.model.tau, goal=g)).max() < 1e-9
 
 
 def test_rollout_shapes_and_defaults(demo):
@@ -39,8 +39,8 @@ def test_rollout_shapes_and_defaults(demo):
     tr = dmp.rollout()
     assert tr.t.shape == (1001,) and tr.q.shape == (1001, 4)
     assert tr.omega.shape == (1001, 3) and tr.domega.shape == (1001, 3)
-    assert tr.t[0] == 0.0 and np.isclose(tr.t[-1], dmp.tau)
-    assert np.allclose(tr.q[0], dmp.q0)
+    assert tr.t[0] == 0.0 and np.isclose(tr.t[-1], dmp.model.tau)
+    assert np.allclose(tr.q[0], dmp.model.q0)
     assert np.allclose(tr.omega[0], 0.0)  # starts at rest
     assert np.allclose(np.linalg.norm(tr.q, axis=1), 1.0, atol=1e-12)
     longer = dmp.rollout(dt=0.01, duration=2.5)
@@ -88,7 +88,7 @@ def test_new_goal_scales_each_error_component(demo):
 def test_temporal_scaling_is_a_time_stretch(demo):
     dmp = qdmp.OrientationDMP().fit(demo.t, demo.q)
     fast = dmp.rollout(dt=1e-4)
-    slow = dmp.rollout(dt=2e-4, tau=2.0 * dmp.tau)
+    slow = dmp.rollout(dt=2e-4, tau=2.0 * dmp.model.tau)
     assert np.allclose(slow.t, 2 * fast.t)
     assert np.abs(slow.q - fast.q).max() < 1e-9
     assert np.abs(slow.omega - fast.omega / 2).max() < 1e-8
@@ -169,7 +169,7 @@ def test_one_axis_demo_has_unscaled_components_and_no_blow_up():
     q = quat.exp(np.outer(p, [0.0, 0.0, 1.0]))
     for formulation in ("error", "ude"):
         dmp = qdmp.OrientationDMP(formulation=formulation).fit(t, q)
-        assert list(dmp.scaled) == [False, False, True]
+        assert list(dmp.model.scaled) == [False, False, True]
         tr = dmp.rollout(goal=quat.exp([0.3, -0.2, 0.8]), duration=3.0)
         assert np.all(np.isfinite(tr.q)) and np.all(np.isfinite(tr.omega))
         assert np.linalg.norm(quat.error(quat.exp([0.3, -0.2, 0.8]), tr.q[-1])) < 1e-2

@@ -35,14 +35,14 @@ def test_file_is_versioned_json(saved):
         (lambda d: d.update(version=99), "unknown format version"),
         (lambda d: d.update(format="other"), "not a qdmp model"),
         (lambda d: d.pop("weights"), "missing field 'weights'"),
-        (lambda d: d.update(weights=[[1.0, 2.0]]), "'weights' must have shape"),
-        (lambda d: d.update(q0=[1.0, 0.0, 0.0]), "'q0' must have shape"),
+        (lambda d: d.update(weights=[[1.0, 2.0]]), "'weights' must be an array of shape"),
+        (lambda d: d.update(q0=[1.0, 0.0, 0.0]), "'q0' must have 4 entries"),
         (lambda d: d.update(q0=[3.0, 0.0, 0.0, 0.0]), "q0: is not a unit quaternion"),
         (lambda d: d.update(tau=-1.0), "tau"),
-        (lambda d: d.update(kind="spline"), "'kind' has unknown value"),
-        (lambda d: d.update(formulation="x"), "'formulation' has unknown value"),
-        (lambda d: d.update(alpha_z="60"), "'alpha_z' must be a finite number"),
-        (lambda d: d.update(scaled=[1, 0, 1]), "'scaled' must be a list of 3 booleans"),
+        (lambda d: d.update(kind="spline"), "'kind' must be one of"),
+        (lambda d: d.update(formulation="x"), "'formulation' must be one of"),
+        (lambda d: d.update(alpha_z="60"), "'alpha_z' must be a number"),
+        (lambda d: d.update(scaled=[1, 0, 1]), "'scaled' must be an array of 3 booleans"),
     ],
 )
 def test_corrupt_files_raise_value_error(saved, change, message):
@@ -54,7 +54,7 @@ def test_corrupt_files_raise_value_error(saved, change, message):
 def test_truncated_and_binary_files(saved, tmp_path):
     text = saved.read_text()
     saved.write_text(text[: len(text) // 2])
-    with pytest.raises(ValueError, match="not a valid qdmp model file"):
+    with pytest.raises(ValueError, match="is not valid JSON|not a qdmp model file"):
         qdmp.load(saved)
     junk = tmp_path / "junk.json"
     junk.write_bytes(b"\x80\x81\xff\x00")

@@ -19,9 +19,9 @@ def test_fig6_goal_scales_each_component_by_S_g(fitted):
     dmp = fitted["error"]
     base = dmp.rollout()
     moved = dmp.rollout(goal=FIG6_GOAL)
-    e_base, e_moved = base.error(dmp.goal), moved.error(FIG6_GOAL)
+    e_base, e_moved = base.error(dmp.model.goal), moved.error(FIG6_GOAL)
     ratio = np.sum(e_base * e_moved, axis=0) / np.sum(e_base * e_base, axis=0)
-    s_g = quat.error(FIG6_GOAL, dmp.q0) / quat.error(dmp.goal, dmp.q0)
+    s_g = quat.error(FIG6_GOAL, dmp.model.q0) / quat.error(dmp.model.goal, dmp.model.q0)
     print("measured per-component scale", ratio.round(4), "paper diag(1.8, 0.5, 0.4)")
     assert np.allclose(ratio, s_g, atol=1e-6)
     assert np.allclose(ratio, [1.8, 0.5, 0.4], atol=0.05)
@@ -30,7 +30,7 @@ def test_fig6_goal_scales_each_component_by_S_g(fitted):
 @pytest.mark.parametrize("formulation", ["error", "ude"])
 def test_filtered_goal_change_is_smooth_and_arrives(fitted, formulation):
     dmp = fitted[formulation]
-    new_goal = quat.mul(quat.exp([0.2, -0.3, 0.1]), dmp.goal)
+    new_goal = quat.mul(quat.exp([0.2, -0.3, 0.1]), dmp.model.goal)
     filtered = dmp.rollout(duration=3.0, goal_change=(0.4, new_goal), filter_gain=20.0)
     instant = dmp.rollout(duration=3.0, goal_change=(0.4, new_goal))
     assert np.linalg.norm(quat.error(new_goal, filtered.q[-1])) < 1e-3
@@ -54,8 +54,8 @@ def test_tau_adaptation_under_the_trapezoidal_disturbance(fitted):
     r = qdmp.sim.run(dmp, duration=8.0, disturbance=qdmp.sim.Trapezoid(), stop="tau", gain=100.0)
     print(f"tau_max = {r.tau.max():.2f} (paper, with its demo and disturbance: 48.58)")
     assert r.tau.max() > 10.0
-    assert np.linalg.norm(quat.error(dmp.goal, r.q_dmp[-1])) < 1e-3
-    assert np.linalg.norm(quat.error(dmp.goal, r.q_robot[-1])) < 1e-3
+    assert np.linalg.norm(quat.error(dmp.model.goal, r.q_dmp[-1])) < 1e-3
+    assert np.linalg.norm(quat.error(dmp.model.goal, r.q_robot[-1])) < 1e-3
     assert r.t.shape == r.tau.shape == r.x.shape and r.q_robot.shape == r.q_dmp.shape
     assert dmp.stop is None  # the run's modulation is not left behind
 
@@ -65,7 +65,7 @@ def test_phase_stopping_holds_the_phase(fitted):
     free = qdmp.sim.run(dmp, duration=1.0, disturbance=qdmp.sim.Trapezoid())
     held = qdmp.sim.run(dmp, duration=1.0, disturbance=qdmp.sim.Trapezoid(), stop="phase", gain=100.0)
     assert held.x[900] > 5 * free.x[900]
-    assert np.all(held.tau == dmp.tau)
+    assert np.all(held.tau == dmp.model.tau)
 
 
 @pytest.mark.parametrize("formulation", ["error", "ude"])
@@ -76,8 +76,8 @@ def test_spatial_coupling_keeps_the_dmp_near_a_blocked_robot(fitted, formulation
         dmp.set_modulation(coupling=coupling, coupling_gain=gain)
         dmp.reset()
         for _ in range(300):
-            s = dmp.step(1e-3, q_robot=dmp.q0)
-        gaps.append(np.linalg.norm(quat.error(dmp.q0, s.q)))
+            s = dmp.step(1e-3, q_robot=dmp.model.q0)
+        gaps.append(np.linalg.norm(quat.error(dmp.model.q0, s.q)))
     dmp.set_modulation()
     print(formulation, "gap to a blocked robot: free, gain 20, gain 100:", np.round(gaps, 3))
     assert gaps[1] < 0.9 * gaps[0] and gaps[2] < 0.7 * gaps[1]
@@ -109,7 +109,7 @@ def test_position_dmp_modulation(demo):
     dmp = qdmp.PositionDMP(stop="tau", stop_gain=1000.0).fit(demo.t, demo.y)
     dmp.reset()
     for _ in range(500):
-        s = dmp.step(1e-3, y_robot=dmp.y0)
+        s = dmp.step(1e-3, y_robot=dmp.model.y0)
     assert s.tau > 2.0
     goal = np.array([0.6, 0.3, 0.5])
     tr = dmp.rollout(duration=3.0, goal_change=(0.5, goal), filter_gain=10.0)

@@ -30,19 +30,19 @@ def demos(draw):
 def test_random_demos_end_at_the_goal_and_stay_finite(demo, formulation, n_kernels, alpha_z):
     e0 = np.linalg.norm(quat.error(demo.q[-1], demo.q[0]))
     dmp = qdmp.OrientationDMP(n_kernels, alpha_z, formulation=formulation).fit(demo.t, demo.q)
-    tr = dmp.rollout(dt=demo.t[-1] / 500, duration=4 * dmp.tau)
+    tr = dmp.rollout(dt=demo.t[-1] / 500, duration=4 * dmp.model.tau)
     assert np.all(np.isfinite(tr.q)) and np.all(np.isfinite(tr.omega)) and np.all(np.isfinite(tr.domega))
     assert np.allclose(np.linalg.norm(tr.q, axis=1), 1.0, atol=1e-12)
     if e0 < 2 * np.pi - 0.3:  # away from the log's singularity at 2 pi
-        assert np.linalg.norm(quat.error(dmp.goal, tr.q[-1])) < 1e-2
+        assert np.linalg.norm(quat.error(dmp.model.goal, tr.q[-1])) < 1e-2
 
 
 @settings(max_examples=30, deadline=None)
 @given(demos())
 def test_error_converges_to_zero_monotonically_at_the_end(demo):
     dmp = qdmp.OrientationDMP(30).fit(demo.t, demo.q)
-    tr = dmp.rollout(dt=demo.t[-1] / 500, duration=6 * dmp.tau)
-    e = np.linalg.norm(tr.error(dmp.goal), axis=1)
+    tr = dmp.rollout(dt=demo.t[-1] / 500, duration=6 * dmp.model.tau)
+    e = np.linalg.norm(tr.error(dmp.model.goal), axis=1)
     tail = e[len(e) // 2:]
     assert tail[-1] <= tail[0] + 1e-9 and tail[-1] < 1e-3
 
@@ -59,7 +59,7 @@ def test_tiny_tau_and_coarse_dt():
     demo = qdmp.default_demo()
     dmp = qdmp.OrientationDMP().fit(demo.t, demo.q)
     tr = dmp.rollout(dt=1e-3, tau=1e-3, duration=0.02)
-    assert np.all(np.isfinite(tr.q)) and np.linalg.norm(quat.error(dmp.goal, tr.q[-1])) < 1e-3
+    assert np.all(np.isfinite(tr.q)) and np.linalg.norm(quat.error(dmp.model.goal, tr.q[-1])) < 1e-3
     coarse = dmp.rollout(dt=0.1)
     fine = dmp.rollout(dt=1e-3)
     assert np.linalg.norm(quat.error(coarse.q, fine.q[::100]), axis=1).max() < 0.1
@@ -71,7 +71,7 @@ def test_new_goal_on_the_other_hemisphere_is_aligned():
     a = dmp.rollout(goal=-qdmp.default_demo().q[-1])
     b = dmp.rollout()
     assert np.array_equal(a.q, b.q)
-    c = dmp.rollout(goal=-dmp.goal, align_goal=False, duration=3.0)
+    c = dmp.rollout(goal=-dmp.model.goal, align_goal=False, duration=3.0)
     assert np.all(np.isfinite(c.q))
 
 
@@ -85,7 +85,7 @@ def test_python_soak_keeps_memory_flat():
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     for k in range(200000):
         if k % 20000 == 0:
-            dmp.set_goal(quat.mul(quat.exp([0.1, 0.0, 0.0]), dmp.goal), filter_gain=5.0)
+            dmp.set_goal(quat.mul(quat.exp([0.1, 0.0, 0.0]), dmp.model.goal), filter_gain=5.0)
         s = dmp.step(1e-3, q_robot=robot)
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     assert np.all(np.isfinite(s.q)) and abs(np.linalg.norm(s.q) - 1) < 1e-12

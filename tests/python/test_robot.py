@@ -82,7 +82,7 @@ def test_dh_chain_and_bad_input():
 def test_experiment_holds_the_position_and_follows_the_dmp(arm, experiment_demo, formulation):
     dmp = qdmp.OrientationDMP(formulation=formulation).fit(experiment_demo.t, experiment_demo.q)
     p, _ = arm.fk(EXPERIMENT_SEED)
-    q0 = arm.inverse_kinematics(p, dmp.q0, EXPERIMENT_SEED)
+    q0 = arm.inverse_kinematics(p, dmp.model.q0, EXPERIMENT_SEED)
     r = run_loop(dmp, arm, q0)
     drift = np.linalg.norm(r.position - r.position[0], axis=1).max()
     gap = np.linalg.norm(quat.error(r.q_dmp, r.orientation), axis=1).max()

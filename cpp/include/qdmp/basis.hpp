@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/limits.hpp"
 
 namespace qdmp {
 
@@ -26,7 +27,8 @@ class GaussianBasis {
 
   GaussianBasis() = default;
   GaussianBasis(int n_kernels, double alpha_x) : alpha_x_(alpha_x) {
-    if (!(n_kernels >= 1)) fail("n_kernels", "must be >= 1, got " + std::to_string(n_kernels));
+    if (!(n_kernels >= 1 && n_kernels <= kMaxKernels))
+      fail("n_kernels", "must be in 1.." + std::to_string(kMaxKernels) + ", got " + std::to_string(n_kernels));
     require_positive(alpha_x, "alpha_x");
     centres_.resize(n_kernels);
     widths_.resize(n_kernels);
@@ -113,20 +115,6 @@ class GaussianBasis {
         hint);
     if (sum > 0.0) out *= x / sum;
     else out = x * weights.row(nearest(x)).transpose();  // every activation underflowed
-  }
-
-  // The same sum over every kernel, without truncation: the test oracle.
-  template <class Weights, class Out>
-  void forcing_all_kernels(double x, const Weights& weights, Out& out) const {
-    out.setZero();
-    double sum = 0.0;
-    for (int i = 0; i < size(); ++i) {
-      const double psi = activation(i, x);
-      sum += psi;
-      out += psi * weights.row(i).transpose();
-    }
-    if (sum > 0.0) out *= x / sum;
-    else out = x * weights.row(nearest(x)).transpose();
   }
 
   // Weights (N x D) such that f(x_t) approximates target.row(t).

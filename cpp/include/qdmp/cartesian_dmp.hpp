@@ -1,156 +1,192 @@
-// A Cartesian DMP: a position DMP and an orientation DMP driven by one phase,
-// so that position and orientation stay synchronised under every modulation.
+// The Cartesian transformation system: a position system and an orientation
+// system driven by one phase, so that position and orientation stay
+// synchronised under every modulation; CartesianDMP is it under the runner.
 #pragma once
 
 #include <optional>
 
+#include "qdmp/dmp.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 
 namespace qdmp {
 
+struct CartesianModel {
+  PositionModel position;
+  OrientationModel orientation;
+
+  bool trained() const { return position.trained() && orientation.trained(); }
+};
+
+// Optional per-step inputs of both parts (see PositionInput, OrientationInput).
 struct CartesianInput {
   PositionInput position;
   OrientationInput orientation;
 };
 
-struct CartesianSample {
-  double t = 0.0;
-  double x = 1.0;
-  double tau = 1.0;
+// Where a run starts and goes; unset fields take the trained values.
+struct CartesianStart {
+  std::optional<Eigen::VectorXd> y0, y_goal, yd0;
+  std::optional<Quat> q0, q_goal;
+  std::optional<Vec3> omega0;
+  std::optional<double> tau;
+  bool align_goal = true;
+};
+
+// A new goal for either part or both; an unset part keeps its goal.
+struct CartesianGoal {
+  std::optional<Eigen::VectorXd> y;
+  std::optional<Quat> q;
+};
+
+struct CartesianSample : SampleTime {
   Eigen::VectorXd y, yd, ydd;
   Quat q = quat::identity();
   Vec3 omega = Vec3::Zero(), domega = Vec3::Zero();
 };
 
-struct CartesianStart {
-  PositionStart position;        // its tau is ignored: the run's tau is `tau`
-  OrientationStart orientation;  // likewise
-  std::optional<double> tau;
-};
+class CartesianSystem;
 
 struct CartesianTrajectory {
   Eigen::VectorXd t;
   RowMatrix y, yd, ydd;
   QuatStack q;
   Vec3Stack omega, domega;
+
+  CartesianTrajectory() = default;
+  CartesianTrajectory(Eigen::Index n, Eigen::Index dims)
+      : t(n), y(n, dims), yd(n, dims), ydd(n, dims), q(n, 4), omega(n, 3), domega(n, 3) {}
+  inline CartesianTrajectory(Eigen::Index n, const CartesianSystem& system);
+  void store(Eigen::Index k, const CartesianSample& s) {
+    t[k] = s.t;
+    y.row(k) = s.y.transpose();
+    yd.row(k) = s.yd.transpose();
+    ydd.row(k) = s.ydd.transpose();
+    q.row(k) = s.q.transpose();
+    omega.row(k) = s.omega.transpose();
+    domega.row(k) = s.domega.transpose();
+  }
 };
 
-class CartesianDMP {
+class CartesianSystem {
  public:
-  explicit CartesianDMP(Formulation formulation = Formulation::Error, int n_kernels = 60,
-                        const Gains& gains = Gains{}, LinearGate gate = LinearGate::None)
-      : position_(n_kernels, gains, gate), orientation_(formulation, n_kernels, gains, gate) {}
+  using Model = CartesianModel;
+  using Start = CartesianStart;
+  using Goal = CartesianGoal;
+  using Input = CartesianInput;
+  using Sample = CartesianSample;
+  using Trajectory = CartesianTrajectory;
 
-  // One demo: t (N), positions y (N, D), quaternions q (N, 4).
+  explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
+                           Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
+      : position_(n_kernels, gains, gate), orientation_(n_kernels, gains, formulation, gate) {
+    sync_model();
+  }
+
+  // One demo: t (N), positions y (N, D), quaternions q (N, 4); both parts are
+  // fitted before either is kept.
   void fit(const Eigen::VectorXd& t, const RowMatrix& y, const QuatStack& q,
            const FitOptions& options = FitOptions{}) {
-    position_.fit(t, y, nullptr, nullptr, options);
-    orientation_.fit(t, q, nullptr, nullptr, options);
-    reset();
+    PositionSystem position = position_;
+    OrientationSystem orientation = orientation_;
+    position.fit(t, y, nullptr, nullptr, options);
+    orientation.fit(t, q, nullptr, nullptr, options);
+    position_ = std::move(position);
+    orientation_ = std::move(orientation);
+    sync_model();
   }
 
-  void set_models(const PositionModel& p, const OrientationModel& o) {
-    require(p.tau == o.tau, "tau", "position and orientation models must share one tau");
-    require(p.gains.alpha_x == o.gains.alpha_x, "alpha_x", "position and orientation models must share one phase");
-    position_.set_model(p);
-    orientation_.set_model(o);
-    reset();
+  void set_model(const CartesianModel& m) {
+    require(m.position.tau == m.orientation.tau, "tau", "position and orientation models must share one tau");
+    require(m.position.gains.alpha_x == m.orientation.gains.alpha_x, "alpha_x",
+            "position and orientation models must share one phase");
+    require(m.position.n_kernels == m.orientation.n_kernels, "n_kernels",
+            "position and orientation models must have the same number of kernels");
+    PositionSystem position = position_;
+    OrientationSystem orientation = orientation_;
+    position.set_model(m.position);
+    orientation.set_model(m.orientation);
+    position_ = std::move(position);
+    orientation_ = std::move(orientation);
+    sync_model();
   }
-  const PositionModel& position_model() const { return position_.model(); }
-  const OrientationModel& orientation_model() const { return orientation_.model(); }
 
-  void set_modulation(const Modulation& m) { m.validate(); modulation_ = m; }
-  const Modulation& modulation() const { return modulation_; }
+  const CartesianModel& model() const { return model_; }
+  const PositionSystem& position() const { return position_; }
+  const OrientationSystem& orientation() const { return orientation_; }
+  Eigen::Index dims() const { return position_.dims(); }
+  double trained_tau() const { return position_.trained_tau(); }
+  double alpha_x() const { return position_.alpha_x(); }
 
-  void reset(const CartesianStart& start = CartesianStart{}) {
+  void require_trained() const {
     position_.require_trained();
     orientation_.require_trained();
-    tau_ = position_.model().tau;
-    if (start.tau) { require_positive(*start.tau, "tau"); tau_ = *start.tau; }
-    position_.start(start.position, tau_);
-    orientation_.start(start.orientation, tau_);
-    x_ = 1.0;
-    sample_.t = 0.0;
-    evaluate(CartesianInput{});
   }
 
-  void set_goal(const Eigen::VectorXd& position_goal, const Quat& orientation_goal, double filter_gain = 0.0,
-                bool align = true) {
-    position_.check_vector(position_goal, "position_goal");
-    Quat g = quat::checked_unit(orientation_goal, "orientation_goal");
-    if (align) g = quat::same_hemisphere(g, orientation_.model().goal);
-    position_.set_goal(position_goal, filter_gain);
-    orientation_.set_goal(g, filter_gain);
-    if (filter_gain == 0.0) evaluate(CartesianInput{});
+  void check(const CartesianInput& in) const {
+    position_.check(in.position);
+    orientation_.check(in.orientation);
   }
 
-  const CartesianSample& step(double dt, const CartesianInput& in = CartesianInput{}) {
-    require_positive(dt, "dt");
-    if (in.position.y_robot) position_.check_vector(*in.position.y_robot, "y_robot");
-    if (in.position.z_c) position_.check_vector(*in.position.z_c, "z_c");
-    if (in.position.y_c) position_.check_vector(*in.position.y_c, "y_c");
-    advance_in_substeps(
-        dt, std::max(position_.fastest_rate(timing_.tau), orientation_.fastest_rate(timing_.tau)), stepper_, x_,
-        timing_,
-        [&](double h) {
-          position_.integrate(h, timing_.tau);
-          orientation_.integrate(h, timing_.tau);
-        },
-        [&] { evaluate(in); });
-    sample_.t += dt;
-    evaluate(in);
-    return sample_;
+  void start(const CartesianStart& s, double tau) {
+    require_trained();
+    // Every field is checked before either part changes.
+    const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt};
+    position_.check_start(position);
+    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal}, tau);
+    position_.start(position, tau);
   }
 
-  const CartesianSample& sample() const { return sample_; }
-
-  CartesianTrajectory rollout(double dt, std::optional<double> duration = std::nullopt,
-                              const CartesianStart& start = CartesianStart{}) {
-    reset(start);
-    const Eigen::Index n = rollout_samples(dt, duration ? *duration : tau_);
-    const Eigen::Index d = position_.dims();
-    CartesianTrajectory out{Eigen::VectorXd(n), RowMatrix(n, d), RowMatrix(n, d), RowMatrix(n, d),
-                            QuatStack(n, 4),    Vec3Stack(n, 3), Vec3Stack(n, 3)};
-    for (Eigen::Index k = 0; k < n; ++k) {
-      if (k > 0) step(dt);
-      out.t[k] = sample_.t;
-      out.y.row(k) = sample_.y.transpose();
-      out.yd.row(k) = sample_.yd.transpose();
-      out.ydd.row(k) = sample_.ydd.transpose();
-      out.q.row(k) = sample_.q.transpose();
-      out.omega.row(k) = sample_.omega.transpose();
-      out.domega.row(k) = sample_.domega.transpose();
-    }
-    return out;
+  void set_goal(const CartesianGoal& goal, double filter_gain) {
+    require(goal.y.has_value() || goal.q.has_value(), "goal", "needs a position goal, an orientation goal or both");
+    if (goal.y) position_.check_vector(*goal.y, "y_goal");
+    if (goal.q) quat::checked_unit(*goal.q, "q_goal");
+    if (goal.y) position_.set_goal(*goal.y, filter_gain);
+    if (goal.q) orientation_.set_goal(*goal.q, filter_gain);
   }
 
-  double tau() const { return tau_; }
+  void integrate(double dt, double tau) {
+    position_.integrate(dt, tau);
+    orientation_.integrate(dt, tau);
+  }
+
+  double fastest_rate(double tau) const {
+    return std::max(position_.fastest_rate(tau), orientation_.fastest_rate(tau));
+  }
+
+  // The pose distance of modulation.hpp: |dy|^2 + (rotation_weight |d theta|)^2.
+  double distance2(const CartesianInput& in, const Modulation& m) const {
+    return position_.distance2(in.position, m) +
+           m.rotation_weight * m.rotation_weight * orientation_.distance2(in.orientation, m);
+  }
+
+  void evaluate(double x, double tau, const Modulation& m, const CartesianInput& in) {
+    position_.evaluate(x, tau, m, in.position);
+    orientation_.evaluate(x, tau, m, in.orientation);
+  }
+
+  void write(CartesianSample& s) const {
+    s.y = position_.y();
+    s.yd = position_.yd();
+    s.ydd = position_.ydd();
+    s.q = orientation_.q();
+    s.omega = orientation_.omega();
+    s.domega = orientation_.domega();
+  }
+
+  CartesianGoal goal() const { return CartesianGoal{position_.goal(), orientation_.goal()}; }
 
  private:
-  void evaluate(const CartesianInput& in) {
-    const double d2 = position_.distance2(in.position) + orientation_.distance2(in.orientation);
-    timing_ = modulated_timing(modulation_, position_.model().gains.alpha_x, tau_, d2);
-    position_.evaluate(x_, timing_.tau, modulation_, in.position);
-    orientation_.evaluate(x_, timing_.tau, modulation_, in.orientation);
-    sample_.x = x_;
-    sample_.tau = timing_.tau;
-    sample_.y = position_.y();
-    sample_.yd = position_.yd();
-    sample_.ydd = position_.ydd();
-    sample_.q = orientation_.q();
-    sample_.omega = orientation_.omega();
-    sample_.domega = orientation_.domega();
-  }
+  void sync_model() { model_ = CartesianModel{position_.model(), orientation_.model()}; }
 
   PositionSystem position_;
   OrientationSystem orientation_;
-  Modulation modulation_;
-  Timing timing_;
-  PhaseStepper stepper_;
-  CartesianSample sample_;
-  double tau_ = 1.0;
-  double x_ = 1.0;
+  CartesianModel model_;
 };
+
+inline CartesianTrajectory::CartesianTrajectory(Eigen::Index n, const CartesianSystem& system)
+    : CartesianTrajectory(n, system.dims()) {}
+
+using CartesianDMP = DMP<CartesianSystem>;
 
 }  // namespace qdmp

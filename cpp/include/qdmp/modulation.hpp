@@ -14,8 +14,10 @@ namespace qdmp {
 //  * Tau (27): tau itself grows, tau = tau_nominal (1 + gain d^2), slowing the
 //    phase and the transformation system together (Karlsson et al.).
 // d is the robot-to-DMP distance: |2 log(Q_robot conj(Q_dmp))| for
-// orientation, |y_robot - y_dmp| for position, and for a Cartesian DMP
-// d^2 is the sum of both squares.
+// orientation, |y_robot - y_dmp| for position, and for a Cartesian DMP the
+// pose distance d^2 = |y_robot - y_dmp|^2 + (rotation_weight |2 log(Q_robot
+// conj(Q_dmp))|)^2, rotation_weight in length units per radian (default 1:
+// 1 rad counts as 1 m).
 enum class Stop { None, Phase, Tau };
 
 // A built-in coupling term of (28).
@@ -33,10 +35,15 @@ struct Modulation {
   double stop_gain = 0.0;          // alpha_px of (26) or alpha_ptau of (27)
   Coupling coupling = Coupling::None;
   double coupling_gain = 0.0;      // alpha_pe of (28)
+  double rotation_weight = 1.0;    // Cartesian pose distance: length per radian
 
   void validate() const {
+    require(std::isfinite(rotation_weight) && rotation_weight >= 0.0, "rotation_weight",
+            "must be a finite number >= 0");
     if (stop != Stop::None) require_positive(stop_gain, "stop_gain");
+    else require_finite(stop_gain, "stop_gain");
     if (coupling != Coupling::None) require_positive(coupling_gain, "coupling_gain");
+    else require_finite(coupling_gain, "coupling_gain");
   }
 };
 
@@ -54,8 +61,8 @@ inline Timing modulated_timing(const Modulation& m, double alpha_x, double tau_n
   return out;
 }
 
-// Goal filter (25) state: the goal moves toward `target` at rate `gain`.
-// gain == 0 means no filtering (the goal switches at once).
+// The gain alpha_g of the goal filter (25), the same in C++ and Python:
+// 0 switches the goal at once, > 0 moves it toward the new goal at that rate.
 inline void check_filter_gain(double gain) {
   require(std::isfinite(gain) && gain >= 0.0, "filter_gain", "must be a finite number >= 0 (0: switch at once)");
 }

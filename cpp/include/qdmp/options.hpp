@@ -1,11 +1,10 @@
-// Settings shared by every DMP: gains, the linear-part gate, training options,
+// The settings of a DMP model: gains, the linear-part gate, training options,
 // and the spatial-scaling policy for components that barely move.
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <string>
 
 #include "qdmp/basis.hpp"
 #include "qdmp/errors.hpp"
@@ -85,50 +84,6 @@ Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled_components(const Displacement& dis
 template <class Displacement, class Mask, class Out>
 void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& out) {
   for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : 1.0;
-}
-
-// The explicit integration of a transformation system stays stable and
-// accurate while dt * alpha_z / tau (and dt * filter gain) is at most this; a
-// longer step is split into equal substeps, each with the step's inputs, so
-// a tiny tau or a coarse dt still gives a finite, accurate run.
-constexpr double kMaxStepRatio = 0.1;
-
-// At most this many substeps a step (about 0.2 ms of work): a step that would
-// need more is an error rather than a silent stall of a control loop.
-constexpr int kMaxSubsteps = 1000;
-
-inline int substeps(double dt, double rate) {
-  const double r = dt * rate;
-  if (!(r > kMaxStepRatio)) return 1;
-  if (!(r <= kMaxSubsteps * kMaxStepRatio))
-    fail("dt", "is too long for this tau and these gains (it would need more than 1000 substeps): use dt <= " +
-                   std::to_string(kMaxSubsteps * kMaxStepRatio / rate));
-  return static_cast<int>(std::ceil(r / kMaxStepRatio));
-}
-
-// One step of a DMP over dt, shared by every DMP: in substeps(dt, rate)
-// equal substeps h, advance the phase at the current timing's rate and
-// integrate the transformation systems with integrate(h); between substeps
-// evaluate() refreshes the derivatives (and `timing`) with the step's inputs.
-template <class Stepper, class Timing, class Integrate, class Evaluate>
-void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, double& x, const Timing& timing,
-                         Integrate&& integrate, Evaluate&& evaluate) {
-  const int n = substeps(dt, fastest_rate);
-  const double h = dt / n;
-  for (int i = 0; i < n; ++i) {
-    if (i > 0) evaluate();
-    x = stepper.advance(x, timing.phase_rate, h);
-    integrate(h);
-  }
-}
-
-// Number of samples of a rollout of `duration` at step dt, both ends included.
-inline Eigen::Index rollout_samples(double dt, double duration) {
-  require_positive(dt, "dt");
-  require(std::isfinite(duration) && duration >= 0.0, "duration", "must be a finite number >= 0");
-  const double steps = std::floor(duration / dt + 1e-9);
-  require(steps < 1e9, "duration", "gives more than 1e9 samples at this dt");
-  return static_cast<Eigen::Index>(steps) + 1;
 }
 
 }  // namespace qdmp

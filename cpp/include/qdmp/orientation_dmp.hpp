@@ -4,8 +4,8 @@
 //    the demo (22) with the corrected (23), output through the corrected (15)
 //    and omega through (16)/(21).
 // OrientationSystem is the transformation system alone (it takes the phase
-// from outside, so a CartesianDMP can share one); OrientationDMP adds the
-// phase and the modulation of modulation.hpp.
+// from outside, so a CartesianDMP can share one); OrientationDMP is it under
+// the runner of dmp.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,11 +14,14 @@
 #include <string>
 
 #include "qdmp/basis.hpp"
-#include "qdmp/demo.hpp"
+#include "qdmp/demo_samples.hpp"
+#include "qdmp/dmp.hpp"
+#include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
 #include "qdmp/phase.hpp"
 #include "qdmp/quaternion.hpp"
+#include "qdmp/types.hpp"
 
 namespace qdmp {
 
@@ -50,31 +53,64 @@ struct OrientationInput {
 };
 
 // Where a run starts and goes; unset fields take the trained values.
+// align_goal: move a given goal (here and in set_goal during the run) to the
+// trained goal's hemisphere.
 struct OrientationStart {
   std::optional<Quat> q0;
   std::optional<Quat> goal;
-  std::optional<double> tau;
   std::optional<Vec3> omega0;
-  bool align_goal = true;  // move a given goal to the trained goal's hemisphere
+  std::optional<double> tau;
+  bool align_goal = true;
+};
+
+struct OrientationSample : SampleTime {
+  Quat q = quat::identity();
+  Vec3 omega = Vec3::Zero();
+  Vec3 domega = Vec3::Zero();
+};
+
+struct OrientationTrajectory {
+  Eigen::VectorXd t;
+  QuatStack q;
+  Vec3Stack omega, domega;
+
+  OrientationTrajectory() = default;
+  explicit OrientationTrajectory(Eigen::Index n) : t(n), q(n, 4), omega(n, 3), domega(n, 3) {}
+  template <class System>
+  OrientationTrajectory(Eigen::Index n, const System&) : OrientationTrajectory(n) {}
+  void store(Eigen::Index k, const OrientationSample& s) {
+    t[k] = s.t;
+    q.row(k) = s.q.transpose();
+    omega.row(k) = s.omega.transpose();
+    domega.row(k) = s.domega.transpose();
+  }
 };
 
 class OrientationSystem {
  public:
-  OrientationSystem(Formulation formulation, int n_kernels, const Gains& gains, LinearGate gate) {
+  using Model = OrientationModel;
+  using Start = OrientationStart;
+  using Goal = Quat;
+  using Input = OrientationInput;
+  using Sample = OrientationSample;
+  using Trajectory = OrientationTrajectory;
+
+  explicit OrientationSystem(int n_kernels = 60, const Gains& gains = Gains{},
+                             Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None) {
     gains.validate();
+    basis_ = GaussianBasis(n_kernels, gains.alpha_x);
     model_.formulation = formulation;
     model_.gains = gains;
     model_.gate = gate;
     model_.n_kernels = n_kernels;
-    basis_ = GaussianBasis(n_kernels, gains.alpha_x);
   }
 
   // Learns the forcing term from a demo. t: (N), q: (N, 4) unit quaternions
   // [w, x, y, z] (normalised and made sign-continuous here). omega, domega:
-  // base-frame (N, 3), or null to estimate them (demo.hpp: angular_velocity,
+  // base-frame (N, 3), or null to estimate them (demo_samples.hpp: angular_velocity,
   // then gradient for domega).
   void fit(const Eigen::VectorXd& t, const QuatStack& q_in, const Vec3Stack* omega_in,
-           const Vec3Stack* domega_in, const FitOptions& options) {
+           const Vec3Stack* domega_in, const FitOptions& options = FitOptions{}) {
     options.validate();
     check_time(t);
     const Eigen::Index n = t.size();
@@ -96,7 +132,8 @@ class OrientationSystem {
 
     const double tau = s[n - 1];
     const Quat q0 = q.row(0).transpose(), goal = q.row(n - 1).transpose();
-    const Gains& g = model_.gains;
+    OrientationModel m = model_;
+    const Gains& g = m.gains;
     Vec3Stack e(n, 3);
     for (Eigen::Index k = 0; k < n; ++k) e.row(k) = quat::error(goal, q.row(k).transpose()).transpose();
     const Vec3 e0 = e.row(0).transpose();
@@ -108,11 +145,11 @@ class OrientationSystem {
     Eigen::MatrixXd target(n, 3);
     for (Eigen::Index k = 0; k < n; ++k) {
       x[k] = phase_at(s[k], tau, g.alpha_x);
-      const double gate = gate_value(model_.gate, x[k]);
+      const double gate = gate_value(m.gate, x[k]);
       const Quat qk = q.row(k).transpose();
       const Vec3 ek = e.row(k).transpose(), wk = omega.row(k).transpose(), dwk = domega.row(k).transpose();
       Vec3 f;
-      if (model_.formulation == Formulation::Ude) {
+      if (m.formulation == Formulation::Ude) {
         // (12): F = diag(e0)^-1 (tau^2 domega - alpha_z (beta_z e_Q - tau omega))
         f = tau * tau * dwk - gate * g.alpha_z * (g.beta_z * ek - tau * wk);
       } else {
@@ -123,31 +160,43 @@ class OrientationSystem {
       }
       target.row(k) = f.cwiseQuotient(scale).transpose();
     }
-    model_.weights = basis_.fit(x, target, options.regression, options.ridge);
+    m.weights = basis_.fit(x, target, options.regression, options.ridge);
+    require_all_finite(m.weights, "q");
+    m.tau = tau;
+    m.q0 = q0;
+    m.goal = goal;
+    m.scaled = scaled;
+    model_ = m;
     weights_ = model_.weights;
-    model_.tau = tau;
-    model_.q0 = q0;
-    model_.goal = goal;
-    model_.scaled = scaled;
+  }
+  void fit(const Eigen::VectorXd& t, const QuatStack& q, const FitOptions& options = FitOptions{}) {
+    fit(t, q, nullptr, nullptr, options);
+  }
+  void fit(const Eigen::VectorXd& t, const QuatStack& q, const Vec3Stack& omega, const Vec3Stack& domega,
+           const FitOptions& options = FitOptions{}) {
+    fit(t, q, &omega, &domega, options);
   }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
   void set_model(const OrientationModel& m) {
     m.gains.validate();
-    require(m.n_kernels >= 1, "n_kernels", "must be >= 1");
+    if (!(m.n_kernels >= 1 && m.n_kernels <= kMaxKernels))
+      fail("n_kernels", "must be in 1.." + std::to_string(kMaxKernels) + ", got " + std::to_string(m.n_kernels));
     if (!(m.weights.rows() == m.n_kernels && m.weights.cols() == 3)) fail("weights", "must have shape (n_kernels, 3) = (" + std::to_string(m.n_kernels) + ", 3)");
     require_all_finite(m.weights, "weights");
     require_positive(m.tau, "tau");
     OrientationModel checked = m;
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
+    basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
     model_ = checked;
     weights_ = model_.weights;
-    basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
   }
 
   const OrientationModel& model() const { return model_; }
   const GaussianBasis& basis() const { return basis_; }
+  double trained_tau() const { return model_.tau; }
+  double alpha_x() const { return model_.gains.alpha_x; }
 
   void require_trained() const {
     require(model_.trained(), "dmp", "is not trained: call fit() first");
@@ -155,7 +204,7 @@ class OrientationSystem {
 
   // Starts a run: unset fields take the trained values, a given q0 is moved to
   // the trained start's hemisphere, a given goal to the trained goal's one
-  // (unless align_goal is false).
+  // (unless align_goal is false). Every check comes before any change.
   void start(const OrientationStart& start, double tau) {
     require_trained();
     const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
@@ -169,12 +218,7 @@ class OrientationSystem {
       require_all_finite(*start.omega0, "omega0");
       omega0 = *start.omega0;
     }
-    reset(q0, goal, omega0, tau);
-  }
-
-  // Starts a run at q0 with base-frame angular velocity omega0 toward goal,
-  // all taken as given.
-  void reset(const Quat& q0, const Quat& goal, const Vec3& omega0, double tau) {
+    align_goal_ = start.align_goal;
     q_ = q0;
     q0_ = q0;
     kernel_hint_ = 0;
@@ -195,9 +239,18 @@ class OrientationSystem {
     coupling_e_.setZero();
   }
 
-  // A new goal: at once (filter_gain == 0), or through the goal filter (25).
-  void set_goal(const Quat& goal, double filter_gain) {
-    check_filter_gain(filter_gain);
+  // A measured orientation: finite and unit within kUnitNormTolerance.
+  void check(const OrientationInput& in) const {
+    if (in.q_robot) quat::checked_unit(*in.q_robot, "q_robot");
+    if (in.z_c) require_all_finite(*in.z_c, "z_c");
+    if (in.e_c) require_all_finite(*in.e_c, "e_c");
+  }
+
+  // A new goal: at once (filter_gain == 0), or through the goal filter (25);
+  // moved to the trained goal's hemisphere unless the run's align_goal is off.
+  void set_goal(const Quat& goal_in, double filter_gain) {
+    Quat goal = quat::checked_unit(goal_in, "goal");
+    if (align_goal_) goal = quat::same_hemisphere(goal, model_.goal);
     goal_target_ = goal;
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0) move_goal_to(goal);
@@ -223,10 +276,10 @@ class OrientationSystem {
   double fastest_rate(double tau) const { return std::max(model_.gains.alpha_z / tau, filter_gain_); }
 
   // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
-  double distance2(const OrientationInput& in) const {
+  double distance2(const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
     const Quat q = current_q();
-    return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
+    return quat::error(quat::same_hemisphere(in.q_robot->normalized(), q), q).squaredNorm();
   }
 
   // The derivatives at the current state, for phase x and this step's tau.
@@ -255,6 +308,12 @@ class OrientationSystem {
       omega_ = motion_.omega;
       domega_ = motion_.domega;
     }
+  }
+
+  void write(OrientationSample& s) const {
+    s.q = q_;
+    s.omega = omega_;
+    s.domega = domega_;
   }
 
   const Quat& q() const { return q_; }
@@ -302,6 +361,7 @@ class OrientationSystem {
   GaussianBasis basis_;
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> weights_;  // model_.weights, laid out for the step
   int kernel_hint_ = 0;
+  bool align_goal_ = true;
   Quat q_ = quat::identity(), q0_ = quat::identity();
   Quat goal_ = quat::identity(), goal_target_ = quat::identity();
   double filter_gain_ = 0.0;
@@ -313,152 +373,6 @@ class OrientationSystem {
   quat::ErrorMotion motion_;
 };
 
-// One sample of an orientation DMP's output.
-struct OrientationSample {
-  double t = 0.0;
-  double x = 1.0;
-  double tau = 1.0;
-  Quat q = quat::identity();
-  Vec3 omega = Vec3::Zero();
-  Vec3 domega = Vec3::Zero();
-};
-
-// A goal switch at a given time of a rollout.
-struct GoalSwitch {
-  double time = 0.0;
-  Quat goal = quat::identity();
-  double filter_gain = 0.0;
-};
-
-struct OrientationTrajectory {
-  Eigen::VectorXd t;
-  QuatStack q;
-  Vec3Stack omega, domega;
-};
-
-class OrientationDMP {
- public:
-  explicit OrientationDMP(Formulation formulation = Formulation::Error, int n_kernels = 60,
-                          const Gains& gains = Gains{}, LinearGate gate = LinearGate::None)
-      : system_(formulation, n_kernels, gains, gate) {}
-
-  void fit(const Eigen::VectorXd& t, const QuatStack& q, const FitOptions& options = FitOptions{}) {
-    system_.fit(t, q, nullptr, nullptr, options);
-    reset();
-  }
-  void fit(const Eigen::VectorXd& t, const QuatStack& q, const Vec3Stack& omega, const Vec3Stack& domega,
-           const FitOptions& options = FitOptions{}) {
-    system_.fit(t, q, &omega, &domega, options);
-    reset();
-  }
-
-  void set_model(const OrientationModel& m) {
-    system_.set_model(m);
-    reset();
-  }
-  const OrientationModel& model() const { return system_.model(); }
-  const GaussianBasis& basis() const { return system_.basis(); }
-  const OrientationSystem& system() const { return system_; }
-
-  void set_modulation(const Modulation& m) {
-    m.validate();
-    modulation_ = m;
-  }
-  const Modulation& modulation() const { return modulation_; }
-
-  // Back to the start of a run; the derivatives at the start are evaluated
-  // here, so step() is ready.
-  void reset(const OrientationStart& start = OrientationStart{}) {
-    system_.require_trained();
-    tau_ = system_.model().tau;
-    if (start.tau) { require_positive(*start.tau, "tau"); tau_ = *start.tau; }
-    system_.start(start, tau_);
-    x_ = 1.0;
-    sample_ = OrientationSample{};
-    sample_.tau = tau_;
-    evaluate(OrientationInput{});
-  }
-
-  // Switches the goal during a run, at once (filter_gain = 0) or filtered (25).
-  // An immediate switch re-evaluates the derivatives without robot inputs;
-  // the next step() takes its own inputs as usual.
-  void set_goal(const Quat& goal, double filter_gain = 0.0, bool align = true) {
-    system_.require_trained();
-    Quat g = quat::checked_unit(goal, "goal");
-    if (align) g = quat::same_hemisphere(g, system_.model().goal);
-    system_.set_goal(g, filter_gain);
-    if (filter_gain == 0.0) evaluate(OrientationInput{});
-  }
-
-  // Advances the DMP by dt and returns the new sample. Allocates nothing.
-  // The step integrates with the derivatives evaluated at the previous sample
-  // and then evaluates them at the new one with this step's inputs.
-  const OrientationSample& step(double dt, const OrientationInput& in = OrientationInput{}) {
-    require_positive(dt, "dt");
-    advance_in_substeps(
-        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
-        [&](double h) { system_.integrate(h, timing_.tau); }, [&] { evaluate(in); });
-    sample_.t += dt;
-    evaluate(in);
-    return sample_;
-  }
-
-  const OrientationSample& sample() const { return sample_; }
-
-  // Steps from the current state, writing one sample a row (row 0: the
-  // current sample). All outputs must have the same number of rows.
-  void rollout_into(double dt, Eigen::Ref<Eigen::VectorXd> t, Eigen::Ref<QuatStack> q,
-                    Eigen::Ref<Vec3Stack> omega, Eigen::Ref<Vec3Stack> domega,
-                    const std::optional<GoalSwitch>& goal_switch = std::nullopt) {
-    require_positive(dt, "dt");
-    bool switched = !goal_switch.has_value();
-    for (Eigen::Index k = 0; k < t.size(); ++k) {
-      if (k > 0) {
-        if (!switched && sample_.t + dt >= goal_switch->time - 1e-12) {
-          set_goal(goal_switch->goal, goal_switch->filter_gain);
-          switched = true;
-        }
-        step(dt);
-      }
-      t[k] = sample_.t;
-      q.row(k) = sample_.q.transpose();
-      omega.row(k) = sample_.omega.transpose();
-      domega.row(k) = sample_.domega.transpose();
-    }
-  }
-
-  // reset(start), then a rollout of `duration` (default: the run's tau).
-  OrientationTrajectory rollout(double dt, std::optional<double> duration = std::nullopt,
-                                const OrientationStart& start = OrientationStart{},
-                                const std::optional<GoalSwitch>& goal_switch = std::nullopt) {
-    reset(start);
-    const Eigen::Index n = rollout_samples(dt, duration ? *duration : tau_);
-    OrientationTrajectory out{Eigen::VectorXd(n), QuatStack(n, 4), Vec3Stack(n, 3), Vec3Stack(n, 3)};
-    rollout_into(dt, out.t, out.q, out.omega, out.domega, goal_switch);
-    return out;
-  }
-
-  double tau() const { return tau_; }
-  double phase() const { return x_; }
-
- private:
-  void evaluate(const OrientationInput& in) {
-    timing_ = modulated_timing(modulation_, system_.model().gains.alpha_x, tau_, system_.distance2(in));
-    system_.evaluate(x_, timing_.tau, modulation_, in);
-    sample_.x = x_;
-    sample_.tau = timing_.tau;
-    sample_.q = system_.q();
-    sample_.omega = system_.omega();
-    sample_.domega = system_.domega();
-  }
-
-  OrientationSystem system_;
-  Modulation modulation_;
-  Timing timing_;
-  PhaseStepper stepper_;
-  OrientationSample sample_;
-  double tau_ = 1.0;
-  double x_ = 1.0;
-};
+using OrientationDMP = DMP<OrientationSystem>;
 
 }  // namespace qdmp

@@ -18,11 +18,15 @@ inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
   return alpha_x / (tau * slowdown);
 }
 
-// x(t + dt) for a rate held constant over the step: exact, and x stays > 0.
-inline double advance_phase(double x, double rate, double dt) { return x * std::exp(-rate * dt); }
+// The phase never falls below this: long after the motion x would otherwise
+// decay into subnormal numbers, which make every step many times slower. At
+// this floor the forcing term is 1e-200 of its weights, i.e. exactly nothing
+// next to the spring term.
+constexpr double kPhaseFloor = 1e-200;
 
-// advance_phase with the factor exp(-rate dt) kept while rate and dt repeat,
-// as they do in a fixed-period loop without phase stopping.
+// x(t + dt) = x exp(-rate dt) for a rate held constant over the step (exact,
+// x stays > 0), floored at kPhaseFloor, with the factor kept while rate and
+// dt repeat, as they do in a fixed-period loop without phase stopping.
 class PhaseStepper {
  public:
   double advance(double x, double rate, double dt) {
@@ -31,7 +35,8 @@ class PhaseStepper {
       dt_ = dt;
       factor_ = std::exp(-rate * dt);
     }
-    return x * factor_;
+    const double next = x * factor_;
+    return next > kPhaseFloor ? next : kPhaseFloor;
   }
 
  private:

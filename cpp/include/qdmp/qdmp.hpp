@@ -1,11 +1,16 @@
-// Everything of the qdmp core (Eigen only) in one include.
+// Everything of the qdmp core (Eigen and nlohmann-json only) in one include.
 #pragma once
 
 #include "qdmp/basis.hpp"
 #include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/demo.hpp"
+#include "qdmp/demo_samples.hpp"
+#include "qdmp/dmp.hpp"
 #include "qdmp/errors.hpp"
 #include "qdmp/finite_difference.hpp"
+#include "qdmp/integrator.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/limits.hpp"
+#include "qdmp/model_json.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
 #include "qdmp/orientation_dmp.hpp"
@@ -13,3 +18,5 @@
 #include "qdmp/position_dmp.hpp"
 #include "qdmp/quaternion.hpp"
 #include "qdmp/sim.hpp"
+#include "qdmp/types.hpp"
+#include "qdmp/version.hpp"

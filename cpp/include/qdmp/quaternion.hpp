@@ -16,19 +16,13 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/types.hpp"
 
 namespace qdmp {
-
-using Quat = Eigen::Matrix<double, 4, 1>;  // [w, x, y, z]
-using Vec3 = Eigen::Matrix<double, 3, 1>;
-using Mat3 = Eigen::Matrix<double, 3, 3>;
-using Mat43 = Eigen::Matrix<double, 4, 3>;
-using Mat34 = Eigen::Matrix<double, 3, 4>;
-using QuatStack = Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>;  // one [w,x,y,z] a row
-using Vec3Stack = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 // A quaternion whose norm is within this of 1 is accepted (and normalised);
 // farther from 1 it is rejected as "not a unit quaternion".
@@ -97,7 +91,7 @@ inline Quat conj(const Quat& q) { return Quat(q[0], -q[1], -q[2], -q[3]); }
 inline Vec3 log(const Quat& q) {
   const Vec3 v = q.tail<3>();
   const double s = v.norm();
-  if (s == 0.0) return q[0] >= 0.0 ? Vec3::Zero() : Vec3(M_PI, 0.0, 0.0);
+  if (s == 0.0) return q[0] >= 0.0 ? Vec3::Zero() : Vec3(kPi, 0.0, 0.0);
   return (std::atan2(s, q[0]) / s) * v;
 }
 
@@ -294,12 +288,14 @@ inline Mat3 to_rotation_matrix(const Quat& q) {
 }
 
 // Accepts q if its norm is within kUnitNormTolerance of 1 and returns it
-// normalised; otherwise throws InvalidArgument naming the argument.
+// normalised; otherwise throws InvalidArgument naming the argument. A q whose
+// norm is 1 to rounding is returned as it is, so that checking a model that
+// was saved and loaded changes no bit of it.
 inline Quat checked_unit(const Quat& q, const char* argument) {
   require_all_finite(q, argument);
   const double n = q.norm();
   if (!(std::abs(n - 1.0) <= kUnitNormTolerance)) fail(argument, "is not a unit quaternion [w, x, y, z] (norm " + std::to_string(n) + ")");
-  return q / n;
+  return std::abs(n - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon() ? q : Quat(q / n);
 }
 
 // Sign continuity of a sequence of quaternions (one a row): flips rows so that

@@ -72,13 +72,13 @@ void KinematicChain::jacobian(const JointVector& q, Jacobian6& out) {
 }
 
 std::vector<DHRow> lwr4p_dh() {
-  const double h = M_PI / 2;
+  const double h = kPi / 2;
   return {{0, h, 0.3105, 0}, {0, -h, 0, 0}, {0, -h, 0.400, 0}, {0, h, 0, 0},
           {0, h, 0.390, 0},  {0, -h, 0, 0}, {0, 0, 0.078, 0}};
 }
 
 JointLimits lwr4p_limits() {
-  const double deg = M_PI / 180.0;
+  const double deg = kPi / 180.0;
   JointLimits l;
   l.upper = (Eigen::VectorXd(7) << 170, 120, 170, 120, 170, 120, 170).finished() * deg;
   l.lower = -l.upper;

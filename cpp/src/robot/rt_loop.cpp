@@ -138,12 +138,12 @@ bool LoopLog::write_csv(const std::string& path) const {
   for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",q%ld", static_cast<long>(j + 1));
   std::fprintf(f, ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,compute_s,lateness_s,limits\n");
   for (Eigen::Index k = 0; k < rows(); ++k) {
-    std::fprintf(f, "%.6f", t[k]);
-    for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",%.9g", q(k, j));
-    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.9g", position(k, c));
-    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", orientation(k, c));
-    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.9g", q_dmp(k, c));
-    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.9g", omega_dmp(k, c));
+    std::fprintf(f, "%.17g", t[k]);
+    for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",%.17g", q(k, j));
+    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.17g", position(k, c));
+    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", orientation(k, c));
+    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", q_dmp(k, c));
+    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.17g", omega_dmp(k, c));
     const Eigen::Index cycle = written - rows() + k;
     std::fprintf(f, ",%.3e,%.3e,%d\n", compute[cycle], lateness[cycle], static_cast<int>(limit_flags[k]));
   }
@@ -157,7 +157,7 @@ ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, Orientati
 
 ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, CartesianDMP& dmp, const LoopConfig& config)
     : chain_(chain), robot_(robot), cartesian_dmp_(&dmp) {
-  require(dmp.position_model().dims() == 3, "dmp", "a Cartesian DMP driving the arm needs 3-D positions");
+  require(dmp.system().dims() == 3, "dmp", "a Cartesian DMP driving the arm needs 3-D positions");
   init(config);
 }
 

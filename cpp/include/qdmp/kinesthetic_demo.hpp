@@ -8,8 +8,8 @@
 #include <cstdint>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/position_dmp.hpp"
 #include "qdmp/quaternion.hpp"
+#include "qdmp/types.hpp"
 
 namespace qdmp {
 
@@ -66,7 +66,7 @@ class Gaussian {
   explicit Gaussian(std::uint32_t seed) : state_(seed ? seed : 1u) {}
   double operator()() {
     const double u1 = (next() + 1.0) / 4294967297.0, u2 = next() / 4294967296.0;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
   }
 
  private:
@@ -81,7 +81,7 @@ class Gaussian {
 
 // Forward-backward first-order low-pass of each column (zero phase).
 inline void zero_phase_lowpass(Eigen::Ref<RowMatrix> rows, double dt, double cutoff) {
-  const double rc = 1.0 / (2.0 * M_PI * cutoff), a = dt / (rc + dt);
+  const double rc = 1.0 / (2.0 * kPi * cutoff), a = dt / (rc + dt);
   for (Eigen::Index k = 1; k < rows.rows(); ++k) rows.row(k) = rows.row(k - 1) + a * (rows.row(k) - rows.row(k - 1));
   for (Eigen::Index k = rows.rows() - 2; k >= 0; --k)
     rows.row(k) = rows.row(k + 1) + a * (rows.row(k) - rows.row(k + 1));
@@ -108,11 +108,11 @@ inline Demo kinesthetic_demo(const DemoSpec& spec = DemoSpec{}) {
     const double t = k * dt;
     const double u = spec.start_progress + (1.0 - spec.start_progress) * t / spec.duration;
     const double p = (detail::minimum_jerk(u) - s0) / (1.0 - s0);
-    const Vec3 e = (1.0 - p) * (1.0 + spec.wind_up * std::sin(M_PI * p)) * e0 + spec.axis_excursion * std::sin(M_PI * p) * b1 +
-                   0.5 * spec.axis_excursion * std::sin(2.0 * M_PI * p) * b2;
+    const Vec3 e = (1.0 - p) * (1.0 + spec.wind_up * std::sin(kPi * p)) * e0 + spec.axis_excursion * std::sin(kPi * p) * b1 +
+                   0.5 * spec.axis_excursion * std::sin(2.0 * kPi * p) * b2;
     demo.t[k] = t;
     demo.q.row(k) = quat::from_error(goal, e).transpose();
-    demo.y.row(k) = (spec.y0 + p * (spec.y_goal - spec.y0) + std::sin(M_PI * p) * arc).transpose();
+    demo.y.row(k) = (spec.y0 + p * (spec.y_goal - spec.y0) + std::sin(kPi * p) * arc).transpose();
   }
   if (spec.noise > 0.0) {
     detail::Gaussian gaussian(spec.seed);

@@ -1,0 +1,223 @@
+// The one DMP runner: the phase (4), its modulation (26)/(27), substeps, goal
+// switching, reset/step/rollout and the sample, over any transformation system.
+//
+// A transformation system (PositionSystem, OrientationSystem, CartesianSystem)
+// provides the types Model, Start, Goal, Input, Sample, Trajectory and:
+//   model(), set_model(m), require_trained(), trained_tau(), alpha_x()
+//   start(start, tau)             begin a run (all checks before any change)
+//   set_goal(goal, filter_gain)   at once (0) or through the goal filter (25)
+//   check(input)                  throws InvalidArgument on a bad input
+//   distance2(input, modulation)  squared robot-to-DMP distance for (26)/(27)
+//   fastest_rate(tau)             1/s, for the substep rule (integrator.hpp)
+//   integrate(h, tau)             one substep with the last evaluation
+//   evaluate(x, tau, modulation, input)   derivatives at the current state
+//   write(sample)                 the current state into a sample
+//   goal()                        the current goal
+// The names are the same in Python: `model` is the trained model (its tau,
+// start, goal, weights); tau, goal, phase and sample belong to the current run.
+#pragma once
+
+#include <optional>
+#include <type_traits>
+#include <utility>
+
+#include "qdmp/errors.hpp"
+#include "qdmp/integrator.hpp"
+#include "qdmp/limits.hpp"
+#include "qdmp/modulation.hpp"
+#include "qdmp/phase.hpp"
+
+namespace qdmp {
+
+// The part of every sample the runner writes: time since the start of the run,
+// phase x, and the tau of the last step (tau adaptation (27) changes it).
+struct SampleTime {
+  double t = 0.0;
+  double x = 1.0;
+  double tau = 1.0;
+};
+
+// A goal switch at a given time of a rollout: it takes effect before the step
+// that produces the first sample with t >= time.
+template <class Goal>
+struct GoalSwitch {
+  double time = 0.0;
+  Goal goal;
+  double filter_gain = 0.0;  // 0: at once; > 0: through the goal filter (25)
+};
+
+// Number of samples of a rollout of `duration` at step dt, both ends included.
+inline Eigen::Index rollout_samples(double dt, double duration) {
+  require_positive(dt, "dt");
+  require(std::isfinite(duration) && duration >= 0.0, "duration", "must be a finite number >= 0");
+  const double steps = std::floor(duration / dt + 1e-9);
+  if (!(steps < static_cast<double>(kMaxRolloutSamples)))
+    fail("duration", "gives more than " + std::to_string(kMaxRolloutSamples) + " samples at this dt");
+  return static_cast<Eigen::Index>(steps) + 1;
+}
+
+// Time since the start of a run, without the drift of summing dt: while dt
+// repeats, t = origin + n dt.
+class RunClock {
+ public:
+  void reset() { origin_ = 0.0, dt_ = 0.0, steps_ = 0, t_ = 0.0; }
+  double peek(double dt) const { return dt == dt_ ? origin_ + static_cast<double>(steps_ + 1) * dt : t_ + dt; }
+  double advance(double dt) {
+    if (dt != dt_) origin_ = t_, dt_ = dt, steps_ = 0;
+    ++steps_;
+    return t_ = origin_ + static_cast<double>(steps_) * dt;
+  }
+  double now() const { return t_; }
+
+ private:
+  double origin_ = 0.0, dt_ = 0.0, t_ = 0.0;
+  long long steps_ = 0;
+};
+
+template <class System>
+class DMP {
+ public:
+  using Model = typename System::Model;
+  using Start = typename System::Start;
+  using Goal = typename System::Goal;
+  using Input = typename System::Input;
+  using Sample = typename System::Sample;
+  using Trajectory = typename System::Trajectory;
+  using Switch = GoalSwitch<Goal>;
+
+  // The arguments of the transformation system's constructor (n_kernels,
+  // gains, ... in the order of the Python constructors).
+  template <class... Args, class = std::enable_if_t<!(sizeof...(Args) == 1 &&
+                                                      (std::is_same_v<std::decay_t<Args>, DMP> && ...))>>
+  explicit DMP(Args&&... args) : system_(std::forward<Args>(args)...) {}
+
+  // Learns the model from one demo (see the system's fit); then reset().
+  // All or nothing: a fit that throws leaves the DMP as it was.
+  template <class... Args>
+  void fit(Args&&... args) {
+    System trained = system_;
+    trained.fit(std::forward<Args>(args)...);
+    system_ = std::move(trained);
+    reset();
+  }
+
+  // Restores a trained model (as saved); throws on an inconsistent one and
+  // then leaves the DMP as it was.
+  void set_model(const Model& m) {
+    System restored = system_;
+    restored.set_model(m);
+    system_ = std::move(restored);
+    reset();
+  }
+  const Model& model() const { return system_.model(); }
+  bool trained() const { return system_.model().trained(); }
+  const System& system() const { return system_; }
+
+  void set_modulation(const Modulation& m) {
+    m.validate();
+    modulation_ = m;
+  }
+  const Modulation& modulation() const { return modulation_; }
+
+  // Back to the start of a run; unset fields of `start` take the trained
+  // values. The derivatives at the start are evaluated here, so step() is ready.
+  void reset(const Start& start = Start{}) {
+    system_.require_trained();
+    double tau = system_.trained_tau();
+    if (start.tau) {
+      require_positive(*start.tau, "tau");
+      tau = *start.tau;
+    }
+    system_.start(start, tau);
+    tau_ = tau;
+    x_ = 1.0;
+    clock_.reset();
+    evaluate(Input{});
+  }
+
+  // Switches the goal during a run, at once (filter_gain = 0) or through the
+  // goal filter (25). An immediate switch re-evaluates the derivatives
+  // without robot inputs; the next step() takes its own inputs as usual.
+  void set_goal(const Goal& goal, double filter_gain = 0.0) {
+    system_.require_trained();
+    check_filter_gain(filter_gain);
+    system_.set_goal(goal, filter_gain);
+    if (filter_gain == 0.0) evaluate(Input{});
+  }
+
+  // Advances the run by dt and returns the new sample. Allocates nothing. The
+  // step integrates with the derivatives evaluated at the previous sample and
+  // then evaluates them at the new one with this step's inputs.
+  const Sample& step(double dt, const Input& in = Input{}) {
+    system_.require_trained();
+    require_positive(dt, "dt");
+    system_.check(in);
+    advance_in_substeps(
+        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
+        [&](double h) { system_.integrate(h, timing_.tau); }, [&] { evaluate(in); });
+    clock_.advance(dt);
+    evaluate(in);
+    return sample_;
+  }
+
+  const Sample& sample() const { return sample_; }
+
+  // Steps from the current state `n` samples at dt (sample 0: the current
+  // one), calling write(k, sample) for each; a goal switch, if given, is
+  // applied before the step that reaches its time.
+  template <class Write>
+  void rollout_into(double dt, Eigen::Index n, Write&& write, const std::optional<Switch>& goal_switch = std::nullopt) {
+    require_positive(dt, "dt");
+    bool switched = !goal_switch.has_value();
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k > 0) {
+        if (!switched && clock_.peek(dt) >= goal_switch->time - 1e-9 * dt) {
+          set_goal(goal_switch->goal, goal_switch->filter_gain);
+          switched = true;
+        }
+        step(dt);
+      }
+      write(k, sample_);
+    }
+  }
+
+  // reset(start), then a rollout of `duration` (default: the run's tau).
+  Trajectory rollout(double dt, std::optional<double> duration = std::nullopt, const Start& start = Start{},
+                     const std::optional<Switch>& goal_switch = std::nullopt) {
+    require_positive(dt, "dt");
+    if (goal_switch) {
+      require_finite(goal_switch->time, "goal_change");
+      check_filter_gain(goal_switch->filter_gain);
+    }
+    reset(start);
+    const Eigen::Index n = rollout_samples(dt, duration ? *duration : tau_);
+    Trajectory out(n, system_);
+    rollout_into(dt, n, [&](Eigen::Index k, const Sample& s) { out.store(k, s); }, goal_switch);
+    return out;
+  }
+
+  double tau() const { return tau_; }  // the run's nominal tau (reset's, or the trained one)
+  double phase() const { return x_; }
+  Goal goal() const { return system_.goal(); }  // the current goal (it moves under the goal filter)
+
+ private:
+  void evaluate(const Input& in) {
+    timing_ = modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(in, modulation_));
+    system_.evaluate(x_, timing_.tau, modulation_, in);
+    system_.write(sample_);
+    sample_.t = clock_.now();
+    sample_.x = x_;
+    sample_.tau = timing_.tau;
+  }
+
+  System system_;
+  Modulation modulation_;
+  Timing timing_;
+  PhaseStepper stepper_;
+  RunClock clock_;
+  Sample sample_;
+  double tau_ = 1.0;
+  double x_ = 1.0;
+};
+
+}  // namespace qdmp

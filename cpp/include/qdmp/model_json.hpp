@@ -1,0 +1,519 @@
+// The model file: a trained DMP (any kind) and its modulation settings as
+// versioned JSON, read strictly and written atomically. One format for C++
+// and Python (qdmp.save / qdmp.load call these functions).
+//
+// Version 2 (this qdmp writes it):
+//   {"format": "qdmp-model", "version": 2, "kind": "position"|"orientation"|"cartesian",
+//    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
+//    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
+//    "rotation_weight" (cartesian), "formulation": "error"|"ude" (orientation, cartesian),
+//    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
+//    level (position, orientation) or under "position" and "orientation" (cartesian)}
+// Version 1 (qdmp 0.1) is the same without "rotation_weight"; it still loads.
+#pragma once
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/errors.hpp"
+#include "qdmp/limits.hpp"
+#include "qdmp/orientation_dmp.hpp"
+#include "qdmp/position_dmp.hpp"
+
+namespace qdmp {
+
+constexpr const char* kModelFormat = "qdmp-model";
+constexpr int kModelFormatVersion = 2;
+
+// A file could not be read or written (missing, permissions, disk full):
+// not a bad argument but a failure of the file system. Python: OSError.
+class FileError : public std::runtime_error {
+ public:
+  FileError(const std::string& path, const std::string& what, int error_number = 0)
+      : std::runtime_error(path + ": " + what), error_number_(error_number) {}
+  int error_number() const noexcept { return error_number_; }
+
+ private:
+  int error_number_;
+};
+
+using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP>;
+
+inline const char* kind_name(const AnyDMP& dmp) {
+  static const char* names[] = {"position", "orientation", "cartesian"};
+  return names[dmp.index()];
+}
+
+namespace model_json {
+
+using Json = nlohmann::json;
+
+inline const char* gate_name(LinearGate g) { return g == LinearGate::Phase ? "phase" : "none"; }
+
+inline Json stop_name(Stop s) { return s == Stop::None ? Json(nullptr) : Json(s == Stop::Phase ? "phase" : "tau"); }
+
+inline Json coupling_name(Coupling c) { return c == Coupling::None ? Json(nullptr) : Json("spatial"); }
+
+template <class Vector>
+Json vector_json(const Vector& v) {
+  Json out = Json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) out.push_back(v[k]);
+  return out;
+}
+
+inline Json matrix_json(const Eigen::MatrixXd& m) {
+  Json out = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) out.push_back(vector_json(m.row(r)));
+  return out;
+}
+
+inline Json scaled_json(const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
+  Json out = Json::array();
+  for (Eigen::Index k = 0; k < scaled.size(); ++k) out.push_back(static_cast<bool>(scaled[k]));
+  return out;
+}
+
+inline void write_settings(Json& out, const char* kind, const Gains& gains, LinearGate gate, int n_kernels,
+                           const Modulation& m) {
+  out["format"] = kModelFormat;
+  out["version"] = kModelFormatVersion;
+  out["kind"] = kind;
+  out["n_kernels"] = n_kernels;
+  out["alpha_z"] = gains.alpha_z;
+  out["beta_z"] = gains.beta_z;
+  out["alpha_x"] = gains.alpha_x;
+  out["gate"] = gate_name(gate);
+  out["stop"] = stop_name(m.stop);
+  out["stop_gain"] = m.stop_gain;
+  out["coupling"] = coupling_name(m.coupling);
+  out["coupling_gain"] = m.coupling_gain;
+}
+
+inline Json part_json(const PositionModel& p) {
+  return Json{{"tau", p.tau}, {"y0", vector_json(p.y0)}, {"goal", vector_json(p.goal)},
+              {"scaled", scaled_json(p.scaled)}, {"weights", matrix_json(p.weights)}};
+}
+
+inline Json part_json(const OrientationModel& o) {
+  Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = o.scaled;
+  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"goal", vector_json(o.goal)},
+              {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
+}
+
+// ---- Reading: every field's presence, type and range, with its path ----
+
+class Reader {
+ public:
+  Reader(const Json& object, std::string where) : object_(object), where_(std::move(where)) {
+    if (!object_.is_object()) fail_here("must be a JSON object");
+  }
+
+  [[noreturn]] void fail_here(const std::string& what) const { throw InvalidArgument(where_, what); }
+  [[noreturn]] void fail_field(const char* key, const std::string& what) const {
+    throw InvalidArgument(where_, "field '" + std::string(key) + "' " + what);
+  }
+
+  // Unknown fields are an error: a misspelt option must not be ignored.
+  void only(std::initializer_list<const char*> keys) const {
+    for (auto it = object_.begin(); it != object_.end(); ++it) {
+      bool known = false;
+      for (const char* k : keys) known = known || it.key() == k;
+      if (!known) fail_here("unknown field '" + it.key() + "'");
+    }
+  }
+
+  bool has(const char* key) const { return object_.contains(key); }
+
+  const Json& field(const char* key) const {
+    const auto it = object_.find(key);
+    if (it == object_.end()) fail_here("missing field '" + std::string(key) + "'");
+    return *it;
+  }
+
+  double number(const char* key) const { return number_value(field(key), key); }
+
+  double positive(const char* key) const {
+    const double v = number(key);
+    if (!(v > 0.0)) fail_field(key, "must be > 0, got " + std::to_string(v));
+    return v;
+  }
+
+  double nonnegative(const char* key) const {
+    const double v = number(key);
+    if (!(v >= 0.0)) fail_field(key, "must be >= 0, got " + std::to_string(v));
+    return v;
+  }
+
+  long long integer(const char* key, long long lo, long long hi) const {
+    const Json& v = field(key);
+    if (!v.is_number_integer()) fail_field(key, "must be an integer");
+    if (v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi))
+      fail_field(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+    const long long i = v.get<long long>();
+    if (i < lo || i > hi) fail_field(key, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+    return i;
+  }
+
+  std::string text(const char* key) const {
+    const Json& v = field(key);
+    if (!v.is_string()) fail_field(key, "must be a string");
+    return v.get<std::string>();
+  }
+
+  // A string of `names`, or null where `allow_null`; returns its index (null: -1).
+  int choice(const char* key, std::initializer_list<const char*> names, bool allow_null = false) const {
+    const Json& v = field(key);
+    if (allow_null && v.is_null()) return -1;
+    std::string list;
+    int i = 0;
+    for (const char* n : names) {
+      if (v.is_string() && v.get<std::string>() == n) return i;
+      list += std::string(i ? ", " : "") + "'" + n + "'";
+      ++i;
+    }
+    fail_field(key, "must be one of " + list + (allow_null ? " or null" : "") + ", got " + v.dump());
+  }
+
+  Eigen::VectorXd vector(const char* key, long long size) const {
+    const Json& v = field(key);
+    if (!v.is_array()) fail_field(key, "must be an array of numbers");
+    if (size >= 0 && static_cast<long long>(v.size()) != size)
+      fail_field(key, "must have " + std::to_string(size) + " entries, got " + std::to_string(v.size()));
+    Eigen::VectorXd out(static_cast<Eigen::Index>(v.size()));
+    for (std::size_t k = 0; k < v.size(); ++k) out[static_cast<Eigen::Index>(k)] = number_value(v[k], key);
+    return out;
+  }
+
+  Eigen::Matrix<bool, Eigen::Dynamic, 1> flags(const char* key, long long size) const {
+    const Json& v = field(key);
+    if (!v.is_array() || static_cast<long long>(v.size()) != size)
+      fail_field(key, "must be an array of " + std::to_string(size) + " booleans");
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> out(size);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      if (!v[k].is_boolean()) fail_field(key, "must be an array of " + std::to_string(size) + " booleans");
+      out[static_cast<Eigen::Index>(k)] = v[k].get<bool>();
+    }
+    return out;
+  }
+
+  // rows x cols numbers, checked before the matrix is allocated.
+  Eigen::MatrixXd matrix(const char* key, long long rows, long long cols) const {
+    const Json& v = field(key);
+    const std::string shape = "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+    if (!v.is_array() || static_cast<long long>(v.size()) != rows)
+      fail_field(key, "must be an array of shape " + shape);
+    for (const Json& row : v)
+      if (!row.is_array() || static_cast<long long>(row.size()) != cols)
+        fail_field(key, "must be an array of shape " + shape);
+    Eigen::MatrixXd out(rows, cols);
+    for (long long r = 0; r < rows; ++r)
+      for (long long c = 0; c < cols; ++c) out(r, c) = number_value(v[r][c], key);
+    return out;
+  }
+
+  Reader object(const char* key) const { return Reader(field(key), where_ + "." + key); }
+  const std::string& where() const { return where_; }
+
+ private:
+  double number_value(const Json& v, const char* key) const {
+    if (!v.is_number()) fail_field(key, "must be a number, got " + std::string(v.type_name()));
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) fail_field(key, "must be finite");
+    return d;
+  }
+
+  const Json& object_;
+  std::string where_;
+};
+
+struct Settings {
+  Gains gains;
+  LinearGate gate = LinearGate::None;
+  int n_kernels = 0;
+  Modulation modulation;
+  Formulation formulation = Formulation::Error;
+};
+
+inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight) {
+  Settings s;
+  s.n_kernels = static_cast<int>(r.integer("n_kernels", 1, kMaxKernels));
+  s.gains = Gains{r.positive("alpha_z"), r.positive("beta_z"), r.positive("alpha_x")};
+  s.gate = r.choice("gate", {"none", "phase"}) == 1 ? LinearGate::Phase : LinearGate::None;
+  const int stop = r.choice("stop", {"phase", "tau"}, true);
+  s.modulation.stop = stop < 0 ? Stop::None : stop == 0 ? Stop::Phase : Stop::Tau;
+  s.modulation.stop_gain = r.nonnegative("stop_gain");
+  s.modulation.coupling = r.choice("coupling", {"spatial"}, true) < 0 ? Coupling::None : Coupling::Spatial;
+  s.modulation.coupling_gain = r.nonnegative("coupling_gain");
+  if (with_rotation_weight) s.modulation.rotation_weight = r.nonnegative("rotation_weight");
+  if (with_formulation) s.formulation = r.choice("formulation", {"error", "ude"}) == 1 ? Formulation::Ude : Formulation::Error;
+  try {
+    s.modulation.validate();
+  } catch (const InvalidArgument& e) {
+    r.fail_here(e.what());
+  }
+  return s;
+}
+
+// The trained part: at the top level of a single model, nested (and then
+// checked for unknown fields here) in a Cartesian one.
+inline PositionModel read_position(const Reader& r, const Settings& s, bool nested) {
+  if (nested) r.only({"tau", "y0", "goal", "scaled", "weights"});
+  PositionModel m;
+  m.gains = s.gains;
+  m.gate = s.gate;
+  m.n_kernels = s.n_kernels;
+  m.tau = r.positive("tau");
+  const Json& y0 = r.field("y0");
+  if (!y0.is_array() || y0.empty() || static_cast<long long>(y0.size()) > kMaxDimensions)
+    r.fail_field("y0", "must be an array of 1.." + std::to_string(kMaxDimensions) + " numbers");
+  const long long dims = static_cast<long long>(y0.size());
+  m.y0 = r.vector("y0", dims);
+  m.goal = r.vector("goal", dims);
+  m.scaled = r.flags("scaled", dims);
+  m.weights = r.matrix("weights", s.n_kernels, dims);
+  return m;
+}
+
+inline OrientationModel read_orientation(const Reader& r, const Settings& s, bool nested) {
+  if (nested) r.only({"tau", "q0", "goal", "scaled", "weights"});
+  OrientationModel m;
+  m.formulation = s.formulation;
+  m.gains = s.gains;
+  m.gate = s.gate;
+  m.n_kernels = s.n_kernels;
+  m.tau = r.positive("tau");
+  m.q0 = r.vector("q0", 4);
+  m.goal = r.vector("goal", 4);
+  m.scaled = r.flags("scaled", 3);
+  m.weights = r.matrix("weights", s.n_kernels, 3);
+  return m;
+}
+
+// The nesting depth of a JSON text (arrays and objects), strings skipped;
+// checked before parsing so that no input can exhaust the stack.
+inline int nesting_depth(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+// A model restored into a DMP; a model the DMP rejects names the file.
+template <class Dmp, class Model>
+Dmp restored(Dmp dmp, const Model& model, const Modulation& modulation, const std::string& where) {
+  try {
+    dmp.set_model(model);
+    dmp.set_modulation(modulation);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(where, e.what());
+  }
+  return dmp;
+}
+
+}  // namespace model_json
+
+// The model file's text for a trained DMP.
+inline std::string to_json(const PositionDMP& dmp) {
+  using namespace model_json;
+  dmp.system().require_trained();
+  const PositionModel& m = dmp.model();
+  Json out;
+  write_settings(out, "position", m.gains, m.gate, m.n_kernels, dmp.modulation());
+  out.update(part_json(m));
+  return out.dump(1);
+}
+
+inline std::string to_json(const OrientationDMP& dmp) {
+  using namespace model_json;
+  dmp.system().require_trained();
+  const OrientationModel& m = dmp.model();
+  Json out;
+  write_settings(out, "orientation", m.gains, m.gate, m.n_kernels, dmp.modulation());
+  out["formulation"] = formulation_name(m.formulation);
+  out.update(part_json(m));
+  return out.dump(1);
+}
+
+inline std::string to_json(const CartesianDMP& dmp) {
+  using namespace model_json;
+  dmp.system().require_trained();
+  const CartesianModel& m = dmp.model();
+  Json out;
+  write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation());
+  out["rotation_weight"] = dmp.modulation().rotation_weight;
+  out["formulation"] = formulation_name(m.orientation.formulation);
+  out["position"] = part_json(m.position);
+  out["orientation"] = part_json(m.orientation);
+  return out.dump(1);
+}
+
+inline std::string to_json(const AnyDMP& dmp) {
+  return std::visit([](const auto& d) { return to_json(d); }, dmp);
+}
+
+// Reads a model file's text; `where` (a path) starts every error message.
+// Throws InvalidArgument for anything but a valid model of a known version.
+inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = "model") {
+  using namespace model_json;
+  if (!(static_cast<std::int64_t>(text.size()) <= kMaxModelFileBytes))
+    throw InvalidArgument(where, "is larger than " + std::to_string(kMaxModelFileBytes) + " bytes");
+  if (nesting_depth(text) > kMaxModelNesting)
+    throw InvalidArgument(where, "is nested deeper than a model file can be (" + std::to_string(kMaxModelNesting) + ")");
+  Json doc;
+  try {
+    doc = Json::parse(text);
+  } catch (const Json::exception& e) {
+    throw InvalidArgument(where, std::string("is not valid JSON (") + e.what() + ")");
+  }
+  const Reader r(doc, where);
+  if (!(r.has("format") && r.field("format").is_string() && r.field("format").get<std::string>() == kModelFormat))
+    r.fail_here(std::string("is not a qdmp model (no \"format\": \"") + kModelFormat + "\")");
+  const Json& v = r.field("version");
+  if (!(v.is_number_integer() && v.get<long long>() >= 1 && v.get<long long>() <= kModelFormatVersion))
+    r.fail_here("unknown format version " + v.dump() + " (this qdmp reads versions 1 to " +
+                std::to_string(kModelFormatVersion) + ")");
+  const int version = static_cast<int>(v.get<long long>());
+  const int kind = r.choice("kind", {"position", "orientation", "cartesian"});
+  if (kind == 0) {
+    r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
+            "coupling", "coupling_gain", "tau", "y0", "goal", "scaled", "weights"});
+    const Settings s = read_settings(r, false, false);
+    return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s.modulation, where);
+  }
+  if (kind == 1) {
+    r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
+            "coupling", "coupling_gain", "formulation", "tau", "q0", "goal", "scaled", "weights"});
+    const Settings s = read_settings(r, true, false);
+    return restored(OrientationDMP(s.n_kernels, s.gains, s.formulation, s.gate), read_orientation(r, s, false),
+                    s.modulation, where);
+  }
+  r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
+          "coupling", "coupling_gain", "rotation_weight", "formulation", "position", "orientation"});
+  const Settings s = read_settings(r, true, version >= 2);
+  CartesianModel m{read_position(r.object("position"), s, true), read_orientation(r.object("orientation"), s, true)};
+  return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s.modulation, where);
+}
+
+// ---- Files ----
+
+// The text of a file of at most kMaxModelFileBytes.
+inline std::string read_model_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path, std::string("cannot be read (") + std::strerror(errno) + ")", errno);
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw FileError(path, "cannot be read (not a regular file)");
+  if (size > kMaxModelFileBytes)
+    throw InvalidArgument(path, "is larger than " + std::to_string(kMaxModelFileBytes) + " bytes: not a model file");
+  in.seekg(0);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(&text[0], size);
+  if (!in) throw FileError(path, "could not be read to its end");
+  return text;
+}
+
+inline AnyDMP load_model(const std::string& path) { return dmp_from_json(read_model_file(path), path); }
+
+// The model of a given kind (PositionDMP, OrientationDMP or CartesianDMP).
+template <class Dmp>
+Dmp load_model_as(const std::string& path) {
+  AnyDMP any = load_model(path);
+  if (Dmp* d = std::get_if<Dmp>(&any)) return std::move(*d);
+  throw InvalidArgument(path, std::string("holds a ") + kind_name(any) + " model, not the kind asked for");
+}
+
+// Writes `text` to `path` atomically: a temporary file beside the target,
+// written and synced, then renamed over it. A symlink is written through to
+// its target; an existing target keeps its permission bits. On failure the
+// target is unchanged and the temporary file removed.
+inline void write_file_atomically(const std::string& path, const std::string& text) {
+  std::string target = path;
+  char resolved[PATH_MAX];
+  struct stat link_info;
+  if (lstat(path.c_str(), &link_info) == 0 && S_ISLNK(link_info.st_mode)) {
+    if (realpath(path.c_str(), resolved)) {
+      target = resolved;
+    } else {
+      const ssize_t n = readlink(path.c_str(), resolved, sizeof resolved - 1);
+      if (n < 0) throw FileError(path, std::string("cannot follow the link (") + std::strerror(errno) + ")", errno);
+      resolved[n] = '\0';
+      const std::string link_target(resolved);
+      const std::size_t slash = path.rfind('/');
+      target = link_target[0] == '/' || slash == std::string::npos ? link_target : path.substr(0, slash + 1) + link_target;
+    }
+  }
+  const std::size_t slash = target.rfind('/');
+  const std::string folder = slash == std::string::npos ? "." : target.substr(0, slash == 0 ? 1 : slash);
+  std::string temp = folder + "/.qdmp-XXXXXX";
+  const int fd = mkstemp(&temp[0]);
+  if (fd < 0) throw FileError(path, std::string("cannot create a file beside it (") + std::strerror(errno) + ")", errno);
+  auto give_up = [&](const std::string& what) {
+    const int e = errno;
+    close(fd);
+    unlink(temp.c_str());
+    throw FileError(path, what + " (" + std::strerror(e) + ")", e);
+  };
+  struct stat existing;
+  mode_t mode;
+  if (stat(target.c_str(), &existing) == 0) {
+    mode = existing.st_mode & 07777;
+  } else {
+    const mode_t mask = umask(0);
+    umask(mask);
+    mode = 0666 & ~mask;
+  }
+  if (fchmod(fd, mode) != 0) give_up("cannot set the permissions");
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      give_up("cannot be written");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (fsync(fd) != 0) give_up("cannot be synced");
+  if (close(fd) != 0) {
+    const int e = errno;
+    unlink(temp.c_str());
+    throw FileError(path, std::string("cannot be written (") + std::strerror(e) + ")", e);
+  }
+  if (rename(temp.c_str(), target.c_str()) != 0) {
+    const int e = errno;
+    unlink(temp.c_str());
+    throw FileError(path, std::string("cannot be replaced (") + std::strerror(e) + ")", e);
+  }
+}
+
+template <class Dmp>
+void save_model(const Dmp& dmp, const std::string& path) {
+  write_file_atomically(path, to_json(dmp));
+}
+
+}  // namespace qdmp
