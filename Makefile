@@ -9,25 +9,50 @@ PIP := $(PY) -m pip
 CMAKE := $(VENV)/bin/cmake
 CPP_BUILD := build/cpp
 JOBS ?= 2
-APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev liborocos-kdl-dev liburdfdom-dev \
-  libgtest-dev
+APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev nlohmann-json3-dev liborocos-kdl-dev \
+  liburdfdom-dev libgtest-dev
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
-.PHONY: demo test test-cpp test-python test-sanitize fuzz bench system-deps venv install clean
+.PHONY: demo test test-cpp test-consumer test-core-only test-python stubs test-sanitize fuzz bench system-deps venv \
+  install clean
 
 demo: install
 	$(VENV)/bin/qdmp reproduce --out results
 
-test: test-cpp test-python
+test: test-cpp test-consumer test-core-only test-python
+
+CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 
 test-cpp: system-deps venv
-	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON \
-	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
+	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
+# The installed C++ package (headers, qdmp::robot, qdmp-rt, CMake config) in
+# build/prefix, and a program outside the tree built against it with
+# find_package(qdmp); the Python tests run it on models saved from Python.
+test-consumer: test-cpp
+	$(CMAKE) --install $(CPP_BUILD) --prefix build/prefix > /dev/null
+	$(CMAKE_CONFIGURE) -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_PREFIX_PATH=$(abspath build/prefix)
+	$(CMAKE) --build build/consumer -j$(JOBS)
+
+# qdmp without its robot part (no KDL, no urdfdom): the core tests and the
+# Python module still build; the Python tests import that module.
+test-core-only: system-deps venv
+	$(CMAKE_CONFIGURE) -S . -B build/core-only -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_ROBOT=OFF \
+	  -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_PYTHON=ON -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
+	$(CMAKE) --build build/core-only -j$(JOBS)
+	$(VENV)/bin/ctest --test-dir build/core-only --output-on-failure -j$(JOBS)
+
 test-python: install
-	$(PY) -m pytest -q tests/python
+	QDMP_CONSUMER=$(abspath build/consumer/qdmp_consumer) QDMP_CORE_ONLY=$(abspath build/core-only) \
+	  $(PY) -m pytest -q tests/python
+
+# The typed stubs of the private module qdmp._core, generated from the built
+# module (a test fails when the committed stubs no longer match it).
+stubs: install
+	$(PY) tests/python/stubs.py --write
 
 # The gtest suites and the fuzz regressions under AddressSanitizer and
 # UndefinedBehaviorSanitizer (the allocation tests, which replace malloc, are

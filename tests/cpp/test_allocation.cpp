@@ -7,9 +7,11 @@
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/kinesthetic_demo.hpp"
+#ifdef QDMP_WITH_ROBOT
 #include "qdmp/robot/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/rt_loop.hpp"
+#endif
 #include "qdmp/sim.hpp"
 
 // Every heap allocation of this binary goes through malloc, calloc or realloc
@@ -129,6 +131,7 @@ TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
   EXPECT_EQ(allocations_in([&] { simulate(dmp, SimulatedRobot{}, TrapezoidalDisturbance{}, 1e-3, t, qd, qr, wd, wr, x, tau); }), 0);
 }
 
+#ifdef QDMP_WITH_ROBOT
 TEST(Allocation, ControlLoopCycleAllocatesNothing) {
   using namespace qdmp::robot;
   DemoSpec spec = experiment_demo_spec();
@@ -167,6 +170,8 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
             }),
             0);
 }
+
+#endif  // QDMP_WITH_ROBOT
 
 TEST(Allocation, LongOnlineRunWithGoalSwitchesAndResetsAllocatesNothing) {
   const Demo demo = kinesthetic_demo();

@@ -1,0 +1,202 @@
+"""Train in Python, run in C++, and the reverse: one model format, read and
+written by the C++ core.
+
+- a model saved from Python rolls out in a C++ program built against the
+  installed package (find_package(qdmp)) exactly as in Python;
+- a model fitted and saved in C++ rolls out in Python exactly as in C++;
+- ``qdmp-rt --model`` runs an orientation or Cartesian model saved from Python
+  on the simulated LWR4+ and its DMP follows Python's rollout;
+- files of format version 1 (qdmp 0.1) load and roll out as they did;
+- qdmp built without its robot part imports, and qdmp.robot says what is missing.
+
+``make test`` builds the consumer and the robot-less module and passes their
+paths in QDMP_CONSUMER and QDMP_CORE_ONLY; run by hand without them, those
+tests are skipped with the reason.
+"""
+
+import glob
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import qdmp
+from qdmp import quat
+
+DATA = os.path.join(os.path.dirname(__file__), "..", "data")
+
+
+def _tool(env: str) -> str:
+    path = os.environ.get(env)
+    if not path:
+        pytest.skip(f"{env} is not set (make test sets it)")
+    assert os.path.exists(path), f"{env}={path} does not exist: the build step before the tests failed"
+    return path
+
+
+def _qdmp_rt() -> str:
+    found = shutil.which("qdmp-rt", path=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
+    assert found, "qdmp-rt is not on the environment's PATH: `pip install .` puts it next to `qdmp`"
+    return found
+
+
+def _models(demo):
+    return {
+        "position": qdmp.PositionDMP(30, alpha_z=40.0, stop="tau", stop_gain=30.0).fit(demo.t, demo.y),
+        "orientation": qdmp.OrientationDMP(30, formulation="ude", gate="phase", coupling="spatial",
+                                           coupling_gain=4.0).fit(demo.t, demo.q),
+        "cartesian": qdmp.CartesianDMP(30, formulation="error", stop="phase", stop_gain=10.0,
+                                       rotation_weight=0.5).fit(demo.t, demo.y, demo.q),
+    }
+
+
+def _columns(tr):
+    if isinstance(tr, qdmp.PositionTrajectory):
+        return np.column_stack([tr.t, tr.y, tr.yd])
+    if isinstance(tr, qdmp.OrientationTrajectory):
+        return np.column_stack([tr.t, tr.q, tr.omega])
+    return np.column_stack([tr.t, tr.y, tr.yd, tr.q, tr.omega])
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+def test_a_model_saved_in_python_rolls_out_identically_in_a_cpp_program(kind, small_demo, tmp_path):
+    consumer = _tool("QDMP_CONSUMER")
+    dmp = _models(small_demo)[kind]
+    path, out = tmp_path / "model.json", tmp_path / "rollout.csv"
+    dmp.save(path)
+    subprocess.run([consumer, str(path), "0.001", str(out)], check=True, capture_output=True, text=True)
+    cpp = np.loadtxt(out, delimiter=",")
+    python = _columns(dmp.rollout(dt=1e-3))
+    assert cpp.shape == python.shape
+    assert np.abs(cpp - python).max() <= 1e-12
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+def test_a_model_saved_in_cpp_rolls_out_identically_in_python(kind, tmp_path):
+    consumer = _tool("QDMP_CONSUMER")
+    path, out = tmp_path / "model.json", tmp_path / "rollout.csv"
+    subprocess.run([consumer, "--fit", kind, str(path), "0.002", str(out)], check=True, capture_output=True, text=True)
+    dmp = qdmp.load(path)
+    assert type(dmp).__name__ == {"position": "PositionDMP", "orientation": "OrientationDMP",
+                                  "cartesian": "CartesianDMP"}[kind]
+    assert dmp.stop == "phase" and dmp.stop_gain == 20.0
+    assert np.abs(np.loadtxt(out, delimiter=",") - _columns(dmp.rollout(dt=2e-3))).max() <= 1e-12
+    # and Python writes the same text back
+    assert qdmp.io.to_json(dmp) == path.read_text()
+
+
+def _rt_log(path):
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+@pytest.mark.parametrize("kind", ["orientation", "cartesian"])
+def test_qdmp_rt_runs_a_model_saved_in_python(kind, tmp_path):
+    demo = qdmp.robot.experiment_demo()
+    if kind == "orientation":
+        dmp = qdmp.OrientationDMP(60, formulation="error").fit(demo.t, demo.q)
+    else:
+        # A small reach around the experiment's flange position.
+        arm = qdmp.robot.LWR4p()
+        p0, _ = arm.fk(qdmp.robot.EXPERIMENT_SEED)
+        s = np.linspace(0.0, 1.0, len(demo.t))
+        y = p0 + np.outer(10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, [0.05, -0.03, 0.04])
+        dmp = qdmp.CartesianDMP(60, formulation="ude").fit(demo.t, y, demo.q)
+    model, log = tmp_path / "model.json", tmp_path / "log.csv"
+    dmp.save(model)
+    run = subprocess.run([_qdmp_rt(), "--model", str(model), "--free-run", "--no-realtime", "--duration", "2.0",
+                          "--log", str(log)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "tracking:" in run.stdout and "timing:" in run.stdout
+    header, rows = _rt_log(log)
+    assert header[:8] == ["t", "q1", "q2", "q3", "q4", "q5", "q6", "q7"]
+    assert header[-3:] == ["compute_s", "lateness_s", "limits"]
+    tr = dmp.rollout(dt=1e-3, duration=2.0)
+    q_dmp = rows[:, [header.index(c) for c in ("qw_dmp", "qx_dmp", "qy_dmp", "qz_dmp")]]
+    assert rows.shape[0] == len(tr.t)
+    assert np.abs(rows[:, 0] - tr.t).max() <= 1e-12
+    assert np.linalg.norm(quat.error(tr.q, q_dmp), axis=1).max() <= 1e-12
+    robot_q = rows[:, [header.index(c) for c in ("qw", "qx", "qy", "qz")]]
+    assert np.linalg.norm(quat.error(q_dmp, robot_q), axis=1).max() < 1e-3
+    assert rows[:, -1].max() == 0  # no joint limit was touched
+
+
+def test_qdmp_rt_reports_bad_models_and_options(tmp_path, small_demo):
+    rt = _qdmp_rt()
+    position = tmp_path / "position.json"
+    qdmp.PositionDMP(10).fit(small_demo.t, small_demo.y).save(position)
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"format": "qdmp-model", "version": 1}')
+    for args, message in (([f"--model", str(position)], "holds a position model"),
+                          ([f"--model", str(broken)], "missing field"),
+                          ([f"--model", str(tmp_path / "none.json")], "cannot be read"),
+                          (["--duration", "abc"], "--duration needs a finite number"),
+                          (["--q-init", "1,2"], "--q-init has 2 values but the arm has 7 joints"),
+                          (["--urdf", "arm.urdf"], "--urdf needs --base and --tip"),
+                          (["--bogus"], "unknown option --bogus")):
+        run = subprocess.run([rt, *args, "--free-run", "--duration", "0.01"] if args[0] != "--duration" else [rt, *args],
+                             capture_output=True, text=True)
+        assert run.returncode in (1, 2), (args, run.stdout)
+        assert message in run.stderr, (args, run.stderr)
+        assert "Traceback" not in run.stderr
+    version = subprocess.run([rt, "--version"], capture_output=True, text=True, check=True)
+    assert version.stdout.strip() == f"qdmp-rt {qdmp.__version__}"
+
+
+def test_qdmp_rt_runs_a_urdf_chain(tmp_path):
+    demo = qdmp.robot.experiment_demo()
+    model = tmp_path / "model.json"
+    qdmp.OrientationDMP(30).fit(demo.t, demo.q).save(model)
+    seed = ",".join(str(v) for v in qdmp.robot.EXPERIMENT_SEED)
+    run = subprocess.run([_qdmp_rt(), "--model", str(model), "--urdf", os.path.join(DATA, "lwr4p.urdf"), "--base",
+                          "base", "--tip", "flange", "--q-init", seed, "--free-run", "--duration", "0.2"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+
+
+@pytest.mark.parametrize("kind", ["orientation", "position", "cartesian"])
+def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
+    dmp = qdmp.load(os.path.join(DATA, "format_v1", f"{kind}.json"))
+    expected = np.load(os.path.join(DATA, "format_v1", "rollouts.npz"))
+    tr = dmp.rollout(dt=0.01)
+    if kind == "orientation":
+        assert dmp.formulation == "ude" and dmp.gate == "phase" and dmp.stop == "tau"
+        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-12
+        assert np.abs(tr.omega - expected["o_omega"]).max() <= 1e-9
+    elif kind == "position":
+        assert dmp.coupling == "spatial" and dmp.coupling_gain == 3.0
+        assert np.abs(tr.y - expected["p_y"]).max() <= 1e-12
+    else:
+        assert dmp.stop == "phase" and dmp.rotation_weight == 1.0
+        assert np.abs(tr.y - expected["c_y"]).max() <= 1e-12
+        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-12
+    assert qdmp.io.to_dict(dmp)["version"] == qdmp.FORMAT_VERSION
+
+
+def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, small_demo):
+    core_only = _tool("QDMP_CORE_ONLY")
+    modules = glob.glob(os.path.join(core_only, "_core*.so"))
+    assert modules, f"no _core module in {core_only}"
+    cache = open(os.path.join(core_only, "CMakeCache.txt"), encoding="utf-8").read()
+    assert "QDMP_KDL_LIBRARY" not in cache and "QDMP_URDFDOM_LIBRARY" not in cache
+    package = tmp_path / "qdmp"
+    shutil.copytree(os.path.dirname(qdmp.__file__), package,
+                    ignore=shutil.ignore_patterns("_core*.so", "__pycache__"))
+    shutil.copy(modules[0], package)
+    script = ("import qdmp, numpy as np\n"
+              "d = qdmp.default_demo(samples=201)\n"
+              "tr = qdmp.CartesianDMP(20).fit(d.t, d.y, d.q).rollout(dt=0.01)\n"
+              "print(tr.poses.shape if hasattr(tr, 'poses') else tr.q.shape)\n"
+              "try:\n"
+              "    qdmp.robot\n"
+              "except ImportError as e:\n"
+              "    print('ImportError:', e)\n")
+    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    assert run.returncode == 0, run.stderr
+    assert "ImportError: qdmp.robot: this qdmp was built without its robot part" in run.stdout
+    assert "liborocos-kdl-dev" in run.stdout
