@@ -1,6 +1,6 @@
 // C++ benchmarks of the hot paths (Google Benchmark). `make bench` runs them
 // with repetitions and bench/summarize_cpp.py prints medians against the
-// targets of DESIGN.md section 5 and the slopes of the sweeps.
+// targets of bench/README.md and the slopes of the sweeps.
 #include <benchmark/benchmark.h>
 
 #include "qdmp/cartesian_dmp.hpp"

@@ -151,7 +151,7 @@ def main() -> int:
                 f"{mp['rollout'] / q['rollout']:.0f}x" if "rollout" in mp else "n/a"),
                ("Python fit on 1000 samples, 60 kernels <= 1 ms", q["fit"] <= 1e-3, fmt_time(q["fit"])),
                ("Python step() <= 2 us", q["orientation_step"] <= 2e-6, fmt_time(q["orientation_step"]))]
-    lines.append("DESIGN.md targets:")
+    lines.append("Targets:")
     for what, ok, value in targets:
         lines.append(f"- {what}: {value}, {'met' if ok else 'MISSED'}")
     for name, r in results.items():

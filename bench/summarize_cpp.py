@@ -1,5 +1,5 @@
-"""Prints the C++ benchmark medians (Google Benchmark JSON) against DESIGN.md's
-targets, and the growth of the kernel-count and demo-length sweeps as the
+"""Prints the C++ benchmark medians (Google Benchmark JSON) against the
+targets of bench/README.md, and the growth of the kernel-count and demo-length sweeps as the
 slope of log(time) against log(size) (1 = linear, 0 = constant)."""
 
 import json
@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-TARGETS_NS = {  # DESIGN.md section 5
+TARGETS_NS = {  # the targets of bench/README.md
     "BM_step_orientation/0/60/0": (200, "orientation step, error formulation, 60 kernels"),
     "BM_step_orientation/1/60/0": (200, "orientation step, Ude, 60 kernels"),
     "BM_loop_cycle": (5000, "1 kHz cycle: DMP step + FK + Jacobian + damped pinv"),

@@ -440,6 +440,16 @@ class OrientationDMP(_DMP):
                              switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None),
                              filter_gain=_filter_gain(filter_gain))
 
+    def goal_scale(self, goal: Any) -> np.ndarray:
+        """S_g of the paper (section 2) for a run from the trained start to ``goal``:
+        per component ``e'_0,k / e_0,k``, 1 where the degenerate-scaling policy
+        leaves the component unscaled (docs/conventions.md), (3,)."""
+        self._require_fitted()
+        g = _optional_quaternion("goal", goal)
+        if g is None:
+            raise ValueError("goal: is required, got None")
+        return np.array(self._core.goal_scale(g))
+
     def forcing(self, x: float) -> np.ndarray:
         """The learned forcing term F(x) of eq. (2), (3,)."""
         self._require_fitted()

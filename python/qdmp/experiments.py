@@ -31,8 +31,6 @@ PAPER = {
     "fig6_goal": np.array([0.3635, 0.6599, -0.5918, 0.2867]),
     "fig6_scale": np.array([1.8, 0.5, 0.4]),
     "tau_max": 48.58,
-    "lwr4p_q0": np.array([0.6659, 0.5281, 0.4669, -0.2443]),
-    "lwr4p_goal": np.array([0.146, 0.5587, 0.5857, 0.5688]),
 }
 CASE1 = dict(n_kernels=60, alpha_z=60.0, beta_z=15.0, alpha_x=DEFAULT_ALPHA_X)
 CASE2 = dict(n_kernels=60, alpha_z=15.0, beta_z=3.75, alpha_x=DEFAULT_ALPHA_X)
@@ -93,12 +91,6 @@ def _record(scenario: str, formulation: str, gains: Dict[str, float], tau: float
     return rec
 
 
-def _scale(dmp: OrientationDMP, goal: np.ndarray) -> np.ndarray:
-    """S_g of the paper: diag(2 log(Qg' conj(Q0))) diag(2 log(Qg conj(Q0)))^-1."""
-    g = goal if goal @ dmp.model.goal >= 0 else -goal
-    return quat.error(g, dmp.model.q0) / quat.error(dmp.model.goal, dmp.model.q0)
-
-
 def _omega_of(error_trajectory: np.ndarray, dt: float) -> np.ndarray:
     """Angular velocity along an error trajectory (eqs. 16, 21), its rate by central differences."""
     return quat.omega_from_edot(error_trajectory, np.gradient(error_trajectory, dt, axis=0))
@@ -133,10 +125,10 @@ def case2(ctx: Context) -> Outcome:
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE2).fit(ctx.demo.t, ctx.demo.q)
         for name, goal in (("original goal", dmp.model.goal), ("new goal", goal2)):
-            g = goal if goal @ dmp.model.goal >= 0 else -goal
+            g = quat.same_hemisphere(goal, dmp.model.goal)
             tr = dmp.rollout(dt=ctx.dt, goal=g)
             e = tr.error(g)
-            reference = ctx.e_demo * _scale(dmp, g)
+            reference = ctx.e_demo * dmp.goal_scale(g)
             records.append(_record("case2", f, CASE2, dmp.model.tau, e, reference, tr.q[-1], g, tr.omega,
                                    _omega_of(reference, ctx.dt), target=name))
             style = dict(STYLE[f], alpha=1.0 if name == "new goal" else 0.45)
@@ -185,7 +177,7 @@ def newgoal(ctx: Context) -> Outcome:
         base = dmp.rollout(dt=ctx.dt)
         tr = dmp.rollout(dt=ctx.dt, goal=goal6)
         e = tr.error(goal6)
-        s_g = _scale(dmp, goal6)
+        s_g = dmp.goal_scale(goal6)
         reference = ctx.e_demo * s_g
         measured = per_component_scale(base.error(dmp.model.goal), e)
         records.append(_record("newgoal", f, CASE1, dmp.model.tau, e, reference, tr.q[-1], goal6, tr.omega,
@@ -232,18 +224,17 @@ def phase_stop(ctx: Context) -> Outcome:
 
 def lwr4p(ctx: Context) -> Outcome:
     """Paper section 5, figs. 9, 10: both formulations on the simulated LWR4+ through the 1 kHz loop."""
-    from .robot import EXPERIMENT_SEED, LWR4p, run_loop
+    from .robot import EXPERIMENT_SEED, LWR4p, experiment_demo, experiment_start, run_loop
 
-    demo = default_demo(duration=5.0, samples=5001, q0=PAPER["lwr4p_q0"], goal=PAPER["lwr4p_goal"])
+    demo = experiment_demo()
     goal = demo.q[-1]
     e_demo = quat.error(goal, demo.q)
     omega_demo = angular_velocity(demo.t, demo.q)[0]
     arm = LWR4p()
-    position, _ = arm.fk(EXPERIMENT_SEED)
     records, e_curves, w_curves, notes = [], [], [], []
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE1).fit(demo.t, demo.q)
-        q0 = arm.inverse_kinematics(position, dmp.model.q0, EXPERIMENT_SEED)
+        q0 = experiment_start(arm, dmp.model.q0)
         r = run_loop(dmp, arm, q0)
         e_robot = quat.error(goal, r.orientation)
         omega_robot = angular_velocity(r.t, r.orientation)[0]
@@ -273,7 +264,7 @@ def lwr4p(ctx: Context) -> Outcome:
 
 
 def lasa(ctx: Context) -> Outcome:
-    """LASA handwriting shapes on S^3 (DESIGN.md section 6), both formulations,
+    """LASA handwriting shapes on S^3 (the Riemannian LASA construction of the docstring below), both formulations,
     two gain settings, tangent curves scaled x1, x2, x3, to the original and a rotated goal."""
     try:
         with contextlib.redirect_stdout(io.StringIO()):
@@ -289,22 +280,17 @@ def lasa(ctx: Context) -> Outcome:
         t = np.asarray(a.t, dtype=float).ravel()
         v = np.column_stack([a.pos[0], a.pos[1], b.pos[0]]) / 100.0
         for scale in (1, 2, 3):
-            u = scale * v
-            r = np.linalg.norm(u, axis=1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                axis = np.where(r[:, None] > 0, u / r[:, None], 0.0)
-            q = np.column_stack([np.cos(r), np.sin(r)[:, None] * axis])
-            q = quat.make_continuous(q)
+            q = quat.make_continuous(quat.exp(scale * v))  # q = [cos|v|, sin|v| v/|v|], eq. (34)
             goal_d = q[-1]
             e_d = quat.error(goal_d, q)
             for gains in (CASE1, CASE2):
                 for f in FORMULATIONS:
                     dmp = OrientationDMP(formulation=f, **gains).fit(t - t[0], q)
                     for goal_name, goal in (("original", goal_d), ("rotated", quat.mul(rotated, goal_d))):
-                        g = goal if goal @ dmp.model.goal >= 0 else -goal
+                        g = quat.same_hemisphere(goal, dmp.model.goal)
                         tr = dmp.rollout(dt=float(t[1] - t[0]), duration=float(t[-1] - t[0]), goal=g)
                         m = min(len(tr.t), len(e_d))
-                        s_g = np.where(dmp.model.scaled, _scale(dmp, g), 1.0)
+                        s_g = dmp.goal_scale(g)
                         # Distance on SO(3) to the scaled demo's orientations, which stays
                         # meaningful where S_g e_Q,d leaves the |e| < 2 pi range of log.
                         q_ref = quat.from_error(g, e_d[:m] * s_g)

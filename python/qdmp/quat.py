@@ -58,6 +58,12 @@ def mul(a: Any, b: Any) -> np.ndarray:
     return _result(_q.mul(a2, b2), single)
 
 
+def same_hemisphere(q: Any, reference: Any) -> np.ndarray:
+    """The sign of ``q`` (the same rotation) with ``q . reference >= 0``."""
+    (a, b), single = _broadcast(quaternions("q", q), quaternions("reference", reference), names=("q", "reference"))
+    return _result(_q.same_hemisphere(a, b), single)
+
+
 def conj(q: Any) -> np.ndarray:
     """Conjugate ``[w, -x, -y, -z]``, the inverse of a unit quaternion."""
     q2, single = quaternions("q", q)

@@ -106,7 +106,7 @@ class KinematicChain:
 
 
 class LWR4p(KinematicChain):
-    """The KUKA LWR4+: standard DH (DESIGN.md section 7); at q = 0 the flange is at z = 1.1785 m."""
+    """The KUKA LWR4+: standard DH; at q = 0 the flange is at z = 1.1785 m."""
 
     def __init__(self) -> None:
         super().__init__(_chain=_core.robot.KinematicChain.lwr4p())

@@ -259,6 +259,8 @@ void bind_orientation(py::module_& m) {
            py::arg("dt"), py::arg("duration") = py::none(), py::arg("q0") = py::none(), py::arg("goal") = py::none(),
            py::arg("omega0") = py::none(), py::arg("tau") = py::none(), py::arg("align_goal") = true,
            py::arg("switch_time") = py::none(), py::arg("switch_goal") = py::none(), py::arg("filter_gain") = 0.0)
+      .def("goal_scale", [](const OrientationDMP& d, const Quat& goal) { return d.system().goal_scale(goal); },
+           py::arg("goal"))
       .def("forcing",
            [](const OrientationDMP& d, double x) {
              d.system().require_trained();

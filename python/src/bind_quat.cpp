@@ -38,6 +38,12 @@ void bind_quat(py::module_& m) {
     same_rows(a.rows(), b.rows(), "b");
     return rowwise<QuatStack>(a.rows(), [&](Eigen::Index k) { return quat::mul(row4(a, k), row4(b, k)); });
   }, py::arg("a"), py::arg("b"));
+  q.def("same_hemisphere", [](const QuatRows& a, const QuatRows& reference) {
+    same_rows(a.rows(), reference.rows(), "reference");
+    return rowwise<QuatStack>(a.rows(), [&](Eigen::Index k) {
+      return quat::same_hemisphere(row4(a, k), row4(reference, reference.rows() == 1 ? 0 : k));
+    });
+  }, py::arg("q"), py::arg("reference"));
   q.def("conj", [](const QuatRows& a) {
     return rowwise<QuatStack>(a.rows(), [&](Eigen::Index k) { return quat::conj(row4(a, k)); });
   }, py::arg("q"));

@@ -183,7 +183,7 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
   OrientationDMP dmp(60, Gains{}, Formulation::Error);
   dmp.fit(demo.t, demo.q);
   dmp.reset();
-  const Vec3 e_c(0.3, 0.0, 0.0), z_c(0.0, 5.0, 0.0);
+  const Vec3 e_c(0.3, 0.0, 0.0);
   const Vec3 e_before = dmp.system().error();
   OrientationInput in;
   in.e_c = &e_c;
@@ -195,11 +195,17 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
   plain.step(1e-3);
   EXPECT_NEAR((dmp.system().error() - plain.system().error()).x(), 1e-3 * 0.3, 1e-9);
   EXPECT_MATRIX_NEAR(e_before, quat::error(dmp.model().goal, dmp.model().q0), 1e-12);
-  dmp.reset();
-  OrientationInput zin;
-  zin.z_c = &z_c;
-  dmp.step(1e-3, zin);
-  EXPECT_GT(dmp.system().error().y(), plain.system().error().y() - 1e-12);
+  // z_c enters tau dz/dt at the evaluation after a step and moves e_Q from the
+  // step after: after two steps e_Q has moved by dt^2 z_c / tau^2, with z_c's sign.
+  for (double zy : {5.0, 0.0, -5.0}) {
+    const Vec3 z_c(0.0, zy, 0.0);
+    dmp.reset();
+    OrientationInput zin;
+    zin.z_c = &z_c;
+    dmp.step(1e-3, zin);
+    dmp.step(1e-3, zin);
+    EXPECT_NEAR(dmp.system().error().y() - plain.system().error().y(), 1e-6 * zy, 1e-9) << "z_c.y = " << zy;
+  }
 }
 
 TEST(Modulation, PhaseGateRemovesTheInitialAccelerationSpike) {

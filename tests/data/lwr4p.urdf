@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- KUKA LWR4+ kinematics, written from the DH table of DESIGN.md section 7 (test data). -->
+<!-- KUKA LWR4+ kinematics, written from the DH table of cpp/src/robot/kinematics.cpp (test data). -->
 <robot name="lwr4p">
   <link name="base"/>
   <link name="link1"/>

@@ -10,8 +10,6 @@ from qdmp import quat
 from qdmp.robot import EXPERIMENT_SEED, KinematicChain, LWR4p, run_loop
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "data")
-EXP_Q0 = [0.6659, 0.5281, 0.4669, -0.2443]
-EXP_GOAL = [0.146, 0.5587, 0.5857, 0.5688]
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +19,7 @@ def arm():
 
 @pytest.fixture(scope="module")
 def experiment_demo():
-    return qdmp.default_demo(duration=5.0, samples=5001, q0=EXP_Q0, goal=EXP_GOAL)
+    return qdmp.robot.experiment_demo()
 
 
 def test_fk_at_zero(arm):
@@ -81,8 +79,8 @@ def test_dh_chain_and_bad_input():
 @pytest.mark.parametrize("formulation", ["error", "ude"])
 def test_experiment_holds_the_position_and_follows_the_dmp(arm, experiment_demo, formulation):
     dmp = qdmp.OrientationDMP(formulation=formulation).fit(experiment_demo.t, experiment_demo.q)
-    p, _ = arm.fk(EXPERIMENT_SEED)
-    q0 = arm.inverse_kinematics(p, dmp.model.q0, EXPERIMENT_SEED)
+    q0 = qdmp.robot.experiment_start(arm, dmp.model.q0)
+    assert np.allclose(arm.fk(q0)[0], arm.fk(EXPERIMENT_SEED)[0], atol=1e-9)
     r = run_loop(dmp, arm, q0)
     drift = np.linalg.norm(r.position - r.position[0], axis=1).max()
     gap = np.linalg.norm(quat.error(r.q_dmp, r.orientation), axis=1).max()
@@ -92,9 +90,9 @@ def test_experiment_holds_the_position_and_follows_the_dmp(arm, experiment_demo,
     assert r.timing["cycles"] == 5001 and r.timing["compute_median_s"] > 0
 
 
-def test_loop_with_a_cartesian_dmp(arm):
+def test_loop_with_a_cartesian_dmp(arm, experiment_demo):
     p, _ = arm.fk(EXPERIMENT_SEED)
-    demo = qdmp.default_demo(duration=3.0, samples=3001, q0=EXP_Q0, goal=EXP_GOAL)
+    demo = experiment_demo
     y = p + np.outer(np.linspace(0, 1, len(demo.t)) ** 2, [0.03, 0.02, -0.03])
     dmp = qdmp.CartesianDMP(30).fit(demo.t, y, demo.q)
     q0 = arm.inverse_kinematics(p, demo.q[0], EXPERIMENT_SEED)

@@ -239,6 +239,18 @@ class OrientationSystem {
     coupling_e_.setZero();
   }
 
+  // S_g of section 2 for a run from the trained start to `goal` (moved to the
+  // trained goal's hemisphere): per component e'_0,k / e_0,k, and 1 for a
+  // component the degenerate-scaling policy leaves unscaled (options.hpp).
+  Vec3 goal_scale(const Quat& goal_in) const {
+    require_trained();
+    const Quat goal = quat::same_hemisphere(quat::checked_unit(goal_in, "goal"), model_.goal);
+    Vec3 trained, scaled;
+    scaling_factors(quat::error(model_.goal, model_.q0), model_.scaled, trained);
+    scaling_factors(quat::error(goal, model_.q0), model_.scaled, scaled);
+    return scaled.cwiseQuotient(trained);
+  }
+
   // A measured orientation: finite and unit within kUnitNormTolerance.
   void check(const OrientationInput& in) const {
     if (in.q_robot) quat::checked_unit(*in.q_robot, "q_robot");

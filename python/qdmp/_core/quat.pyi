@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['UNIT_NORM_TOLERANCE', 'conj', 'dlog_dq', 'domega_from_eddot', 'dq_dlog', 'eddot_from_domega', 'edot_from_omega', 'edot_from_qdot', 'error', 'exp', 'from_error', 'integrate', 'log', 'make_continuous', 'mul', 'omega_from_edot', 'qdot_from_edot']
+__all__: list[str] = ['UNIT_NORM_TOLERANCE', 'conj', 'dlog_dq', 'domega_from_eddot', 'dq_dlog', 'eddot_from_domega', 'edot_from_omega', 'edot_from_qdot', 'error', 'exp', 'from_error', 'integrate', 'log', 'make_continuous', 'mul', 'omega_from_edot', 'qdot_from_edot', 'same_hemisphere']
 def conj(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
     ...
 def dlog_dq(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
@@ -39,5 +39,7 @@ def mul(a: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flag
 def omega_from_edot(e: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]", "flags.c_contiguous"], edot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
     ...
 def qdot_from_edot(q_goal: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], edot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
+    ...
+def same_hemisphere(q: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], reference: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
     ...
 UNIT_NORM_TOLERANCE: float = 0.01

@@ -1,7 +1,7 @@
 // Serial-arm kinematics through KDL: a chain from standard DH rows or a URDF
 // file, forward kinematics to position + quaternion [w, x, y, z], and the
 // geometric Jacobian (rows [v; omega] at the tip, in the base frame). The
-// KUKA LWR4+ (DESIGN.md section 7) is built in.
+// KUKA LWR4+ (standard DH table in kinematics.cpp) is built in.
 #pragma once
 
 #include <Eigen/Core>

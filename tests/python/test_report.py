@@ -1,0 +1,101 @@
+"""The reproduction's verdict logic on records made to be on either side of
+each threshold, and every scenario run end to end (without figures)."""
+
+import os
+
+import numpy as np
+import pytest
+
+from qdmp import experiments
+from qdmp.report import claims, write_report
+
+
+def _verdicts(records):
+    return {claim.split(":")[0].split(" (")[0]: verdict for claim, _, verdict in claims(records)}
+
+
+def _case1(ude_dev, ude_rev, err_dev=0.02, err_rev=0):
+    return [{"scenario": "case1", "formulation": "ude", "max_dev_rad": ude_dev, "omega_reversals": ude_rev},
+            {"scenario": "case1", "formulation": "error", "max_dev_rad": err_dev, "omega_reversals": err_rev}]
+
+
+@pytest.mark.parametrize("ude_dev, ude_rev, verdict", [
+    (0.5, 4, "reproduced"),       # 25x and oscillating
+    (0.5, 0, "partly"),           # deviates, but no extra reversal
+    (0.04, 3, "partly"),          # 2x only
+    (0.025, 0, "not reproduced"),  # the two agree
+])
+def test_case1_verdict(ude_dev, ude_rev, verdict):
+    assert _verdicts(_case1(ude_dev, ude_rev))["Case 1"] == verdict
+
+
+@pytest.mark.parametrize("scale, verdict", [([1.806, 0.5, 0.408], "reproduced"), ([1.87, 0.5, 0.4], "partly"),
+                                            ([1.2, 0.5, 0.4], "not reproduced")])
+def test_fig6_scaling_verdict(scale, verdict):
+    rec = {"scenario": "newgoal", "formulation": "error", "component_scale": scale, "expected_scale": scale,
+           "max_dev_rad": 0.01}
+    (claim, measured, got), = [c for c in claims([rec]) if "fig. 6" in c[0]]
+    assert got == verdict and str(scale[0]) in measured
+
+
+@pytest.mark.parametrize("tau_max, final, verdict", [(36.0, 1e-6, "reproduced"), (5.0, 1e-6, "not reproduced"),
+                                                     (36.0, 0.1, "not reproduced")])
+def test_phase_stop_verdict(tau_max, final, verdict):
+    rec = {"scenario": "phase_stop", "formulation": "error", "tau_max": tau_max, "final_error_rad": final,
+           "robot_final_error_rad": final}
+    assert [v for c, _, v in claims([rec]) if "trapezoidal" in c] == [verdict]
+
+
+def test_the_lwr4p_claim_says_why_it_is_not_reproduced():
+    recs = [{"scenario": "lwr4p", "formulation": f, "max_dev_rad": 0.018, "omega_reversals": 0,
+             "position_drift_m": 1e-6} for f in ("error", "ude")]
+    (claim, measured, verdict), = claims(recs)
+    assert verdict == "not reproduced" and "Why not" in measured
+
+
+def test_no_records_no_claims():
+    assert claims([]) == []
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory):
+    ctx = experiments.Context(out=str(tmp_path_factory.mktemp("reproduce")), plots=False)
+    return {name: experiments.run_scenario(name, ctx) for name in experiments.DEFAULT_SCENARIOS}
+
+
+def test_every_scenario_runs_and_writes_records(outcomes):
+    for name, outcome in outcomes.items():
+        assert outcome.records, name
+        assert outcome.figures == []  # plots=False
+        for r in outcome.records:
+            assert r["scenario"] == name and r["formulation"] in ("error", "ude")
+            numbers = [v for k, v in r.items() if k.endswith("_rad")]
+            assert numbers and all(np.isfinite(numbers)), (name, r)
+
+
+def test_scenario_records_have_their_fields(outcomes):
+    case2 = outcomes["case2"].records
+    assert {(r["formulation"], r["target"]) for r in case2} == {(f, t) for f in ("error", "ude")
+                                                               for t in ("original goal", "new goal")}
+    (ps,) = outcomes["phase_stop"].records
+    assert ps["tau_max"] > 1.0 and ps["stop"] == "tau"
+    for r in outcomes["lwr4p"].records:
+        assert r["position_drift_m"] < 1e-3 and r["limit_flags"] == 0 and r["cycle_median_us"] > 0
+    lasa = outcomes["lasa"].records
+    assert {r["demos"] for r in lasa} == {30}
+    assert {(r["scale"], r["goal"]) for r in lasa} == {(s, g) for s in (1, 2, 3) for g in ("original", "rotated")}
+    for r in lasa:
+        assert r["median_max_dev_rad"] <= r["worst_max_dev_rad"]
+
+
+def test_the_claims_table_covers_every_scenario_and_the_report_is_written(outcomes, tmp_path):
+    records = [r for o in outcomes.values() for r in o.records]
+    table = claims(records)
+    assert len(table) == 8
+    assert all(v in ("reproduced", "partly", "not reproduced") for _, _, v in table)
+    path = tmp_path / "report.md"
+    write_report(str(path), [(name, name, o, 0.1) for name, o in outcomes.items()], "the embedded demo")
+    text = path.read_text()
+    assert "## Claims of the paper" in text
+    assert sum(text.count(f"| **{v}** |") for v in ("reproduced", "partly", "not reproduced")) == len(table)
+    assert os.path.getsize(path) > 1000
