@@ -313,6 +313,21 @@ class _DMP:
         return f"{type(self).__name__}({', '.join(parts)}) <{state}>"
 
 
+class _Positions:
+    """The position part's dimension and the check of a position-sized vector."""
+
+    _core: Any
+    _require_fitted: Any
+
+    @property
+    def dims(self) -> int:
+        self._require_fitted()
+        return int(self._core.dims)
+
+    def _vector(self, name: str, value: Any) -> Optional[np.ndarray]:
+        return optional_vector(name, value, self.dims)
+
+
 class OrientationDMP(_DMP):
     """An orientation DMP on unit quaternions [w, x, y, z].
 
@@ -456,7 +471,7 @@ class OrientationDMP(_DMP):
         return np.array(self._core.forcing(float(x)))
 
 
-class PositionDMP(_DMP):
+class PositionDMP(_Positions, _DMP):
     """A position DMP, eqs. (1)-(5), in any number of dimensions D on one phase.
 
     Spatial scaling by ``(g - y0)`` per dimension, with the degenerate-scaling
@@ -496,18 +511,10 @@ class PositionDMP(_DMP):
         return arr
 
     @property
-    def dims(self) -> int:
-        self._require_fitted()
-        return int(self._core.dims)
-
-    @property
     def goal(self) -> np.ndarray:
         """The current run's goal (moving under the goal filter); the trained one is ``model.goal``."""
         self._require_fitted()
         return np.array(self._core.goal)
-
-    def _vector(self, name: str, value: Any) -> Optional[np.ndarray]:
-        return optional_vector(name, value, self.dims)
 
     def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None) -> None:
         """Starts an online run; unset values take the trained ones (``yd0``: rest)."""
@@ -543,7 +550,7 @@ class PositionDMP(_DMP):
                              filter_gain=_filter_gain(filter_gain))
 
 
-class CartesianDMP(_DMP):
+class CartesianDMP(_Positions, _DMP):
     """Position (D-dimensional) and orientation DMPs sharing one phase.
 
     Every capability of the single DMPs, for both parts at once: new goals,
@@ -585,11 +592,6 @@ class CartesianDMP(_DMP):
         return self
 
     @property
-    def dims(self) -> int:
-        self._require_fitted()
-        return int(self._core.dims)
-
-    @property
     def y_goal(self) -> np.ndarray:
         """The current run's position goal; the trained one is ``model.position.goal``."""
         self._require_fitted()
@@ -600,9 +602,6 @@ class CartesianDMP(_DMP):
         """The current run's orientation goal; the trained one is ``model.orientation.goal``."""
         self._require_fitted()
         return np.array(self._core.q_goal)
-
-    def _vector(self, name: str, value: Any) -> Optional[np.ndarray]:
-        return optional_vector(name, value, self.dims)
 
     def reset(self, y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, tau: Any = None, *,
               yd0: Any = None, omega0: Any = None, align_goal: bool = True) -> None:

@@ -39,44 +39,23 @@ struct CartesianGoal {
   std::optional<Quat> q;
 };
 
-struct CartesianSample : SampleTime {
-  Eigen::VectorXd y, yd, ydd;
-  Quat q = quat::identity();
-  Vec3 omega = Vec3::Zero(), domega = Vec3::Zero();
-};
+struct CartesianSample : SampleTime, PositionState, OrientationState {};
 
 class CartesianSystem;
 
-struct CartesianTrajectory {
-  Eigen::VectorXd t;
-  RowMatrix y, yd, ydd;
-  QuatStack q;
-  Vec3Stack omega, domega;
-
+struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
   CartesianTrajectory() = default;
-  CartesianTrajectory(Eigen::Index n, Eigen::Index dims)
-      : t(n), y(n, dims), yd(n, dims), ydd(n, dims), q(n, 4), omega(n, 3), domega(n, 3) {}
   inline CartesianTrajectory(Eigen::Index n, const CartesianSystem& system);
   void store(Eigen::Index k, const CartesianSample& s) {
-    t[k] = s.t;
-    y.row(k) = s.y.transpose();
-    yd.row(k) = s.yd.transpose();
-    ydd.row(k) = s.ydd.transpose();
-    q.row(k) = s.q.transpose();
-    omega.row(k) = s.omega.transpose();
-    domega.row(k) = s.domega.transpose();
+    TimeRows::store(k, s);
+    PositionRows::store(k, s);
+    OrientationRows::store(k, s);
   }
 };
 
-class CartesianSystem {
+class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, CartesianGoal, CartesianInput,
+                                           CartesianSample, CartesianTrajectory> {
  public:
-  using Model = CartesianModel;
-  using Start = CartesianStart;
-  using Goal = CartesianGoal;
-  using Input = CartesianInput;
-  using Sample = CartesianSample;
-  using Trajectory = CartesianTrajectory;
-
   explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
                            Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
       : position_(n_kernels, gains, gate), orientation_(n_kernels, gains, formulation, gate) {
@@ -166,12 +145,8 @@ class CartesianSystem {
   }
 
   void write(CartesianSample& s) const {
-    s.y = position_.y();
-    s.yd = position_.yd();
-    s.ydd = position_.ydd();
-    s.q = orientation_.q();
-    s.omega = orientation_.omega();
-    s.domega = orientation_.domega();
+    position_.write(s);
+    orientation_.write(s);
   }
 
   CartesianGoal goal() const { return CartesianGoal{position_.goal(), orientation_.goal()}; }
@@ -184,8 +159,11 @@ class CartesianSystem {
   CartesianModel model_;
 };
 
-inline CartesianTrajectory::CartesianTrajectory(Eigen::Index n, const CartesianSystem& system)
-    : CartesianTrajectory(n, system.dims()) {}
+inline CartesianTrajectory::CartesianTrajectory(Eigen::Index n, const CartesianSystem& system) {
+  TimeRows::resize(n);
+  PositionRows::resize(n, system.dims());
+  OrientationRows::resize(n);
+}
 
 using CartesianDMP = DMP<CartesianSystem>;
 

@@ -25,6 +25,7 @@
 #include "qdmp/integrator.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
+#include "qdmp/options.hpp"
 #include "qdmp/phase.hpp"
 
 namespace qdmp {
@@ -37,6 +38,14 @@ struct SampleTime {
   double tau = 1.0;
 };
 
+// The time column of a trajectory.
+struct TimeRows {
+  Eigen::VectorXd t;
+
+  void resize(Eigen::Index n) { t.resize(n); }
+  void store(Eigen::Index k, const SampleTime& s) { t[k] = s.t; }
+};
+
 // A goal switch at a given time of a rollout: it takes effect before the step
 // that produces the first sample with t >= time.
 template <class Goal>
@@ -44,6 +53,31 @@ struct GoalSwitch {
   double time = 0.0;
   Goal goal;
   double filter_gain = 0.0;  // 0: at once; > 0: through the goal filter (25)
+};
+
+// The types a transformation system declares for the runner.
+template <class ModelT, class StartT, class GoalT, class InputT, class SampleT, class TrajectoryT>
+struct SystemTypes {
+  using Model = ModelT;
+  using Start = StartT;
+  using Goal = GoalT;
+  using Input = InputT;
+  using Sample = SampleT;
+  using Trajectory = TrajectoryT;
+};
+
+// fit() of a system learning from one kind of samples, with their first and
+// second derivatives given or estimated: the system implements
+// fit(t, samples, const Derivatives* first, const Derivatives* second, options).
+template <class System, class Samples, class Derivatives>
+struct SampleFit {
+  void fit(const Eigen::VectorXd& t, const Samples& samples, const FitOptions& options = FitOptions{}) {
+    static_cast<System&>(*this).fit(t, samples, nullptr, nullptr, options);
+  }
+  void fit(const Eigen::VectorXd& t, const Samples& samples, const Derivatives& first, const Derivatives& second,
+           const FitOptions& options = FitOptions{}) {
+    static_cast<System&>(*this).fit(t, samples, &first, &second, options);
+  }
 };
 
 // Number of samples of a rollout of `duration` at step dt, both ends included.

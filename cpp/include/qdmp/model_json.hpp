@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cstdlib>
@@ -26,7 +27,9 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <variant>
+#include <vector>
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/errors.hpp"
@@ -128,12 +131,9 @@ class Reader {
   }
 
   // Unknown fields are an error: a misspelt option must not be ignored.
-  void only(std::initializer_list<const char*> keys) const {
-    for (auto it = object_.begin(); it != object_.end(); ++it) {
-      bool known = false;
-      for (const char* k : keys) known = known || it.key() == k;
-      if (!known) fail_here("unknown field '" + it.key() + "'");
-    }
+  void only(const std::vector<std::string>& keys) const {
+    for (auto it = object_.begin(); it != object_.end(); ++it)
+      if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) fail_here("unknown field '" + it.key() + "'");
   }
 
   bool has(const char* key) const { return object_.contains(key); }
@@ -240,6 +240,18 @@ class Reader {
   std::string where_;
 };
 
+// The fields of each part of a file.
+inline std::vector<std::string> keys(std::initializer_list<std::initializer_list<const char*>> groups) {
+  std::vector<std::string> out;
+  for (const auto& group : groups) out.insert(out.end(), group.begin(), group.end());
+  return out;
+}
+const std::initializer_list<const char*> kSettingKeys = {"format", "version", "kind", "n_kernels", "alpha_z",
+                                                         "beta_z", "alpha_x", "gate", "stop", "stop_gain",
+                                                         "coupling", "coupling_gain"};
+const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "goal", "scaled", "weights"};
+
 struct Settings {
   Gains gains;
   LinearGate gate = LinearGate::None;
@@ -268,15 +280,22 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
   return s;
 }
 
-// The trained part: at the top level of a single model, nested (and then
-// checked for unknown fields here) in a Cartesian one.
-inline PositionModel read_position(const Reader& r, const Settings& s, bool nested) {
-  if (nested) r.only({"tau", "y0", "goal", "scaled", "weights"});
-  PositionModel m;
+// The fields every trained part has: the settings and tau.
+template <class Model>
+Model part_with_settings(const Reader& r, const Settings& s) {
+  Model m;
   m.gains = s.gains;
   m.gate = s.gate;
   m.n_kernels = s.n_kernels;
   m.tau = r.positive("tau");
+  return m;
+}
+
+// The trained part: at the top level of a single model, nested (and then
+// checked for unknown fields here) in a Cartesian one.
+inline PositionModel read_position(const Reader& r, const Settings& s, bool nested) {
+  if (nested) r.only(keys({kPositionKeys}));
+  PositionModel m = part_with_settings<PositionModel>(r, s);
   const Json& y0 = r.field("y0");
   if (!y0.is_array() || y0.empty() || static_cast<long long>(y0.size()) > kMaxDimensions)
     r.fail_field("y0", "must be an array of 1.." + std::to_string(kMaxDimensions) + " numbers");
@@ -289,13 +308,9 @@ inline PositionModel read_position(const Reader& r, const Settings& s, bool nest
 }
 
 inline OrientationModel read_orientation(const Reader& r, const Settings& s, bool nested) {
-  if (nested) r.only({"tau", "q0", "goal", "scaled", "weights"});
-  OrientationModel m;
+  if (nested) r.only(keys({kOrientationKeys}));
+  OrientationModel m = part_with_settings<OrientationModel>(r, s);
   m.formulation = s.formulation;
-  m.gains = s.gains;
-  m.gate = s.gate;
-  m.n_kernels = s.n_kernels;
-  m.tau = r.positive("tau");
   m.q0 = r.vector("q0", 4);
   m.goal = r.vector("goal", 4);
   m.scaled = r.flags("scaled", 3);
@@ -338,38 +353,25 @@ Dmp restored(Dmp dmp, const Model& model, const Modulation& modulation, const st
 
 }  // namespace model_json
 
-// The model file's text for a trained DMP.
-inline std::string to_json(const PositionDMP& dmp) {
+// The model file's text for a trained DMP of any kind.
+template <class System>
+std::string to_json(const DMP<System>& dmp) {
   using namespace model_json;
   dmp.system().require_trained();
-  const PositionModel& m = dmp.model();
+  const auto& m = dmp.model();
   Json out;
-  write_settings(out, "position", m.gains, m.gate, m.n_kernels, dmp.modulation());
-  out.update(part_json(m));
-  return out.dump(1);
-}
-
-inline std::string to_json(const OrientationDMP& dmp) {
-  using namespace model_json;
-  dmp.system().require_trained();
-  const OrientationModel& m = dmp.model();
-  Json out;
-  write_settings(out, "orientation", m.gains, m.gate, m.n_kernels, dmp.modulation());
-  out["formulation"] = formulation_name(m.formulation);
-  out.update(part_json(m));
-  return out.dump(1);
-}
-
-inline std::string to_json(const CartesianDMP& dmp) {
-  using namespace model_json;
-  dmp.system().require_trained();
-  const CartesianModel& m = dmp.model();
-  Json out;
-  write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation());
-  out["rotation_weight"] = dmp.modulation().rotation_weight;
-  out["formulation"] = formulation_name(m.orientation.formulation);
-  out["position"] = part_json(m.position);
-  out["orientation"] = part_json(m.orientation);
+  if constexpr (std::is_same_v<System, CartesianSystem>) {
+    write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation());
+    out["rotation_weight"] = dmp.modulation().rotation_weight;
+    out["formulation"] = formulation_name(m.orientation.formulation);
+    out["position"] = part_json(m.position);
+    out["orientation"] = part_json(m.orientation);
+  } else {
+    constexpr bool orientation = std::is_same_v<System, OrientationSystem>;
+    write_settings(out, orientation ? "orientation" : "position", m.gains, m.gate, m.n_kernels, dmp.modulation());
+    if constexpr (orientation) out["formulation"] = formulation_name(m.formulation);
+    out.update(part_json(m));
+  }
   return out.dump(1);
 }
 
@@ -401,20 +403,17 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
   const int version = static_cast<int>(v.get<long long>());
   const int kind = r.choice("kind", {"position", "orientation", "cartesian"});
   if (kind == 0) {
-    r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
-            "coupling", "coupling_gain", "tau", "y0", "goal", "scaled", "weights"});
+    r.only(keys({kSettingKeys, kPositionKeys}));
     const Settings s = read_settings(r, false, false);
     return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s.modulation, where);
   }
   if (kind == 1) {
-    r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
-            "coupling", "coupling_gain", "formulation", "tau", "q0", "goal", "scaled", "weights"});
+    r.only(keys({kSettingKeys, {"formulation"}, kOrientationKeys}));
     const Settings s = read_settings(r, true, false);
     return restored(OrientationDMP(s.n_kernels, s.gains, s.formulation, s.gate), read_orientation(r, s, false),
                     s.modulation, where);
   }
-  r.only({"format", "version", "kind", "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate", "stop", "stop_gain",
-          "coupling", "coupling_gain", "rotation_weight", "formulation", "position", "orientation"});
+  r.only(keys({kSettingKeys, {"rotation_weight", "formulation", "position", "orientation"}}));
   const Settings s = read_settings(r, true, version >= 2);
   CartesianModel m{read_position(r.object("position"), s, true), read_orientation(r.object("orientation"), s, true)};
   return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s.modulation, where);

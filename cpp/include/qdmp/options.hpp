@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "qdmp/basis.hpp"
 #include "qdmp/errors.hpp"
@@ -84,6 +85,19 @@ Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled_components(const Displacement& dis
 template <class Displacement, class Mask, class Out>
 void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& out) {
   for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : 1.0;
+}
+
+// What every trained model must be: valid gains, a basis of n_kernels
+// (1..kMaxKernels, GaussianBasis checks), finite weights of shape
+// (n_kernels, components), tau > 0. Throws InvalidArgument naming the field.
+inline void check_trained_part(const Gains& gains, int n_kernels, const Eigen::MatrixXd& weights,
+                               Eigen::Index components, double tau) {
+  gains.validate();
+  if (!(weights.rows() == n_kernels && weights.cols() == components))
+    fail("weights", "must have shape (n_kernels, " + std::to_string(components) + ") = (" + std::to_string(n_kernels) +
+                        ", " + std::to_string(components) + ")");
+  require_all_finite(weights, "weights");
+  require_positive(tau, "tau");
 }
 
 }  // namespace qdmp

@@ -63,37 +63,51 @@ struct OrientationStart {
   bool align_goal = true;
 };
 
-struct OrientationSample : SampleTime {
+// The orientation part of a sample: Q [w, x, y, z], base-frame omega and domega.
+struct OrientationState {
   Quat q = quat::identity();
   Vec3 omega = Vec3::Zero();
   Vec3 domega = Vec3::Zero();
 };
 
-struct OrientationTrajectory {
-  Eigen::VectorXd t;
+struct OrientationSample : SampleTime, OrientationState {};
+
+// The orientation part of a trajectory: one sample a row.
+struct OrientationRows {
   QuatStack q;
   Vec3Stack omega, domega;
 
-  OrientationTrajectory() = default;
-  explicit OrientationTrajectory(Eigen::Index n) : t(n), q(n, 4), omega(n, 3), domega(n, 3) {}
-  template <class System>
-  OrientationTrajectory(Eigen::Index n, const System&) : OrientationTrajectory(n) {}
-  void store(Eigen::Index k, const OrientationSample& s) {
-    t[k] = s.t;
+  void resize(Eigen::Index n) {
+    q.resize(n, 4);
+    omega.resize(n, 3);
+    domega.resize(n, 3);
+  }
+  void store(Eigen::Index k, const OrientationState& s) {
     q.row(k) = s.q.transpose();
     omega.row(k) = s.omega.transpose();
     domega.row(k) = s.domega.transpose();
   }
 };
 
-class OrientationSystem {
+struct OrientationTrajectory : TimeRows, OrientationRows {
+  OrientationTrajectory() = default;
+  template <class System>
+  OrientationTrajectory(Eigen::Index n, const System&) {
+    TimeRows::resize(n);
+    OrientationRows::resize(n);
+  }
+  void store(Eigen::Index k, const OrientationSample& s) {
+    TimeRows::store(k, s);
+    OrientationRows::store(k, s);
+  }
+};
+
+class OrientationSystem
+    : public SystemTypes<OrientationModel, OrientationStart, Quat, OrientationInput, OrientationSample,
+                         OrientationTrajectory>,
+      public SampleFit<OrientationSystem, QuatStack, Vec3Stack> {
  public:
-  using Model = OrientationModel;
-  using Start = OrientationStart;
-  using Goal = Quat;
-  using Input = OrientationInput;
-  using Sample = OrientationSample;
-  using Trajectory = OrientationTrajectory;
+  using SampleFit::fit;
 
   explicit OrientationSystem(int n_kernels = 60, const Gains& gains = Gains{},
                              Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None) {
@@ -110,7 +124,7 @@ class OrientationSystem {
   // base-frame (N, 3), or null to estimate them (demo_samples.hpp: angular_velocity,
   // then gradient for domega).
   void fit(const Eigen::VectorXd& t, const QuatStack& q_in, const Vec3Stack* omega_in,
-           const Vec3Stack* domega_in, const FitOptions& options = FitOptions{}) {
+           const Vec3Stack* domega_in, const FitOptions& options) {
     options.validate();
     check_time(t);
     const Eigen::Index n = t.size();
@@ -169,26 +183,15 @@ class OrientationSystem {
     model_ = m;
     weights_ = model_.weights;
   }
-  void fit(const Eigen::VectorXd& t, const QuatStack& q, const FitOptions& options = FitOptions{}) {
-    fit(t, q, nullptr, nullptr, options);
-  }
-  void fit(const Eigen::VectorXd& t, const QuatStack& q, const Vec3Stack& omega, const Vec3Stack& domega,
-           const FitOptions& options = FitOptions{}) {
-    fit(t, q, &omega, &domega, options);
-  }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
   void set_model(const OrientationModel& m) {
-    m.gains.validate();
-    if (!(m.n_kernels >= 1 && m.n_kernels <= kMaxKernels))
-      fail("n_kernels", "must be in 1.." + std::to_string(kMaxKernels) + ", got " + std::to_string(m.n_kernels));
-    if (!(m.weights.rows() == m.n_kernels && m.weights.cols() == 3)) fail("weights", "must have shape (n_kernels, 3) = (" + std::to_string(m.n_kernels) + ", 3)");
-    require_all_finite(m.weights, "weights");
-    require_positive(m.tau, "tau");
+    GaussianBasis basis(m.n_kernels, m.gains.alpha_x);
+    check_trained_part(m.gains, m.n_kernels, m.weights, 3, m.tau);
     OrientationModel checked = m;
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
-    basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
+    basis_ = basis;
     model_ = checked;
     weights_ = model_.weights;
   }
@@ -322,7 +325,7 @@ class OrientationSystem {
     }
   }
 
-  void write(OrientationSample& s) const {
+  void write(OrientationState& s) const {
     s.q = q_;
     s.omega = omega_;
     s.domega = domega_;

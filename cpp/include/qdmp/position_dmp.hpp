@@ -46,35 +46,44 @@ struct PositionStart {
   std::optional<double> tau;
 };
 
-struct PositionSample : SampleTime {
+// The position part of a sample: y, dy/dt, d2y/dt2 (D each).
+struct PositionState {
   Eigen::VectorXd y, yd, ydd;
 };
 
-class PositionSystem;
+struct PositionSample : SampleTime, PositionState {};
 
-struct PositionTrajectory {
-  Eigen::VectorXd t;
+// The position part of a trajectory: one sample a row.
+struct PositionRows {
   RowMatrix y, yd, ydd;
 
-  PositionTrajectory() = default;
-  PositionTrajectory(Eigen::Index n, Eigen::Index dims) : t(n), y(n, dims), yd(n, dims), ydd(n, dims) {}
-  inline PositionTrajectory(Eigen::Index n, const PositionSystem& system);
-  void store(Eigen::Index k, const PositionSample& s) {
-    t[k] = s.t;
+  void resize(Eigen::Index n, Eigen::Index dims) {
+    for (RowMatrix* m : {&y, &yd, &ydd}) m->resize(n, dims);
+  }
+  void store(Eigen::Index k, const PositionState& s) {
     y.row(k) = s.y.transpose();
     yd.row(k) = s.yd.transpose();
     ydd.row(k) = s.ydd.transpose();
   }
 };
 
-class PositionSystem {
+class PositionSystem;
+
+struct PositionTrajectory : TimeRows, PositionRows {
+  PositionTrajectory() = default;
+  inline PositionTrajectory(Eigen::Index n, const PositionSystem& system);
+  void store(Eigen::Index k, const PositionSample& s) {
+    TimeRows::store(k, s);
+    PositionRows::store(k, s);
+  }
+};
+
+class PositionSystem
+    : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
+                         PositionTrajectory>,
+      public SampleFit<PositionSystem, RowMatrix, RowMatrix> {
  public:
-  using Model = PositionModel;
-  using Start = PositionStart;
-  using Goal = Eigen::VectorXd;
-  using Input = PositionInput;
-  using Sample = PositionSample;
-  using Trajectory = PositionTrajectory;
+  using SampleFit::fit;
 
   explicit PositionSystem(int n_kernels = 60, const Gains& gains = Gains{}, LinearGate gate = LinearGate::None) {
     gains.validate();
@@ -87,7 +96,7 @@ class PositionSystem {
   // Learns the forcing term (5) from a demo. t: (N), y: (N, D); yd, ydd:
   // (N, D) or null to estimate them with `gradient` (demo_samples.hpp).
   void fit(const Eigen::VectorXd& t, const RowMatrix& y, const RowMatrix* yd_in, const RowMatrix* ydd_in,
-           const FitOptions& options = FitOptions{}) {
+           const FitOptions& options) {
     options.validate();
     check_time(t);
     const Eigen::Index n = t.size();
@@ -124,29 +133,17 @@ class PositionSystem {
     commit(m);
   }
 
-  void fit(const Eigen::VectorXd& t, const RowMatrix& y, const FitOptions& options = FitOptions{}) {
-    fit(t, y, nullptr, nullptr, options);
-  }
-  void fit(const Eigen::VectorXd& t, const RowMatrix& y, const RowMatrix& yd, const RowMatrix& ydd,
-           const FitOptions& options = FitOptions{}) {
-    fit(t, y, &yd, &ydd, options);
-  }
 
   void set_model(const PositionModel& m) {
-    m.gains.validate();
-    if (!(m.n_kernels >= 1 && m.n_kernels <= kMaxKernels))
-      fail("n_kernels", "must be in 1.." + std::to_string(kMaxKernels) + ", got " + std::to_string(m.n_kernels));
+    GaussianBasis basis(m.n_kernels, m.gains.alpha_x);
     if (!(m.y0.size() >= 1 && m.y0.size() <= kMaxDimensions))
       fail("y0", "must have 1.." + std::to_string(kMaxDimensions) + " entries");
+    check_trained_part(m.gains, m.n_kernels, m.weights, m.y0.size(), m.tau);
     require(m.goal.size() == m.y0.size(), "goal", "must have as many entries as y0");
     require(m.scaled.size() == m.y0.size(), "scaled", "must have as many entries as y0");
-    require(m.weights.rows() == m.n_kernels && m.weights.cols() == m.y0.size(), "weights",
-            "must have shape (n_kernels, D)");
-    require_all_finite(m.weights, "weights");
     require_all_finite(m.y0, "y0");
     require_all_finite(m.goal, "goal");
-    require_positive(m.tau, "tau");
-    basis_ = GaussianBasis(m.n_kernels, m.gains.alpha_x);
+    basis_ = basis;
     commit(m);
   }
 
@@ -232,7 +229,7 @@ class PositionSystem {
     ydd_ = rate_ / tau;
   }
 
-  void write(PositionSample& s) const {
+  void write(PositionState& s) const {
     s.y = y_;
     s.yd = yd_;
     s.ydd = ydd_;
@@ -261,8 +258,10 @@ class PositionSystem {
   Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_, f_;
 };
 
-inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system)
-    : PositionTrajectory(n, system.dims()) {}
+inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {
+  TimeRows::resize(n);
+  PositionRows::resize(n, system.dims());
+}
 
 using PositionDMP = DMP<PositionSystem>;
 
