@@ -18,17 +18,20 @@ from .dmp import OrientationDMP
 __all__ = ["Trapezoid", "SimResult", "run"]
 
 
+_START, _RISE, _HOLD, _FALL, _AMPLITUDE = _core.sim.DEFAULT_DISTURBANCE  # defined once, in sim.hpp
+
+
 @dataclass(frozen=True)
 class Trapezoid:
     """A trapezoidal disturbance (paper fig. 7): 0 until ``start``, linear rise
     over ``rise`` s, flat ``hold`` s, linear fall over ``fall`` s, times
     ``amplitude`` (3,) per direction."""
 
-    start: float = 0.3
-    rise: float = 0.1
-    hold: float = 0.4
-    fall: float = 0.1
-    amplitude: Any = (20.0, 20.0, 20.0)
+    start: float = _START
+    rise: float = _RISE
+    hold: float = _HOLD
+    fall: float = _FALL
+    amplitude: Any = tuple(_AMPLITUDE)
 
     def __call__(self, t: Any) -> np.ndarray:
         """The disturbance at times ``t`` (M,), (M, 3)."""
@@ -53,8 +56,8 @@ class SimResult:
 
 def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None, *,
         disturbance: Optional[Trapezoid] = None, stop: Optional[str] = None, gain: float = 0.0,
-        coupling: Optional[str] = None, coupling_gain: float = 0.0, stiffness: float = 50.0,
-        damping: float = 2.0 * np.sqrt(50.0), q0: Any = None, goal: Any = None,
+        coupling: Optional[str] = None, coupling_gain: float = 0.0, stiffness: float = _core.sim.DEFAULT_STIFFNESS,
+        damping: float = _core.sim.DEFAULT_DAMPING, q0: Any = None, goal: Any = None,
         tau: Optional[float] = None) -> SimResult:
     """Steps the DMP and the robot of eq. (29) together for ``duration`` seconds.
 

@@ -10,6 +10,12 @@ using namespace qdmp;
 
 void bind_sim(py::module_& m) {
   py::module_ s = m.def_submodule("sim", "Simulated robot under disturbance, eq. (29)");
+  // The defaults, defined once in sim.hpp.
+  const TrapezoidalDisturbance d;
+  const SimulatedRobot robot;
+  s.attr("DEFAULT_DISTURBANCE") = py::make_tuple(d.start, d.rise, d.hold, d.fall, d.amplitude);
+  s.attr("DEFAULT_STIFFNESS") = robot.stiffness;
+  s.attr("DEFAULT_DAMPING") = robot.damping;
   s.def("trapezoid",
         [](const Eigen::VectorXd& t, double start, double rise, double hold, double fall, const Vec3& amplitude) {
           TrapezoidalDisturbance d{start, rise, hold, fall, amplitude};

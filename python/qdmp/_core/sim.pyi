@@ -8,8 +8,11 @@ import numpy
 import numpy.typing
 import qdmp._core
 import typing
-__all__: list[str] = ['run', 'trapezoid']
+__all__: list[str] = ['DEFAULT_DAMPING', 'DEFAULT_DISTURBANCE', 'DEFAULT_STIFFNESS', 'run', 'trapezoid']
 def run(dmp: qdmp._core.OrientationDMP, dt: typing.SupportsFloat | typing.SupportsIndex, n: typing.SupportsInt | typing.SupportsIndex, stiffness: typing.SupportsFloat | typing.SupportsIndex, damping: typing.SupportsFloat | typing.SupportsIndex, start: typing.SupportsFloat | typing.SupportsIndex, rise: typing.SupportsFloat | typing.SupportsIndex, hold: typing.SupportsFloat | typing.SupportsIndex, fall: typing.SupportsFloat | typing.SupportsIndex, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
     ...
 def trapezoid(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], start: typing.SupportsFloat | typing.SupportsIndex, rise: typing.SupportsFloat | typing.SupportsIndex, hold: typing.SupportsFloat | typing.SupportsIndex, fall: typing.SupportsFloat | typing.SupportsIndex, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
     ...
+DEFAULT_DAMPING: float = 14.142135623730951
+DEFAULT_DISTURBANCE: tuple
+DEFAULT_STIFFNESS: float = 50.0
