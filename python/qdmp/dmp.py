@@ -11,6 +11,7 @@ movement primitives ..."), with the errata of ``docs/errata.md`` applied.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
@@ -254,10 +255,11 @@ class _DMP:
                                 scaling_rtol=finite_number("scaling_rtol", scaling_rtol))
 
     def save(self, path: Any) -> None:
-        """Writes the model as versioned JSON (see :func:`qdmp.save`)."""
-        from .io import save
-
-        save(self, path)
+        """Writes the model as versioned JSON, atomically (docs/model-format.md):
+        through a symlink to its target, keeping an existing file's permissions;
+        OSError if the file system refuses."""
+        self._require_fitted()
+        _core.save_model(self._core, os.fspath(path))
 
     # -- the current run ---------------------------------------------------
     @property

@@ -66,7 +66,8 @@ def from_dict(d: Any, where: str = "model") -> AnyDMP:
 
 def save(dmp: AnyDMP, path: Union[str, os.PathLike]) -> None:
     """Writes ``dmp`` to ``path`` as JSON, atomically (OSError if the file system refuses)."""
-    _core.save_model(_checked(dmp), os.fspath(path))
+    _checked(dmp)
+    dmp.save(path)
 
 
 def load(path: Union[str, os.PathLike]) -> AnyDMP:

@@ -134,7 +134,8 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
              *, wall_clock: bool = False, realtime: bool = False, damping: float = 1e-2,
              manipulability_damping: bool = False, clik: bool = True, position_gain: float = 100.0,
              orientation_gain: float = 100.0, feed_robot_to_dmp: bool = True,
-             servo_time_constant: float = 0.0, log_capacity: int = 0, reset: bool = True) -> LoopResult:
+             servo_time_constant: float = 0.0, log_capacity: int = 0, reset: bool = True,
+             limit_avoidance_gain: float = 1.0) -> LoopResult:
     """Drives a simulated ``robot`` from joint angles ``q_joints0`` with ``dmp``.
 
     An :class:`~qdmp.OrientationDMP` commands the orientation while the flange
@@ -144,7 +145,11 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     SCHED_FIFO (reported in ``timing["realtime_message"]``). The pose log is a
     preallocated ring: ``log_capacity=N`` keeps the last N cycles (0: all);
     compute time and lateness are kept for every cycle. The DMP is reset
-    first unless ``reset=False``.
+    first unless ``reset=False``. After every correction the joint command
+    respects the position and velocity limits together; a start outside the
+    limits is refused, naming the joint. On a redundant arm (more than 6
+    joints) the null-space projection of ``limit_avoidance_gain`` (0: off)
+    keeps the joints away from their limits without changing the motion.
     """
     if not isinstance(robot, KinematicChain):
         raise ValueError(f"robot: must be a qdmp.robot.KinematicChain (e.g. LWR4p()), got {type(robot).__name__}")
@@ -159,7 +164,8 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
                                     position_gain=float(position_gain), orientation_gain=float(orientation_gain),
                                     feed_robot_to_dmp=bool(feed_robot_to_dmp),
-                                    log_capacity=int(log_capacity))
+                                    log_capacity=int(log_capacity),
+                                    limit_avoidance_gain=finite_number("limit_avoidance_gain", limit_avoidance_gain))
     q0 = vector("q_joints0", q_joints0, robot.dof)
     runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
     out = runner(dmp._core, robot._chain, q0, config, float(servo_time_constant))

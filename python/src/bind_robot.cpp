@@ -34,7 +34,7 @@ py::dict timing_dict(const TimingStats& s) {
 template <class Dmp>
 py::tuple run(Dmp& dmp, KinematicChain& chain, const JointVector& q0, const LoopConfig& config,
               double servo_time_constant) {
-  chain.check_joints(q0, "q_joints0");
+  chain.check_within_limits(q0, "q_joints0");
   SimulatedArm robot(q0, servo_time_constant);
   ControlLoop loop(chain, robot, dmp, config);
   TimingStats stats;
@@ -110,7 +110,7 @@ void bind_robot(py::module_& m) {
   py::class_<LoopConfig>(r, "LoopConfig")
       .def(py::init([](double period, double duration, bool wall_clock, bool realtime, double damping,
                        bool manipulability_damping, bool clik, double position_gain, double orientation_gain,
-                       bool feed_robot_to_dmp, long log_capacity) {
+                       bool feed_robot_to_dmp, long log_capacity, double limit_avoidance_gain) {
              LoopConfig c;
              c.period = period;
              c.duration = duration;
@@ -123,12 +123,13 @@ void bind_robot(py::module_& m) {
              c.orientation_gain = orientation_gain;
              c.feed_robot_to_dmp = feed_robot_to_dmp;
              c.log_capacity = log_capacity;
+             c.limit_avoidance_gain = limit_avoidance_gain;
              c.validate();
              return c;
            }),
            py::arg("period"), py::arg("duration"), py::arg("wall_clock"), py::arg("realtime"), py::arg("damping"),
            py::arg("manipulability_damping"), py::arg("clik"), py::arg("position_gain"), py::arg("orientation_gain"),
-           py::arg("feed_robot_to_dmp"), py::arg("log_capacity"));
+           py::arg("feed_robot_to_dmp"), py::arg("log_capacity"), py::arg("limit_avoidance_gain"));
 
   // The paper's experiment setting, defined once in robot/experiment.hpp.
   r.attr("EXPERIMENT_SEED") = experiment_seed();

@@ -54,7 +54,7 @@ TEST(Basis, LocallyWeightedRegressionFitsASmoothTarget) {
     const Eigen::MatrixXd w = basis.fit(x, target, r, 1e-9);
     double worst = 0, sum2 = 0;
     for (int k = 0; k < n_samples; ++k) {
-      Eigen::VectorXd f(1);
+      Eigen::Matrix<double, 1, 1> f;
       basis.forcing(x[k], w, f);
       worst = std::max(worst, std::abs(f[0] - target(k, 0)));
       sum2 += std::pow(f[0] - target(k, 0), 2);

@@ -13,7 +13,8 @@
 //   evaluate(x, tau, modulation, input)   derivatives at the current state
 //   write(sample)                 the current state into a sample
 //   goal()                        the current goal
-// The names are the same in Python: `model` is the trained model (its tau,
+// One thread at a time (ownership.hpp): a call from a second thread while
+// one is in progress throws ConcurrentUse. The names are the same in Python: `model` is the trained model (its tau,
 // start, goal, weights); tau, goal, phase and sample belong to the current run.
 #pragma once
 
@@ -26,6 +27,7 @@
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
+#include "qdmp/ownership.hpp"
 #include "qdmp/phase.hpp"
 
 namespace qdmp {
@@ -129,6 +131,7 @@ class DMP {
   // All or nothing: a fit that throws leaves the DMP as it was.
   template <class... Args>
   void fit(Args&&... args) {
+    const Hold hold(owner_, "dmp");
     System trained = system_;
     trained.fit(std::forward<Args>(args)...);
     system_ = std::move(trained);
@@ -138,6 +141,7 @@ class DMP {
   // Restores a trained model (as saved); throws on an inconsistent one and
   // then leaves the DMP as it was.
   void set_model(const Model& m) {
+    const Hold hold(owner_, "dmp");
     System restored = system_;
     restored.set_model(m);
     system_ = std::move(restored);
@@ -148,6 +152,7 @@ class DMP {
   const System& system() const { return system_; }
 
   void set_modulation(const Modulation& m) {
+    const Hold hold(owner_, "dmp");
     m.validate();
     modulation_ = m;
   }
@@ -156,6 +161,7 @@ class DMP {
   // Back to the start of a run; unset fields of `start` take the trained
   // values. The derivatives at the start are evaluated here, so step() is ready.
   void reset(const Start& start = Start{}) {
+    const Hold hold(owner_, "dmp");
     system_.require_trained();
     double tau = system_.trained_tau();
     if (start.tau) {
@@ -173,6 +179,7 @@ class DMP {
   // goal filter (25). An immediate switch re-evaluates the derivatives
   // without robot inputs; the next step() takes its own inputs as usual.
   void set_goal(const Goal& goal, double filter_gain = 0.0) {
+    const Hold hold(owner_, "dmp");
     system_.require_trained();
     check_filter_gain(filter_gain);
     system_.set_goal(goal, filter_gain);
@@ -183,6 +190,7 @@ class DMP {
   // step integrates with the derivatives evaluated at the previous sample and
   // then evaluates them at the new one with this step's inputs.
   const Sample& step(double dt, const Input& in = Input{}) {
+    const Hold hold(owner_, "dmp");
     system_.require_trained();
     require_positive(dt, "dt");
     system_.check(in);
@@ -201,6 +209,7 @@ class DMP {
   // applied before the step that reaches its time.
   template <class Write>
   void rollout_into(double dt, Eigen::Index n, Write&& write, const std::optional<Switch>& goal_switch = std::nullopt) {
+    const Hold hold(owner_, "dmp");
     require_positive(dt, "dt");
     bool switched = !goal_switch.has_value();
     for (Eigen::Index k = 0; k < n; ++k) {
@@ -218,6 +227,7 @@ class DMP {
   // reset(start), then a rollout of `duration` (default: the run's tau).
   Trajectory rollout(double dt, std::optional<double> duration = std::nullopt, const Start& start = Start{},
                      const std::optional<Switch>& goal_switch = std::nullopt) {
+    const Hold hold(owner_, "dmp");
     require_positive(dt, "dt");
     if (goal_switch) {
       require_finite(goal_switch->time, "goal_change");
@@ -229,6 +239,10 @@ class DMP {
     rollout_into(dt, n, [&](Eigen::Index k, const Sample& s) { out.store(k, s); }, goal_switch);
     return out;
   }
+
+  // Held by a control loop for its whole run (Hold(dmp.owner(), "dmp")), so
+  // that another thread's call fails.
+  Owner& owner() { return owner_; }
 
   double tau() const { return tau_; }  // the run's nominal tau (reset's, or the trained one)
   double phase() const { return x_; }
@@ -245,6 +259,7 @@ class DMP {
   }
 
   System system_;
+  Owner owner_;
   Modulation modulation_;
   Timing timing_;
   PhaseStepper stepper_;

@@ -55,7 +55,17 @@ void KinematicChain::check_joints(const JointVector& q, const char* argument) co
   require_all_finite(q, argument);
 }
 
+void KinematicChain::check_within_limits(const JointVector& q, const char* argument) const {
+  check_joints(q, argument);
+  for (Eigen::Index i = 0; i < q.size(); ++i)
+    if (!(q[i] >= limits_.lower[i] && q[i] <= limits_.upper[i]))
+      fail(argument, "joint " + std::to_string(i + 1) + " is at " + std::to_string(q[i]) +
+                         " rad, outside its limits [" + std::to_string(limits_.lower[i]) + ", " +
+                         std::to_string(limits_.upper[i]) + "]");
+}
+
 void KinematicChain::forward(const JointVector& q, Pose& out) {
+  const Hold hold(owner_, "chain");
   joints_.data = q;
   fk_->JntToCart(joints_, frame_);
   out.position = Eigen::Vector3d(frame_.p.x(), frame_.p.y(), frame_.p.z());
@@ -66,6 +76,7 @@ void KinematicChain::forward(const JointVector& q, Pose& out) {
 }
 
 void KinematicChain::jacobian(const JointVector& q, Jacobian6& out) {
+  const Hold hold(owner_, "chain");
   joints_.data = q;
   jac_solver_->JntToJac(joints_, jacobian_);
   out = jacobian_.data;

@@ -82,6 +82,8 @@ void LoopConfig::validate() const {
   require(std::isfinite(position_gain) && position_gain >= 0.0, "position_gain", "must be a finite number >= 0");
   require(std::isfinite(orientation_gain) && orientation_gain >= 0.0, "orientation_gain",
           "must be a finite number >= 0");
+  require(std::isfinite(limit_avoidance_gain) && limit_avoidance_gain >= 0.0, "limit_avoidance_gain",
+          "must be a finite number >= 0 (0: off)");
   require(position_gain * period < 2.0 && orientation_gain * period < 2.0, "orientation_gain",
           "CLIK gain times period must stay below 2 for the discrete loop to be stable");
 }
@@ -177,8 +179,9 @@ void ControlLoop::prepare() {
   q_.setZero(n);
   qdot_.setZero(n);
   jacobian_.setZero(6, n);
+  limit_avoidance_.allocate(n);
   robot_.read(q_);
-  chain_.check_joints(q_, "robot");
+  chain_.check_within_limits(q_, "robot");  // a start outside the limits is refused, naming the joint
   chain_.forward(q_, measured_);
   hold_position_ = measured_.position;
 }
@@ -211,6 +214,7 @@ void ControlLoop::cycle(Eigen::Index k) {
     twist << v_ref, omega_ref;
   }
   damped_pinv_solve(jacobian_, twist, config_.damping, qdot_);
+  limit_avoidance_.add(jacobian_, config_.damping, q_, chain_.limits(), config_.limit_avoidance_gain, qdot_);
   const LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
   robot_.write(qdot_, config_.period);
 
@@ -238,6 +242,10 @@ void ControlLoop::cycle(Eigen::Index k) {
 }
 
 TimingStats ControlLoop::run() {
+  // The loop owns its chain and DMP for the whole run: another thread's call
+  // into either throws ConcurrentUse (ownership.hpp) instead of racing.
+  const Hold chain_hold(chain_.owner(), "chain");
+  const Hold dmp_hold(cartesian_dmp_ ? cartesian_dmp_->owner() : orientation_dmp_->owner(), "dmp");
   prepare();
   TimingStats stats;
   RealtimeScope rt(config_.wall_clock && config_.realtime, config_.priority);

@@ -52,6 +52,46 @@ inline void damped_pinv_solve(const Jacobian6& J, const Vec6& twist, const Dampi
   qdot.noalias() = J.transpose() * y;
 }
 
+// Redundancy resolution for joint-limit avoidance (Liegeois' gradient
+// projection): the joint step -gain (q - mid) / half_range^2, the descent of
+// H(q) = sum ((q_i - mid_i) / half_range_i)^2 / 2, projected into the null
+// space of J by (I - J^+ J) with the damped J^+ = J^T (J J^T + lambda^2 I)^-1,
+// is added to qdot: the task (the twist) is unchanged, and the self-motion of
+// a redundant arm keeps its joints away from their limits. Allocates nothing
+// once allocate(dof) has run.
+class LimitAvoidance {
+ public:
+  void allocate(int dof) {
+    pinv_t_.setZero(6, dof);
+    projector_.setZero(dof, dof);
+    step_.setZero(dof);
+  }
+
+  void add(const Jacobian6& J, const DampingOptions& options, const JointVector& q, const JointLimits& limits,
+           double gain, JointVector& qdot) {
+    if (!(gain > 0.0) || J.cols() <= 6) return;  // no redundancy to use
+    Eigen::Matrix<double, 6, 6> A;
+    A.noalias() = J * J.transpose();
+    A.diagonal().array() += options.damping * options.damping + DampingOptions::kFloor;
+    ldlt_.compute(A);
+    pinv_t_ = J;
+    ldlt_.solveInPlace(pinv_t_);  // (J J^T + lambda^2 I)^-1 J = (J^+)^T
+    projector_.noalias() = -pinv_t_.transpose() * J;
+    projector_.diagonal().array() += 1.0;
+    for (Eigen::Index i = 0; i < q.size(); ++i) {
+      const double mid = 0.5 * (limits.upper[i] + limits.lower[i]), half = 0.5 * (limits.upper[i] - limits.lower[i]);
+      step_[i] = -gain * (q[i] - mid) / (half * half);
+    }
+    qdot.noalias() += projector_ * step_;
+  }
+
+ private:
+  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> pinv_t_;
+  Eigen::MatrixXd projector_;
+  JointVector step_;
+};
+
 // What apply_limits changed, for the log.
 struct LimitReport {
   bool velocity_scaled = false;
@@ -59,9 +99,14 @@ struct LimitReport {
   unsigned char flags() const { return (velocity_scaled ? 1u : 0u) | (position_clamped ? 2u : 0u); }
 };
 
-// Scales qdot uniformly (keeping its direction) so that no joint exceeds its
-// velocity limit, then stops any joint whose next position q + qdot dt would
-// leave [lower, upper] exactly at the limit. Allocates nothing.
+// Makes qdot respect both limits: first scales it uniformly (keeping its
+// direction) so that no joint exceeds its velocity limit, then clamps each
+// joint to the velocities that keep q + qdot dt within [lower, upper] without
+// exceeding the velocity limit; a joint already outside its range (which the
+// loop refuses at the start) is moved back at most at its velocity limit. So
+// after this |qdot_i| <= velocity_i always, and the next position is within
+// the range whenever one step at the velocity limit can reach it. Allocates
+// nothing.
 inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const JointLimits& limits, double dt) {
   LimitReport report;
   double scale = 1.0;
@@ -74,12 +119,14 @@ inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const J
     report.velocity_scaled = true;
   }
   for (Eigen::Index i = 0; i < qdot.size(); ++i) {
-    const double next = q[i] + dt * qdot[i];
-    if (next > limits.upper[i]) {
-      qdot[i] = (limits.upper[i] - q[i]) / dt;
-      report.position_clamped = true;
-    } else if (next < limits.lower[i]) {
-      qdot[i] = (limits.lower[i] - q[i]) / dt;
+    const double v = limits.velocity[i];
+    const double fastest_down = std::max(-v, (limits.lower[i] - q[i]) / dt);
+    const double fastest_up = std::min(v, (limits.upper[i] - q[i]) / dt);
+    double allowed = qdot[i];
+    if (fastest_down > fastest_up) allowed = q[i] > limits.upper[i] ? -v : v;  // outside and more than a step away
+    else allowed = std::min(std::max(allowed, fastest_down), fastest_up);
+    if (allowed != qdot[i]) {
+      qdot[i] = allowed;
       report.position_clamped = true;
     }
   }

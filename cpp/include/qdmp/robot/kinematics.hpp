@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "qdmp/ownership.hpp"
 #include "qdmp/quaternion.hpp"
 
 namespace qdmp::robot {
@@ -41,7 +42,9 @@ struct Pose {
 };
 
 // A serial chain of revolute joints with its own preallocated KDL workspace:
-// forward() and jacobian() allocate nothing. Not thread-safe: one chain per loop.
+// forward() and jacobian() allocate nothing. One owner at a time
+// (ownership.hpp): a second thread's call while one is in progress, or while
+// a control loop holds the chain, throws ConcurrentUse.
 class KinematicChain {
  public:
   KinematicChain(const std::vector<DHRow>& rows, const JointLimits& limits);
@@ -75,6 +78,11 @@ class KinematicChain {
   }
 
   void check_joints(const JointVector& q, const char* argument) const;
+  // check_joints, and every joint within its position limits (naming the first that is not).
+  void check_within_limits(const JointVector& q, const char* argument) const;
+
+  // Held by a control loop for its whole run.
+  Owner& owner() { return owner_; }
 
  private:
   void build_solvers();
@@ -86,6 +94,7 @@ class KinematicChain {
   KDL::JntArray joints_;
   KDL::Frame frame_;
   KDL::Jacobian jacobian_;
+  Owner owner_;
 };
 
 // The KUKA LWR4+: standard DH, all a_i = 0,

@@ -64,6 +64,9 @@ struct LoopConfig {
   bool clik = true;
   double position_gain = 100.0;     // 1/s
   double orientation_gain = 100.0;  // 1/s
+  // Null-space joint-limit avoidance of a redundant arm (ik.hpp, LimitAvoidance):
+  // its gain in rad/s at a joint's limit; 0 turns it off.
+  double limit_avoidance_gain = 1.0;
   bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
   long log_capacity = 0;            // rows of the pose log ring: 0 keeps every cycle, N the last N
 
@@ -133,6 +136,7 @@ class ControlLoop {
   LoopLog log_;
   JointVector q_, qdot_;
   Jacobian6 jacobian_;
+  LimitAvoidance limit_avoidance_;
   Pose measured_, reference_;
   Eigen::Vector3d hold_position_ = Eigen::Vector3d::Zero();
 };
