@@ -143,8 +143,9 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     ``wall_clock=True`` sleeps to absolute 1 kHz deadlines
     (``clock_nanosleep``); ``realtime=True`` then also tries mlockall and
     SCHED_FIFO (reported in ``timing["realtime_message"]``). The pose log is a
-    preallocated ring: ``log_capacity=N`` keeps the last N cycles (0: all);
-    compute time and lateness are kept for every cycle. The DMP is reset
+    preallocated ring: ``log_capacity=N`` keeps the last N cycles (0: all,
+    up to 1000000), with their compute time and lateness; ``timing`` has the
+    median and p99 over the kept cycles and the maxima over all of them. The DMP is reset
     first unless ``reset=False``. After every correction the joint command
     respects the position and velocity limits together; a start outside the
     limits is refused, naming the joint. On a redundant arm (more than 6

@@ -214,5 +214,24 @@ TEST(Robot, LogRingKeepsTheLastCycles) {
   const LoopLog ordered = loop.log().ordered();
   EXPECT_NEAR(ordered.t[0], 0.401, 1e-9);
   EXPECT_NEAR(ordered.t[99], 0.500, 1e-9);
-  EXPECT_EQ(ordered.compute.size(), 501);
+  // All of the loop's memory is bounded by log_capacity, timing included.
+  EXPECT_EQ(ordered.compute.size(), 100);
+  EXPECT_EQ(loop.log().compute.size(), 100);
+  EXPECT_GE(stats.compute_max, stats.compute_p99);
+  EXPECT_GE(stats.compute_p99, stats.compute_median);
+}
+
+TEST(Robot, AnUnboundedLogIsRefused) {
+  KinematicChain arm = lwr4p();
+  const Demo demo = kinesthetic_demo(experiment_demo_spec());
+  OrientationDMP dmp(20);
+  dmp.fit(demo.t, demo.q);
+  SimulatedArm robot(experiment_start(arm, dmp.model().q0));
+  LoopConfig config;
+  config.duration = 3600.0;  // an hour at 1 kHz: 3.6 million cycles
+  EXPECT_THROW(ControlLoop(arm, robot, dmp, config), InvalidArgument);
+  config.log_capacity = 1000;
+  EXPECT_NO_THROW(ControlLoop(arm, robot, dmp, config));
+  config.log_capacity = kMaxLogRows + 1;
+  EXPECT_THROW(ControlLoop(arm, robot, dmp, config), InvalidArgument);
 }

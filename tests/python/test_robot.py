@@ -110,3 +110,46 @@ def test_run_loop_rejects_bad_arguments(arm, experiment_demo):
         run_loop(dmp, arm, np.zeros(7), period=0.0)
     with pytest.raises(ValueError, match="orientation_gain"):
         run_loop(dmp, arm, np.zeros(7), orientation_gain=5000.0)
+
+
+def test_a_start_outside_the_limits_is_refused_naming_the_joint(arm, experiment_demo):
+    dmp = qdmp.OrientationDMP(10).fit(experiment_demo.t, experiment_demo.q)
+    q0 = qdmp.robot.experiment_start(arm, dmp.model.q0)
+    q0[1] = arm.limits["upper"][1] + 0.3
+    with pytest.raises(ValueError, match=r"q_joints0: joint 2 is at .* outside its limits"):
+        run_loop(dmp, arm, q0)
+
+
+@pytest.mark.parametrize("offset", [-0.3, -1e-3, 0.0, 0.3])
+def test_a_command_respects_position_and_velocity_limits_together(arm, offset):
+    lim = arm.limits
+    q = np.zeros(7)
+    q[3] = lim["upper"][3] + offset  # at, just inside or (for the check itself) past the limit
+    qdot = np.full(7, 50.0)
+    limited, scaled, clamped = arm.apply_limits(q, qdot, 1e-3)
+    assert scaled and np.all(np.abs(limited) <= lim["velocity"] + 1e-12)
+    if offset <= 0.0:
+        assert q[3] + 1e-3 * limited[3] <= lim["upper"][3] + 1e-12
+        assert clamped == (offset > -1e-3 * lim["velocity"][3])  # only where one step would pass the limit
+    else:  # outside: moved back, at most at the velocity limit
+        assert limited[3] == pytest.approx(-lim["velocity"][3])
+
+
+def test_redundancy_keeps_a_reachable_motion_off_a_joint_limit(arm):
+    # Joint 1 starts 0.05 rad from its lower limit; the plain damped
+    # pseudo-inverse drives it into the limit and the flange stops 0.2 m short,
+    # the null-space projection moves it away and the motion completes.
+    q0 = np.array([-2.917, -0.024, 1.659, 1.559, 0.988, -0.959, 0.214])
+    p0, o0 = arm.fk(q0)
+    t = np.linspace(0.0, 2.0, 2001)
+    s = t / 2.0
+    y = p0 + np.outer(10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, [-0.0675, -0.0675, 0.1156])
+    dmp = qdmp.CartesianDMP(30).fit(t, y, np.tile(o0, (len(t), 1)))
+    plain = run_loop(dmp, arm, q0, limit_avoidance_gain=0.0)
+    avoid = run_loop(dmp, arm, q0)
+    assert plain.limit_flags.any() and np.linalg.norm(plain.position[-1] - y[-1]) > 0.1
+    assert not avoid.limit_flags.any() and np.linalg.norm(avoid.position[-1] - y[-1]) < 1e-3
+    lim = arm.limits
+    for r in (plain, avoid):
+        assert np.all(r.q_joints >= lim["lower"] - 1e-12) and np.all(r.q_joints <= lim["upper"] + 1e-12)
+        assert np.all(np.abs(r.qdot) <= lim["velocity"] + 1e-12)

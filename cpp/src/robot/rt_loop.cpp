@@ -98,7 +98,7 @@ std::string TimingStats::summary() const {
   return buf;
 }
 
-void LoopLog::allocate(Eigen::Index n, Eigen::Index cycles, int dof) {
+void LoopLog::allocate(Eigen::Index n, int dof) {
   t.setZero(n);
   q.setZero(n, dof);
   qdot.setZero(n, dof);
@@ -108,8 +108,8 @@ void LoopLog::allocate(Eigen::Index n, Eigen::Index cycles, int dof) {
   omega_dmp.setZero(n, 3);
   y_dmp.setZero(n, 3);
   limit_flags.setZero(n);
-  compute.setZero(cycles);
-  lateness.setZero(cycles);
+  compute.setZero(n);
+  lateness.setZero(n);
   written = 0;
 }
 
@@ -129,6 +129,8 @@ LoopLog LoopLog::ordered() const {
   rotate(omega_dmp, out.omega_dmp);
   rotate(y_dmp, out.y_dmp);
   rotate(limit_flags, out.limit_flags);
+  rotate(compute, out.compute);
+  rotate(lateness, out.lateness);
   return out;
 }
 
@@ -146,8 +148,7 @@ bool LoopLog::write_csv(const std::string& path) const {
     for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", orientation(k, c));
     for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", q_dmp(k, c));
     for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.17g", omega_dmp(k, c));
-    const Eigen::Index cycle = written - rows() + k;
-    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[cycle], lateness[cycle], static_cast<int>(limit_flags[k]));
+    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[k], lateness[k], static_cast<int>(limit_flags[k]));
   }
   return std::fclose(f) == 0;
 }
@@ -167,15 +168,19 @@ void ControlLoop::init(const LoopConfig& config) {
   config.validate();
   if (robot_.dof() != chain_.dof())
     fail("robot", "has " + std::to_string(robot_.dof()) + " joints but the chain has " + std::to_string(chain_.dof()));
-  require(config.log_capacity >= 0, "log_capacity", "must be >= 0 (0: keep every cycle)");
+  require(config.log_capacity >= 0 && config.log_capacity <= kMaxLogRows, "log_capacity",
+          "must be in 0..1000000 (0: keep every cycle)");
   config_ = config;
   cycles_ = rollout_samples(config.period, config.duration);
+  if (config.log_capacity == 0 && cycles_ > kMaxLogRows)
+    fail("log_capacity", "is 0 (keep every cycle) but the run has " + std::to_string(cycles_) +
+                             " cycles, more than the log can keep (1000000): set log_capacity to keep the last N");
 }
 
 void ControlLoop::prepare() {
   const int n = chain_.dof();
   const Eigen::Index capacity = config_.log_capacity > 0 ? std::min<Eigen::Index>(config_.log_capacity, cycles_) : cycles_;
-  log_.allocate(capacity, cycles_, n);
+  log_.allocate(capacity, n);
   q_.setZero(n);
   qdot_.setZero(n);
   jacobian_.setZero(6, n);
@@ -262,19 +267,23 @@ TimingStats ControlLoop::run() {
     const double woke = now_seconds();
     cycle(k);
     const double done = now_seconds();
-    log_.compute[k] = done - woke;
-    log_.lateness[k] = config_.wall_clock ? std::max(0.0, woke - deadline) : 0.0;
+    const Eigen::Index row = log_.slot(k);
+    log_.compute[row] = done - woke;
+    log_.lateness[row] = config_.wall_clock ? std::max(0.0, woke - deadline) : 0.0;
+    stats.compute_max = std::max(stats.compute_max, log_.compute[row]);
+    stats.lateness_max = std::max(stats.lateness_max, log_.lateness[row]);
     if (config_.wall_clock && done > deadline + config_.period) ++stats.deadline_misses;
   }
-  const std::vector<double> compute(log_.compute.data(), log_.compute.data() + log_.compute.size());
-  const std::vector<double> lateness(log_.lateness.data(), log_.lateness.data() + log_.lateness.size());
+  // Median and p99 over the kept cycles (the last log_capacity); max and
+  // deadline misses over all of them. Nothing grows with the run's length.
+  const Eigen::Index kept = log_.rows();
+  const std::vector<double> compute(log_.compute.data(), log_.compute.data() + kept);
+  const std::vector<double> lateness(log_.lateness.data(), log_.lateness.data() + kept);
   stats.cycles = static_cast<long>(cycles_);
   stats.compute_median = percentile(compute, 0.5);
   stats.compute_p99 = percentile(compute, 0.99);
-  stats.compute_max = percentile(compute, 1.0);
   stats.lateness_median = percentile(lateness, 0.5);
   stats.lateness_p99 = percentile(lateness, 0.99);
-  stats.lateness_max = percentile(lateness, 1.0);
   return stats;
 }
 

@@ -68,12 +68,13 @@ struct LoopConfig {
   // its gain in rad/s at a joint's limit; 0 turns it off.
   double limit_avoidance_gain = 1.0;
   bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
-  long log_capacity = 0;            // rows of the pose log ring: 0 keeps every cycle, N the last N
+  long log_capacity = 0;            // rows of the log ring: 0 keeps every cycle, N the last N (<= kMaxLogRows)
 
   void validate() const;
 };
 
-// Timing of a run, in seconds. Reported, never asserted.
+// Timing of a run, in seconds: medians and p99 over the kept cycles, maxima
+// and deadline misses over all. Reported, never asserted.
 struct TimingStats {
   long cycles = 0;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;
@@ -84,9 +85,13 @@ struct TimingStats {
   std::string summary() const;
 };
 
+// At most this many cycles are kept in a loop's log (log_capacity); the
+// loop's memory does not grow with its duration beyond it.
+constexpr long kMaxLogRows = 1000000;
+
 // The preallocated log: a ring of `capacity` rows, one a cycle (the last
-// `capacity` cycles are kept), plus the compute time and wake-up lateness of
-// every cycle. Rows come out in time order from ordered().
+// `capacity` cycles are kept), with each kept cycle's compute time and wake-up
+// lateness. Rows come out in time order from ordered().
 struct LoopLog {
   Eigen::VectorXd t;
   RowMatrix q, qdot, position;
@@ -98,7 +103,7 @@ struct LoopLog {
 
   Eigen::Index written = 0;  // cycles logged so far
 
-  void allocate(Eigen::Index capacity, Eigen::Index cycles, int dof);
+  void allocate(Eigen::Index capacity, int dof);
   Eigen::Index capacity() const { return t.size(); }
   Eigen::Index rows() const { return std::min(written, capacity()); }
   Eigen::Index slot(Eigen::Index cycle) const { return cycle % capacity(); }
