@@ -112,6 +112,21 @@ static void BM_step_orientation(benchmark::State& s) {
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}})->Name("sweep_kernels_step");
 
+// A step at t = 0.5 tau and at t = 1000 tau (long after the motion, where the
+// phase would otherwise be subnormal): the cost must not depend on how long
+// the DMP has run. Each timed step starts from the same state (a copy).
+static void BM_step_after(benchmark::State& s) {
+  const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
+  OrientationDMP dmp(60, Gains{}, f);
+  dmp.fit(demo().t, demo().q);
+  dmp.reset();
+  const long steps = s.range(1) == 0 ? 500 : 1000000;  // 0.5 tau or 1000 tau at 1 ms
+  for (long k = 0; k < steps; ++k) dmp.step(1e-3);
+  for (auto _ : s) benchmark::DoNotOptimize(dmp.step(1e-3).q[0]);
+  s.SetLabel(std::string(formulation_name(f)) + (s.range(1) == 0 ? " at t = 0.5 tau" : " at t = 1000 tau"));
+}
+BENCHMARK(BM_step_after)->ArgsProduct({{0, 1}, {0, 1}});
+
 static void BM_step_position(benchmark::State& s) {
   PositionDMP dmp(60);
   dmp.fit(demo().t, demo().y);

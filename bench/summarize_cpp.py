@@ -50,6 +50,12 @@ def main(path: str) -> int:
         kind = "constant" if slope < 0.2 else ("linear" if slope < 1.2 else "super-linear")
         pts = ", ".join(f"{n}: {t / 1e3:.2f} us" for n, t in rows)
         print(f"{what:22} slope {slope:5.2f} ({kind}; at most linear: {'yes' if slope < 1.2 else 'NO'})  [{pts}]")
+    for f, name in ((0, "error"), (1, "ude")):
+        during, after = medians.get(f"BM_step_after/{f}/0"), medians.get(f"BM_step_after/{f}/1")
+        if during and after:
+            ratio = after / during
+            print(f"step at 1000 tau vs 0.5 tau ({name}): {after:.1f} ns vs {during:.1f} ns, ratio {ratio:.2f} "
+                  f"(constant time: {'yes' if ratio < 1.5 else 'NO'})")
     return 0
 
 

@@ -7,9 +7,11 @@ import json
 import os
 import sys
 import time
-from typing import List, Optional
+from typing import Any, List, NoReturn, Optional
 
 import numpy as np
+
+from . import _core
 
 __all__ = ["main"]
 
@@ -72,9 +74,9 @@ def _parse_quaternion(text: str) -> np.ndarray:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--goal: expected w,x,y,z numbers, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected w,x,y,z numbers, got {text!r}") from None
     if len(values) != 4:
-        raise argparse.ArgumentTypeError(f"--goal: expected 4 numbers w,x,y,z, got {len(values)}")
+        raise argparse.ArgumentTypeError(f"expected 4 numbers w,x,y,z, got {len(values)}")
     return np.array(values)
 
 
@@ -108,26 +110,59 @@ def _rollout(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit status 2) and the defaults in the help."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: {message} (see --help)", file=sys.stderr)
+        sys.exit(2)
+
+
+def _joined_negative_values(argv: List[str]) -> List[str]:
+    """``--goal -1,0,0,0`` as ``--goal=-1,0,0,0``: argparse takes a value that
+    starts with '-' for an option, unless it is joined to its option."""
+    out: List[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--") and "=" not in a and i + 1 < len(argv) and len(argv[i + 1]) > 1 \
+                and argv[i + 1][0] == "-" and (argv[i + 1][1].isdigit() or argv[i + 1][1] == "."):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="qdmp", description="Cartesian DMPs with a correct quaternion formulation.")
-    sub = p.add_subparsers(dest="command", required=True)
+    from . import __version__
+
+    p = _Parser(prog="qdmp", description="Cartesian DMPs with a correct quaternion formulation.")
+    p.add_argument("--version", action="version", version=f"qdmp {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("reproduce", help="run the paper's simulation study: figures, metrics.json, report.md")
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios")
     r.set_defaults(func=_reproduce)
     f = sub.add_parser("fit", help="fit a DMP to a demo file (CSV or NPY: t,qw,qx,qy,qz[,x,y,z])")
-    f.add_argument("demo")
+    f.add_argument("demo", help="demo file: CSV with a header t,qw,qx,qy,qz[,x,y,z], or NPY")
     f.add_argument("--out", required=True, help="model file to write (JSON)")
-    f.add_argument("--formulation", choices=("error", "ude"), default="error")
-    f.add_argument("--kernels", type=int, default=60)
-    f.add_argument("--alpha-z", type=float, default=60.0)
+    f.add_argument("--formulation", choices=("error", "ude"), default="error",
+                   help="orientation formulation: the quaternion-error DMP or Ude et al.'s")
+    f.add_argument("--kernels", type=int, default=60, help=f"Gaussian kernels per component (1..{_core.MAX_KERNELS})")
+    f.add_argument("--alpha-z", type=float, default=60.0, help="alpha_z gain (beta_z = alpha_z / 4)")
     f.add_argument("--orientation-only", action="store_true", help="ignore position columns")
     f.set_defaults(func=_fit)
     o = sub.add_parser("rollout", help="roll out a saved model to CSV")
-    o.add_argument("model")
+    o.add_argument("model", help="model file (JSON) written by qdmp fit or dmp.save")
     o.add_argument("--goal", type=_parse_quaternion, help="new orientation goal w,x,y,z")
-    o.add_argument("--tau", type=float, help="new duration tau [s]")
-    o.add_argument("--dt", type=float, default=1e-3)
+    o.add_argument("--tau", type=float, help="new duration tau [s] (default: the trained one)")
+    o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
     o.add_argument("--out", required=True, help="CSV file to write")
     o.add_argument("--plot", help="also write the error trajectory as a PNG")
     o.set_defaults(func=_rollout)
@@ -135,12 +170,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    args = _parser().parse_args(argv)
+    """The command line; bad input is one line on stderr and exit status 2, never a traceback."""
+    args = _parser().parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
     try:
         return args.func(args)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:
         print(f"qdmp {args.command}: {exc}", file=sys.stderr)
-        return 1
+        return 2
 
 
 if __name__ == "__main__":

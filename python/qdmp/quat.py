@@ -7,7 +7,10 @@ Conventions (docs/conventions.md):
   flip to ``w >= 0``), so ``error`` has norm up to ``2 pi``;
 * angular velocity ``omega`` is in the base frame: ``dq/dt = 1/2 [0, omega] * q``.
 
-Every function takes single values or stacks (a single value broadcasts
+Functions that the paper defines for unit quaternions (``log``, ``error``,
+``from_error``, ``integrate``, the Jacobians and rate relations) reject a
+quaternion whose norm is farther than ``UNIT_NORM_TOLERANCE`` from 1, and
+every function rejects NaN and Inf. Every function takes single values or stacks (a single value broadcasts
 against a stack) and returns a single value or a stack accordingly. The maths
 is in C++ (``cpp/include/qdmp/quaternion.hpp``).
 """
@@ -25,11 +28,22 @@ __all__ = [
     "mul", "conj", "log", "exp", "error", "from_error", "integrate", "dq_dlog", "dlog_dq",
     "edot_from_omega", "omega_from_edot", "qdot_from_edot", "edot_from_qdot",
     "domega_from_eddot", "eddot_from_domega", "make_continuous", "normalize",
-    "from_scipy", "to_scipy", "identity", "UNIT_NORM_TOLERANCE",
+    "from_scipy", "to_scipy", "identity", "same_hemisphere", "UNIT_NORM_TOLERANCE",
 ]
 
 UNIT_NORM_TOLERANCE: float = _core.quat.UNIT_NORM_TOLERANCE
 _q = _core.quat
+
+
+def _units(name: str, value: Any) -> Tuple[np.ndarray, bool]:
+    """A stack of unit quaternions (norm within UNIT_NORM_TOLERANCE of 1, finite)
+    and whether a single one was given; ValueError naming the first bad row."""
+    q, single = quaternions(name, value)
+    bad = np.abs(np.linalg.norm(q, axis=1) - 1.0) > UNIT_NORM_TOLERANCE
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ValueError(f"{name}: row {k} is not a unit quaternion [w, x, y, z] (norm {np.linalg.norm(q[k]):.6g})")
+    return q, single
 
 
 def _broadcast(*stacks: Tuple[np.ndarray, bool], names: Tuple[str, ...]) -> Tuple[list, bool]:
@@ -72,7 +86,7 @@ def conj(q: Any) -> np.ndarray:
 
 def log(q: Any) -> np.ndarray:
     """``log(q) = theta n``, theta = atan2(|v|, w) in [0, pi] (paper eq. 32)."""
-    q2, single = quaternions("q", q)
+    q2, single = _units("q", q)
     return _result(_q.log(q2), single)
 
 
@@ -84,37 +98,37 @@ def exp(v: Any) -> np.ndarray:
 
 def error(q_goal: Any, q: Any) -> np.ndarray:
     """Quaternion error ``e_Q = 2 log(q_goal * conj(q))`` (paper eq. 9), norm in [0, 2 pi]."""
-    (g, q2), single = _broadcast(quaternions("q_goal", q_goal), quaternions("q", q), names=("q_goal", "q"))
+    (g, q2), single = _broadcast(_units("q_goal", q_goal), _units("q", q), names=("q_goal", "q"))
     return _result(_q.error(g, q2), single)
 
 
 def from_error(q_goal: Any, e: Any) -> np.ndarray:
     """The orientation with error ``e`` from the goal: ``exp(-e/2) * q_goal`` (corrected eq. 15)."""
-    (g, e2), single = _broadcast(quaternions("q_goal", q_goal), vectors("e", e), names=("q_goal", "e"))
+    (g, e2), single = _broadcast(_units("q_goal", q_goal), vectors("e", e), names=("q_goal", "e"))
     return _result(_q.from_error(g, e2), single)
 
 
 def integrate(q: Any, omega: Any, dt: float) -> np.ndarray:
     """``exp(omega dt / 2) * q`` (paper eq. 33), omega in the base frame."""
-    (q2, w2), single = _broadcast(quaternions("q", q), vectors("omega", omega), names=("q", "omega"))
+    (q2, w2), single = _broadcast(_units("q", q), vectors("omega", omega), names=("q", "omega"))
     return _result(_q.integrate(q2, w2, float(dt)), single)
 
 
 def dq_dlog(q: Any) -> np.ndarray:
     """``J_logQ = dq / d(log q)``, 4x3 (paper eq. 19); (N, 4, 3) for a stack."""
-    q2, single = quaternions("q", q)
+    q2, single = _units("q", q)
     return _result(_q.dq_dlog(q2).reshape(-1, 4, 3), single)
 
 
 def dlog_dq(q: Any) -> np.ndarray:
     """``J_Q = d(log q) / dq``, 3x4, for unit q (paper eq. 20, sign corrected); (N, 3, 4) for a stack."""
-    q2, single = quaternions("q", q)
+    q2, single = _units("q", q)
     return _result(_q.dlog_dq(q2).reshape(-1, 3, 4), single)
 
 
 def edot_from_omega(q_goal: Any, q: Any, omega: Any) -> np.ndarray:
     """Error rate from base-frame omega (paper eq. 22 with ``dq = 1/2 [0, omega] q``)."""
-    (g, q2, w), single = _broadcast(quaternions("q_goal", q_goal), quaternions("q", q), vectors("omega", omega),
+    (g, q2, w), single = _broadcast(_units("q_goal", q_goal), _units("q", q), vectors("omega", omega),
                                     names=("q_goal", "q", "omega"))
     return _result(_q.edot_from_omega(g, q2, w), single)
 
@@ -127,14 +141,14 @@ def omega_from_edot(e: Any, edot: Any) -> np.ndarray:
 
 def qdot_from_edot(q_goal: Any, q: Any, edot: Any) -> np.ndarray:
     """Quaternion rate from the error rate (paper eq. 21)."""
-    (g, q2, d), single = _broadcast(quaternions("q_goal", q_goal), quaternions("q", q), vectors("edot", edot),
+    (g, q2, d), single = _broadcast(_units("q_goal", q_goal), _units("q", q), vectors("edot", edot),
                                     names=("q_goal", "q", "edot"))
     return _result(_q.qdot_from_edot(g, q2, d), single)
 
 
 def edot_from_qdot(q_goal: Any, q: Any, qdot: Any) -> np.ndarray:
     """Error rate from the quaternion rate (paper eq. 22)."""
-    (g, q2, d), single = _broadcast(quaternions("q_goal", q_goal), quaternions("q", q), quaternions("qdot", qdot),
+    (g, q2, d), single = _broadcast(_units("q_goal", q_goal), _units("q", q), quaternions("qdot", qdot),
                                     names=("q_goal", "q", "qdot"))
     return _result(_q.edot_from_qdot(g, q2, d), single)
 

@@ -190,3 +190,60 @@ TEST(Robustness, SoakOfAMillionOnlineSteps) {
     EXPECT_LT(worst_norm_error, 1e-12) << formulation_name(f);
   }
 }
+
+TEST(Robustness, EveryKindRefusesToStepUntrained) {
+  PositionDMP p;
+  OrientationDMP o;
+  CartesianDMP c;
+  EXPECT_THROW(p.step(1e-3), InvalidArgument);
+  EXPECT_THROW(o.step(1e-3), InvalidArgument);
+  EXPECT_THROW(c.step(1e-3), InvalidArgument);
+  EXPECT_THROW(o.rollout(1e-3), InvalidArgument);
+  EXPECT_THROW(c.set_goal(CartesianGoal{std::nullopt, quat::identity()}), InvalidArgument);
+}
+
+TEST(Robustness, LongAfterTheMotionThePhaseStaysNormalAndTimeDoesNotDrift) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP dmp(20);
+  dmp.fit(demo.t, demo.q);
+  for (long k = 0; k < 1000000; ++k) dmp.step(1e-3);  // 1000 tau
+  EXPECT_GE(dmp.phase(), kPhaseFloor);
+  EXPECT_TRUE(std::isnormal(dmp.phase()));
+  EXPECT_EQ(dmp.sample().t, 1000000 * 1e-3);
+  EXPECT_TRUE(dmp.sample().q.allFinite() && dmp.sample().omega.allFinite());
+  EXPECT_LT(quat::error(dmp.model().goal, dmp.sample().q).norm(), 1e-9);
+}
+
+TEST(Robustness, ARejectedOnlineInputLeavesTheStateUnchanged) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP clean(20), dirty(20);
+  Modulation m;
+  m.stop = Stop::Tau;
+  m.stop_gain = 20.0;
+  for (OrientationDMP* d : {&clean, &dirty}) {
+    d->fit(demo.t, demo.q);
+    d->set_modulation(m);
+  }
+  const Quat robot = demo.q.row(0).transpose();
+  const Quat nan_q(std::nan(""), 0, 0, 0), zero_q = Quat::Zero(), long_q(2, 0, 0, 0);
+  const Vec3 inf_v(0, INFINITY, 0);
+  for (int k = 0; k < 300; ++k) {
+    if (k % 3 == 0) {
+      for (const Quat* bad : {&nan_q, &zero_q, &long_q}) {
+        OrientationInput in;
+        in.q_robot = bad;
+        EXPECT_THROW(dirty.step(1e-3, in), InvalidArgument);
+      }
+      OrientationInput in;
+      in.q_robot = &robot;
+      in.z_c = &inf_v;
+      EXPECT_THROW(dirty.step(1e-3, in), InvalidArgument);
+      EXPECT_THROW(dirty.step(std::nan(""), OrientationInput{&robot}), InvalidArgument);
+      EXPECT_THROW(dirty.set_goal(zero_q), InvalidArgument);
+    }
+    const OrientationInput in{&robot};
+    const OrientationSample &a = clean.step(1e-3, in), &b = dirty.step(1e-3, in);
+    ASSERT_EQ(a.t, b.t);
+    ASSERT_TRUE((a.q.array() == b.q.array()).all() && a.tau == b.tau);
+  }
+}

@@ -1,5 +1,7 @@
 // libFuzzer target: arbitrary bytes become a demo, gains, options and a run
-// of the DMPs and the quaternion maths. Built with ASan and UBSan by
+// of the DMPs and the quaternion maths; online inputs (measured poses,
+// coupling terms, goals, dt) injected into a run, each rejected one leaving
+// the state unchanged; and model files, valid ones mutated and raw bytes. Built with ASan and UBSan by
 // `make fuzz`; anything but qdmp::InvalidArgument escaping, a memory error
 // or undefined behaviour is a crash. Crashes found are kept as regression
 // inputs in tests/fuzz/regressions/ and replayed by `make test-sanitize`.
@@ -8,7 +10,12 @@
 #include <cstdint>
 #include <cstring>
 
+#include <cstdlib>
+#include <string>
+
 #include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/model_json.hpp"
 #include "qdmp/quaternion.hpp"
 
 namespace {
@@ -16,6 +23,12 @@ namespace {
 class Bytes {
  public:
   Bytes(const uint8_t* data, size_t size) : data_(data), size_(size) {}
+  size_t left() const { return size_ - pos_; }
+  std::string rest() {
+    std::string out(reinterpret_cast<const char*>(data_ + pos_), size_ - pos_);
+    pos_ = size_;
+    return out;
+  }
   uint8_t byte() { return pos_ < size_ ? data_[pos_++] : 0; }
   double number() {
     double v = 0.0;
@@ -93,10 +106,104 @@ void run(Bytes& in) {
   }
 }
 
+// A quaternion that is valid most of the time, anything sometimes (NaN, 0, far from unit).
+qdmp::Quat quaternion(Bytes& in, const qdmp::Quat& near) {
+  using namespace qdmp;
+  switch (in.byte() % 8) {
+    case 0: return Quat(in.number(), in.number(), in.number(), in.number());
+    case 1: return Quat::Zero();
+    case 2: return Quat(std::nan(""), 0.0, 0.0, 0.0);
+    default: return quat::mul(quat::exp(Vec3(in.value(0.2), in.value(0.2), in.value(0.2))), near);
+  }
+}
+
+qdmp::Vec3 vector3(Bytes& in) {
+  if (in.byte() % 8 == 0) return qdmp::Vec3(in.number(), in.number(), in.number());
+  return qdmp::Vec3(in.value(1.0), in.value(1.0), in.value(1.0));
+}
+
+bool same(const qdmp::CartesianSample& a, const qdmp::CartesianSample& b) {
+  auto eq = [](const auto& x, const auto& y) { return x.size() == y.size() && (x.array() == y.array() || (x.array() != x.array() && y.array() != y.array())).all(); };
+  return a.t == b.t && a.x == b.x && a.tau == b.tau && eq(a.y, b.y) && eq(a.yd, b.yd) && eq(a.q, b.q) &&
+         eq(a.omega, b.omega) && eq(a.domega, b.domega);
+}
+
+// Online inputs injected into a Cartesian run: a rejected call must leave the
+// sample exactly as it was.
+void run_online(Bytes& in) {
+  using namespace qdmp;
+  static const Demo demo = kinesthetic_demo(DemoSpec{});
+  CartesianDMP dmp(20, Gains{}, in.byte() % 2 ? Formulation::Ude : Formulation::Error);
+  dmp.fit(demo.t, demo.y, demo.q);
+  Modulation m;
+  m.stop = static_cast<Stop>(in.byte() % 3);
+  m.stop_gain = 1.0 + std::abs(in.value(50.0));
+  m.coupling = in.byte() % 2 ? Coupling::Spatial : Coupling::None;
+  m.coupling_gain = 1.0 + std::abs(in.value(5.0));
+  try {
+    dmp.set_modulation(m);
+  } catch (const InvalidArgument&) {  // raw bits: a NaN gain, rejected
+    return;
+  }
+  for (int k = 0; k < 200 && in.left() > 0; ++k) {
+    const CartesianSample before = dmp.sample();
+    const Quat q_robot = quaternion(in, before.q);
+    const Eigen::VectorXd y_robot = before.y + Eigen::Vector3d(in.value(0.1), in.value(0.1), in.value(0.1));
+    const Eigen::VectorXd y_nan = Eigen::Vector3d(in.number(), 0.0, 0.0);
+    const Vec3 z_c = vector3(in), e_c = vector3(in);
+    CartesianInput input;
+    const uint8_t which = in.byte();
+    if (which & 1) input.orientation.q_robot = &q_robot;
+    if (which & 2) input.position.y_robot = (which & 64) ? &y_nan : &y_robot;
+    if (which & 4) input.orientation.z_c = &z_c;
+    if (which & 8) input.orientation.e_c = &e_c;
+    const double dt = (which & 16) ? in.number() : 1e-3;
+    try {
+      if (which & 32) {
+        dmp.set_goal(CartesianGoal{std::nullopt, quaternion(in, demo.q.row(demo.q.rows() - 1).transpose())},
+                     in.byte() % 2 ? 0.0 : in.value(30.0));
+      } else {
+        dmp.step(dt, input);
+      }
+    } catch (const InvalidArgument&) {
+      if (!same(dmp.sample(), before)) std::abort();  // a rejected input changed the state
+    }
+  }
+}
+
+// Model files: a valid one with bytes changed, or raw bytes.
+void run_loader(Bytes& in) {
+  using namespace qdmp;
+  static const std::string valid = [] {
+    const Demo demo = kinesthetic_demo(DemoSpec{});
+    CartesianDMP dmp(4);
+    dmp.fit(demo.t, demo.y, demo.q);
+    return to_json(dmp);
+  }();
+  std::string text = valid;
+  if (in.byte() % 4 == 0) {
+    text = in.rest();
+  } else {
+    for (int k = 0; k < 8 && in.left() > 1; ++k) {
+      const size_t at = (static_cast<size_t>(in.byte()) << 8 | in.byte()) % text.size();
+      text[at] = static_cast<char>(in.byte());
+    }
+  }
+  try {
+    AnyDMP dmp = dmp_from_json(text, "fuzz.json");
+    std::visit([](auto& d) { d.rollout(0.01, 0.05); }, dmp);
+  } catch (const InvalidArgument&) {
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Bytes in(data, size);
-  run(in);
+  switch (in.byte() % 3) {
+    case 0: run(in); break;
+    case 1: run_online(in); break;
+    default: run_loader(in); break;
+  }
   return 0;
 }

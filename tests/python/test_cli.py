@@ -57,20 +57,62 @@ def test_fit_orientation_only(tmp_path, small_demo):
 def test_fit_reports_a_bad_file(tmp_path, capsys, content):
     path = tmp_path / "bad.csv"
     path.write_text(content)
-    assert main(["fit", str(path), "--out", str(tmp_path / "m.json")]) == 1
+    assert main(["fit", str(path), "--out", str(tmp_path / "m.json")]) == 2
     assert "qdmp fit:" in capsys.readouterr().err
 
 
 def test_rollout_reports_a_bad_model(tmp_path, capsys):
     path = tmp_path / "m.json"
     path.write_text('{"format": "qdmp-model", "version": 7}')
-    assert main(["rollout", str(path), "--out", str(tmp_path / "t.csv")]) == 1
+    assert main(["rollout", str(path), "--out", str(tmp_path / "t.csv")]) == 2
     assert "unknown format version" in capsys.readouterr().err
 
 
-def test_bad_goal_argument(tmp_path):
-    with pytest.raises(SystemExit):
+def test_bad_goal_argument(tmp_path, capsys):
+    with pytest.raises(SystemExit) as info:
         main(["rollout", "m.json", "--goal", "1,2,3", "--out", "x.csv"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--goal" in err and "expected 4 numbers" in err
+
+
+def test_negative_numbers_work_as_option_values(tmp_path, small_demo):
+    demo_path, model, traj = (tmp_path / n for n in ("demo.csv", "m.json", "t.csv"))
+    save_demo(small_demo, demo_path)
+    assert main(["fit", str(demo_path), "--out", str(model), "--kernels", "20"]) == 0
+    assert main(["rollout", str(model), "--goal", "-0.3635,-0.6599,0.5918,-0.2867", "--out", str(traj)]) == 0
+    assert main(["rollout", str(model), "--goal=-1,0,0,0", "--out", str(traj)]) == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be at most 10000"),
+    (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "-5"], "alpha_z: must be a finite number > 0"),
+    (["rollout", "missing.json", "--out", "t.csv"], "missing.json"),
+    (["rollout", "m.json", "--out", "t.csv", "--dt", "-1"], "dt: must be a finite number > 0"),
+    (["fit", "demo.csv"], "the following arguments are required: --out"),
+    (["bogus"], "invalid choice: 'bogus'"),
+])
+def test_bad_input_is_one_line_and_exit_status_2(tmp_path, small_demo, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    save_demo(small_demo, tmp_path / "demo.csv")
+    qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q).save(tmp_path / "m.json")
+    try:
+        code = main(args)
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_version_and_help_show_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"qdmp {qdmp.__version__}"
+    with pytest.raises(SystemExit):
+        main(["fit", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "(default: 60)" in out and "(default: error)" in out
 
 
 def test_module_entry_point_runs():

@@ -28,6 +28,16 @@ def _pos():
     return qdmp.PositionDMP(10).fit(d.t, d.y)
 
 
+def _huge_file_load():
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "huge.json")
+        with open(path, "wb") as f:
+            f.truncate(qdmp._core.MAX_MODEL_FILE_BYTES + 1)
+        qdmp.load(path)
+
+
 CASES = {
     "t-nan": lambda: qdmp.OrientationDMP().fit([0, np.nan, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-order": lambda: qdmp.OrientationDMP().fit([0, 2, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
@@ -68,6 +78,14 @@ CASES = {
     "goal_change": lambda: _fitted().rollout(goal_change=0.5),
     "filter_gain": lambda: _fitted().set_goal([1.0, 0, 0, 0], filter_gain=-1.0),
     "q_robot": lambda: _fitted().step(1e-3, q_robot=[1.0, 0.0]),
+    "q_robot-nan": lambda: _fitted().step(1e-3, q_robot=[np.nan, 0.0, 0.0, 0.0]),
+    "q_robot-norm": lambda: _fitted().step(1e-3, q_robot=[0.0, 0.0, 0.0, 0.0]),
+    "untrained-step": lambda: qdmp.PositionDMP().step(1e-3),
+    "rollout-samples": lambda: _fitted().rollout(dt=1e-9, duration=100.0),
+    "loop-start": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), [0.0, 2.5, 0, 0, 0, 0, 0]),
+    "log-capacity": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), np.zeros(7), duration=2000.0),
+    "quat-unit": lambda: quat.log([2.0, 0.0, 0.0, 0.0]),
+    "load-size": lambda: _huge_file_load(),
     "cartesian-goal": lambda: qdmp.CartesianDMP(10).fit(_demo().t, _demo().y, _demo().q).set_goal(),
     "position-goal": lambda: _pos().rollout(goal=[0.1, 0.2]),
     "load-version": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 99}),

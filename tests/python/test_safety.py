@@ -1,0 +1,218 @@
+"""The online path, as a careless user or an attacker would use it: no input
+crashes, bad online inputs are rejected before they touch the state, resources
+are bounded, updates are all or nothing, one owner at a time, files are read
+strictly and written atomically."""
+
+import json
+import os
+import stat
+import threading
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import qdmp
+from qdmp import quat
+
+KINDS = ("orientation", "position", "cartesian")
+
+
+def _untrained(kind):
+    return {"orientation": qdmp.OrientationDMP, "position": qdmp.PositionDMP, "cartesian": qdmp.CartesianDMP}[kind](10)
+
+
+def _fitted(kind, demo, **kw):
+    dmp = _untrained(kind)
+    dmp = type(dmp)(10, **kw)
+    if kind == "orientation":
+        return dmp.fit(demo.t, demo.q)
+    if kind == "position":
+        return dmp.fit(demo.t, demo.y)
+    return dmp.fit(demo.t, demo.y, demo.q)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("call", [
+    lambda d: d.step(1e-3), lambda d: d.rollout(), lambda d: d.reset(), lambda d: d.sample, lambda d: d.tau,
+    lambda d: d.phase, lambda d: d.model, lambda d: d.save("never.json"),
+    lambda d: d.set_goal(q_goal=[1, 0, 0, 0]) if isinstance(d, qdmp.CartesianDMP) else d.set_goal([1, 0, 0, 0]),
+])
+def test_an_untrained_dmp_raises_value_error_for_every_call(kind, call, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match="dmp: is not trained"):
+        call(_untrained(kind))
+    assert not os.path.exists("never.json")
+
+
+BAD_QUATERNIONS = [[np.nan, 0, 0, 0], [0, 0, 0, 0], [2.0, 0, 0, 0], [np.inf, 0, 0, 0], [1, 0, 0], "abc"]
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_bad_samples_injected_into_a_run_leave_it_as_the_clean_run(small_demo, formulation):
+    clean = qdmp.OrientationDMP(20, formulation=formulation, stop="tau", stop_gain=50.0,
+                                coupling="spatial", coupling_gain=2.0).fit(small_demo.t, small_demo.q)
+    dirty = qdmp.OrientationDMP(20, formulation=formulation, stop="tau", stop_gain=50.0,
+                                coupling="spatial", coupling_gain=2.0).fit(small_demo.t, small_demo.q)
+    robot = quat.mul(quat.exp([0.05, 0.0, 0.0]), small_demo.q[0])
+    rejected = 0
+    for k in range(400):
+        if k % 7 == 0:
+            for bad in ({"q_robot": BAD_QUATERNIONS[k % len(BAD_QUATERNIONS)]}, {"z_c": [np.nan, 0, 0]},
+                        {"e_c": [0, np.inf, 0]}, {"dt": 0.0}, {"dt": np.nan}, {"dt": -1e-3}):
+                args = dict(dt=1e-3, q_robot=robot)
+                args.update(bad)
+                with pytest.raises(ValueError):
+                    dirty.step(args.pop("dt"), **args)
+                rejected += 1
+            with pytest.raises(ValueError):
+                dirty.set_goal([np.nan, 0, 0, 0])
+        a, b = clean.step(1e-3, q_robot=robot), dirty.step(1e-3, q_robot=robot)
+        assert a.t == b.t and np.array_equal(a.q, b.q) and np.array_equal(a.omega, b.omega) and a.tau == b.tau
+    assert rejected > 300
+
+
+def test_bad_poses_injected_into_a_cartesian_run_leave_it_as_the_clean_run(small_demo):
+    clean, dirty = (_fitted("cartesian", small_demo, stop="phase", stop_gain=30.0) for _ in range(2))
+    y, q = small_demo.y[0] + 0.01, small_demo.q[0]
+    for k in range(200):
+        if k % 5 == 0:
+            for bad in ({"y_robot": [np.nan, 0, 0]}, {"y_robot": [0.0, 0.0]}, {"q_robot": [0, 0, 0, 0]},
+                        {"y_c": [np.inf, 0, 0]}, {"z_c_orientation": [np.nan] * 3}):
+                with pytest.raises(ValueError):
+                    dirty.step(1e-3, **{"y_robot": y, "q_robot": q, **bad})
+        a, b = clean.step(1e-3, y_robot=y, q_robot=q), dirty.step(1e-3, y_robot=y, q_robot=q)
+        assert np.array_equal(a.y, b.y) and np.array_equal(a.q, b.q) and a.x == b.x
+
+
+def test_resources_are_bounded_before_anything_is_allocated(small_demo, tmp_path):
+    with pytest.raises(ValueError, match="n_kernels: must be at most 10000"):
+        qdmp.OrientationDMP(n_kernels=10 ** 9)
+    dmp = _fitted("orientation", small_demo)
+    with pytest.raises(ValueError, match="duration: gives more than 10000000 samples"):
+        dmp.rollout(dt=1e-9, duration=100.0)
+    d = qdmp.io.to_dict(dmp)
+    d["n_kernels"] = 10 ** 9
+    with pytest.raises(ValueError, match="'n_kernels' must be in 1..10000"):
+        qdmp.io.from_dict(d)
+    huge = tmp_path / "huge.json"
+    with open(huge, "wb") as f:
+        f.truncate(qdmp._core.MAX_MODEL_FILE_BYTES + 1)  # sparse: no disk used
+    with pytest.raises(ValueError, match="larger than"):
+        qdmp.load(huge)
+
+
+def test_failed_updates_leave_the_dmp_as_it_was(small_demo):
+    dmp = _fitted("orientation", small_demo, stop="phase", stop_gain=5.0)
+    goal, modulation = dmp.goal, (dmp.stop, dmp.stop_gain)
+    with pytest.raises(ValueError):
+        dmp.set_goal([0.0, 0.0, 0.0, 0.0], filter_gain=10.0)
+    with pytest.raises(ValueError):
+        dmp.set_goal(goal, filter_gain=-1.0)
+    with pytest.raises(ValueError):
+        dmp.set_modulation(stop="tau", stop_gain=np.nan)
+    assert np.array_equal(dmp.goal, goal) and (dmp.stop, dmp.stop_gain) == modulation
+    before = dmp.model.weights.copy()
+    with pytest.raises(ValueError):
+        dmp.fit(small_demo.t, np.vstack([small_demo.q[:-1], [[0, 0, 0, 0]]]))
+    assert np.array_equal(dmp.model.weights, before)
+
+
+def test_a_goal_switch_fires_at_the_first_sample_at_or_after_its_time(small_demo):
+    dmp = _fitted("orientation", small_demo)
+    goal = quat.mul(quat.exp([0.2, 0.0, 0.0]), dmp.model.goal)
+    base = dmp.rollout(dt=1e-3)
+    for t_switch, first_changed in ((0.4, 400), (0.4005, 401), (0.0, 1)):
+        tr = dmp.rollout(dt=1e-3, goal_change=(t_switch, goal))
+        assert np.array_equal(tr.q[:first_changed], base.q[:first_changed])
+        # the sample at the switch is the first one computed after it: it differs
+        assert tr.t[first_changed] >= t_switch and not np.array_equal(tr.omega[first_changed + 1],
+                                                                      base.omega[first_changed + 1])
+
+
+def test_time_does_not_drift_over_a_long_run(small_demo):
+    dmp = _fitted("position", small_demo)
+    tr = dmp.rollout(dt=1e-3, duration=100.0)
+    assert tr.t[-1] == 100000 * 1e-3 and np.array_equal(tr.t, np.arange(len(tr.t)) * 1e-3)
+
+
+def test_run_loop_owns_its_dmp(small_demo):
+    demo = qdmp.robot.experiment_demo()
+    dmp = qdmp.OrientationDMP(20).fit(demo.t, demo.q)
+    arm = qdmp.robot.LWR4p()
+    q0 = qdmp.robot.experiment_start(arm, dmp.model.q0)
+    errors, done = [], threading.Event()
+
+    def loop():
+        try:
+            qdmp.robot.run_loop(dmp, arm, q0, duration=200.0, log_capacity=1000)
+        finally:
+            done.set()
+
+    runner = threading.Thread(target=loop)
+    runner.start()
+    done.wait(0.1)  # the loop (about 0.5 s of C++ with the GIL released) holds the DMP by now
+    while not done.is_set() and not errors:
+        try:
+            dmp._core.step(1e-3)
+        except RuntimeError as exc:
+            errors.append(str(exc))
+        done.wait(0.01)
+    runner.join()
+    assert errors and "in use by another thread" in errors[0]
+    dmp.step(1e-3)  # released after the run
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
+                    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=8), children,
+                                                                                       max_size=4),
+                    max_leaves=20))
+def test_any_json_that_is_not_a_model_raises_value_error(data):
+    with pytest.raises(ValueError):
+        qdmp.io.from_dict(data)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_a_model_file_with_any_field_changed_raises_value_error_or_loads(small_demo, data):
+    d = qdmp.io.to_dict(_fitted("cartesian", small_demo))
+    part = data.draw(st.sampled_from(["", "position", "orientation"]))
+    target = d if not part else d[part]
+    key = data.draw(st.sampled_from(sorted(target)))
+    target[key] = data.draw(st.none() | st.booleans() | st.integers(-10 ** 20, 10 ** 20) | st.floats() |
+                            st.text(max_size=5) | st.lists(st.floats(), max_size=5))
+    try:
+        text = json.dumps(d)
+    except ValueError:
+        return
+    try:
+        qdmp.io.from_json(text)
+    except ValueError:
+        pass
+
+
+def test_save_keeps_permissions_writes_through_links_and_fails_cleanly(small_demo, tmp_path):
+    dmp = _fitted("orientation", small_demo)
+    target, link = tmp_path / "model.json", tmp_path / "link.json"
+    dmp.save(target)
+    os.chmod(target, 0o640)
+    os.symlink("model.json", link)
+    other = _fitted("position", small_demo)
+    other.save(link)
+    assert os.path.islink(link) and stat.S_IMODE(os.stat(target).st_mode) == 0o640
+    assert isinstance(qdmp.load(target), qdmp.PositionDMP)
+    with pytest.raises(OSError):
+        dmp.save(tmp_path / "missing" / "model.json")
+    assert sorted(os.listdir(tmp_path)) == ["link.json", "model.json"]
+    again = qdmp.load(link)
+    assert np.array_equal(again.rollout(dt=1e-3).y, other.rollout(dt=1e-3).y)
+
+
+@pytest.mark.parametrize("bad", [[1.5, 0, 0, 0], [0, 0, 0, 0], [np.nan, 0, 0, 0]])
+@pytest.mark.parametrize("call", [quat.log, lambda q: quat.error(q, [1, 0, 0, 0]), quat.dq_dlog, quat.dlog_dq,
+                                  lambda q: quat.from_error(q, [0, 0, 0]), lambda q: quat.integrate(q, [0, 0, 1], 0.1)])
+def test_quat_checks_what_the_conventions_promise(bad, call):
+    with pytest.raises(ValueError, match="q(_goal)?: "):
+        call(bad)
