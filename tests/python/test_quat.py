@@ -139,3 +139,29 @@ def test_version_and_public_names():
         assert hasattr(qdmp, name)
     for name in quat.__all__:
         assert hasattr(quat, name)
+
+
+def _path(t):
+    """A smooth orientation path q(t) with base-frame omega(t) = 2 vec(dq/dt conj(q)) (by its own definition)."""
+    v = np.stack([0.3 * np.sin(2 * t), 0.5 * t, 0.2 * np.cos(3 * t)], axis=-1)
+    return quat.exp(v)
+
+
+@pytest.mark.parametrize("t0", [0.1, 0.7, 1.3])
+def test_every_rate_relation_is_the_derivative_its_docstring_names(t0):
+    goal = quat.mul(quat.exp([0.4, -0.3, 0.8]), _path(0.0))
+    h = 1e-5
+    q_m, q0, q_p = _path(t0 - h), _path(t0), _path(t0 + h)
+    qdot = (q_p - q_m) / (2 * h)
+    qddot = (q_p - 2 * q0 + q_m) / h ** 2
+    omega = 2 * quat.mul(qdot, quat.conj(q0))[1:]
+    domega = 2 * quat.mul(qddot, quat.conj(q0))[1:]  # d/dt 2 vec(qdot conj q) = 2 vec(qddot conj q) for unit q
+    e_m, e0, e_p = quat.error(goal, q_m), quat.error(goal, q0), quat.error(goal, q_p)
+    edot = (e_p - e_m) / (2 * h)
+    eddot = (e_p - 2 * e0 + e_m) / h ** 2
+    assert np.allclose(quat.edot_from_omega(goal, q0, omega), edot, atol=1e-6)     # eq. (22) with omega
+    assert np.allclose(quat.edot_from_qdot(goal, q0, qdot), edot, atol=1e-6)       # eq. (22)
+    assert np.allclose(quat.qdot_from_edot(goal, q0, edot), qdot, atol=1e-6)       # eq. (21)
+    assert np.allclose(quat.omega_from_edot(e0, edot), omega, atol=1e-6)           # eqs. (16), (21)
+    assert np.allclose(quat.domega_from_eddot(e0, edot, eddot), domega, atol=1e-4)
+    assert np.allclose(quat.eddot_from_domega(e0, edot, domega), eddot, atol=1e-4)
