@@ -65,7 +65,8 @@ test-sanitize: system-deps venv
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  $(VENV)/bin/ctest --test-dir build/sanitize --output-on-failure -j$(JOBS)
 
-# libFuzzer (clang) on the DMPs with ASan and UBSan, for FUZZ_SECONDS; the
+# libFuzzer (clang) on the DMPs, their online inputs and the model loader, with
+# ASan and UBSan, for FUZZ_SECONDS (inputs up to 4 KiB); the
 # corpus is kept in build/fuzz-corpus, crashes land in tests/fuzz/regressions/.
 FUZZ_SECONDS ?= 60
 fuzz: system-deps
@@ -73,7 +74,7 @@ fuzz: system-deps
 	mkdir -p build/fuzz-corpus tests/fuzz/regressions
 	clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 	  -I cpp/include -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
-	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=tests/fuzz/regressions/ \
+	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -artifact_prefix=tests/fuzz/regressions/ \
 	  -print_final_stats=1 build/fuzz-corpus tests/fuzz/regressions
 
 # Debian packages, installed only when one is missing.

@@ -92,8 +92,10 @@ void step_loop(benchmark::State& s, Dmp& dmp, Step&& step) {
 
 static void BM_step_orientation(benchmark::State& s) {
   const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
+  const Integrator integrator = s.range(3) ? Integrator::SemiImplicitEuler : Integrator::RungeKutta4;
   OrientationDMP dmp(static_cast<int>(s.range(1)), Gains{}, f);
   dmp.fit(demo().t, demo().q);
+  dmp.set_integrator(integrator);
   if (s.range(2)) {
     Modulation m;
     m.stop = Stop::Tau;
@@ -107,10 +109,11 @@ static void BM_step_orientation(benchmark::State& s) {
   OrientationInput in;
   if (s.range(2)) in.q_robot = &robot;
   step_loop(s, dmp, [&] { return dmp.step(1e-3, in).q[0]; });
-  s.SetLabel(std::string(formulation_name(f)) + (s.range(2) ? " +tau stop +spatial coupling" : ""));
+  s.SetLabel(std::string(formulation_name(f)) + ", " + integrator_name(integrator) +
+             (s.range(2) ? " +tau stop +spatial coupling" : ""));
 }
-BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}});
-BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}})->Name("sweep_kernels_step");
+BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
+BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
 // A step at t = 0.5 tau and at t = 1000 tau (long after the motion, where the
 // phase would otherwise be subnormal): the cost must not depend on how long

@@ -8,8 +8,10 @@ import sys
 import numpy as np
 
 TARGETS_NS = {  # the targets of bench/README.md
-    "BM_step_orientation/0/60/0": (200, "orientation step, error formulation, 60 kernels"),
-    "BM_step_orientation/1/60/0": (200, "orientation step, Ude, 60 kernels"),
+    "BM_step_orientation/0/60/0/0": (500, "orientation step, error formulation, 60 kernels, rk4"),
+    "BM_step_orientation/1/60/0/0": (500, "orientation step, Ude, 60 kernels, rk4"),
+    "BM_step_orientation/0/60/0/1": (200, "orientation step, error formulation, 60 kernels, euler"),
+    "BM_step_orientation/1/60/0/1": (200, "orientation step, Ude, 60 kernels, euler"),
     "BM_loop_cycle": (5000, "1 kHz cycle: DMP step + FK + Jacobian + damped pinv"),
 }
 

@@ -41,11 +41,16 @@ def _reproduce(args: argparse.Namespace) -> int:
         done.append((name, SCENARIOS[name].__doc__ or name, outcome, seconds))
         print(f"[{name}] {len(outcome.records)} records, {len(outcome.figures)} figures, {seconds:.2f} s", flush=True)
     records = [r for _, _, o, _ in done for r in o.records]
+    for r in records:
+        r.setdefault("integrator", "rk4")  # every scenario runs qdmp's default scheme
     with open(os.path.join(args.out, "metrics.json"), "w", encoding="utf-8") as f:
         json.dump(records, f, indent=1)
     note = ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
             "turns along the way, filtered recording noise, a recording that starts while already moving; "
-            f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s.")
+            f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s. Every run is integrated with qdmp's default "
+            "scheme, the classical Runge-Kutta method of order 4 (on the group for Ude's formulation), at the "
+            "demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution "
+            "(tests/cpp/test_integrator.cpp).")
     write_report(os.path.join(args.out, "report.md"), done, note)
     from .report import claims
 

@@ -30,6 +30,7 @@ DEFAULT_ALPHA_X: float = _core.DEFAULT_ALPHA_X  # -ln(0.01): x(tau) = 0.01
 FORMULATIONS = {"error": _core.Formulation.ERROR, "ude": _core.Formulation.UDE}
 GATES = {"none": _core.LinearGate.NONE, "phase": _core.LinearGate.PHASE}
 REGRESSIONS = {"lwr": _core.Regression.LOCALLY_WEIGHTED, "ridge": _core.Regression.RIDGE}
+INTEGRATORS = {"rk4": _core.Integrator.RUNGE_KUTTA4, "euler": _core.Integrator.SEMI_IMPLICIT_EULER}
 STOPS = {None: _core.Stop.NONE, "phase": _core.Stop.PHASE, "tau": _core.Stop.TAU}
 COUPLINGS = {None: _core.Coupling.NONE, "spatial": _core.Coupling.SPATIAL}
 
@@ -205,6 +206,17 @@ class _DMP:
     def coupling_gain(self) -> float:
         return float(self._core.modulation.coupling_gain)
 
+    @property
+    def integrator(self) -> str:
+        """The scheme of ``step`` and ``rollout``: ``"rk4"`` (Runge-Kutta order 4,
+        the default; on the group for Ude's formulation) or ``"euler"``
+        (semi-implicit Euler, order 1)."""
+        return name_of(self._core.integrator, INTEGRATORS)
+
+    def set_integrator(self, integrator: str) -> None:
+        """Chooses the scheme of ``step`` and ``rollout`` (see :attr:`integrator`)."""
+        self._core.integrator = choice("integrator", integrator, INTEGRATORS)
+
     def set_modulation(self, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                        coupling_gain: float = 0.0, rotation_weight: Optional[float] = None) -> None:
         """Chooses the online modulation used by ``step(..., robot state)``.
@@ -351,12 +363,13 @@ class OrientationDMP(_DMP):
     def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0) -> None:
+                 coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.OrientationDMP(n_kernels=n, gains=gains,
                                               formulation=choice("formulation", formulation, FORMULATIONS),
                                               gate=gate_kind))
         self.set_modulation(stop, stop_gain, coupling, coupling_gain)
+        self.set_integrator(integrator)
 
     @property
     def formulation(self) -> str:
@@ -484,10 +497,12 @@ class PositionDMP(_Positions, _DMP):
 
     def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, *, gate: str = "none", stop: Optional[str] = None,
-                 stop_gain: float = 0.0, coupling: Optional[str] = None, coupling_gain: float = 0.0) -> None:
+                 stop_gain: float = 0.0, coupling: Optional[str] = None, coupling_gain: float = 0.0,
+                 integrator: str = "rk4") -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.PositionDMP(n_kernels=n, gains=gains, gate=gate_kind))
         self.set_modulation(stop, stop_gain, coupling, coupling_gain)
+        self.set_integrator(integrator)
 
     def fit(self, t: Any, y: Any, yd: Any = None, ydd: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
@@ -567,12 +582,13 @@ class CartesianDMP(_Positions, _DMP):
     def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, rotation_weight: float = 1.0) -> None:
+                 coupling_gain: float = 0.0, rotation_weight: float = 1.0, integrator: str = "rk4") -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.CartesianDMP(n_kernels=n, gains=gains,
                                             formulation=choice("formulation", formulation, FORMULATIONS),
                                             gate=gate_kind))
         self.set_modulation(stop, stop_gain, coupling, coupling_gain, rotation_weight)
+        self.set_integrator(integrator)
 
     @property
     def formulation(self) -> str:

@@ -74,6 +74,8 @@ py::class_<Dmp> bind_runner(py::module_& m, const char* name) {
       .def_property_readonly("n_kernels", [](const Dmp& d) { return kernels_of(d.model()); })
       .def_property_readonly("gains", [](const Dmp& d) { return gains_of(d.model()); })
       .def_property_readonly("gate", [](const Dmp& d) { return gate_of(d.model()); })
+      .def_property("integrator", &Dmp::integrator, &Dmp::set_integrator,
+                    "The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.")
       .def_property("modulation", [](const Dmp& d) { return d.modulation(); }, &Dmp::set_modulation,
                     "The modulation settings (a copy; assign a new one to change them).")
       .def_property_readonly("tau", &Dmp::tau, "The current run's nominal tau.")
@@ -109,6 +111,9 @@ void bind_options(py::module_& m) {
   py::enum_<Regression>(m, "Regression")
       .value("LOCALLY_WEIGHTED", Regression::LocallyWeighted)
       .value("RIDGE", Regression::RidgeLeastSquares);
+  py::enum_<Integrator>(m, "Integrator")
+      .value("RUNGE_KUTTA4", Integrator::RungeKutta4)
+      .value("SEMI_IMPLICIT_EULER", Integrator::SemiImplicitEuler);
   py::enum_<Stop>(m, "Stop").value("NONE", Stop::None).value("PHASE", Stop::Phase).value("TAU", Stop::Tau);
   py::enum_<Coupling>(m, "Coupling").value("NONE", Coupling::None).value("SPATIAL", Coupling::Spatial);
 

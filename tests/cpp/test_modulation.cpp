@@ -179,32 +179,42 @@ TEST(Modulation, PrintedCouplingSignPushesTheErrorAway) {
 }
 
 TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
+  // Semi-implicit Euler: a step uses the derivatives of the previous
+  // evaluation, so the effect of each term after two steps is exact.
+  // Runge-Kutta: the terms act from the first stage; after two steps e_c has
+  // moved e_Q by 2 dt e_c / tau and z_c by (2 dt)^2 / 2 z_c / tau^2, less the
+  // little the damping takes back.
   const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(60, Gains{}, Formulation::Error);
-  dmp.fit(demo.t, demo.q);
-  dmp.reset();
-  const Vec3 e_c(0.3, 0.0, 0.0);
-  const Vec3 e_before = dmp.system().error();
-  OrientationInput in;
-  in.e_c = &e_c;
-  dmp.step(1e-3, in);  // the derivative now includes e_c / tau
-  dmp.step(1e-3, in);
-  OrientationDMP plain(60, Gains{}, Formulation::Error);
-  plain.fit(demo.t, demo.q);
-  plain.step(1e-3);
-  plain.step(1e-3);
-  EXPECT_NEAR((dmp.system().error() - plain.system().error()).x(), 1e-3 * 0.3, 1e-9);
-  EXPECT_MATRIX_NEAR(e_before, quat::error(dmp.model().goal, dmp.model().q0), 1e-12);
-  // z_c enters tau dz/dt at the evaluation after a step and moves e_Q from the
-  // step after: after two steps e_Q has moved by dt^2 z_c / tau^2, with z_c's sign.
-  for (double zy : {5.0, 0.0, -5.0}) {
-    const Vec3 z_c(0.0, zy, 0.0);
-    dmp.reset();
-    OrientationInput zin;
-    zin.z_c = &z_c;
-    dmp.step(1e-3, zin);
-    dmp.step(1e-3, zin);
-    EXPECT_NEAR(dmp.system().error().y() - plain.system().error().y(), 1e-6 * zy, 1e-9) << "z_c.y = " << zy;
+  for (Integrator integrator : {Integrator::SemiImplicitEuler, Integrator::RungeKutta4}) {
+    const bool euler = integrator == Integrator::SemiImplicitEuler;
+    OrientationDMP dmp(60, Gains{}, Formulation::Error), plain(60, Gains{}, Formulation::Error);
+    for (OrientationDMP* d : {&dmp, &plain}) {
+      d->fit(demo.t, demo.q);
+      d->set_integrator(integrator);
+    }
+    const Vec3 e_c(0.3, 0.0, 0.0);
+    const Vec3 e_before = dmp.system().error();
+    OrientationInput in;
+    in.e_c = &e_c;
+    dmp.step(1e-3, in);
+    dmp.step(1e-3, in);
+    plain.step(1e-3);
+    plain.step(1e-3);
+    const double moved = (dmp.system().error() - plain.system().error()).x();
+    if (euler) EXPECT_NEAR(moved, 1e-3 * 0.3, 1e-9);
+    else EXPECT_NEAR(moved, 2e-3 * 0.3, 2e-3 * 0.3 * 0.15);
+    EXPECT_MATRIX_NEAR(e_before, quat::error(dmp.model().goal, dmp.model().q0), 1e-12);
+    for (double zy : {5.0, 0.0, -5.0}) {
+      const Vec3 z_c(0.0, zy, 0.0);
+      dmp.reset();
+      OrientationInput zin;
+      zin.z_c = &z_c;
+      dmp.step(1e-3, zin);
+      dmp.step(1e-3, zin);
+      const double dy = dmp.system().error().y() - plain.system().error().y();
+      if (euler) EXPECT_NEAR(dy, 1e-6 * zy, 1e-9) << "z_c.y = " << zy;
+      else EXPECT_NEAR(dy, 2e-6 * zy, 0.15 * 2e-6 * std::abs(zy) + 1e-15) << "z_c.y = " << zy;
+    }
   }
 }
 

@@ -162,6 +162,8 @@ def test_qdmp_rt_runs_a_urdf_chain(tmp_path):
 def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
     dmp = qdmp.load(os.path.join(DATA, "format_v1", f"{kind}.json"))
     expected = np.load(os.path.join(DATA, "format_v1", "rollouts.npz"))
+    assert dmp.integrator == "rk4"
+    dmp.set_integrator("euler")  # qdmp 0.1 rolled them out with its first-order scheme
     tr = dmp.rollout(dt=0.01)
     if kind == "orientation":
         assert dmp.formulation == "ude" and dmp.gate == "phase" and dmp.stop == "tau"

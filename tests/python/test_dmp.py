@@ -13,7 +13,8 @@ from qdmp import quat
 @pytest.mark.parametrize("formulation", ["error", "ude"])
 def test_orientation_matches_numpy_reference(small_demo, formulation):
     d = small_demo
-    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation).fit(d.t, d.q)
+    # the reference integrates with semi-implicit Euler: the same scheme here
+    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(d.t, d.q)
     oracle = ref.OrientationReference(formulation, n_kernels=25).fit(d.t, d.q)
     assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
     for goal in (None, FIG6_GOAL):
@@ -26,7 +27,7 @@ def test_orientation_matches_numpy_reference(small_demo, formulation):
 
 def test_position_matches_numpy_reference(small_demo):
     d = small_demo
-    dmp = qdmp.PositionDMP(n_kernels=30).fit(d.t, d.y)
+    dmp = qdmp.PositionDMP(n_kernels=30, integrator="euler").fit(d.t, d.y)
     oracle = ref.PositionReference(n_kernels=30).fit(d.t, d.y)
     goal = np.array([0.3, 0.4, 0.5])
     for g in (None, goal):

@@ -129,6 +129,12 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.integrate(dt, tau);
   }
 
+  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
+                     const CartesianInput& in) {
+    position_.integrate_rk4(dt, tau, x_start, x_end, m, in.position);
+    orientation_.integrate_rk4(dt, tau, x_start, x_end, m, in.orientation);
+  }
+
   double fastest_rate(double tau) const {
     return std::max(position_.fastest_rate(tau), orientation_.fastest_rate(tau));
   }

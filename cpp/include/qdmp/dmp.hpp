@@ -9,7 +9,8 @@
 //   check(input)                  throws InvalidArgument on a bad input
 //   distance2(input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   fastest_rate(tau)             1/s, for the substep rule (integrator.hpp)
-//   integrate(h, tau)             one substep with the last evaluation
+//   integrate(h, tau)             one semi-implicit Euler substep with the last evaluation
+//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep
 //   evaluate(x, tau, modulation, input)   derivatives at the current state
 //   write(sample)                 the current state into a sample
 //   goal()                        the current goal
@@ -151,6 +152,14 @@ class DMP {
   bool trained() const { return system_.model().trained(); }
   const System& system() const { return system_; }
 
+  // The scheme of step() and rollout(): Runge-Kutta order 4 (the default) or
+  // semi-implicit Euler (order 1).
+  void set_integrator(Integrator integrator) {
+    const Hold hold(owner_, "dmp");
+    integrator_ = integrator;
+  }
+  Integrator integrator() const { return integrator_; }
+
   void set_modulation(const Modulation& m) {
     const Hold hold(owner_, "dmp");
     m.validate();
@@ -196,7 +205,13 @@ class DMP {
     system_.check(in);
     advance_in_substeps(
         dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
-        [&](double h) { system_.integrate(h, timing_.tau); }, [&] { evaluate(in); });
+        [&](double h, double x_start, double x_end) {
+          if (integrator_ == Integrator::RungeKutta4)
+            system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
+          else
+            system_.integrate(h, timing_.tau);
+        },
+        [&] { evaluate(in); });
     clock_.advance(dt);
     evaluate(in);
     return sample_;
@@ -260,6 +275,7 @@ class DMP {
 
   System system_;
   Owner owner_;
+  Integrator integrator_ = Integrator::RungeKutta4;
   Modulation modulation_;
   Timing timing_;
   PhaseStepper stepper_;

@@ -1,10 +1,15 @@
 // How a DMP step integrates over dt: equal substeps short enough for the
-// explicit scheme to stay stable and accurate, each advancing the phase and the
-// transformation system with the derivatives of the previous evaluation.
+// explicit scheme to stay stable and accurate, each advancing the phase
+// exactly and the transformation system by the chosen scheme: the classical
+// Runge-Kutta method of order 4 (the default), or semi-implicit Euler with the
+// derivatives of the previous evaluation (order 1, kept for comparison and for
+// the numpy reference of tests/python/reference.py).
 #pragma once
 
 #include <cmath>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "qdmp/errors.hpp"
 
@@ -29,10 +34,14 @@ inline int substeps(double dt, double rate) {
   return static_cast<int>(std::ceil(r / kMaxStepRatio));
 }
 
+enum class Integrator { RungeKutta4, SemiImplicitEuler };
+
+inline const char* integrator_name(Integrator i) { return i == Integrator::RungeKutta4 ? "rk4" : "euler"; }
+
 // One step over dt: in substeps(dt, fastest_rate) equal substeps h, advance
 // the phase at the current timing's rate and integrate the transformation
-// system with integrate(h); between substeps evaluate() refreshes the
-// derivatives (and `timing`) with the step's inputs.
+// system with integrate(h, x_start, x_end); between substeps evaluate()
+// refreshes the derivatives (and `timing`) with the step's inputs.
 template <class Stepper, class Timing, class Integrate, class Evaluate>
 void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, double& x, const Timing& timing,
                          Integrate&& integrate, Evaluate&& evaluate) {
@@ -40,9 +49,50 @@ void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, doubl
   const double h = dt / n;
   for (int i = 0; i < n; ++i) {
     if (i > 0) evaluate();
+    const double x_start = x;
     x = stepper.advance(x, timing.phase_rate, h);
-    integrate(h);
+    integrate(h, x_start, x);
   }
+}
+
+// The stages of runge_kutta4 for states of type V, kept so that a step
+// allocates nothing.
+template <class V>
+struct RungeKuttaStages {
+  V kp[4], kv[4], p, v;
+
+  void resize(Eigen::Index n) {
+    for (V* s : {&kp[0], &kp[1], &kp[2], &kp[3], &kv[0], &kv[1], &kv[2], &kv[3], &p, &v}) s->setZero(n);
+  }
+};
+
+// The phase at the stages of a Runge-Kutta step, exact for the step's rate:
+// x(t), x(t + h/2) = sqrt(x(t) x(t + h)), x(t + h).
+struct StagePhases {
+  double x[3];
+  StagePhases(double x_start, double x_end) : x{x_start, std::sqrt(x_start * x_end), x_end} {}
+};
+
+// The stage (0: start, 1: middle, 2: end of the step) of Runge-Kutta stage k.
+constexpr int kStageTime[4] = {0, 1, 1, 2};
+
+// One classical Runge-Kutta step (order 4) of the pair (p, v) over h, the
+// inputs held over the step: derivative(p, v, stage, dp, dv) writes dp/dt and
+// dv/dt at the state (p, v) and the stage time kStageTime[stage].
+template <class V, class Derivative>
+void runge_kutta4(V& p, V& v, double h, RungeKuttaStages<V>& s, Derivative&& derivative) {
+  derivative(p, v, 0, s.kp[0], s.kv[0]);
+  s.p = p + (0.5 * h) * s.kp[0];
+  s.v = v + (0.5 * h) * s.kv[0];
+  derivative(s.p, s.v, 1, s.kp[1], s.kv[1]);
+  s.p = p + (0.5 * h) * s.kp[1];
+  s.v = v + (0.5 * h) * s.kv[1];
+  derivative(s.p, s.v, 2, s.kp[2], s.kv[2]);
+  s.p = p + h * s.kp[2];
+  s.v = v + h * s.kv[2];
+  derivative(s.p, s.v, 3, s.kp[3], s.kv[3]);
+  p += (h / 6.0) * (s.kp[0] + 2.0 * s.kp[1] + 2.0 * s.kp[2] + s.kp[3]);
+  v += (h / 6.0) * (s.kv[0] + 2.0 * s.kv[1] + 2.0 * s.kv[2] + s.kv[3]);
 }
 
 }  // namespace qdmp

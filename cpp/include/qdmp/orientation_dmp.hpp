@@ -16,6 +16,7 @@
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/dmp.hpp"
+#include "qdmp/integrator.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
@@ -287,6 +288,56 @@ class OrientationSystem
     if (filter_gain_ > 0.0) filter_goal(dt);
   }
 
+  // One Runge-Kutta step (order 4) over dt, inputs held over the step, the
+  // phase exact at every stage (x_start to x_end). The error formulation
+  // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
+  // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
+  // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order
+  // the method needs, so |Q| = 1 by construction. The goal filter (25) then
+  // moves the goal over the step, as in the first-order scheme.
+  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
+                     const OrientationInput& in) {
+    const Gains& g = model_.gains;
+    const StagePhases phases(x_start, x_end);
+    double gate[3];
+    Vec3 push[3];
+    for (int i = 0; i < 3; ++i) {
+      Vec3 f;
+      basis_.forcing(phases.x[i], weights_, f, &kernel_hint_);
+      push[i] = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
+      gate[i] = gate_value(model_.gate, phases.x[i]);
+    }
+    const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();
+    const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    if (model_.formulation == Formulation::Ude) {
+      const Quat q_start = q_;
+      const Quat robot = spatial ? quat::same_hemisphere(in.q_robot->normalized(), q_start) : q_start;
+      Vec3 phi = Vec3::Zero();
+      runge_kutta4(phi, eta_, dt, stages_, [&](const Vec3& p, const Vec3& eta, int stage, Vec3& dphi, Vec3& deta) {
+        const int c = kStageTime[stage];
+        const Quat q = quat::mul(quat::exp(0.5 * p), q_start);
+        deta = (gate[c] * g.alpha_z * (g.beta_z * quat::error(goal_, q) - eta) + push[c]) / tau;  // (8)
+        Vec3 coupling = e_c;
+        if (spatial) coupling += m.coupling_gain * quat::error(robot, q);
+        const Vec3 omega = (eta + coupling) / tau;
+        dphi = omega - 0.5 * p.cross(omega) + (1.0 / 12.0) * p.cross(p.cross(omega));  // dexp^-1_phi(omega)
+      });
+      q_ = quat::mul(quat::exp(0.5 * phi), q_start).normalized();
+    } else {
+      const Vec3 e_robot =
+          spatial ? quat::error(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q())) : Vec3::Zero();
+      runge_kutta4(e_, z_, dt, stages_, [&](const Vec3& e, const Vec3& z, int stage, Vec3& de, Vec3& dz) {
+        const int c = kStageTime[stage];
+        dz = (-gate[c] * g.alpha_z * (g.beta_z * e + z) + push[c]) / tau;  // (14), (28)
+        de = z + e_c;
+        if (spatial) de += m.coupling_gain * (e_robot - e);
+        de /= tau;
+      });
+      if (filter_gain_ > 0.0) q_ = quat::from_error(goal_, e_);
+    }
+    if (filter_gain_ > 0.0) filter_goal(dt);
+  }
+
   // The fastest rate of the system (1/s): alpha_z / tau or the goal filter's gain.
   double fastest_rate(double tau) const { return std::max(model_.gains.alpha_z / tau, filter_gain_); }
 
@@ -386,6 +437,7 @@ class OrientationSystem
   Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
   Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
   quat::ErrorMotion motion_;
+  RungeKuttaStages<Vec3> stages_;
 };
 
 using OrientationDMP = DMP<OrientationSystem>;

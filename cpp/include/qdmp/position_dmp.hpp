@@ -9,6 +9,7 @@
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/dmp.hpp"
+#include "qdmp/integrator.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
@@ -204,11 +205,35 @@ class PositionSystem
   void integrate(double dt, double tau) {
     z_ += dt * rate_;
     y_ += (dt / tau) * (z_ + coupling_y_);
-    if (filter_gain_ > 0.0) {
-      // dg/dt = alpha_g (g_new - g), solved exactly over the step.
-      goal_ = goal_target_ + std::exp(-filter_gain_ * dt) * (goal_ - goal_target_);
-      update_scale();
+    filter_goal(dt);
+  }
+
+  // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
+  // step, the phase exact at every stage (x_start to x_end); the goal filter
+  // is then solved exactly over the step.
+  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
+                     const PositionInput& in) {
+    const Gains& g = model_.gains;
+    const StagePhases phases(x_start, x_end);
+    double gate[3];
+    for (int i = 0; i < 3; ++i) {
+      basis_.forcing(phases.x[i], model_.weights, stage_f_[i], &kernel_hint_);
+      stage_f_[i] = scale_.cwiseProduct(stage_f_[i]);
+      if (in.z_c) stage_f_[i] += *in.z_c;
+      gate[i] = gate_value(model_.gate, phases.x[i]);
     }
+    const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
+    runge_kutta4(y_, z_, dt, stages_,
+                 [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int stage, Eigen::VectorXd& dy,
+                     Eigen::VectorXd& dz) {
+                   const int c = kStageTime[stage];
+                   dz = (gate[c] * g.alpha_z * (g.beta_z * (goal_ - y) - z) + stage_f_[c]) / tau;  // (1)
+                   dy = z;
+                   if (in.y_c) dy += *in.y_c;
+                   if (spatial) dy += m.coupling_gain * (*in.y_robot - y);
+                   dy /= tau;
+                 });
+    filter_goal(dt);
   }
 
   // The fastest rate of the system (1/s); the goal filter is solved exactly.
@@ -244,11 +269,19 @@ class PositionSystem
   void commit(const PositionModel& m) {
     model_ = m;
     const Eigen::Index d = dims();
-    for (Eigen::VectorXd* v : {&y_, &y0_, &goal_, &goal_target_, &scale_, &z_, &rate_, &coupling_y_, &yd_, &ydd_, &f_})
+    for (Eigen::VectorXd* v : {&y_, &y0_, &goal_, &goal_target_, &scale_, &z_, &rate_, &coupling_y_, &yd_, &ydd_, &f_,
+                               &stage_f_[0], &stage_f_[1], &stage_f_[2]})
       v->setZero(d);
+    stages_.resize(d);
   }
   void update_scale() {
     for (Eigen::Index k = 0; k < dims(); ++k) scale_[k] = model_.scaled[k] ? goal_[k] - y0_[k] : 1.0;
+  }
+  // dg/dt = alpha_g (g_new - g), solved exactly over the step.
+  void filter_goal(double dt) {
+    if (!(filter_gain_ > 0.0)) return;
+    goal_ = goal_target_ + std::exp(-filter_gain_ * dt) * (goal_ - goal_target_);
+    update_scale();
   }
 
   PositionModel model_;
@@ -256,6 +289,8 @@ class PositionSystem
   double filter_gain_ = 0.0;
   int kernel_hint_ = 0;
   Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_, f_;
+  Eigen::VectorXd stage_f_[3];  // scaled forcing (and z_c) at the Runge-Kutta stage times
+  RungeKuttaStages<Eigen::VectorXd> stages_;
 };
 
 inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {

@@ -10,7 +10,7 @@ import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'LinearGate', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json']
 class Formulation:
     """
     Members:
@@ -130,6 +130,51 @@ class Regression:
         ...
     @typing.overload
     def __ne__(self, other: Regression) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class Integrator:
+    """
+    Members:
+    
+      RUNGE_KUTTA4
+    
+      SEMI_IMPLICIT_EULER
+    """
+    RUNGE_KUTTA4: typing.ClassVar[Integrator]
+    SEMI_IMPLICIT_EULER: typing.ClassVar[Integrator]
+    __members__: typing.ClassVar[dict[str, Integrator]]
+    @typing.overload
+    def __eq__(self, other: Integrator) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Integrator) -> bool:
         ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool:
@@ -362,6 +407,14 @@ class PositionDMP:
         The current run's goal.
         """
     @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
     def model(self) -> PositionModel:
         """
         The trained model (a copy).
@@ -480,6 +533,14 @@ class OrientationDMP:
         The current run's goal.
         """
     @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
     def model(self) -> OrientationModel:
         """
         The trained model (a copy).
@@ -578,6 +639,14 @@ class CartesianDMP:
         ...
     @property
     def gate(self) -> LinearGate:
+        ...
+    @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
         ...
     @property
     def model(self) -> CartesianModel:
