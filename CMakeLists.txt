@@ -153,12 +153,13 @@ if(QDMP_BUILD_TESTS)
     endif()
     qdmp_warnings(qdmp_allocation_tests)
     gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
-  else()
-    # The fuzz target's regression inputs, replayed through a plain driver.
-    add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
-    target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core)
-    add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
   endif()
+  # The fuzz target's regression inputs, replayed through a plain driver (in
+  # every test build, so that the harness keeps compiling; under the
+  # sanitizers in `make test-sanitize`).
+  add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
+  target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core)
+  add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
   # The README's C++ quick start, built and run so that it stays true.
   add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
   target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)

@@ -10,7 +10,7 @@ CMAKE := $(VENV)/bin/cmake
 CPP_BUILD := build/cpp
 JOBS ?= 2
 APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev nlohmann-json3-dev liborocos-kdl-dev \
-  liburdfdom-dev libgtest-dev
+  liburdfdom-dev libgtest-dev libbenchmark-dev
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
 .PHONY: demo test test-cpp test-consumer test-core-only test-python stubs test-sanitize fuzz bench system-deps venv \
@@ -24,7 +24,7 @@ test: test-cpp test-consumer test-core-only test-python
 CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 
 test-cpp: system-deps venv
-	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON
+	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_BENCH=ON
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
@@ -104,7 +104,7 @@ install: venv
 # in Python. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, where the machine sets
 # them, slow a current numpy: they are unset for the peer comparison only.
 bench: install
-	@$(MAKE) --no-print-directory system-deps APT_PACKAGES="libbenchmark-dev"
+	$(PIP) install -q wheel setuptools cython  # the peers build from sdists in this environment
 	$(PIP) install -q --no-build-isolation ".[bench]"
 	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_BENCH=ON \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja

@@ -149,10 +149,10 @@ BENCHMARK(BM_step_cartesian);
 static void BM_rollout_1000(benchmark::State& s) {
   OrientationDMP dmp(60, Gains{}, s.range(0) ? Formulation::Ude : Formulation::Error);
   dmp.fit(demo().t, demo().q);
-  OrientationTrajectory out{Eigen::VectorXd(1001), QuatStack(1001, 4), Vec3Stack(1001, 3), Vec3Stack(1001, 3)};
+  OrientationTrajectory out(1001, dmp.system());
   for (auto _ : s) {
     dmp.reset();
-    dmp.rollout_into(1e-3, out.t, out.q, out.omega, out.domega);
+    dmp.rollout_into(1e-3, 1001, [&](Eigen::Index k, const OrientationSample& sample) { out.store(k, sample); });
     benchmark::DoNotOptimize(out.q.data());
   }
   s.SetLabel(s.range(0) ? "ude" : "error");

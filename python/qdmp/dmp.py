@@ -70,6 +70,10 @@ def _optional_quaternion(name: str, value: Any) -> Optional[np.ndarray]:
     return q[0]
 
 
+def _vector3(name: str, value: Any) -> Optional[np.ndarray]:
+    return optional_vector(name, value, 3)
+
+
 def _filter_gain(value: Any) -> float:
     """alpha_g of the goal filter (25): 0 switches at once, > 0 filters (as in C++)."""
     try:
@@ -293,19 +297,14 @@ class _DMP:
         self._require_fitted()
         return self._core.sample
 
-    def _step(self, dt: Any, *inputs: Tuple[str, Any, Any]) -> Any:
-        """One step; ``inputs`` are (name, value, checker) in the core's order.
-        The fast path converts nothing; a TypeError from the binding is turned
-        into a ValueError that names the bad argument."""
+    def _step_error(self, dt: Any, *inputs: Tuple[str, Any, Any]) -> None:
+        """After a TypeError of the binding: the ValueError that names the bad
+        argument; ``inputs`` are (name, value, checker)."""
         self._require_fitted()
-        try:
-            return self._core.step(dt, *(value for _, value, _ in inputs))
-        except TypeError:
-            positive("dt", dt)
-            for name, value, check in inputs:
-                if value is not None:
-                    check(name, value)
-            raise
+        positive("dt", dt)
+        for name, value, check in inputs:
+            if value is not None:
+                check(name, value)
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
@@ -448,9 +447,12 @@ class OrientationDMP(_DMP):
         added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
         and ``eta``).
         """
-        return self._step(dt, ("q_robot", q_robot, _optional_quaternion),
-                          ("z_c", z_c, lambda n, v: optional_vector(n, v, 3)),
-                          ("e_c", e_c, lambda n, v: optional_vector(n, v, 3)))
+        try:  # the fast path converts nothing; the core checks values and state
+            return self._core.step(dt, q_robot, z_c, e_c)
+        except TypeError:
+            self._step_error(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
+                             ("e_c", e_c, _vector3))
+            raise
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, omega0: Any = None, align_goal: bool = True,
@@ -552,8 +554,12 @@ class PositionDMP(_Positions, _DMP):
         """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``).
         ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
         ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
-        return self._step(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
-                          ("y_c", y_c, self._vector))
+        try:  # the fast path converts nothing; the core checks values and state
+            return self._core.step(dt, y_robot, z_c, y_c)
+        except TypeError:
+            self._step_error(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
+                             ("y_c", y_c, self._vector))
+            raise
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, yd0: Any = None, goal_change: Optional[Tuple[float, Any]] = None,
@@ -648,10 +654,13 @@ class CartesianDMP(_Positions, _DMP):
         Coupling terms of eq. (28): ``z_c_position``, ``y_c`` for the position
         part, ``z_c_orientation``, ``e_c`` for the orientation part.
         """
-        vec3 = lambda n, v: optional_vector(n, v, 3)  # noqa: E731
-        return self._step(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
-                          ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
-                          ("z_c_orientation", z_c_orientation, vec3), ("e_c", e_c, vec3))
+        try:  # the fast path converts nothing; the core checks values and state
+            return self._core.step(dt, y_robot, q_robot, z_c_position, y_c, z_c_orientation, e_c)
+        except TypeError:
+            self._step_error(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
+                             ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
+                             ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
+            raise
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *, yd0: Any = None,

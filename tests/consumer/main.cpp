@@ -21,34 +21,19 @@ void put(std::FILE* f, const Row& row) {
   for (Eigen::Index c = 0; c < row.size(); ++c) std::fprintf(f, ",%.17g", row[c]);
 }
 
-void write(std::FILE* f, const qdmp::PositionTrajectory& tr) {
-  for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
-    std::fprintf(f, "%.17g", tr.t[k]);
-    put(f, tr.y.row(k));
-    put(f, tr.yd.row(k));
+// One row a sample: t, then the row of each block.
+template <class... Blocks>
+void write_rows(std::FILE* f, const Eigen::VectorXd& t, const Blocks&... blocks) {
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    std::fprintf(f, "%.17g", t[k]);
+    (put(f, blocks.row(k)), ...);
     std::fputc('\n', f);
   }
 }
 
-void write(std::FILE* f, const qdmp::OrientationTrajectory& tr) {
-  for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
-    std::fprintf(f, "%.17g", tr.t[k]);
-    put(f, tr.q.row(k));
-    put(f, tr.omega.row(k));
-    std::fputc('\n', f);
-  }
-}
-
-void write(std::FILE* f, const qdmp::CartesianTrajectory& tr) {
-  for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
-    std::fprintf(f, "%.17g", tr.t[k]);
-    put(f, tr.y.row(k));
-    put(f, tr.yd.row(k));
-    put(f, tr.q.row(k));
-    put(f, tr.omega.row(k));
-    std::fputc('\n', f);
-  }
-}
+void write(std::FILE* f, const qdmp::PositionTrajectory& tr) { write_rows(f, tr.t, tr.y, tr.yd); }
+void write(std::FILE* f, const qdmp::OrientationTrajectory& tr) { write_rows(f, tr.t, tr.q, tr.omega); }
+void write(std::FILE* f, const qdmp::CartesianTrajectory& tr) { write_rows(f, tr.t, tr.y, tr.yd, tr.q, tr.omega); }
 
 qdmp::AnyDMP fitted(const std::string& kind) {
   using namespace qdmp;

@@ -175,4 +175,33 @@ class GaussianBasis {
   Eigen::VectorXd centres_, widths_;
 };
 
+// The forcing term at the last two phases asked for. A Runge-Kutta step asks
+// for it at the phase of the previous evaluation and at the one of the next,
+// so two of its three phases come from here; a model change must clear() it.
+template <class Vector>
+class ForcingMemo {
+ public:
+  void clear() { x_[0] = x_[1] = -1.0; }
+  void resize(Eigen::Index n) {
+    f_[0].setZero(n);
+    f_[1].setZero(n);
+    clear();
+  }
+  template <class Weights>
+  const Vector& at(const GaussianBasis& basis, const Weights& weights, double x, int* hint) {
+    for (int i = 0; i < 2; ++i)
+      if (x_[i] == x) return f_[i];
+    const int slot = next_;
+    next_ = 1 - next_;
+    basis.forcing(x, weights, f_[slot], hint);
+    x_[slot] = x;
+    return f_[slot];
+  }
+
+ private:
+  double x_[2] = {-1.0, -1.0};  // phases are > 0: -1 is no entry
+  Vector f_[2];
+  int next_ = 0;
+};
+
 }  // namespace qdmp

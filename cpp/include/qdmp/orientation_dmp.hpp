@@ -183,6 +183,7 @@ class OrientationSystem
     m.scaled = scaled;
     model_ = m;
     weights_ = model_.weights;
+    memo_.clear();
   }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
@@ -195,6 +196,7 @@ class OrientationSystem
     basis_ = basis;
     model_ = checked;
     weights_ = model_.weights;
+    memo_.clear();
   }
 
   const OrientationModel& model() const { return model_; }
@@ -302,9 +304,8 @@ class OrientationSystem
     double gate[3];
     Vec3 push[3];
     for (int i = 0; i < 3; ++i) {
-      Vec3 f;
-      basis_.forcing(phases.x[i], weights_, f, &kernel_hint_);
-      push[i] = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
+      push[i] = scale_.cwiseProduct(memo_.at(basis_, weights_, phases.x[i], &kernel_hint_)) +
+                (in.z_c ? *in.z_c : Vec3::Zero());
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
     const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();
@@ -352,8 +353,7 @@ class OrientationSystem
   void evaluate(double x, double tau, const Modulation& m, const OrientationInput& in) {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
-    Vec3 f;
-    basis_.forcing(x, weights_, f, &kernel_hint_);
+    const Vec3& f = memo_.at(basis_, weights_, x, &kernel_hint_);
     const Vec3 push = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
     coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
@@ -438,6 +438,7 @@ class OrientationSystem
   Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
   quat::ErrorMotion motion_;
   RungeKuttaStages<Vec3> stages_;
+  ForcingMemo<Vec3> memo_;
 };
 
 using OrientationDMP = DMP<OrientationSystem>;

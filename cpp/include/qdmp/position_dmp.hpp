@@ -217,8 +217,7 @@ class PositionSystem
     const StagePhases phases(x_start, x_end);
     double gate[3];
     for (int i = 0; i < 3; ++i) {
-      basis_.forcing(phases.x[i], model_.weights, stage_f_[i], &kernel_hint_);
-      stage_f_[i] = scale_.cwiseProduct(stage_f_[i]);
+      stage_f_[i] = scale_.cwiseProduct(memo_.at(basis_, weights_, phases.x[i], &kernel_hint_));
       if (in.z_c) stage_f_[i] += *in.z_c;
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
@@ -244,8 +243,8 @@ class PositionSystem
   void evaluate(double x, double tau, const Modulation& m, const PositionInput& in) {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
-    basis_.forcing(x, model_.weights, f_, &kernel_hint_);
-    rate_ = gate * g.alpha_z * (g.beta_z * (goal_ - y_) - z_) + scale_.cwiseProduct(f_);  // (1)
+    const Eigen::VectorXd& f = memo_.at(basis_, weights_, x, &kernel_hint_);
+    rate_ = gate * g.alpha_z * (g.beta_z * (goal_ - y_) - z_) + scale_.cwiseProduct(f);  // (1)
     if (in.z_c) rate_ += *in.z_c;
     rate_ /= tau;
     if (in.y_c) coupling_y_ = *in.y_c; else coupling_y_.setZero();
@@ -269,10 +268,12 @@ class PositionSystem
   void commit(const PositionModel& m) {
     model_ = m;
     const Eigen::Index d = dims();
-    for (Eigen::VectorXd* v : {&y_, &y0_, &goal_, &goal_target_, &scale_, &z_, &rate_, &coupling_y_, &yd_, &ydd_, &f_,
+    for (Eigen::VectorXd* v : {&y_, &y0_, &goal_, &goal_target_, &scale_, &z_, &rate_, &coupling_y_, &yd_, &ydd_,
                                &stage_f_[0], &stage_f_[1], &stage_f_[2]})
       v->setZero(d);
     stages_.resize(d);
+    memo_.resize(d);
+    weights_ = model_.weights;
   }
   void update_scale() {
     for (Eigen::Index k = 0; k < dims(); ++k) scale_[k] = model_.scaled[k] ? goal_[k] - y0_[k] : 1.0;
@@ -288,7 +289,9 @@ class PositionSystem
   GaussianBasis basis_;
   double filter_gain_ = 0.0;
   int kernel_hint_ = 0;
-  Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_, f_;
+  Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_;
+  RowMatrix weights_;  // model_.weights laid out one kernel a row, for the step
+  ForcingMemo<Eigen::VectorXd> memo_;
   Eigen::VectorXd stage_f_[3];  // scaled forcing (and z_c) at the Runge-Kutta stage times
   RungeKuttaStages<Eigen::VectorXd> stages_;
 };
