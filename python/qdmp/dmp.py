@@ -413,19 +413,22 @@ class OrientationDMP(_DMP):
         return np.array(self._core.goal)
 
     def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, omega0: Any = None,
-              align_goal: bool = True) -> None:
+              align_goal: bool = True, demo_velocity: bool = False) -> None:
         """Starts an online run (see :meth:`step`). Unset values take the trained ones.
 
         A given ``goal`` is moved to the trained goal's hemisphere (unless
         ``align_goal=False``; this holds for ``set_goal`` during the run too)
         and ``q0`` to the trained start's; a new goal scales each error
         component by ``S_g`` (paper section 3.2), a new tau stretches the run
-        in time. ``omega0``: initial angular velocity (rest by default).
+        in time. ``omega0``: initial angular velocity (rest by default);
+        ``demo_velocity=True`` starts with the demo's own (``model.omega0``),
+        scaled by ``S_g`` for a new goal and by ``model.tau / tau`` in time:
+        a demo recorded while already moving is then followed from its start.
         """
         self._require_fitted()
         self._core.reset(q0=_optional_quaternion("q0", q0), goal=_optional_quaternion("goal", goal),
                          omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
-                         align_goal=bool(align_goal))
+                         align_goal=bool(align_goal), demo_velocity=bool(demo_velocity))
 
     def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
         """Changes the goal during a run: at once (``filter_gain=0``) or through
@@ -456,12 +459,13 @@ class OrientationDMP(_DMP):
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, omega0: Any = None, align_goal: bool = True,
-                goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> OrientationTrajectory:
+                demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
+                filter_gain: float = 0.0) -> OrientationTrajectory:
         """A whole run in one call, integrated at ``dt`` in C++.
 
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
         trained one or ``tau``), both ends included. Starts at rest unless
-        ``omega0`` is given. ``goal_change=(t_switch, goal)`` switches the goal
+        ``omega0`` is given or ``demo_velocity=True`` (see :meth:`reset`). ``goal_change=(t_switch, goal)`` switches the goal
         before the first sample with t >= t_switch, through the filter (25)
         when ``filter_gain > 0``.
         """
@@ -469,6 +473,7 @@ class OrientationDMP(_DMP):
         return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0),
                              goal=_optional_quaternion("goal", goal), omega0=optional_vector("omega0", omega0, 3),
                              tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
+                             demo_velocity=bool(demo_velocity),
                              switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None),
                              filter_gain=_filter_gain(filter_gain))
 
@@ -535,11 +540,13 @@ class PositionDMP(_Positions, _DMP):
         self._require_fitted()
         return np.array(self._core.goal)
 
-    def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None) -> None:
-        """Starts an online run; unset values take the trained ones (``yd0``: rest)."""
+    def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None,
+              demo_velocity: bool = False) -> None:
+        """Starts an online run; unset values take the trained ones (``yd0``: rest;
+        ``demo_velocity=True``: the demo's own, scaled as in :meth:`OrientationDMP.reset`)."""
         self._require_fitted()
         self._core.reset(y0=self._vector("y0", y0), goal=self._vector("goal", goal), yd0=self._vector("yd0", yd0),
-                         tau=_optional_positive("tau", tau))
+                         tau=_optional_positive("tau", tau), demo_velocity=bool(demo_velocity))
 
     def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
         """Changes the goal during a run: at once (``filter_gain=0``) or through
@@ -562,13 +569,14 @@ class PositionDMP(_Positions, _DMP):
             raise
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
-                y0: Any = None, goal: Any = None, *, yd0: Any = None, goal_change: Optional[Tuple[float, Any]] = None,
-                filter_gain: float = 0.0) -> PositionTrajectory:
+                y0: Any = None, goal: Any = None, *, yd0: Any = None, demo_velocity: bool = False,
+                goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> PositionTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`)."""
         self._require_fitted()
         switch_time, parts = _switch_time(goal_change)
         return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0), goal=self._vector("goal", goal),
                              yd0=self._vector("yd0", yd0), tau=_optional_positive("tau", tau),
+                             demo_velocity=bool(demo_velocity),
                              switch_goal=self._vector("goal_change", parts[0] if parts else None),
                              filter_gain=_filter_gain(filter_gain))
 
@@ -628,13 +636,14 @@ class CartesianDMP(_Positions, _DMP):
         return np.array(self._core.q_goal)
 
     def reset(self, y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, tau: Any = None, *,
-              yd0: Any = None, omega0: Any = None, align_goal: bool = True) -> None:
+              yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False) -> None:
         """Starts an online run; unset values take the trained ones (see the single DMPs' ``reset``)."""
         self._require_fitted()
         self._core.reset(y0=self._vector("y0", y0), y_goal=self._vector("y_goal", y_goal),
                          yd0=self._vector("yd0", yd0), q0=_optional_quaternion("q0", q0),
                          q_goal=_optional_quaternion("q_goal", q_goal), omega0=optional_vector("omega0", omega0, 3),
-                         tau=_optional_positive("tau", tau), align_goal=bool(align_goal))
+                         tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
+                         demo_velocity=bool(demo_velocity))
 
     def set_goal(self, y_goal: Any = None, q_goal: Any = None, filter_gain: float = 0.0) -> None:
         """Changes the position goal, the orientation goal or both during a run:
@@ -664,7 +673,7 @@ class CartesianDMP(_Positions, _DMP):
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *, yd0: Any = None,
-                omega0: Any = None, align_goal: bool = True,
+                omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0) -> CartesianTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`).
         ``goal_change=(t_switch, y_goal, q_goal)``, either goal may be None."""
@@ -677,6 +686,7 @@ class CartesianDMP(_Positions, _DMP):
                              y_goal=self._vector("y_goal", y_goal), yd0=self._vector("yd0", yd0),
                              q0=_optional_quaternion("q0", q0), q_goal=_optional_quaternion("q_goal", q_goal),
                              omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
-                             align_goal=bool(align_goal), switch_y_goal=self._vector("goal_change", y_switch),
+                             align_goal=bool(align_goal), demo_velocity=bool(demo_velocity),
+                             switch_y_goal=self._vector("goal_change", y_switch),
                              switch_q_goal=_optional_quaternion("goal_change", q_switch),
                              filter_gain=_filter_gain(filter_gain))

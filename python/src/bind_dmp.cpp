@@ -177,7 +177,7 @@ void bind_options(py::module_& m) {
 void bind_position(py::module_& m) {
   py::class_<PositionModel> model(m, "PositionModel");
   bind_model_common(model);
-  model.def_readonly("y0", &PositionModel::y0);
+  model.def_readonly("y0", &PositionModel::y0).def_readonly("yd0", &PositionModel::yd0);
   bind_sample<PositionSample>(m, "PositionSample")
       .def_readonly("y", &PositionSample::y)
       .def_readonly("yd", &PositionSample::yd)
@@ -196,11 +196,11 @@ void bind_position(py::module_& m) {
       .def_property_readonly("dims", [](const PositionDMP& d) { return d.system().dims(); })
       .def_property_readonly("goal", &PositionDMP::goal, "The current run's goal.")
       .def("reset",
-           [](PositionDMP& d, OptVec y0, OptVec goal, OptVec yd0, OptDouble tau) {
-             d.reset(PositionStart{y0, goal, yd0, tau});
+           [](PositionDMP& d, OptVec y0, OptVec goal, OptVec yd0, OptDouble tau, bool demo_velocity) {
+             d.reset(PositionStart{y0, goal, yd0, tau, demo_velocity});
            },
            py::arg("y0") = py::none(), py::arg("goal") = py::none(), py::arg("yd0") = py::none(),
-           py::arg("tau") = py::none())
+           py::arg("tau") = py::none(), py::arg("demo_velocity") = false)
       .def("set_goal", &PositionDMP::set_goal, py::arg("goal"), py::arg("filter_gain") = 0.0)
       .def("step",
            [](PositionDMP& d, double dt, OptVec y_robot, OptVec z_c, OptVec y_c) {
@@ -211,18 +211,22 @@ void bind_position(py::module_& m) {
            py::return_value_policy::copy)
       .def("rollout",
            [](PositionDMP& d, double dt, OptDouble duration, OptVec y0, OptVec goal, OptVec yd0, OptDouble tau,
-              OptDouble switch_time, OptVec switch_goal, double filter_gain) {
-             return rollout(d, dt, duration, PositionStart{y0, goal, yd0, tau}, switch_time, switch_goal, filter_gain);
+              bool demo_velocity, OptDouble switch_time, OptVec switch_goal, double filter_gain) {
+             return rollout(d, dt, duration, PositionStart{y0, goal, yd0, tau, demo_velocity}, switch_time, switch_goal,
+                            filter_gain);
            },
            py::arg("dt"), py::arg("duration") = py::none(), py::arg("y0") = py::none(), py::arg("goal") = py::none(),
-           py::arg("yd0") = py::none(), py::arg("tau") = py::none(), py::arg("switch_time") = py::none(),
+           py::arg("yd0") = py::none(), py::arg("tau") = py::none(), py::arg("demo_velocity") = false,
+           py::arg("switch_time") = py::none(),
            py::arg("switch_goal") = py::none(), py::arg("filter_gain") = 0.0);
 }
 
 void bind_orientation(py::module_& m) {
   py::class_<OrientationModel> model(m, "OrientationModel");
   bind_model_common(model);
-  model.def_readonly("formulation", &OrientationModel::formulation).def_readonly("q0", &OrientationModel::q0);
+  model.def_readonly("formulation", &OrientationModel::formulation)
+      .def_readonly("q0", &OrientationModel::q0)
+      .def_readonly("omega0", &OrientationModel::omega0);
   bind_sample<OrientationSample>(m, "OrientationSample")
       .def_readonly("q", &OrientationSample::q)
       .def_readonly("omega", &OrientationSample::omega)
@@ -242,11 +246,10 @@ void bind_orientation(py::module_& m) {
       .def_property_readonly("formulation", [](const OrientationDMP& d) { return d.model().formulation; })
       .def_property_readonly("goal", &OrientationDMP::goal, "The current run's goal.")
       .def("reset",
-           [](OrientationDMP& d, OptQuat q0, OptQuat goal, OptVec3 omega0, OptDouble tau, bool align_goal) {
-             d.reset(OrientationStart{q0, goal, omega0, tau, align_goal});
-           },
+           [](OrientationDMP& d, OptQuat q0, OptQuat goal, OptVec3 omega0, OptDouble tau, bool align_goal,
+              bool demo_velocity) { d.reset(OrientationStart{q0, goal, omega0, tau, align_goal, demo_velocity}); },
            py::arg("q0") = py::none(), py::arg("goal") = py::none(), py::arg("omega0") = py::none(),
-           py::arg("tau") = py::none(), py::arg("align_goal") = true)
+           py::arg("tau") = py::none(), py::arg("align_goal") = true, py::arg("demo_velocity") = false)
       .def("set_goal", &OrientationDMP::set_goal, py::arg("goal"), py::arg("filter_gain") = 0.0)
       .def("step",
            [](OrientationDMP& d, double dt, OptQuat q_robot, OptVec3 z_c, OptVec3 e_c) {
@@ -257,12 +260,13 @@ void bind_orientation(py::module_& m) {
            py::return_value_policy::copy)
       .def("rollout",
            [](OrientationDMP& d, double dt, OptDouble duration, OptQuat q0, OptQuat goal, OptVec3 omega0, OptDouble tau,
-              bool align_goal, OptDouble switch_time, OptQuat switch_goal, double filter_gain) {
-             return rollout(d, dt, duration, OrientationStart{q0, goal, omega0, tau, align_goal}, switch_time,
-                            switch_goal, filter_gain);
+              bool align_goal, bool demo_velocity, OptDouble switch_time, OptQuat switch_goal, double filter_gain) {
+             return rollout(d, dt, duration, OrientationStart{q0, goal, omega0, tau, align_goal, demo_velocity},
+                            switch_time, switch_goal, filter_gain);
            },
            py::arg("dt"), py::arg("duration") = py::none(), py::arg("q0") = py::none(), py::arg("goal") = py::none(),
            py::arg("omega0") = py::none(), py::arg("tau") = py::none(), py::arg("align_goal") = true,
+           py::arg("demo_velocity") = false,
            py::arg("switch_time") = py::none(), py::arg("switch_goal") = py::none(), py::arg("filter_gain") = 0.0)
       .def("goal_scale", [](const OrientationDMP& d, const Quat& goal) { return d.system().goal_scale(goal); },
            py::arg("goal"))
@@ -302,12 +306,12 @@ void bind_cartesian(py::module_& m) {
                              "The current orientation goal.")
       .def("reset",
            [](CartesianDMP& d, OptVec y0, OptVec y_goal, OptVec yd0, OptQuat q0, OptQuat q_goal, OptVec3 omega0,
-              OptDouble tau, bool align_goal) {
-             d.reset(CartesianStart{y0, y_goal, yd0, q0, q_goal, omega0, tau, align_goal});
+              OptDouble tau, bool align_goal, bool demo_velocity) {
+             d.reset(CartesianStart{y0, y_goal, yd0, q0, q_goal, omega0, tau, align_goal, demo_velocity});
            },
            py::arg("y0") = py::none(), py::arg("y_goal") = py::none(), py::arg("yd0") = py::none(),
            py::arg("q0") = py::none(), py::arg("q_goal") = py::none(), py::arg("omega0") = py::none(),
-           py::arg("tau") = py::none(), py::arg("align_goal") = true)
+           py::arg("tau") = py::none(), py::arg("align_goal") = true, py::arg("demo_velocity") = false)
       .def("set_goal",
            [](CartesianDMP& d, OptVec y_goal, OptQuat q_goal, double filter_gain) {
              d.set_goal(CartesianGoal{y_goal, q_goal}, filter_gain);
@@ -328,17 +332,18 @@ void bind_cartesian(py::module_& m) {
            py::arg("e_c") = py::none(), py::return_value_policy::copy)
       .def("rollout",
            [](CartesianDMP& d, double dt, OptDouble duration, OptVec y0, OptVec y_goal, OptVec yd0, OptQuat q0,
-              OptQuat q_goal, OptVec3 omega0, OptDouble tau, bool align_goal, OptDouble switch_time,
-              OptVec switch_y_goal, OptQuat switch_q_goal, double filter_gain) {
+              OptQuat q_goal, OptVec3 omega0, OptDouble tau, bool align_goal, bool demo_velocity,
+              OptDouble switch_time, OptVec switch_y_goal, OptQuat switch_q_goal, double filter_gain) {
              std::optional<CartesianGoal> switch_goal;
              if (switch_y_goal || switch_q_goal) switch_goal = CartesianGoal{switch_y_goal, switch_q_goal};
-             return rollout(d, dt, duration, CartesianStart{y0, y_goal, yd0, q0, q_goal, omega0, tau, align_goal},
+             return rollout(d, dt, duration,
+                            CartesianStart{y0, y_goal, yd0, q0, q_goal, omega0, tau, align_goal, demo_velocity},
                             switch_time, switch_goal, filter_gain);
            },
            py::arg("dt"), py::arg("duration") = py::none(), py::arg("y0") = py::none(), py::arg("y_goal") = py::none(),
            py::arg("yd0") = py::none(), py::arg("q0") = py::none(), py::arg("q_goal") = py::none(),
            py::arg("omega0") = py::none(), py::arg("tau") = py::none(), py::arg("align_goal") = true,
-           py::arg("switch_time") = py::none(), py::arg("switch_y_goal") = py::none(),
+           py::arg("demo_velocity") = false, py::arg("switch_time") = py::none(), py::arg("switch_y_goal") = py::none(),
            py::arg("switch_q_goal") = py::none(), py::arg("filter_gain") = 0.0);
 }
 

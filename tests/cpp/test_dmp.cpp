@@ -231,3 +231,39 @@ TEST(CartesianDMP, SharesOnePhaseAndMatchesTheSeparateDMPs) {
   EXPECT_MATRIX_NEAR(tr.y, pos.rollout(1e-3).y, 1e-12);
   EXPECT_MATRIX_NEAR(tr.q, ori.rollout(1e-3).q, 1e-12);
 }
+
+TEST(OrientationDMP, StartingWithTheDemoVelocityRemovesTheStartTransient) {
+  // A demo recorded from 30% into its motion: from rest the DMP lags at the
+  // start; with the demo's own initial velocity it follows from the start.
+  // (Without recording noise: the one-sided estimate of the first sample's
+  // velocity from a noisy recording is itself noisy.)
+  DemoSpec spec;
+  spec.start_progress = 0.3;
+  spec.noise = 0.0;
+  const Demo demo = kinesthetic_demo(spec);
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    CartesianDMP dmp(60, Gains{}, f);
+    dmp.fit(demo.t, demo.y, demo.q);
+    CartesianStart moving;
+    moving.demo_velocity = true;
+    const CartesianTrajectory rest = dmp.rollout(1e-3), demo_start = dmp.rollout(1e-3, std::nullopt, moving);
+    EXPECT_MATRIX_NEAR(demo_start.omega.row(0).transpose(), dmp.model().orientation.omega0, 1e-9);
+    EXPECT_MATRIX_NEAR(demo_start.yd.row(0).transpose(), dmp.model().position.yd0, 1e-12);
+    double from_rest = 0.0, from_demo = 0.0;
+    for (Eigen::Index k = 0; k < 150; ++k) {  // the first 0.15 s, where a start at rest lags
+      from_rest = std::max(from_rest, quat::error(demo.q.row(k).transpose(), rest.q.row(k).transpose()).norm());
+      from_demo = std::max(from_demo, quat::error(demo.q.row(k).transpose(), demo_start.q.row(k).transpose()).norm());
+    }
+    std::printf("%s: first 0.15 s, max deviation from rest %.4f rad, from the demo's velocity %.4f rad\n",
+                formulation_name(f), from_rest, from_demo);
+    EXPECT_LT(from_demo, 0.8 * from_rest);
+    // Twice as slow: half the initial velocity.
+    moving.tau = 2.0;
+    dmp.reset(moving);
+    EXPECT_MATRIX_NEAR(dmp.sample().omega, 0.5 * dmp.model().orientation.omega0, 1e-9);
+    EXPECT_MATRIX_NEAR(dmp.sample().yd, 0.5 * dmp.model().position.yd0, 1e-12);
+    CartesianStart both = moving;
+    both.omega0 = Vec3::Zero();
+    EXPECT_THROW(dmp.reset(both), InvalidArgument);
+  }
+}

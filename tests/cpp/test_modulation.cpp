@@ -254,3 +254,24 @@ TEST(Modulation, PositionGoalFilterAndTauAdaptation) {
   EXPECT_GT(dmp.sample().tau, 2.0);
   EXPECT_GT(dmp.phase(), 0.3);
 }
+
+TEST(Modulation, AnInstantGoalSwitchKeepsOmegaContinuous) {
+  // Only the acceleration may jump: the change of omega across the switch
+  // falls with dt (about tenfold for a tenfold smaller dt), in both formulations.
+  const Demo demo = kinesthetic_demo();
+  const Quat goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    double jump[2];
+    for (int i = 0; i < 2; ++i) {
+      const double dt = i == 0 ? 1e-3 : 1e-4;
+      OrientationDMP dmp(60, Gains{}, f);
+      dmp.fit(demo.t, demo.q);
+      const Eigen::Index k = std::lround(0.4 / dt);
+      const OrientationTrajectory tr = dmp.rollout(dt, 0.5, OrientationStart{}, GoalSwitch<Quat>{0.4, goal, 0.0});
+      jump[i] = (tr.omega.row(k) - tr.omega.row(k - 1)).norm();
+    }
+    std::printf("%s: omega change across the switch %.3g (dt 1 ms), %.3g (dt 0.1 ms) rad/s\n", formulation_name(f),
+                jump[0], jump[1]);
+    EXPECT_GT(jump[0] / jump[1], 5.0) << formulation_name(f);
+  }
+}

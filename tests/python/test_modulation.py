@@ -132,3 +132,29 @@ def test_position_dmp_modulation(demo):
 def test_bad_modulation_arguments(demo, call, message):
     with pytest.raises(ValueError, match=message):
         call(demo)
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_an_instant_goal_switch_keeps_omega_continuous(demo, formulation):
+    """Only the acceleration may jump: omega's change across the switch falls about tenfold with dt."""
+    jumps = []
+    for dt in (1e-3, 1e-4):
+        dmp = qdmp.OrientationDMP(60, formulation=formulation).fit(demo.t, demo.q)
+        tr = dmp.rollout(dt=dt, duration=0.5, goal_change=(0.4, FIG6_GOAL))
+        k = int(round(0.4 / dt))
+        jumps.append(np.linalg.norm(tr.omega[k] - tr.omega[k - 1]))
+    assert jumps[0] / jumps[1] > 5.0, jumps
+
+
+def test_starting_with_the_demo_velocity(small_demo):
+    demo = qdmp.default_demo(start_progress=0.3, noise=0.0)
+    dmp = qdmp.CartesianDMP(60, formulation="ude").fit(demo.t, demo.y, demo.q)
+    rest, moving = dmp.rollout(dt=1e-3), dmp.rollout(dt=1e-3, demo_velocity=True)
+    assert np.allclose(moving.omega[0], dmp.model.orientation.omega0) and np.allclose(moving.yd[0],
+                                                                                       dmp.model.position.yd0)
+    dev = lambda tr: np.linalg.norm(quat.error(demo.q[:150], tr.q[:150]), axis=1).max()  # noqa: E731
+    assert dev(moving) < 0.5 * dev(rest)
+    slow = dmp.rollout(dt=1e-3, tau=2.0, demo_velocity=True)
+    assert np.allclose(slow.omega[0], 0.5 * dmp.model.orientation.omega0)
+    with pytest.raises(ValueError, match="omega0: cannot be given with demo_velocity"):
+        dmp.rollout(omega0=[0, 0, 0], demo_velocity=True)

@@ -31,6 +31,7 @@ struct CartesianStart {
   std::optional<Vec3> omega0;
   std::optional<double> tau;
   bool align_goal = true;
+  bool demo_velocity = false;  // both parts start with the demo's velocities (see the single DMPs)
 };
 
 // A new goal for either part or both; an unset part keeps its goal.
@@ -110,9 +111,9 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
   void start(const CartesianStart& s, double tau) {
     require_trained();
     // Every field is checked before either part changes.
-    const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt};
+    const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt, s.demo_velocity};
     position_.check_start(position);
-    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal}, tau);
+    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau);
     position_.start(position, tau);
   }
 

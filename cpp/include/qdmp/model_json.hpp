@@ -9,7 +9,9 @@
 //    "rotation_weight" (cartesian), "formulation": "error"|"ude" (orientation, cartesian),
 //    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
-// Version 1 (qdmp 0.1) is the same without "rotation_weight"; it still loads.
+// and the demo's initial velocity, "omega0" (orientation) or "yd0" (position).
+// Version 1 (qdmp 0.1) is the same without "rotation_weight", "omega0" and
+// "yd0"; it still loads (a demo velocity of zero).
 #pragma once
 
 #include <fcntl.h>
@@ -107,14 +109,15 @@ inline void write_settings(Json& out, const char* kind, const Gains& gains, Line
 }
 
 inline Json part_json(const PositionModel& p) {
-  return Json{{"tau", p.tau}, {"y0", vector_json(p.y0)}, {"goal", vector_json(p.goal)},
+  const Eigen::VectorXd yd0 = p.yd0.size() == p.y0.size() ? p.yd0 : Eigen::VectorXd::Zero(p.y0.size());
+  return Json{{"tau", p.tau}, {"y0", vector_json(p.y0)}, {"yd0", vector_json(yd0)}, {"goal", vector_json(p.goal)},
               {"scaled", scaled_json(p.scaled)}, {"weights", matrix_json(p.weights)}};
 }
 
 inline Json part_json(const OrientationModel& o) {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = o.scaled;
-  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"goal", vector_json(o.goal)},
-              {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
+  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"omega0", vector_json(o.omega0)},
+              {"goal", vector_json(o.goal)}, {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
 }
 
 // ---- Reading: every field's presence, type and range, with its path ----
@@ -249,10 +252,11 @@ inline std::vector<std::string> keys(std::initializer_list<std::initializer_list
 const std::initializer_list<const char*> kSettingKeys = {"format", "version", "kind", "n_kernels", "alpha_z",
                                                          "beta_z", "alpha_x", "gate", "stop", "stop_gain",
                                                          "coupling", "coupling_gain"};
-const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "goal", "scaled", "weights"};
-const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "goal", "scaled", "weights"};
 
 struct Settings {
+  int version = kModelFormatVersion;
   Gains gains;
   LinearGate gate = LinearGate::None;
   int n_kernels = 0;
@@ -262,6 +266,7 @@ struct Settings {
 
 inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight) {
   Settings s;
+  s.version = static_cast<int>(r.field("version").get<long long>());
   s.n_kernels = static_cast<int>(r.integer("n_kernels", 1, kMaxKernels));
   s.gains = Gains{r.positive("alpha_z"), r.positive("beta_z"), r.positive("alpha_x")};
   s.gate = r.choice("gate", {"none", "phase"}) == 1 ? LinearGate::Phase : LinearGate::None;
@@ -301,6 +306,7 @@ inline PositionModel read_position(const Reader& r, const Settings& s, bool nest
     r.fail_field("y0", "must be an array of 1.." + std::to_string(kMaxDimensions) + " numbers");
   const long long dims = static_cast<long long>(y0.size());
   m.y0 = r.vector("y0", dims);
+  m.yd0 = s.version >= 2 ? r.vector("yd0", dims) : Eigen::VectorXd::Zero(dims);  // version 1: at rest
   m.goal = r.vector("goal", dims);
   m.scaled = r.flags("scaled", dims);
   m.weights = r.matrix("weights", s.n_kernels, dims);
@@ -312,6 +318,7 @@ inline OrientationModel read_orientation(const Reader& r, const Settings& s, boo
   OrientationModel m = part_with_settings<OrientationModel>(r, s);
   m.formulation = s.formulation;
   m.q0 = r.vector("q0", 4);
+  m.omega0 = s.version >= 2 ? Vec3(r.vector("omega0", 3)) : Vec3::Zero();  // version 1: at rest
   m.goal = r.vector("goal", 4);
   m.scaled = r.flags("scaled", 3);
   m.weights = r.matrix("weights", s.n_kernels, 3);

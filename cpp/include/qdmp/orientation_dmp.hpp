@@ -41,6 +41,7 @@ struct OrientationModel {
   Quat q0 = quat::identity();
   Quat goal = quat::identity();
   Eigen::Matrix<bool, 3, 1> scaled = Eigen::Matrix<bool, 3, 1>::Constant(true);
+  Vec3 omega0 = Vec3::Zero();  // the demo's angular velocity at its first sample (base frame)
 
   bool trained() const { return weights.rows() == n_kernels && weights.cols() == 3; }
 };
@@ -55,13 +56,17 @@ struct OrientationInput {
 
 // Where a run starts and goes; unset fields take the trained values.
 // align_goal: move a given goal (here and in set_goal during the run) to the
-// trained goal's hemisphere.
+// trained goal's hemisphere. demo_velocity: start with the demo's own initial
+// angular velocity (model.omega0), scaled like the motion: by S_g per error
+// component for a new goal and by tau_trained / tau in time (instead of at
+// rest; not together with omega0).
 struct OrientationStart {
   std::optional<Quat> q0;
   std::optional<Quat> goal;
   std::optional<Vec3> omega0;
   std::optional<double> tau;
   bool align_goal = true;
+  bool demo_velocity = false;
 };
 
 // The orientation part of a sample: Q [w, x, y, z], base-frame omega and domega.
@@ -181,6 +186,7 @@ class OrientationSystem
     m.q0 = q0;
     m.goal = goal;
     m.scaled = scaled;
+    m.omega0 = omega.row(0).transpose();
     model_ = m;
     weights_ = model_.weights;
     memo_.clear();
@@ -193,6 +199,7 @@ class OrientationSystem
     OrientationModel checked = m;
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
+    require_all_finite(m.omega0, "omega0");
     basis_ = basis;
     model_ = checked;
     weights_ = model_.weights;
@@ -221,10 +228,13 @@ class OrientationSystem
     }
     Vec3 omega0 = Vec3::Zero();
     if (start.omega0) {
+      require(!start.demo_velocity, "omega0", "cannot be given with demo_velocity");
       require_all_finite(*start.omega0, "omega0");
       omega0 = *start.omega0;
     }
+    if (start.demo_velocity) omega0 = scaled_demo_velocity(q0, goal, tau);
     align_goal_ = start.align_goal;
+    tau_ = tau;
     q_ = q0;
     q0_ = q0;
     kernel_hint_ = 0;
@@ -255,6 +265,20 @@ class OrientationSystem
     scaling_factors(quat::error(model_.goal, model_.q0), model_.scaled, trained);
     scaling_factors(quat::error(goal, model_.q0), model_.scaled, scaled);
     return scaled.cwiseQuotient(trained);
+  }
+
+  // The demo's initial angular velocity for a run from q0 to goal with this
+  // tau: in error coordinates de_Q/dt scales by S_g (per component, 1 where
+  // unscaled) and by tau_trained / tau, then back to omega at the run's start.
+  Vec3 scaled_demo_velocity(const Quat& q0, const Quat& goal, double tau) const {
+    if (model_.omega0.isZero(0.0)) return Vec3::Zero();
+    const Vec3 edot_demo = quat::edot_from_omega(model_.goal, model_.q0, model_.omega0);
+    Vec3 trained, scaled;
+    scaling_factors(quat::error(model_.goal, model_.q0), model_.scaled, trained);
+    scaling_factors(quat::error(goal, q0), model_.scaled, scaled);
+    const Vec3 edot = scaled.cwiseQuotient(trained).cwiseProduct(edot_demo) * (model_.tau / tau);
+    const Vec3 omega = quat::omega_from_edot(quat::error(goal, q0), edot);
+    return omega.allFinite() ? omega : Vec3::Zero();
   }
 
   // A measured orientation: finite and unit within kUnitNormTolerance.
@@ -368,6 +392,7 @@ class OrientationSystem
         const Vec3 e_robot = quat::error(goal_, quat::same_hemisphere(*in.q_robot, current_q()));
         coupling_e_ += m.coupling_gain * (e_robot - e_);
       }
+      tau_ = tau;
       rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) / tau;  // (14), (28)
       quat::motion_from_error(goal_, e_, (z_ + coupling_e_) / tau, rate_ / tau, motion_);
       q_ = motion_.q;
@@ -404,10 +429,24 @@ class OrientationSystem
 
   // Moves the current goal; the error formulation re-expresses its state in
   // the new goal so that Q stays continuous.
+  // The error formulation's state (e_Q, z) is in the goal's coordinates: Q is
+  // kept (e_Q re-expressed) and so is omega, by re-expressing z = tau de_Q/dt
+  // too, so that an immediate switch moves neither Q nor omega, only the
+  // acceleration (Ude's state eta = tau omega is kept as it is).
   void move_goal_to(const Quat& goal) {
+    if (model_.formulation != Formulation::Error) {
+      goal_ = goal;
+      update_scale();
+      return;
+    }
+    const Quat q = quat::from_error(goal_, e_);
+    const Vec3 omega = quat::omega_from_edot(e_, (z_ + coupling_e_) / tau_);
     goal_ = goal;
     update_scale();
-    if (model_.formulation == Formulation::Error) e_ = quat::error(goal_, q_);
+    e_ = quat::error(goal_, q);
+    if (omega.isZero(0.0)) return;
+    const Vec3 z = tau_ * quat::edot_from_omega(goal_, q, omega) - coupling_e_;
+    if (z.allFinite()) z_ = z;  // at |e_Q| = 2 pi, where (22) is singular, z is kept
   }
 
   // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)), integrated with the exponential map.
@@ -428,6 +467,7 @@ class OrientationSystem
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> weights_;  // model_.weights, laid out for the step
   int kernel_hint_ = 0;
   bool align_goal_ = true;
+  double tau_ = 1.0;  // the tau of the last evaluate()
   Quat q_ = quat::identity(), q0_ = quat::identity();
   Quat goal_ = quat::identity(), goal_target_ = quat::identity();
   double filter_gain_ = 0.0;

@@ -26,6 +26,7 @@ struct PositionModel {
   double tau = 1.0;         // the demo's duration
   Eigen::VectorXd y0, goal;
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
+  Eigen::VectorXd yd0;  // the demo's velocity at its first sample (empty: at rest)
 
   Eigen::Index dims() const { return y0.size(); }
   bool trained() const { return dims() > 0 && weights.rows() == n_kernels && weights.cols() == dims(); }
@@ -39,12 +40,15 @@ struct PositionInput {
   const Eigen::VectorXd* y_c = nullptr;  // added to tau dy/dt, (28)
 };
 
-// Where a run starts and goes; unset fields take the trained values (yd0: rest).
+// Where a run starts and goes; unset fields take the trained values (yd0:
+// rest). demo_velocity: start with the demo's own initial velocity
+// (model.yd0), scaled by S_g per component and by tau_trained / tau.
 struct PositionStart {
   std::optional<Eigen::VectorXd> y0;
   std::optional<Eigen::VectorXd> goal;
   std::optional<Eigen::VectorXd> yd0;
   std::optional<double> tau;
+  bool demo_velocity = false;
 };
 
 // The position part of a sample: y, dy/dt, d2y/dt2 (D each).
@@ -113,6 +117,7 @@ class PositionSystem
     m.tau = s[n - 1];
     m.y0 = y.row(0).transpose();
     m.goal = y.row(n - 1).transpose();
+    m.yd0 = yd.row(0).transpose();
     const Eigen::VectorXd displacement = m.goal - m.y0;
     m.scaled = scaled_components(displacement, y, options);
     Eigen::VectorXd scale(y.cols());
@@ -144,6 +149,8 @@ class PositionSystem
     require(m.scaled.size() == m.y0.size(), "scaled", "must have as many entries as y0");
     require_all_finite(m.y0, "y0");
     require_all_finite(m.goal, "goal");
+    require(m.yd0.size() == 0 || m.yd0.size() == m.y0.size(), "yd0", "must have as many entries as y0");
+    require_all_finite(m.yd0, "yd0");
     basis_ = basis;
     commit(m);
   }
@@ -173,6 +180,7 @@ class PositionSystem
     if (start.y0) check_vector(*start.y0, "y0");
     if (start.goal) check_vector(*start.goal, "goal");
     if (start.yd0) check_vector(*start.yd0, "yd0");
+    require(!(start.yd0 && start.demo_velocity), "yd0", "cannot be given with demo_velocity");
   }
 
   void start(const PositionStart& start, double tau) {
@@ -184,7 +192,17 @@ class PositionSystem
     filter_gain_ = 0.0;
     kernel_hint_ = 0;
     update_scale();
-    if (start.yd0) yd_ = *start.yd0; else yd_.setZero();
+    if (start.yd0) {
+      yd_ = *start.yd0;
+    } else if (start.demo_velocity && model_.yd0.size() == dims()) {
+      // S_g per component (1 where unscaled), and tau_trained / tau in time.
+      for (Eigen::Index k = 0; k < dims(); ++k) {
+        const double trained = model_.scaled[k] ? model_.goal[k] - model_.y0[k] : 1.0;
+        yd_[k] = model_.yd0[k] * (scale_[k] / trained) * (model_.tau / tau);
+      }
+    } else {
+      yd_.setZero();
+    }
     z_ = tau * yd_;
     ydd_.setZero();
     rate_.setZero();
