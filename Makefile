@@ -74,7 +74,7 @@ fuzz: system-deps
 	mkdir -p build/fuzz-corpus tests/fuzz/regressions
 	clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 	  -I cpp/include -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
-	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -artifact_prefix=tests/fuzz/regressions/ \
+	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -len_control=0 -artifact_prefix=tests/fuzz/regressions/ \
 	  -print_final_stats=1 build/fuzz-corpus tests/fuzz/regressions
 
 # Debian packages, installed only when one is missing.
