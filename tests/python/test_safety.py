@@ -153,15 +153,22 @@ def test_run_loop_owns_its_dmp(small_demo):
     runner = threading.Thread(target=loop)
     runner.start()
     done.wait(0.1)  # the loop (about 0.5 s of C++ with the GIL released) holds the DMP by now
-    while not done.is_set() and not errors:
+    chain_errors = []
+    while not done.is_set() and not (errors and chain_errors):
         try:
             dmp._core.step(1e-3)
         except RuntimeError as exc:
             errors.append(str(exc))
+        try:
+            arm.fk(q0)
+        except RuntimeError as exc:
+            chain_errors.append(str(exc))
         done.wait(0.01)
     runner.join()
-    assert errors and "in use by another thread" in errors[0]
-    dmp.step(1e-3)  # released after the run
+    assert errors and "dmp is in use by another thread" in errors[0]
+    assert chain_errors and "chain is in use by another thread" in chain_errors[0]
+    dmp.step(1e-3)  # both released after the run
+    arm.fk(q0)
 
 
 @settings(max_examples=60, deadline=None)
