@@ -335,15 +335,19 @@ class OrientationSystem
     const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
     if (model_.formulation == Formulation::Ude) {
+      // With Q = exp(phi / 2) * Q_start, 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)):
+      // the constant products are formed once, a stage needs one exp.
       const Quat q_start = q_;
-      const Quat robot = spatial ? quat::same_hemisphere(in.q_robot->normalized(), q_start) : q_start;
+      const Quat to_goal = quat::mul(goal_, quat::conj(q_start));
+      const Quat to_robot =
+          spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_start), quat::conj(q_start)) : to_goal;
       Vec3 phi = Vec3::Zero();
       runge_kutta4(phi, eta_, dt, stages_, [&](const Vec3& p, const Vec3& eta, int stage, Vec3& dphi, Vec3& deta) {
         const int c = kStageTime[stage];
-        const Quat q = quat::mul(quat::exp(0.5 * p), q_start);
-        deta = (gate[c] * g.alpha_z * (g.beta_z * quat::error(goal_, q) - eta) + push[c]) / tau;  // (8)
+        const Quat back = quat::exp(-0.5 * p);
+        deta = (gate[c] * g.alpha_z * (g.beta_z * 2.0 * quat::log(quat::mul(to_goal, back)) - eta) + push[c]) / tau;  // (8)
         Vec3 coupling = e_c;
-        if (spatial) coupling += m.coupling_gain * quat::error(robot, q);
+        if (spatial) coupling += m.coupling_gain * 2.0 * quat::log(quat::mul(to_robot, back));
         const Vec3 omega = (eta + coupling) / tau;
         dphi = omega - 0.5 * p.cross(omega) + (1.0 / 12.0) * p.cross(p.cross(omega));  // dexp^-1_phi(omega)
       });
