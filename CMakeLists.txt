@@ -131,7 +131,9 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_modulation.cpp
     tests/cpp/test_robustness.cpp
     tests/cpp/test_ownership.cpp
-    tests/cpp/test_integrator.cpp)
+    tests/cpp/test_integrator.cpp
+    tests/cpp/test_turns.cpp
+    tests/cpp/test_demos.cpp)
   if(QDMP_BUILD_ROBOT)
     list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
   endif()

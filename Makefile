@@ -101,7 +101,8 @@ install: venv
 	$(PIP) install -q --no-build-isolation ".[test,plot,lasa]"
 
 # C++ benchmarks (Google Benchmark from Debian), then qdmp against its peers
-# in Python. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, where the machine sets
+# in Python: speed (bench/compare.py) and accuracy at equal kernel count
+# (bench/accuracy.py). OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, where the machine sets
 # them, slow a current numpy: they are unset for the peer comparison only.
 bench: install
 	$(PIP) install -q wheel setuptools cython  # the peers build from sdists in this environment
@@ -113,6 +114,7 @@ bench: install
 	  --benchmark_min_time=0.2 --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
 	$(PY) bench/summarize_cpp.py build/bench_cpp.json | tee bench/latest_cpp.txt
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(PY) bench/compare.py
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(PY) bench/accuracy.py
 
 clean:
 	rm -rf build results

@@ -66,7 +66,7 @@ def optional_vector(name: str, value: Any, size: int) -> Optional[np.ndarray]:
 def time_vector(name: str, value: Any) -> np.ndarray:
     arr = real_array(name, value)
     if arr.ndim != 1:
-        raise ValueError(f"{name}: must be one-dimensional (N,), got shape {arr.shape}")
+        raise ValueError(f"{name}: must be one-dimensional (N,), got shape {arr.shape} (several demos: a list of arrays)")
     return arr
 
 

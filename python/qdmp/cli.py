@@ -50,7 +50,9 @@ def _reproduce(args: argparse.Namespace) -> int:
             f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s. Every run is integrated with qdmp's default "
             "scheme, the classical Runge-Kutta method of order 4 (on the group for Ude's formulation), at the "
             "demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution "
-            "(tests/cpp/test_integrator.cpp).")
+            "(tests/cpp/test_integrator.cpp). Every fit uses qdmp's default regression, least squares over all "
+            "kernels (ridge 1e-9); the paper's locally weighted regression is regression='lwr' (its accuracy at "
+            "equal kernel count: bench/README.md).")
     write_report(os.path.join(args.out, "report.md"), done, note)
     from .report import claims
 
@@ -63,15 +65,25 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _fit(args: argparse.Namespace) -> int:
     from . import CartesianDMP, OrientationDMP, load_demo
 
-    demo = load_demo(args.demo)
+    demos = [load_demo(path) for path in args.demo]
+    with_positions = [d.y is not None for d in demos]
+    cartesian = all(with_positions) and not args.orientation_only
+    if any(with_positions) and not all(with_positions) and not args.orientation_only:
+        raise ValueError("demo: some files have position columns and some do not "
+                         "(give --orientation-only to fit the orientations alone)")
     kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
-    if demo.y is not None and not args.orientation_only:
-        dmp = CartesianDMP(**kwargs).fit(demo.t, demo.y, demo.q)
+    ts, qs = [d.t for d in demos], [d.q for d in demos]
+    several = len(demos) > 1
+    if cartesian:
+        ys = [d.y for d in demos]
+        dmp = CartesianDMP(**kwargs).fit(ts, ys, qs) if several else CartesianDMP(**kwargs).fit(ts[0], ys[0], qs[0])
     else:
-        dmp = OrientationDMP(**kwargs).fit(demo.t, demo.q)
+        dmp = OrientationDMP(**kwargs).fit(ts, qs) if several else OrientationDMP(**kwargs).fit(ts[0], qs[0])
     dmp.save(args.out)
-    print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demo.t)} samples, "
-          f"tau = {dmp.model.tau if not isinstance(dmp, CartesianDMP) else dmp.model.position.tau:.3f} s; wrote {args.out}")
+    tau = dmp.model.position.tau if isinstance(dmp, CartesianDMP) else dmp.model.tau
+    samples = " + ".join(str(len(t)) for t in ts)
+    print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demos)} "
+          f"demo{'s' if several else ''} ({samples} samples), tau = {tau:.3f} s (of the first); wrote {args.out}")
     return 0
 
 
@@ -154,8 +166,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios")
     r.set_defaults(func=_reproduce)
-    f = sub.add_parser("fit", help="fit a DMP to a demo file (CSV or NPY: t,qw,qx,qy,qz[,x,y,z])")
-    f.add_argument("demo", help="demo file: CSV with a header t,qw,qx,qy,qz[,x,y,z], or NPY")
+    f = sub.add_parser("fit", help="fit a DMP to one demo file or several (CSV or NPY: t,qw,qx,qy,qz[,x,y,z])")
+    f.add_argument("demo", nargs="+", help="demo file(s): CSV with a header t,qw,qx,qy,qz[,x,y,z], or NPY; "
+                   "several files are demos of one motion, learnt as one model (its start, goal and tau: the first's)")
     f.add_argument("--out", required=True, help="model file to write (JSON)")
     f.add_argument("--formulation", choices=("error", "ude"), default="error",
                    help="orientation formulation: the quaternion-error DMP or Ude et al.'s")

@@ -102,6 +102,34 @@ def _stack(name: str, value: Any, rows: int, width: int) -> np.ndarray:
     return arr
 
 
+def _several(t: Any) -> bool:
+    """Whether ``t`` holds several demos: a list or tuple of arrays (not of numbers)."""
+    return isinstance(t, (list, tuple)) and len(t) > 0 and all(np.ndim(item) >= 1 for item in t)
+
+
+def _demos(t: Any, **series: Any) -> Tuple[int, list, Dict[str, list]]:
+    """The demos of a fit: ``t`` and each named series as one entry per demo.
+
+    A single demo gives lists of one; several give one entry each, named
+    ``demos[i].<name>`` in errors (as the C++ side names them)."""
+    if not _several(t):
+        return 1, [("t", t)], {name: [(name, value)] for name, value in series.items()}
+    ts = list(t)
+    n = len(ts)
+    if n > _core.MAX_DEMOS:
+        raise ValueError(f"t: holds {n} demonstrations, more than {_core.MAX_DEMOS}")
+    out: Dict[str, list] = {}
+    for name, value in series.items():
+        if value is None:
+            out[name] = [(name, None)] * n
+            continue
+        if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
+            got = len(value) if isinstance(value, (list, tuple, np.ndarray)) else type(value).__name__
+            raise ValueError(f"{name}: with several demos in t, give a list of one array per demo ({n}), got {got}")
+        out[name] = [(f"demos[{i}].{name}", item) for i, item in enumerate(value)]
+    return n, [(f"demos[{i}].t", item) for i, item in enumerate(ts)], out
+
+
 def _rows(name: str, value: Any, rows: int) -> np.ndarray:
     """Samples (N, D), a 1-D (N,) taken as one column."""
     arr = real_array(name, value)
@@ -377,7 +405,15 @@ class OrientationDMP(_DMP):
     def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
             scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "OrientationDMP":
-        """Learns the forcing term from one demonstration; then ``reset()``.
+        """Learns the forcing term from one demonstration or several; then ``reset()``.
+
+        Several demos: ``t``, ``q`` (and ``omega``, ``domega``) as lists with
+        one array per demo (``fit([t1, t2], [q1, q2])``); their starts, goals
+        and durations may differ. One forcing term is fitted to all, each
+        demo in its own normalised space (its duration as tau, its start
+        error as the spatial scale); the model's start, goal, duration and
+        initial velocity are the first demo's. Errors name the demo:
+        ``demos[2].q: ...``.
 
         ``t`` (N,) strictly increasing seconds; ``q`` (N, 4) unit quaternions
         [w, x, y, z] (normalised, and made sign-continuous, q_k . q_{k-1} >= 0);
@@ -388,22 +424,37 @@ class OrientationDMP(_DMP):
         differentiating omega the same way. ``tau = t[-1] - t[0]``; the
         trained goal is the last sample.
 
+        Motions that turn a full turn or more relative to the goal (screwing,
+        valve turning) are followed by the error formulation: e_Q is
+        unwrapped past 2 pi along the demo and ``model.e0`` keeps the
+        start's whole turns, which a new goal keeps too. Ude's formulation
+        cannot follow them and refuses such a demo (docs/conventions.md).
+
         Training: eq. (12) for Ude, the corrected eq. (23) for the error
-        formulation; ``regression="lwr"`` (locally weighted regression, per
-        kernel) or ``"ridge"`` (regularised least squares, ``ridge`` = lambda).
+        formulation; ``regression="ridge"`` (the default: regularised least
+        squares over all kernels, ``ridge`` = lambda) or ``"lwr"`` (locally
+        weighted regression, per kernel, the paper's method; less accurate at
+        equal kernel count, bench/README.md).
         A component whose demo displacement is at most
         ``max(scaling_atol, scaling_rtol * its range)`` gets no spatial
         scaling (docs/conventions.md, "degenerate scaling"). All or nothing:
         a fit that fails leaves the DMP as it was.
         """
-        t_arr = time_vector("t", t)
-        q_arr = _stack("q", q, t_arr.shape[0], 4)
         if (omega is None) != (domega is None):
             raise ValueError("omega: give omega and domega together, or neither")
-        n = t_arr.shape[0]
-        w = None if omega is None else _stack("omega", omega, n, 3)
-        dw = None if domega is None else _stack("domega", domega, n, 3)
-        self._core.fit(t_arr, q_arr, w, dw, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
+        _, ts, series = _demos(t, q=q, omega=omega, domega=domega)
+        t_list, q_list, w_list, dw_list = [], [], [], []
+        for (t_name, t_i), (q_name, q_i), (w_name, w_i), (dw_name, dw_i) in zip(
+                ts, series["q"], series["omega"], series["domega"]):
+            t_arr = time_vector(t_name, t_i)
+            n = t_arr.shape[0]
+            t_list.append(t_arr)
+            q_list.append(_stack(q_name, q_i, n, 4))
+            if omega is not None:
+                w_list.append(_stack(w_name, w_i, n, 3))
+                dw_list.append(_stack(dw_name, dw_i, n, 3))
+        self._core.fit(t_list, q_list, w_list if omega is not None else None, dw_list if omega is not None else None,
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @property
@@ -514,17 +565,26 @@ class PositionDMP(_Positions, _DMP):
     def fit(self, t: Any, y: Any, yd: Any = None, ydd: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
             scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "PositionDMP":
-        """Learns eq. (5) from one demo: ``t`` (N,), ``y`` (N, D) or (N,); ``yd``,
-        ``ydd`` like ``y`` or None to estimate them by second-order differences.
-        Options as :meth:`OrientationDMP.fit`."""
-        t_arr = time_vector("t", t)
-        y_arr = _rows("y", y, t_arr.shape[0])
+        """Learns eq. (5) from one demo or several: ``t`` (N,), ``y`` (N, D) or
+        (N,); ``yd``, ``ydd`` like ``y`` or None to estimate them by
+        second-order differences. Several demos, options: as
+        :meth:`OrientationDMP.fit` (the displacement g - y0 of each demo is its
+        spatial scale)."""
         if (yd is None) != (ydd is None):
             raise ValueError("yd: give yd and ydd together, or neither")
-        d1 = d2 = None
-        if yd is not None:
-            d1, d2 = (self._like(name, value, y_arr.shape) for name, value in (("yd", yd), ("ydd", ydd)))
-        self._core.fit(t_arr, y_arr, d1, d2, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
+        _, ts, series = _demos(t, y=y, yd=yd, ydd=ydd)
+        t_list, y_list, d1_list, d2_list = [], [], [], []
+        for (t_name, t_i), (y_name, y_i), (d1_name, d1_i), (d2_name, d2_i) in zip(
+                ts, series["y"], series["yd"], series["ydd"]):
+            t_arr = time_vector(t_name, t_i)
+            y_arr = _rows(y_name, y_i, t_arr.shape[0])
+            t_list.append(t_arr)
+            y_list.append(y_arr)
+            if yd is not None:
+                d1_list.append(self._like(d1_name, d1_i, y_arr.shape))
+                d2_list.append(self._like(d2_name, d2_i, y_arr.shape))
+        self._core.fit(t_list, y_list, d1_list if yd is not None else None, d2_list if yd is not None else None,
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @staticmethod
@@ -615,12 +675,18 @@ class CartesianDMP(_Positions, _DMP):
     def fit(self, t: Any, y: Any, q: Any, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
             ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
             scaling_rtol: float = _FIT.scaling_rtol) -> "CartesianDMP":
-        """Learns both parts from one demo: ``t`` (N,), ``y`` (N, D), ``q`` (N, 4).
-        Both are fitted before either is kept. Options as :meth:`OrientationDMP.fit`."""
-        t_arr = time_vector("t", t)
-        y_arr = _rows("y", y, t_arr.shape[0])
-        q_arr = _stack("q", q, t_arr.shape[0], 4)
-        self._core.fit(t_arr, y_arr, q_arr, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
+        """Learns both parts from one demo or several: ``t`` (N,), ``y`` (N, D),
+        ``q`` (N, 4); several as lists with one array per demo. Both parts are
+        fitted before either is kept. Several demos, options: as
+        :meth:`OrientationDMP.fit`."""
+        _, ts, series = _demos(t, y=y, q=q)
+        t_list, y_list, q_list = [], [], []
+        for (t_name, t_i), (y_name, y_i), (q_name, q_i) in zip(ts, series["y"], series["q"]):
+            t_arr = time_vector(t_name, t_i)
+            t_list.append(t_arr)
+            y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
+            q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4))
+        self._core.fit(t_list, y_list, q_list, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
     @property

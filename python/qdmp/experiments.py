@@ -118,6 +118,30 @@ def case1(ctx: Context) -> Outcome:
     return Outcome(records, figures)
 
 
+def start_velocity(ctx: Context) -> Outcome:
+    """A demo that starts moving (the embedded one): case 1 from rest and from the demo's velocity (demo_velocity).
+
+    From rest is the paper's DMP; demo_velocity=True starts with the demo's own initial angular velocity."""
+    records, curves = [], [("demonstration", ctx.demo.t, ctx.omega_demo, STYLE["demo"])]
+    for f in FORMULATIONS:
+        dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q)
+        for start, from_demo in (("at rest", False), ("demo velocity", True)):
+            tr = dmp.rollout(dt=ctx.dt, demo_velocity=from_demo)
+            e = tr.error(dmp.model.goal)
+            records.append(_record("start_velocity", f, CASE1, dmp.model.tau, e, ctx.e_demo, tr.q[-1], dmp.model.goal,
+                                   tr.omega, ctx.omega_demo, start=start,
+                                   omega0_norm=round(float(np.linalg.norm(tr.omega[0])), 4)))
+            style = dict(STYLE[f], alpha=1.0 if from_demo else 0.45, linestyle="-" if from_demo else "--")
+            curves.append((f"{_label(f)}, {start}", tr.t, tr.omega, style))
+    figures = []
+    if ctx.plots:
+        figures.append(plot_components(ctx.path("start_velocity_omega.png"),
+                                       "A demo that starts moving: from rest (dashed) or from its velocity (solid)",
+                                       r"\omega", curves, unit="rad/s"))
+    return Outcome(records, figures, ["start: 'at rest' is the paper's DMP (z = 0); 'demo velocity' starts with the "
+                                      "demo's first angular velocity (model.omega0), reset(demo_velocity=True)."])
+
+
 def case2(ctx: Context) -> Outcome:
     """Paper fig. 2: alpha_z = 15, to the original goal and to Q'_g."""
     records, curves = [], [("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"])]
@@ -321,9 +345,9 @@ def lasa(ctx: Context) -> Outcome:
 
 SCENARIOS: Dict[str, Callable[[Context], Outcome]] = {
     "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lwr4p": lwr4p,
-    "lasa": lasa,
+    "lasa": lasa, "start_velocity": start_velocity,
 }
-DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa")
+DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa", "start_velocity")
 
 
 def run_scenario(name: str, ctx: Context) -> Outcome:

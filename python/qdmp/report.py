@@ -104,7 +104,7 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-COLUMNS = ("formulation", "target", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad", "final_error_rad",
+COLUMNS = ("formulation", "target", "start", "omega0_norm", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad", "final_error_rad",
            "omega_reversals", "tau_max", "component_scale", "position_drift_m", "robot_dmp_gap_rad", "cycle_median_us")
 LASA_COLUMNS = ("scale", "goal", "alpha_z", "formulation", "demos", "median_max_dev_rad", "worst_max_dev_rad",
                 "worst_shape", "worst_max_abs_scale")

@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/kinesthetic_demo.hpp"
@@ -24,8 +25,13 @@ using OptQuat = std::optional<Quat>;
 using OptVec3 = std::optional<Vec3>;
 using OptVec = std::optional<Eigen::VectorXd>;
 using OptDouble = std::optional<double>;
-using OptRows = std::optional<RowMatrix>;
-using OptVec3Stack = std::optional<Vec3Stack>;
+
+// Entry i of an optional list of per-demo arrays (none when the list is absent or short).
+template <class T>
+std::optional<T> demo_entry(const std::optional<std::vector<T>>& list, size_t i) {
+  if (!list || i >= list->size()) return std::nullopt;
+  return (*list)[i];
+}
 
 const Gains& gains_of(const PositionModel& m) { return m.gains; }
 const Gains& gains_of(const OrientationModel& m) { return m.gains; }
@@ -167,6 +173,7 @@ void bind_options(py::module_& m) {
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;
   m.attr("MAX_KERNELS") = kMaxKernels;
   m.attr("MAX_DIMENSIONS") = kMaxDimensions;
+  m.attr("MAX_DEMOS") = kMaxDemos;
   m.attr("MAX_ROLLOUT_SAMPLES") = kMaxRolloutSamples;
   m.attr("MAX_MODEL_FILE_BYTES") = kMaxModelFileBytes;
   m.attr("MODEL_FORMAT") = kModelFormat;
@@ -186,13 +193,16 @@ void bind_position(py::module_& m) {
   bind_runner<PositionDMP>(m, "PositionDMP")
       .def(py::init<int, const Gains&, LinearGate>(), py::arg("n_kernels"), py::arg("gains"), py::arg("gate"))
       .def("fit",
-           [](PositionDMP& d, const Eigen::VectorXd& t, const RowMatrix& y, const OptRows& yd, const OptRows& ydd,
+           [](PositionDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
+              const std::optional<std::vector<RowMatrix>>& yd, const std::optional<std::vector<RowMatrix>>& ydd,
               const FitOptions& options) {
-             if (yd.has_value() != ydd.has_value()) fail("yd", "give yd and ydd together, or neither");
-             if (yd) d.fit(t, y, *yd, *ydd, options);
-             else d.fit(t, y, options);
+             std::vector<PositionDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i)
+               demos.push_back(PositionDemo{t[i], y.at(i), demo_entry(yd, i), demo_entry(ydd, i)});
+             d.fit(demos, options);
            },
-           py::arg("t"), py::arg("y"), py::arg("yd"), py::arg("ydd"), py::arg("options"))
+           py::arg("t"), py::arg("y"), py::arg("yd"), py::arg("ydd"), py::arg("options"),
+           "One demo or several: lists with one array per demo (derivatives: lists too, or None).")
       .def_property_readonly("dims", [](const PositionDMP& d) { return d.system().dims(); })
       .def_property_readonly("goal", &PositionDMP::goal, "The current run's goal.")
       .def("reset",
@@ -226,7 +236,8 @@ void bind_orientation(py::module_& m) {
   bind_model_common(model);
   model.def_readonly("formulation", &OrientationModel::formulation)
       .def_readonly("q0", &OrientationModel::q0)
-      .def_readonly("omega0", &OrientationModel::omega0);
+      .def_readonly("omega0", &OrientationModel::omega0)
+      .def_readonly("e0", &OrientationModel::e0, "The demo's start error 2 log(goal conj(q0)) with its whole turns.");
   bind_sample<OrientationSample>(m, "OrientationSample")
       .def_readonly("q", &OrientationSample::q)
       .def_readonly("omega", &OrientationSample::omega)
@@ -236,13 +247,16 @@ void bind_orientation(py::module_& m) {
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
       .def("fit",
-           [](OrientationDMP& d, const Eigen::VectorXd& t, const QuatStack& q, const OptVec3Stack& omega,
-              const OptVec3Stack& domega, const FitOptions& options) {
-             if (omega.has_value() != domega.has_value()) fail("omega", "give omega and domega together, or neither");
-             if (omega) d.fit(t, q, *omega, *domega, options);
-             else d.fit(t, q, options);
+           [](OrientationDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<QuatStack>& q,
+              const std::optional<std::vector<Vec3Stack>>& omega, const std::optional<std::vector<Vec3Stack>>& domega,
+              const FitOptions& options) {
+             std::vector<OrientationDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i)
+               demos.push_back(OrientationDemo{t[i], q.at(i), demo_entry(omega, i), demo_entry(domega, i)});
+             d.fit(demos, options);
            },
-           py::arg("t"), py::arg("q"), py::arg("omega"), py::arg("domega"), py::arg("options"))
+           py::arg("t"), py::arg("q"), py::arg("omega"), py::arg("domega"), py::arg("options"),
+           "One demo or several: lists with one array per demo (derivatives: lists too, or None).")
       .def_property_readonly("formulation", [](const OrientationDMP& d) { return d.model().formulation; })
       .def_property_readonly("goal", &OrientationDMP::goal, "The current run's goal.")
       .def("reset",
@@ -296,9 +310,14 @@ void bind_cartesian(py::module_& m) {
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
       .def("fit",
-           [](CartesianDMP& d, const Eigen::VectorXd& t, const RowMatrix& y, const QuatStack& q,
-              const FitOptions& options) { d.fit(t, y, q, options); },
-           py::arg("t"), py::arg("y"), py::arg("q"), py::arg("options"))
+           [](CartesianDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
+              const std::vector<QuatStack>& q, const FitOptions& options) {
+             std::vector<CartesianDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i) demos.push_back(CartesianDemo{t[i], y.at(i), q.at(i)});
+             d.fit(demos, options);
+           },
+           py::arg("t"), py::arg("y"), py::arg("q"), py::arg("options"),
+           "One demo or several: lists with one array per demo.")
       .def_property_readonly("formulation", [](const CartesianDMP& d) { return d.model().orientation.formulation; })
       .def_property_readonly("dims", [](const CartesianDMP& d) { return d.system().dims(); })
       .def_property_readonly("y_goal", [](const CartesianDMP& d) { return *d.goal().y; }, "The current position goal.")

@@ -68,6 +68,45 @@ TEST(Basis, LocallyWeightedRegressionFitsASmoothTarget) {
   }
 }
 
+// The dense normal equations of the ridge fit, every kernel at every sample.
+Eigen::MatrixXd ridge_dense(const GaussianBasis& basis, const Eigen::VectorXd& x, const Eigen::MatrixXd& target,
+                            double ridge) {
+  Eigen::MatrixXd phi(x.size(), basis.size());
+  for (Eigen::Index t = 0; t < x.size(); ++t) {
+    double sum = 0.0;
+    for (int i = 0; i < basis.size(); ++i) sum += (phi(t, i) = basis.activation(i, x[t]));
+    phi.row(t) *= x[t] / sum;
+  }
+  Eigen::MatrixXd normal = phi.transpose() * phi;
+  normal.diagonal().array() += std::max(ridge, 1e-12 * normal.diagonal().maxCoeff());
+  return normal.ldlt().solve(phi.transpose() * target);
+}
+
+TEST(Basis, RidgeOverActiveKernelsEqualsTheDenseNormalEquations) {
+  for (int samples : {5, 40, 1000}) {
+    Eigen::VectorXd x(samples);
+    Eigen::MatrixXd target(samples, 2);
+    for (int k = 0; k < samples; ++k) {
+      const double t = k / (samples - 1.0);
+      x[k] = phase_at(t, 1.0, kDefaultAlphaX);
+      target.row(k) << std::sin(3 * t) * 50.0, std::cos(7 * t);
+    }
+    for (int kernels : {1, 10, 60}) {
+      const GaussianBasis basis(kernels, kDefaultAlphaX);
+      const Eigen::MatrixXd dense = ridge_dense(basis, x, target, 1e-9);
+      const Eigen::MatrixXd sparse = basis.fit_ridge(x, target, 1e-9);
+      // Compared through the forcing term they give, where the fit is determined.
+      for (int k = 0; k < samples; ++k) {
+        Eigen::Vector2d a, b;
+        basis.forcing(x[k], dense, a);
+        basis.forcing(x[k], sparse, b);
+        EXPECT_MATRIX_NEAR(a, b, 1e-6 * (1.0 + a.norm())) << samples << " samples, " << kernels << " kernels";
+      }
+      EXPECT_TRUE(sparse.allFinite());
+    }
+  }
+}
+
 TEST(Basis, FewerSamplesThanKernelsStillGivesFiniteWeights) {
   Eigen::VectorXd x(5);
   Eigen::MatrixXd target(5, 2);

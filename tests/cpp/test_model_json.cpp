@@ -92,6 +92,23 @@ TEST(ModelJson, FilesOfFormatVersion1StillLoad) {
   EXPECT_THROW(load_model_as<PositionDMP>(folder + "orientation.json"), InvalidArgument);
 }
 
+TEST(ModelJson, FilesOfFormatVersion2StillLoadWithoutE0) {
+  const std::string folder = std::string(QDMP_TEST_DATA) + "/format_v2/";
+  const OrientationDMP o = load_model_as<OrientationDMP>(folder + "orientation.json");
+  EXPECT_EQ(o.model().formulation, Formulation::Error);
+  EXPECT_TRUE((o.model().e0.array() == quat::error(o.model().goal, o.model().q0).array()).all());
+  EXPECT_NO_THROW(load_model_as<PositionDMP>(folder + "position.json"));
+  EXPECT_NO_THROW(load_model_as<CartesianDMP>(folder + "cartesian.json"));
+  Json doc = Json::parse(read_model_file(folder + "orientation.json"));
+  doc["e0"] = Json::array({0.0, 0.0, 0.0});
+  try {
+    dmp_from_json(doc.dump(), "v2.json");
+    FAIL() << "a version-2 file with e0 was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("'e0' is not a field of format version 2"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelJson, MalformedFilesNameTheField) {
   Models m;
   const Json good = Json::parse(to_json(m.orientation));

@@ -2,8 +2,9 @@
 
 Written from the paper (with the errata of docs/errata.md), independently of
 the C++ code, and discretised the same way (semi-implicit Euler, derivatives
-evaluated at the new state, all kernels, locally weighted regression) so that
-the two must agree to rounding.
+evaluated at the new state, all kernels, least squares or locally weighted
+regression, one forcing term from one demo or several) so that the two must
+agree to rounding.
 """
 
 from __future__ import annotations
@@ -148,6 +149,32 @@ class Basis:
         den = (P * x[:, None] ** 2).sum(axis=0)
         return num / den[:, None]
 
+    def fit_ridge(self, x, target, ridge=1e-9):
+        P = np.array([self.psi(xi) for xi in x])
+        phi = P * (x / P.sum(axis=1))[:, None]
+        normal = phi.T @ phi
+        normal[np.diag_indices_from(normal)] += max(ridge, 1e-12 * normal.diagonal().max())
+        return np.linalg.solve(normal, phi.T @ target)
+
+    def fit(self, x, target, regression):
+        return self.fit_lwr(x, target) if regression == "lwr" else self.fit_ridge(x, target)
+
+
+def demo_list(t, *series):
+    """One demo (arrays) or several (lists of arrays), as lists of demos."""
+    if isinstance(t, (list, tuple)):
+        return [list(d) for d in zip(t, *series)]
+    return [[t, *series]]
+
+
+def learn(basis, parts, regression):
+    """One forcing term from every demo's (x, forcing, displacement, mask):
+    scaled only where every demo scales, each divided by its own displacement."""
+    mask = np.logical_and.reduce([m for _, _, _, m in parts])
+    x = np.concatenate([x for x, _, _, _ in parts])
+    target = np.concatenate([f / np.where(mask, d, 1.0) for _, f, d, _ in parts])
+    return basis.fit(x, target, regression), mask
+
 
 MAX_STEP_RATIO = 0.1  # a step longer than this many time constants alpha_z / tau is split
 
@@ -170,7 +197,16 @@ class OrientationReference:
         self.formulation, self.az, self.bz, self.ax = formulation, alpha_z, beta_z, alpha_x
         self.basis = Basis(n_kernels, alpha_x)
 
-    def fit(self, t, q):
+    def fit(self, t, q, regression="ridge"):
+        parts, starts = [], []
+        for t_i, q_i in demo_list(t, q):
+            parts.append(self._forcing(np.asarray(t_i, float), q_i))
+            starts.append(self._start)
+        self.w, self.mask = learn(self.basis, parts, regression)
+        self.tau, self.q0, self.goal = starts[0]
+        return self
+
+    def _forcing(self, t, q):
         q = np.array(q, dtype=float)
         q /= np.linalg.norm(q, axis=1)[:, None]
         for k in range(1, len(q)):
@@ -183,8 +219,6 @@ class OrientationReference:
         goal, q0 = q[-1], q[0]
         e = np.array([qerror(goal, qk) for qk in q])
         e0 = e[0]
-        self.mask = scaled_mask(e0, e)
-        scale = np.where(self.mask, e0, 1.0)
         x = np.exp(-self.ax * s / tau)
         target = np.empty((len(t), 3))
         for k in range(len(t)):
@@ -194,10 +228,9 @@ class OrientationReference:
                 de = edot_from_omega(goal, q[k], omega[k])
                 dde = eddot_from_domega(e[k], de, domega[k])
                 f = tau ** 2 * dde + self.az * (self.bz * e[k] + tau * de)
-            target[k] = f / scale
-        self.w = self.basis.fit_lwr(x, target)
-        self.tau, self.q0, self.goal = tau, q0, goal
-        return self
+            target[k] = f
+        self._start = (tau, q0, goal)
+        return x, target, e0, scaled_mask(e0, e)
 
     def rollout(self, dt, duration, goal=None):
         goal = self.goal if goal is None else np.asarray(goal, float) / np.linalg.norm(goal)
@@ -244,18 +277,21 @@ class PositionReference:
         self.az, self.bz, self.ax = alpha_z, beta_z, alpha_x
         self.basis = Basis(n_kernels, alpha_x)
 
-    def fit(self, t, y):
-        s = t - t[0]
-        tau = s[-1]
-        yd = gradient(s, y)
-        ydd = gradient(s, yd)
-        y0, g = y[0], y[-1]
-        self.mask = scaled_mask(g - y0, y)
-        scale = np.where(self.mask, g - y0, 1.0)
-        x = np.exp(-self.ax * s / tau)
-        target = (tau ** 2 * ydd - self.az * (self.bz * (g - y) - tau * yd)) / scale  # (5)
-        self.w = self.basis.fit_lwr(x, target)
-        self.tau, self.y0, self.goal = tau, y0, g
+    def fit(self, t, y, regression="ridge"):
+        parts, starts = [], []
+        for t_i, y_i in demo_list(t, y):
+            t_i, y_i = np.asarray(t_i, float), np.asarray(y_i, float)
+            s = t_i - t_i[0]
+            tau = s[-1]
+            yd = gradient(s, y_i)
+            ydd = gradient(s, yd)
+            y0, g = y_i[0], y_i[-1]
+            x = np.exp(-self.ax * s / tau)
+            forcing = tau ** 2 * ydd - self.az * (self.bz * (g - y_i) - tau * yd)  # (5)
+            parts.append((x, forcing, g - y0, scaled_mask(g - y0, y_i)))
+            starts.append((tau, y0, g))
+        self.w, self.mask = learn(self.basis, parts, regression)
+        self.tau, self.y0, self.goal = starts[0]
         return self
 
     def rollout(self, dt, duration, goal=None):

@@ -53,6 +53,27 @@ def test_fit_orientation_only(tmp_path, small_demo):
     assert main(["rollout", str(model), "--out", str(traj)]) == 0
 
 
+def test_fit_takes_several_demo_files(tmp_path, small_demo, capsys):
+    d = small_demo
+    k = int(0.8 * len(d.t))
+    second = qdmp.data.Demo(t=1.5 * d.t[:k], q=d.q[:k], y=d.y[:k] + 0.1)
+    paths = [tmp_path / "a.csv", tmp_path / "b.npy"]
+    save_demo(d, paths[0])
+    save_demo(second, paths[1])
+    model = tmp_path / "m.json"
+    assert main(["fit", *map(str, paths), "--out", str(model), "--kernels", "20"]) == 0
+    assert "on 2 demos" in capsys.readouterr().out
+    loaded = qdmp.load(model)
+    expected = qdmp.CartesianDMP(20).fit([d.t, second.t], [d.y, second.y], [d.q, second.q])
+    assert np.array_equal(loaded.model.position.weights, expected.model.position.weights)
+    assert np.array_equal(loaded.model.orientation.weights, expected.model.orientation.weights)
+    orientation_only = qdmp.data.Demo(t=d.t, q=d.q, y=None)
+    save_demo(orientation_only, tmp_path / "c.csv")
+    assert main(["fit", str(paths[0]), str(tmp_path / "c.csv"), "--out", str(model)]) == 2
+    assert "some files have position columns" in capsys.readouterr().err
+    assert main(["fit", str(paths[0]), str(tmp_path / "c.csv"), "--out", str(model), "--orientation-only"]) == 0
+
+
 @pytest.mark.parametrize("content", ["", "t,a\n1,2\n", "not,a,demo\n"])
 def test_fit_reports_a_bad_file(tmp_path, capsys, content):
     path = tmp_path / "bad.csv"

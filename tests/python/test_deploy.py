@@ -179,6 +179,26 @@ def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
     assert qdmp.io.to_dict(dmp)["version"] == qdmp.FORMAT_VERSION
 
 
+@pytest.mark.parametrize("kind", ["orientation", "position", "cartesian"])
+def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
+    """Written by qdmp 0.2.0; rolled out there with Runge-Kutta 4 at 10 ms."""
+    dmp = qdmp.load(os.path.join(DATA, "format_v2", f"{kind}.json"))
+    expected = np.load(os.path.join(DATA, "format_v2", "rollouts.npz"))
+    if kind == "orientation":
+        assert dmp.formulation == "error" and dmp.stop == "phase"
+        tr = dmp.rollout(dt=0.01, demo_velocity=True)
+        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-12
+        assert np.allclose(dmp.model.e0, quat.error(dmp.model.goal, dmp.model.q0), rtol=0, atol=1e-15)
+    elif kind == "position":
+        assert dmp.gate == "phase"
+        assert np.abs(dmp.rollout(dt=0.01, demo_velocity=True).y - expected["p_y"]).max() <= 1e-12
+    else:
+        assert dmp.formulation == "ude" and dmp.coupling == "spatial" and dmp.rotation_weight == 0.5
+        tr = dmp.rollout(dt=0.01)
+        assert np.abs(tr.y - expected["c_y"]).max() <= 1e-12
+        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-12
+
+
 def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, small_demo):
     core_only = _tool("QDMP_CORE_ONLY")
     modules = glob.glob(os.path.join(core_only, "_core*.so"))

@@ -10,12 +10,14 @@ import reference as ref
 from qdmp import quat
 
 
+@pytest.mark.parametrize("regression", ["ridge", "lwr"])
 @pytest.mark.parametrize("formulation", ["error", "ude"])
-def test_orientation_matches_numpy_reference(small_demo, formulation):
+def test_orientation_matches_numpy_reference(small_demo, formulation, regression):
     d = small_demo
     # the reference integrates with semi-implicit Euler: the same scheme here
-    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(d.t, d.q)
-    oracle = ref.OrientationReference(formulation, n_kernels=25).fit(d.t, d.q)
+    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(
+        d.t, d.q, regression=regression)
+    oracle = ref.OrientationReference(formulation, n_kernels=25).fit(d.t, d.q, regression=regression)
     assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
     for goal in (None, FIG6_GOAL):
         tr = dmp.rollout(dt=2e-3, goal=goal)
@@ -25,10 +27,33 @@ def test_orientation_matches_numpy_reference(small_demo, formulation):
         assert np.abs(tr.omega - w_ref).max() < 1e-6
 
 
-def test_position_matches_numpy_reference(small_demo):
+def _three_demos(d):
+    """The demo, a slower copy of its first 80 %, and a copy turned and sped up."""
+    k = int(0.8 * len(d.t))
+    turned = quat.mul(quat.exp(np.array([0.05, -0.1, 0.08])), d.q)
+    return ([d.t, 1.3 * d.t[:k], 0.7 * d.t], [d.q, d.q[:k], turned],
+            [d.y, d.y[:k], d.y + np.array([0.1, -0.05, 0.2])])
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_several_demos_match_numpy_reference(small_demo, formulation):
+    ts, qs, ys = _three_demos(small_demo)
+    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(ts, qs)
+    oracle = ref.OrientationReference(formulation, n_kernels=25).fit(ts, qs)
+    assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
+    assert np.array_equal(dmp.model.scaled, oracle.mask)
+    q_ref, _ = oracle.rollout(2e-3, dmp.model.tau)
+    assert np.abs(dmp.rollout(dt=2e-3).q - q_ref).max() < 1e-8
+    p = qdmp.PositionDMP(n_kernels=30, integrator="euler").fit(ts, ys)
+    p_ref = ref.PositionReference(n_kernels=30).fit(ts, ys)
+    assert np.abs(p.rollout(dt=1e-3).y - p_ref.rollout(1e-3, p.model.tau)).max() < 1e-9
+
+
+@pytest.mark.parametrize("regression", ["ridge", "lwr"])
+def test_position_matches_numpy_reference(small_demo, regression):
     d = small_demo
-    dmp = qdmp.PositionDMP(n_kernels=30, integrator="euler").fit(d.t, d.y)
-    oracle = ref.PositionReference(n_kernels=30).fit(d.t, d.y)
+    dmp = qdmp.PositionDMP(n_kernels=30, integrator="euler").fit(d.t, d.y, regression=regression)
+    oracle = ref.PositionReference(n_kernels=30).fit(d.t, d.y, regression=regression)
     goal = np.array([0.3, 0.4, 0.5])
     for g in (None, goal):
         tr = dmp.rollout(dt=1e-3, goal=g)

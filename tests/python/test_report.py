@@ -81,6 +81,11 @@ def test_scenario_records_have_their_fields(outcomes):
     assert ps["tau_max"] > 1.0 and ps["stop"] == "tau"
     for r in outcomes["lwr4p"].records:
         assert r["position_drift_m"] < 1e-3 and r["limit_flags"] == 0 and r["cycle_median_us"] > 0
+    starts = {(r["formulation"], r["start"]): r for r in outcomes["start_velocity"].records}
+    assert set(starts) == {(f, s) for f in ("error", "ude") for s in ("at rest", "demo velocity")}
+    for f in ("error", "ude"):  # the embedded demo starts moving: starting with its velocity follows it closer
+        assert starts[(f, "demo velocity")]["max_dev_rad"] < starts[(f, "at rest")]["max_dev_rad"]
+        assert starts[(f, "at rest")]["omega0_norm"] == 0.0 < starts[(f, "demo velocity")]["omega0_norm"]
     lasa = outcomes["lasa"].records
     assert {r["demos"] for r in lasa} == {30}
     assert {(r["scale"], r["goal"]) for r in lasa} == {(s, g) for s in (1, 2, 3) for g in ("original", "rotated")}

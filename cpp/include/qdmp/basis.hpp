@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "qdmp/errors.hpp"
 #include "qdmp/limits.hpp"
@@ -155,18 +156,53 @@ class GaussianBasis {
     return weights;
   }
 
+  // The normal equations are summed over the kernels that matter at each
+  // sample (for_active; a left-out activation is below 1e-10 of the nearest
+  // one), so a fit costs O(samples) and no dense N x K matrix is formed. A
+  // kernel that no sample reached (a demo with fewer samples than kernels)
+  // takes its column from every sample, untruncated.
   Eigen::MatrixXd fit_ridge(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, double ridge) const {
     require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
     const int n = size();
-    Eigen::MatrixXd phi(x.size(), n);
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n, n);
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, target.cols());
+    std::vector<int> index;
+    std::vector<double> phi;
     for (Eigen::Index t = 0; t < x.size(); ++t) {
+      index.clear();
+      phi.clear();
       double sum = 0.0;
-      for (int i = 0; i < n; ++i) sum += (phi(t, i) = activation(i, x[t]));
-      phi.row(t) *= sum > 0.0 ? x[t] / sum : 0.0;
+      for_active(x[t], [&](int i, double psi) {
+        index.push_back(i);
+        phi.push_back(psi);
+        sum += psi;
+      });
+      const double factor = sum > 0.0 ? x[t] / sum : 0.0;
+      for (size_t a = 0; a < index.size(); ++a) {
+        const double pa = phi[a] * factor;
+        rhs.row(index[a]) += pa * target.row(t);
+        for (size_t b = 0; b < index.size(); ++b) normal(index[a], index[b]) += pa * phi[b] * factor;
+      }
     }
-    Eigen::MatrixXd normal = phi.transpose() * phi;
+    for (int i = 0; i < n; ++i) {
+      if (normal(i, i) > 0.0) continue;
+      normal.row(i).setZero();
+      normal.col(i).setZero();
+      rhs.row(i).setZero();
+      for (Eigen::Index t = 0; t < x.size(); ++t) {
+        double sum = 0.0;
+        for (int j = 0; j < n; ++j) sum += activation(j, x[t]);
+        const double pi = sum > 0.0 ? activation(i, x[t]) * x[t] / sum : 0.0;
+        rhs.row(i) += pi * target.row(t);
+        for (int j = 0; j < n; ++j) {
+          const double pj = sum > 0.0 ? activation(j, x[t]) * x[t] / sum : 0.0;
+          normal(i, j) += pi * pj;
+          if (j != i) normal(j, i) += pi * pj;
+        }
+      }
+    }
     normal.diagonal().array() += std::max(ridge, 1e-12 * normal.diagonal().maxCoeff());
-    return normal.ldlt().solve(phi.transpose() * target);
+    return normal.ldlt().solve(rhs);
   }
 
  private:

@@ -4,12 +4,20 @@
 #pragma once
 
 #include <optional>
+#include <vector>
 
 #include "qdmp/dmp.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 
 namespace qdmp {
+
+// One demonstration: t (N), positions y (N, D), quaternions q (N, 4) [w, x, y, z].
+struct CartesianDemo {
+  Eigen::VectorXd t;
+  RowMatrix y;
+  QuatStack q;
+};
 
 struct CartesianModel {
   PositionModel position;
@@ -63,14 +71,26 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     sync_model();
   }
 
-  // One demo: t (N), positions y (N, D), quaternions q (N, 4); both parts are
-  // fitted before either is kept.
+  // One demo: t (N), positions y (N, D), quaternions q (N, 4).
   void fit(const Eigen::VectorXd& t, const RowMatrix& y, const QuatStack& q,
            const FitOptions& options = FitOptions{}) {
+    fit(std::vector<CartesianDemo>{CartesianDemo{t, y, q}}, options);
+  }
+
+  // One demo or several (see the position and orientation fits); both parts
+  // are fitted before either is kept.
+  void fit(const std::vector<CartesianDemo>& demos, const FitOptions& options = FitOptions{}) {
+    check_demo_count(demos);
+    std::vector<PositionDemo> positions;
+    std::vector<OrientationDemo> orientations;
+    for (const CartesianDemo& d : demos) {
+      positions.push_back(PositionDemo{d.t, d.y, std::nullopt, std::nullopt});
+      orientations.push_back(OrientationDemo{d.t, d.q, std::nullopt, std::nullopt});
+    }
     PositionSystem position = position_;
     OrientationSystem orientation = orientation_;
-    position.fit(t, y, nullptr, nullptr, options);
-    orientation.fit(t, q, nullptr, nullptr, options);
+    position.fit(positions, options);
+    orientation.fit(orientations, options);
     position_ = std::move(position);
     orientation_ = std::move(orientation);
     sync_model();

@@ -22,6 +22,7 @@
 #include <optional>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "qdmp/errors.hpp"
 #include "qdmp/integrator.hpp"
@@ -69,17 +70,19 @@ struct SystemTypes {
   using Trajectory = TrajectoryT;
 };
 
-// fit() of a system learning from one kind of samples, with their first and
-// second derivatives given or estimated: the system implements
-// fit(t, samples, const Derivatives* first, const Derivatives* second, options).
-template <class System, class Samples, class Derivatives>
+// fit() of a system learning from one kind of samples: the system implements
+// fit(const std::vector<Demo>&, options) for one or several demos; a single
+// demo may be given as (t, samples) or (t, samples, first, second), where the
+// derivatives, when absent, are estimated. Demo is {t, samples,
+// optional first derivative, optional second derivative}.
+template <class System, class Demo, class Samples, class Derivatives>
 struct SampleFit {
   void fit(const Eigen::VectorXd& t, const Samples& samples, const FitOptions& options = FitOptions{}) {
-    static_cast<System&>(*this).fit(t, samples, nullptr, nullptr, options);
+    static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, std::nullopt, std::nullopt}}, options);
   }
   void fit(const Eigen::VectorXd& t, const Samples& samples, const Derivatives& first, const Derivatives& second,
            const FitOptions& options = FitOptions{}) {
-    static_cast<System&>(*this).fit(t, samples, &first, &second, options);
+    static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, first, second}}, options);
   }
 };
 
@@ -128,7 +131,7 @@ class DMP {
                                                       (std::is_same_v<std::decay_t<Args>, DMP> && ...))>>
   explicit DMP(Args&&... args) : system_(std::forward<Args>(args)...) {}
 
-  // Learns the model from one demo (see the system's fit); then reset().
+  // Learns the model from one demo or several (see the system's fit); then reset().
   // All or nothing: a fit that throws leaves the DMP as it was.
   template <class... Args>
   void fit(Args&&... args) {

@@ -8,6 +8,7 @@ namespace qdmp {
 
 constexpr int kMaxKernels = 10000;                   // kernels of a forcing term
 constexpr long kMaxDimensions = 1000;                // components of a position DMP
+constexpr int kMaxDemos = 10000;                     // demonstrations of one fit
 constexpr long kMaxRolloutSamples = 10000000;        // samples of one rollout (2.8 h at 1 kHz)
 constexpr std::int64_t kMaxModelFileBytes = 64 << 20;  // a model file (JSON)
 constexpr int kMaxModelNesting = 8;                  // depth of arrays and objects in a model file

@@ -2,16 +2,18 @@
 // versioned JSON, read strictly and written atomically. One format for C++
 // and Python (qdmp.save / qdmp.load call these functions).
 //
-// Version 2 (this qdmp writes it):
-//   {"format": "qdmp-model", "version": 2, "kind": "position"|"orientation"|"cartesian",
+// Version 3 (this qdmp writes it):
+//   {"format": "qdmp-model", "version": 3, "kind": "position"|"orientation"|"cartesian",
 //    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
 //    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
 //    "rotation_weight" (cartesian), "formulation": "error"|"ude" (orientation, cartesian),
 //    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
-// and the demo's initial velocity, "omega0" (orientation) or "yd0" (position).
-// Version 1 (qdmp 0.1) is the same without "rotation_weight", "omega0" and
-// "yd0"; it still loads (a demo velocity of zero).
+// and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
+// and the orientation's unwrapped start error "e0" (with its whole turns).
+// Version 2 (qdmp 0.2) is the same without "e0" (then 2 log(goal conj(q0)));
+// version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
+// (a demo velocity of zero). Both still load.
 #pragma once
 
 #include <fcntl.h>
@@ -42,7 +44,7 @@
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
-constexpr int kModelFormatVersion = 2;
+constexpr int kModelFormatVersion = 3;
 
 // A file could not be read or written (missing, permissions, disk full):
 // not a bad argument but a failure of the file system. Python: OSError.
@@ -116,7 +118,7 @@ inline Json part_json(const PositionModel& p) {
 
 inline Json part_json(const OrientationModel& o) {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = o.scaled;
-  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"omega0", vector_json(o.omega0)},
+  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"omega0", vector_json(o.omega0)}, {"e0", vector_json(o.e0)},
               {"goal", vector_json(o.goal)}, {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
 }
 
@@ -253,7 +255,7 @@ const std::initializer_list<const char*> kSettingKeys = {"format", "version", "k
                                                          "beta_z", "alpha_x", "gate", "stop", "stop_gain",
                                                          "coupling", "coupling_gain"};
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
-const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "e0", "goal", "scaled", "weights"};
 
 struct Settings {
   int version = kModelFormatVersion;
@@ -320,6 +322,12 @@ inline OrientationModel read_orientation(const Reader& r, const Settings& s, boo
   m.q0 = r.vector("q0", 4);
   m.omega0 = s.version >= 2 ? Vec3(r.vector("omega0", 3)) : Vec3::Zero();  // version 1: at rest
   m.goal = r.vector("goal", 4);
+  if (s.version >= 3) {
+    m.e0 = r.vector("e0", 3);
+  } else {
+    if (r.has("e0")) r.fail_field("e0", "is not a field of format version " + std::to_string(s.version));
+    m.e0 = quat::error(m.goal, m.q0);  // versions 1 and 2: less than a full turn
+  }
   m.scaled = r.flags("scaled", 3);
   m.weights = r.matrix("weights", s.n_kernels, 3);
   return m;

@@ -54,7 +54,7 @@ inline double gate_value(LinearGate gate, double x) { return gate == LinearGate:
 // trained and replayed unscaled (scale 1): it reproduces the demo's shape for
 // any goal, while the other components scale.
 struct FitOptions {
-  Regression regression = Regression::LocallyWeighted;
+  Regression regression = Regression::RidgeLeastSquares;
   double ridge = 1e-9;
   double scaling_atol = 1e-3;
   double scaling_rtol = 0.05;

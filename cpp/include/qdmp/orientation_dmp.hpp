@@ -12,11 +12,13 @@
 #include <algorithm>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/dmp.hpp"
 #include "qdmp/integrator.hpp"
+#include "qdmp/learning.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
@@ -30,6 +32,23 @@ enum class Formulation { Ude, Error };
 
 inline const char* formulation_name(Formulation f) { return f == Formulation::Ude ? "ude" : "error"; }
 
+// Within this of |e_Q| = 2 pi k (k >= 1), where (22) is singular, a fit of the
+// error formulation takes the rates of e_Q from its samples (rad).
+constexpr double kTurnShellBand = 0.1;
+// A demo whose |e_Q| comes within this of 2 pi has made a full turn, which
+// Ude's formulation cannot follow (rad).
+constexpr double kFullTurnTolerance = 1e-6;
+// How far exp(-e0 / 2) * goal of a restored model may lie from its q0.
+constexpr double kStartErrorTolerance = 1e-6;
+
+// One demonstration: t (N), q (N, 4) [w, x, y, z]; base-frame omega and
+// domega (N, 3), estimated from q when absent.
+struct OrientationDemo {
+  Eigen::VectorXd t;
+  QuatStack q;
+  std::optional<Vec3Stack> omega, domega;
+};
+
 // Everything a trained orientation DMP is: what save/load stores.
 struct OrientationModel {
   Formulation formulation = Formulation::Error;
@@ -42,6 +61,9 @@ struct OrientationModel {
   Quat goal = quat::identity();
   Eigen::Matrix<bool, 3, 1> scaled = Eigen::Matrix<bool, 3, 1>::Constant(true);
   Vec3 omega0 = Vec3::Zero();  // the demo's angular velocity at its first sample (base frame)
+  // The demo's e_Q at its start, unwrapped: 2 log(goal conj(q0)) plus its
+  // whole turns (|e0| may pass 2 pi in the error formulation).
+  Vec3 e0 = Vec3::Zero();
 
   bool trained() const { return weights.rows() == n_kernels && weights.cols() == 3; }
 };
@@ -111,7 +133,7 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
 class OrientationSystem
     : public SystemTypes<OrientationModel, OrientationStart, Quat, OrientationInput, OrientationSample,
                          OrientationTrajectory>,
-      public SampleFit<OrientationSystem, QuatStack, Vec3Stack> {
+      public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack> {
  public:
   using SampleFit::fit;
 
@@ -125,68 +147,39 @@ class OrientationSystem
     model_.n_kernels = n_kernels;
   }
 
-  // Learns the forcing term from a demo. t: (N), q: (N, 4) unit quaternions
-  // [w, x, y, z] (normalised and made sign-continuous here). omega, domega:
-  // base-frame (N, 3), or null to estimate them (demo_samples.hpp: angular_velocity,
-  // then gradient for domega).
-  void fit(const Eigen::VectorXd& t, const QuatStack& q_in, const Vec3Stack* omega_in,
-           const Vec3Stack* domega_in, const FitOptions& options) {
+  // Learns the forcing term from one demo or several. Each demo: t (N), q
+  // (N, 4) unit quaternions [w, x, y, z] (normalised and made sign-continuous
+  // here); omega, domega base-frame (N, 3), or absent to estimate them
+  // (demo_samples.hpp: angular_velocity, then gradient for domega). With
+  // several demos (different starts, goals, durations) one forcing term is
+  // fitted to all, each in its own normalised space (learning.hpp); the
+  // model's start, goal, duration and initial velocity are the first demo's.
+  //
+  // The error formulation follows motions that turn more than once relative
+  // to the goal: e_Q is unwrapped past 2 pi along the demo (backwards from
+  // its goal, where e_Q = 0), and model.e0 keeps the start's turns. Where
+  // |e_Q| nears 2 pi k, (22) is singular and the rates of e_Q are taken from
+  // its samples instead (kTurnShellBand). Ude's (8) acts on the principal
+  // 2 log(Qg conj(Q)), which jumps at |e_Q| = 2 pi: a demo that reaches a full
+  // turn is refused.
+  void fit(const std::vector<OrientationDemo>& demos, const FitOptions& options) {
     options.validate();
-    check_time(t);
-    const Eigen::Index n = t.size();
-    const QuatStack q = checked_quaternions(q_in, n, "q");
-    const Eigen::VectorXd s = t.array() - t[0];
-    Vec3Stack omega, domega;
-    if (omega_in) {
-      check_samples(*omega_in, n, 3, "omega");
-      omega = *omega_in;
-    } else {
-      omega = angular_velocity(s, q);
-    }
-    if (domega_in) {
-      check_samples(*domega_in, n, 3, "domega");
-      domega = *domega_in;
-    } else {
-      domega = gradient(s, omega);
-    }
-
-    const double tau = s[n - 1];
-    const Quat q0 = q.row(0).transpose(), goal = q.row(n - 1).transpose();
+    check_demo_count(demos);
+    std::vector<ForcingTargets> targets(demos.size());
+    std::vector<DemoStart> starts(demos.size());
+    for (size_t i = 0; i < demos.size(); ++i)
+      targets[i] = for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, starts[i]); });
     OrientationModel m = model_;
-    const Gains& g = m.gains;
-    Vec3Stack e(n, 3);
-    for (Eigen::Index k = 0; k < n; ++k) e.row(k) = quat::error(goal, q.row(k).transpose()).transpose();
-    const Vec3 e0 = e.row(0).transpose();
-    const Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = scaled_components(e0, e, options);
-    Vec3 scale;
-    scaling_factors(e0, scaled, scale);
-
-    Eigen::VectorXd x(n);
-    Eigen::MatrixXd target(n, 3);
-    for (Eigen::Index k = 0; k < n; ++k) {
-      x[k] = phase_at(s[k], tau, g.alpha_x);
-      const double gate = gate_value(m.gate, x[k]);
-      const Quat qk = q.row(k).transpose();
-      const Vec3 ek = e.row(k).transpose(), wk = omega.row(k).transpose(), dwk = domega.row(k).transpose();
-      Vec3 f;
-      if (m.formulation == Formulation::Ude) {
-        // (12): F = diag(e0)^-1 (tau^2 domega - alpha_z (beta_z e_Q - tau omega))
-        f = tau * tau * dwk - gate * g.alpha_z * (g.beta_z * ek - tau * wk);
-      } else {
-        // corrected (23): F = diag(e0)^-1 (tau^2 d2e + alpha_z (beta_z e + tau de))
-        const Vec3 de = quat::edot_from_omega(goal, qk, wk);
-        const Vec3 dde = quat::eddot_from_domega(ek, de, dwk);
-        f = tau * tau * dde + gate * g.alpha_z * (g.beta_z * ek + tau * de);
-      }
-      target.row(k) = f.cwiseQuotient(scale).transpose();
-    }
-    m.weights = basis_.fit(x, target, options.regression, options.ridge);
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
+    m.weights = learn_forcing(basis_, targets, options, scaled);
     require_all_finite(m.weights, "q");
-    m.tau = tau;
-    m.q0 = q0;
-    m.goal = goal;
     m.scaled = scaled;
-    m.omega0 = omega.row(0).transpose();
+    const DemoStart& first = starts.front();
+    m.tau = first.tau;
+    m.q0 = first.q0;
+    m.goal = first.goal;
+    m.e0 = first.e0;
+    m.omega0 = first.omega0;
     model_ = m;
     weights_ = model_.weights;
     memo_.clear();
@@ -200,6 +193,11 @@ class OrientationSystem
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
     require_all_finite(m.omega0, "omega0");
+    require_all_finite(m.e0, "e0");
+    if (!((quat::from_error(checked.goal, m.e0) - checked.q0).norm() <= kStartErrorTolerance))
+      fail("e0", "does not turn goal into q0 (exp(-e0 / 2) * goal must equal q0)");
+    if (m.formulation == Formulation::Ude && !(m.e0.norm() < 2.0 * kPi - kFullTurnTolerance))
+      fail("e0", "is a full turn or more, which the classic formulation (8) cannot follow");
     basis_ = basis;
     model_ = checked;
     weights_ = model_.weights;
@@ -241,13 +239,16 @@ class OrientationSystem
     goal_ = goal;
     goal_target_ = goal;
     filter_gain_ = 0.0;
+    e0_ = start_error(goal_, q0_);
     update_scale();
     if (model_.formulation == Formulation::Ude) {
       eta_ = tau * omega0;
     } else {
-      e_ = quat::error(goal_, q_);
-      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi).
-      z_ = omega0.isZero(0.0) ? Vec3::Zero() : Vec3(tau * quat::edot_from_omega(goal_, q_, omega0));
+      e_ = e0_;
+      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
+      const Vec3 z = omega0.isZero(0.0) ? Vec3::Zero() : Vec3(tau * quat::edot_at(e_, goal_, q_, omega0));
+      require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
+      z_ = z;
     }
     omega_ = omega0;
     domega_.setZero();
@@ -262,8 +263,8 @@ class OrientationSystem
     require_trained();
     const Quat goal = quat::same_hemisphere(quat::checked_unit(goal_in, "goal"), model_.goal);
     Vec3 trained, scaled;
-    scaling_factors(quat::error(model_.goal, model_.q0), model_.scaled, trained);
-    scaling_factors(quat::error(goal, model_.q0), model_.scaled, scaled);
+    scaling_factors(model_.e0, model_.scaled, trained);
+    scaling_factors(start_error(goal, model_.q0), model_.scaled, scaled);
     return scaled.cwiseQuotient(trained);
   }
 
@@ -272,12 +273,13 @@ class OrientationSystem
   // unscaled) and by tau_trained / tau, then back to omega at the run's start.
   Vec3 scaled_demo_velocity(const Quat& q0, const Quat& goal, double tau) const {
     if (model_.omega0.isZero(0.0)) return Vec3::Zero();
-    const Vec3 edot_demo = quat::edot_from_omega(model_.goal, model_.q0, model_.omega0);
+    const Vec3 edot_demo = quat::edot_at(model_.e0, model_.goal, model_.q0, model_.omega0);
+    const Vec3 e0 = start_error(goal, q0);
     Vec3 trained, scaled;
-    scaling_factors(quat::error(model_.goal, model_.q0), model_.scaled, trained);
-    scaling_factors(quat::error(goal, q0), model_.scaled, scaled);
+    scaling_factors(model_.e0, model_.scaled, trained);
+    scaling_factors(e0, model_.scaled, scaled);
     const Vec3 edot = scaled.cwiseQuotient(trained).cwiseProduct(edot_demo) * (model_.tau / tau);
-    const Vec3 omega = quat::omega_from_edot(quat::error(goal, q0), edot);
+    const Vec3 omega = quat::omega_from_edot(e0, edot);
     return omega.allFinite() ? omega : Vec3::Zero();
   }
 
@@ -354,7 +356,8 @@ class OrientationSystem
       q_ = quat::mul(quat::exp(0.5 * phi), q_start).normalized();
     } else {
       const Vec3 e_robot =
-          spatial ? quat::error(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q())) : Vec3::Zero();
+          spatial ? quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_)
+                  : Vec3::Zero();
       runge_kutta4(e_, z_, dt, stages_, [&](const Vec3& e, const Vec3& z, int stage, Vec3& de, Vec3& dz) {
         const int c = kStageTime[stage];
         dz = (-gate[c] * g.alpha_z * (g.beta_z * e + z) + push[c]) / tau;  // (14), (28)
@@ -393,7 +396,7 @@ class OrientationSystem
       domega_ = rate_ / tau;
     } else {
       if (spatial) {
-        const Vec3 e_robot = quat::error(goal_, quat::same_hemisphere(*in.q_robot, current_q()));
+        const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
         coupling_e_ += m.coupling_gain * (e_robot - e_);
       }
       tau_ = tau;
@@ -421,15 +424,114 @@ class OrientationSystem
   Vec3 error() const { return model_.formulation == Formulation::Error ? e_ : quat::error(goal_, q_); }
 
  private:
+  // Where a demo starts and ends (the model of a single-demo fit).
+  struct DemoStart {
+    double tau = 1.0;
+    Quat q0, goal;
+    Vec3 e0, omega0;
+  };
+
+  // The forcing term one demo asks for at each of its samples: (12) for Ude,
+  // the corrected (23) for the error formulation, on e_Q unwrapped along the
+  // demo.
+  ForcingTargets forcing_targets(const OrientationDemo& demo, const FitOptions& options, DemoStart& where) const {
+    const Eigen::VectorXd& t = demo.t;
+    check_time(t);
+    const Eigen::Index n = t.size();
+    const QuatStack q = checked_quaternions(demo.q, n, "q");
+    const Eigen::VectorXd s = t.array() - t[0];
+    Vec3Stack omega, domega;
+    if (demo.omega) {
+      check_samples(*demo.omega, n, 3, "omega");
+      omega = *demo.omega;
+    } else {
+      omega = angular_velocity(s, q);
+    }
+    if (demo.domega) {
+      check_samples(*demo.domega, n, 3, "domega");
+      domega = *demo.domega;
+    } else {
+      domega = gradient(s, omega);
+    }
+    const double tau = s[n - 1];
+    const Quat goal = q.row(n - 1).transpose();
+    const Gains& g = model_.gains;
+    const Vec3Stack e = unwrapped_errors(goal, q);
+    if (model_.formulation == Formulation::Ude) {
+      const double turn = e.rowwise().norm().maxCoeff();
+      if (!(turn < 2.0 * kPi - kFullTurnTolerance))
+        fail("q", "turns " + std::to_string(turn) +
+                      " rad relative to its goal: the classic formulation (8) follows less than a full turn, "
+                      "|e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows several turns");
+    }
+    // Near a shell |e_Q| = 2 pi k the rates of e_Q come from its samples.
+    Vec3Stack de_sampled, dde_sampled;
+    bool near_shell = false;
+    for (Eigen::Index k = 0; k < n; ++k) near_shell |= quat::turn_shell_distance(e.row(k).transpose()) < kTurnShellBand;
+    if (near_shell) de_sampled = gradient(s, e);
+    Vec3Stack de(n, 3);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const Vec3 ek = e.row(k).transpose();
+      de.row(k) = quat::turn_shell_distance(ek) < kTurnShellBand
+                      ? Vec3(de_sampled.row(k).transpose()).transpose()
+                      : quat::edot_at(ek, goal, q.row(k).transpose(), omega.row(k).transpose()).transpose();
+    }
+    if (near_shell) dde_sampled = gradient(s, de);
+
+    ForcingTargets out;
+    out.x.resize(n);
+    out.forcing.resize(n, 3);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      out.x[k] = phase_at(s[k], tau, g.alpha_x);
+      const double gate = gate_value(model_.gate, out.x[k]);
+      const Vec3 ek = e.row(k).transpose(), wk = omega.row(k).transpose(), dwk = domega.row(k).transpose();
+      Vec3 f;
+      if (model_.formulation == Formulation::Ude) {
+        // (12): F = diag(e0)^-1 (tau^2 domega - alpha_z (beta_z e_Q - tau omega))
+        f = tau * tau * dwk - gate * g.alpha_z * (g.beta_z * ek - tau * wk);
+      } else {
+        // corrected (23): F = diag(e0)^-1 (tau^2 d2e + alpha_z (beta_z e + tau de))
+        const Vec3 dek = de.row(k).transpose();
+        const Vec3 dde = quat::turn_shell_distance(ek) < kTurnShellBand ? Vec3(dde_sampled.row(k).transpose())
+                                                                        : quat::eddot_from_domega(ek, dek, dwk);
+        f = tau * tau * dde + gate * g.alpha_z * (g.beta_z * ek + tau * dek);
+      }
+      out.forcing.row(k) = f.transpose();
+    }
+    out.displacement = e.row(0).transpose();
+    out.scaled = scaled_components(out.displacement, e, options);
+    where.tau = tau;
+    where.q0 = q.row(0).transpose();
+    where.goal = goal;
+    where.e0 = out.displacement;
+    where.omega0 = omega.row(0).transpose();
+    return out;
+  }
+
+  // e_Q = 2 log(Qg conj(Q_k)) of each sample, unwrapped past 2 pi: from the
+  // goal backwards, each the lift nearest to the next one (quat::error_near).
+  static Vec3Stack unwrapped_errors(const Quat& goal, const QuatStack& q) {
+    const Eigen::Index n = q.rows();
+    Vec3Stack e(n, 3);
+    e.row(n - 1) = quat::error(goal, q.row(n - 1).transpose()).transpose();
+    for (Eigen::Index k = n - 2; k >= 0; --k)
+      e.row(k) = quat::error_near(goal, q.row(k).transpose(), e.row(k + 1).transpose()).transpose();
+    return e;
+  }
+
   // The orientation of the current state: the error formulation's q_ is only
   // refreshed in evaluate(), so between integrate() and evaluate() it is
   // recomputed from e_Q.
   Quat current_q() const { return model_.formulation == Formulation::Error ? quat::from_error(goal_, e_) : q_; }
 
-  void update_scale() {
-    const Vec3 e0 = quat::error(goal_, q0_);
-    scaling_factors(e0, model_.scaled, scale_);
+  // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
+  // error formulation; principal for Ude.
+  Vec3 start_error(const Quat& goal, const Quat& q0) const {
+    return model_.formulation == Formulation::Error ? quat::error_with_turns(goal, q0, model_.e0)
+                                                    : quat::error(goal, q0);
   }
+
+  void update_scale() { scaling_factors(e0_, model_.scaled, scale_); }
 
   // Moves the current goal; the error formulation re-expresses its state in
   // the new goal so that Q stays continuous.
@@ -440,17 +542,20 @@ class OrientationSystem
   void move_goal_to(const Quat& goal) {
     if (model_.formulation != Formulation::Error) {
       goal_ = goal;
+      e0_ = quat::error(goal_, q0_);
       update_scale();
       return;
     }
     const Quat q = quat::from_error(goal_, e_);
     const Vec3 omega = quat::omega_from_edot(e_, (z_ + coupling_e_) / tau_);
     goal_ = goal;
+    // The lifts nearest the old ones: whole turns are kept across the switch.
+    e0_ = quat::error_near(goal_, q0_, e0_);
     update_scale();
-    e_ = quat::error(goal_, q);
+    e_ = quat::error_near(goal_, q, e_);
     if (omega.isZero(0.0)) return;
-    const Vec3 z = tau_ * quat::edot_from_omega(goal_, q, omega) - coupling_e_;
-    if (z.allFinite()) z_ = z;  // at |e_Q| = 2 pi, where (22) is singular, z is kept
+    const Vec3 z = tau_ * quat::edot_at(e_, goal_, q, omega) - coupling_e_;
+    if (z.allFinite()) z_ = z;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
   }
 
   // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)), integrated with the exponential map.
@@ -476,6 +581,7 @@ class OrientationSystem
   Quat goal_ = quat::identity(), goal_target_ = quat::identity();
   double filter_gain_ = 0.0;
   Vec3 scale_ = Vec3::Ones();
+  Vec3 e0_ = Vec3::Zero();  // the run's start error toward the current goal
   Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
   Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
   Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()

@@ -5,17 +5,26 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/dmp.hpp"
 #include "qdmp/integrator.hpp"
+#include "qdmp/learning.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {
+
+// One demonstration: t (N), y (N, D); yd, ydd (N, D), estimated from y when absent.
+struct PositionDemo {
+  Eigen::VectorXd t;
+  RowMatrix y;
+  std::optional<RowMatrix> yd, ydd;
+};
 
 // Everything a trained position DMP is: what save/load stores.
 struct PositionModel {
@@ -86,7 +95,7 @@ struct PositionTrajectory : TimeRows, PositionRows {
 class PositionSystem
     : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
                          PositionTrajectory>,
-      public SampleFit<PositionSystem, RowMatrix, RowMatrix> {
+      public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix> {
  public:
   using SampleFit::fit;
 
@@ -98,47 +107,36 @@ class PositionSystem
     model_.n_kernels = n_kernels;
   }
 
-  // Learns the forcing term (5) from a demo. t: (N), y: (N, D); yd, ydd:
-  // (N, D) or null to estimate them with `gradient` (demo_samples.hpp).
-  void fit(const Eigen::VectorXd& t, const RowMatrix& y, const RowMatrix* yd_in, const RowMatrix* ydd_in,
-           const FitOptions& options) {
+  // Learns the forcing term (5) from one demo or several. Each demo: t (N),
+  // y (N, D); yd, ydd (N, D), estimated with `gradient` (demo_samples.hpp)
+  // when absent. With several demos (different starts, goals, durations) one
+  // forcing term is fitted to all, each in its own normalised space
+  // (learning.hpp); the model's start, goal, duration and initial velocity
+  // are the first demo's.
+  void fit(const std::vector<PositionDemo>& demos, const FitOptions& options) {
     options.validate();
-    check_time(t);
-    const Eigen::Index n = t.size();
-    require(y.cols() >= 1, "y", "must have at least one column");
-    if (!(y.cols() <= kMaxDimensions)) fail("y", "has more than " + std::to_string(kMaxDimensions) + " columns");
-    check_samples(y, n, y.cols(), "y");
-    const Eigen::VectorXd s = t.array() - t[0];
-    RowMatrix yd, ydd;
-    if (yd_in) { check_samples(*yd_in, n, y.cols(), "yd"); yd = *yd_in; } else { yd = gradient(s, y); }
-    if (ydd_in) { check_samples(*ydd_in, n, y.cols(), "ydd"); ydd = *ydd_in; } else { ydd = gradient(s, yd); }
-
+    check_demo_count(demos);
+    std::vector<ForcingTargets> targets(demos.size());
+    Eigen::VectorXd yd0;
+    for (size_t i = 0; i < demos.size(); ++i)
+      targets[i] = for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, i == 0 ? &yd0 : nullptr); });
+    const Eigen::Index dims = targets.front().displacement.size();
+    for (size_t i = 1; i < demos.size(); ++i)
+      if (targets[i].displacement.size() != dims)
+        fail("demos", "must all have the same number of columns: demos[0].y has " + std::to_string(dims) +
+                          ", demos[" + std::to_string(i) + "].y has " +
+                          std::to_string(targets[i].displacement.size()));
     PositionModel m = model_;
-    m.tau = s[n - 1];
-    m.y0 = y.row(0).transpose();
-    m.goal = y.row(n - 1).transpose();
-    m.yd0 = yd.row(0).transpose();
-    const Eigen::VectorXd displacement = m.goal - m.y0;
-    m.scaled = scaled_components(displacement, y, options);
-    Eigen::VectorXd scale(y.cols());
-    scaling_factors(displacement, m.scaled, scale);
-    const Gains& g = m.gains;
-    Eigen::VectorXd x(n);
-    Eigen::MatrixXd target(n, y.cols());
-    for (Eigen::Index k = 0; k < n; ++k) {
-      x[k] = phase_at(s[k], m.tau, g.alpha_x);
-      const double gate = gate_value(m.gate, x[k]);
-      // (5): f = (tau^2 ydd - alpha_z (beta_z (g - y) - tau yd)) / (g - y0)
-      target.row(k) = ((m.tau * m.tau * ydd.row(k).transpose() -
-                        gate * g.alpha_z * (g.beta_z * (m.goal - y.row(k).transpose()) - m.tau * yd.row(k).transpose()))
-                           .cwiseQuotient(scale))
-                          .transpose();
-    }
-    m.weights = basis_.fit(x, target, options.regression, options.ridge);
+    m.weights = learn_forcing(basis_, targets, options, m.scaled);
     require_all_finite(m.weights, "y");
+    const PositionDemo& first = demos.front();
+    const Eigen::Index n = first.t.size();
+    m.tau = first.t[n - 1] - first.t[0];
+    m.y0 = first.y.row(0).transpose();
+    m.goal = first.y.row(n - 1).transpose();
+    m.yd0 = yd0;
     commit(m);
   }
-
 
   void set_model(const PositionModel& m) {
     GaussianBasis basis(m.n_kernels, m.gains.alpha_x);
@@ -283,6 +281,40 @@ class PositionSystem
   const Eigen::VectorXd& ydd() const { return ydd_; }
 
  private:
+  // The forcing term (5) one demo asks for at each of its samples; its first
+  // velocity goes to `yd0` when given.
+  ForcingTargets forcing_targets(const PositionDemo& demo, const FitOptions& options, Eigen::VectorXd* yd0) const {
+    const Eigen::VectorXd& t = demo.t;
+    check_time(t);
+    const Eigen::Index n = t.size();
+    const RowMatrix& y = demo.y;
+    require(y.cols() >= 1, "y", "must have at least one column");
+    if (!(y.cols() <= kMaxDimensions)) fail("y", "has more than " + std::to_string(kMaxDimensions) + " columns");
+    check_samples(y, n, y.cols(), "y");
+    const Eigen::VectorXd s = t.array() - t[0];
+    RowMatrix yd, ydd;
+    if (demo.yd) { check_samples(*demo.yd, n, y.cols(), "yd"); yd = *demo.yd; } else { yd = gradient(s, y); }
+    if (demo.ydd) { check_samples(*demo.ydd, n, y.cols(), "ydd"); ydd = *demo.ydd; } else { ydd = gradient(s, yd); }
+    const double tau = s[n - 1];
+    const Eigen::VectorXd y0 = y.row(0).transpose(), goal = y.row(n - 1).transpose();
+    const Gains& g = model_.gains;
+    ForcingTargets out;
+    out.x.resize(n);
+    out.forcing.resize(n, y.cols());
+    for (Eigen::Index k = 0; k < n; ++k) {
+      out.x[k] = phase_at(s[k], tau, g.alpha_x);
+      const double gate = gate_value(model_.gate, out.x[k]);
+      // (5): f = (tau^2 ydd - alpha_z (beta_z (g - y) - tau yd)) / (g - y0)
+      out.forcing.row(k) = (tau * tau * ydd.row(k).transpose() -
+                            gate * g.alpha_z * (g.beta_z * (goal - y.row(k).transpose()) - tau * yd.row(k).transpose()))
+                               .transpose();
+    }
+    out.displacement = goal - y0;
+    out.scaled = scaled_components(out.displacement, y, options);
+    if (yd0) *yd0 = yd.row(0).transpose();
+    return out;
+  }
+
   void commit(const PositionModel& m) {
     model_ = m;
     const Eigen::Index d = dims();

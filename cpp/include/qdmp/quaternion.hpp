@@ -108,6 +108,56 @@ inline Quat exp(const Vec3& v) {
 // turns Q into Qg, in the base frame. Its norm lies in [0, 2 pi].
 inline Vec3 error(const Quat& goal, const Quat& q) { return 2.0 * log(mul(goal, conj(q))); }
 
+// The quaternion error nearest to `reference` among all e with
+// exp(-1/2 e) * Qg = Q: e_Q unwrapped past |e_Q| = 2 pi, for motions that
+// turn more than once relative to the goal. With the principal e = a n
+// (a = |e| in [0, 2 pi]) these are n (a + 4 pi m), m integer. It returns the
+// principal error itself (bit for bit) where that is the nearest; where the
+// axis is undefined (Q = +-Qg) it takes the reference's direction.
+inline Vec3 error_near(const Quat& goal, const Quat& q, const Vec3& reference) {
+  const Quat r = mul(goal, conj(q));
+  const Vec3 principal = 2.0 * log(r);
+  const double ref_norm = reference.norm();
+  if (ref_norm == 0.0) return principal;
+  constexpr double kUndefinedAxis = 1e-7;  // |vec(P)| / |P| below this: P = +-1 to rounding
+  const double a = principal.norm();
+  const bool axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
+  const Vec3 n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
+  const double m = std::round((n.dot(reference) - a) / (4.0 * kPi));
+  if (m == 0.0 && (axis_defined || a < kPi)) return principal;
+  return (a + 4.0 * kPi * m) * n;
+}
+
+// The lift of Q's error (see error_near) with the whole turns of
+// `reference`: on the lifts' line s n (s = a + 4 pi m), the s nearest to
+// +-|reference|, signed as reference's side of the line. For a new goal of a
+// motion that turns: unlike error_near it keeps the turns when the new goal
+// swings the lifts' axis, as a goal rotated sideways from a start a whole
+// turn away does (there the axis is undefined and swings the most).
+inline Vec3 error_with_turns(const Quat& goal, const Quat& q, const Vec3& reference) {
+  const Quat r = mul(goal, conj(q));
+  const Vec3 principal = 2.0 * log(r);
+  const double ref_norm = reference.norm();
+  if (ref_norm == 0.0) return principal;
+  constexpr double kUndefinedAxis = 1e-7;
+  const double a = principal.norm();
+  const bool axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
+  const Vec3 n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
+  const double target = n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
+  const double m = std::round((target - a) / (4.0 * kPi));
+  if (m == 0.0 && (axis_defined || a < kPi)) return principal;
+  return (a + 4.0 * kPi * m) * n;
+}
+
+// The distance of |e_Q| to the nearest 2 pi k, k >= 1: where the relation
+// (16)/(22) between omega and de_Q/dt is singular (Q = -Qg, or Q = Qg after
+// whole turns). Infinite below pi, where no such shell is near.
+inline double turn_shell_distance(const Vec3& e) {
+  const double a = e.norm();
+  if (a < kPi) return std::numeric_limits<double>::infinity();
+  return std::abs(a - 2.0 * kPi * std::round(a / (2.0 * kPi)));
+}
+
 // The orientation with error e from the goal: Q = exp(-1/2 e_Q) * Qg. This is
 // the corrected eq. (15); the printed exp(+1/2 e_Q) contradicts (9).
 inline Quat from_error(const Quat& goal, const Vec3& e) { return mul(exp(-0.5 * e), goal); }
@@ -239,7 +289,8 @@ inline Vec3 edot_from_omega(const Quat& goal, const Quat& q, const Vec3& omega) 
   return -dlog_dq(P) * mul(P, pure(omega));
 }
 
-// The 3x3 map M(e) with omega = M(e) de_Q/dt; invertible while |e_Q| < 2 pi.
+// The 3x3 map M(e) with omega = M(e) de_Q/dt; at any e_Q (unwrapped too);
+// singular where |e_Q| = 2 pi k, k >= 1 (turn_shell_distance).
 inline Mat3 omega_map(const Vec3& e) {
   const Vec3 u = 0.5 * e;
   const Quat Pc = conj(exp(u));
@@ -247,6 +298,14 @@ inline Mat3 omega_map(const Vec3& e) {
   Mat3 M;
   for (int c = 0; c < 3; ++c) M.col(c) = -vec(mul(Pc, Quat(J.col(c))));
   return M;
+}
+
+// de_Q/dt from base-frame omega at the error e (unwrapped or not): (22) while
+// |e_Q| < 2 pi, where it equals the principal error's rate; beyond, the
+// inverse of omega_map. Not finite on a shell |e_Q| = 2 pi k.
+inline Vec3 edot_at(const Vec3& e, const Quat& goal, const Quat& q, const Vec3& omega) {
+  if (e.norm() < 2.0 * kPi) return edot_from_omega(goal, q, omega);
+  return omega_map(e).partialPivLu().solve(omega);
 }
 
 // d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the

@@ -4,13 +4,14 @@
 qdmp's C++ core. Use the qdmp package, not this module: it validates and documents the API.
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json']
 class Formulation:
     """
     Members:
@@ -383,8 +384,10 @@ class PositionDMP:
         ...
     def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains, gate: LinearGate) -> None:
         ...
-    def fit(self, t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], yd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"] | None, ydd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"] | None, options: FitOptions) -> None:
-        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], y: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]], yd: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]] | None, ydd: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]] | None, options: FitOptions) -> None:
+        """
+        One demo or several: lists with one array per demo (derivatives: lists too, or None).
+        """
     def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, demo_velocity: bool = False) -> None:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
@@ -453,6 +456,11 @@ class PositionDMP:
         ...
 class OrientationModel:
     @property
+    def e0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        The demo's start error 2 log(goal conj(q0)) with its whole turns.
+        """
+    @property
     def formulation(self) -> Formulation:
         ...
     @property
@@ -508,8 +516,10 @@ class OrientationDMP:
         ...
     def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains, formulation: Formulation, gate: LinearGate) -> None:
         ...
-    def fit(self, t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"], omega: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"] | None, domega: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"] | None, options: FitOptions) -> None:
-        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], q: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]], omega: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"]] | None, domega: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"]] | None, options: FitOptions) -> None:
+        """
+        One demo or several: lists with one array per demo (derivatives: lists too, or None).
+        """
     def forcing(self, x: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
     def goal_scale(self, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
@@ -622,8 +632,10 @@ class CartesianDMP:
         ...
     def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains, formulation: Formulation, gate: LinearGate) -> None:
         ...
-    def fit(self, t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"], options: FitOptions) -> None:
-        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], y: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]], q: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]], options: FitOptions) -> None:
+        """
+        One demo or several: lists with one array per demo.
+        """
     def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False) -> None:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
@@ -731,11 +743,12 @@ def to_json(dmp: OrientationDMP) -> str:
 def to_json(dmp: CartesianDMP) -> str:
     ...
 DEFAULT_ALPHA_X: float = 4.605170185988091
+MAX_DEMOS: int = 10000
 MAX_DIMENSIONS: int = 1000
 MAX_KERNELS: int = 10000
 MAX_MODEL_FILE_BYTES: int = 67108864
 MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3
 MODEL_FORMAT: str = 'qdmp-model'
-MODEL_FORMAT_VERSION: int = 2
+MODEL_FORMAT_VERSION: int = 3
 __version__: str = '0.2.0'

@@ -1,0 +1,289 @@
+// Motions that turn a full turn or more relative to their goal: the unwrapped
+// quaternion error (quat::error_near, quat::edot_at) and the orientation DMPs
+// on 360, 370 and 720 degree screwing motions.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "helpers.hpp"
+#include "qdmp/model_json.hpp"
+#include "qdmp/orientation_dmp.hpp"
+
+namespace qdmp {
+namespace {
+
+using test::axis_angle;
+
+constexpr double kDeg = kPi / 180.0;
+
+// Every lift of Q's error: n (a + 4 pi m) for the principal a n, m in -3..3.
+Vec3 nearest_lift_brute_force(const Quat& goal, const Quat& q, const Vec3& reference) {
+  const Vec3 p = quat::error(goal, q);
+  const double a = p.norm();
+  const Vec3 n = p / a;
+  Vec3 best = p;
+  for (int m = -3; m <= 3; ++m) {
+    const Vec3 c = (a + 4.0 * kPi * m) * n;
+    if ((c - reference).norm() < (best - reference).norm()) best = c;
+  }
+  return best;
+}
+
+TEST(ErrorNear, IsALiftOfQAndTheNearestToTheReference) {
+  std::mt19937 rng(3);
+  for (const auto& fx : test::fixtures()) {
+    const Quat goal = axis_angle(0.4, Vec3(1, 2, -1));
+    const Quat q = quat::mul(fx.q, goal);
+    for (int i = 0; i < 20; ++i) {
+      const Vec3 reference = test::random_vector(rng, 8.0);
+      const Vec3 e = quat::error_near(goal, q, reference);
+      SCOPED_TRACE(fx.name);
+      // Where the axis is undefined (|vec(P)| < 1e-7) the reference's axis is taken: a lift to about 1e-7.
+      EXPECT_LT((quat::from_error(goal, e) - q).norm(), 3e-7) << "a lift on the quaternion level, sign kept";
+      if (quat::vec(quat::mul(goal, quat::conj(q))).norm() > 1e-6) {
+        EXPECT_MATRIX_NEAR(e, nearest_lift_brute_force(goal, q, reference), 1e-9);
+      }
+    }
+  }
+}
+
+TEST(ErrorNear, IsThePrincipalErrorBitForBitWhereThatIsNearest) {
+  for (const auto& fx : test::fixtures()) {
+    const Quat goal = axis_angle(-0.3, Vec3(0, 1, 1));
+    const Quat q = quat::mul(fx.q, goal);
+    const Vec3 p = quat::error(goal, q);
+    EXPECT_TRUE((quat::error_near(goal, q, p).array() == p.array()).all()) << fx.name;
+    EXPECT_TRUE((quat::error_near(goal, q, Vec3::Zero()).array() == p.array()).all()) << fx.name;
+  }
+}
+
+TEST(ErrorNear, WholeTurnsWhereTheAxisIsUndefined) {
+  const Vec3 n = Vec3(1, -2, 0.5).normalized();
+  const Quat goal = axis_angle(0.7, Vec3(0.3, 0.1, 1));
+  // 360 degrees from the goal: Q = -Qg, every lift lies on the sphere |e| = 2 pi.
+  const Quat minus_goal = -goal;
+  EXPECT_MATRIX_NEAR(quat::error_near(goal, minus_goal, 2.0 * kPi * n + Vec3(0, 0, 1e-3)), Vec3(2.0 * kPi * n), 2e-3);
+  // 720 degrees: Q = Qg, the lift 4 pi n.
+  EXPECT_MATRIX_NEAR(quat::error_near(goal, goal, (4.0 * kPi - 0.01) * n), Vec3(4.0 * kPi * n), 1e-12);
+  // Just short of and just past whole turns.
+  for (double turn : {2.0 * kPi - 1e-3, 2.0 * kPi + 1e-3, 4.0 * kPi - 1e-3, 4.0 * kPi + 1e-3, 5.0 * kPi}) {
+    const Quat q = quat::from_error(goal, turn * n);
+    EXPECT_MATRIX_NEAR(quat::error_near(goal, q, (turn - 0.05) * n), Vec3(turn * n), 1e-9) << turn;
+  }
+}
+
+TEST(ErrorWithTurns, KeepsTheReferencesTurnsWhateverTheAxis) {
+  const Quat goal = axis_angle(0.3, Vec3(0, 1, 1));
+  const Vec3 n = Vec3(0.2, -0.3, 1.0).normalized(), side = n.cross(Vec3(1, 0, 0)).normalized();
+  for (double turns : {1.0, 2.0, 3.0}) {
+    const Vec3 reference = 2.0 * kPi * turns * n + 0.1 * n;
+    for (const Vec3& tilt : {Vec3(0.1 * side), Vec3(0.4 * side), Vec3(-0.2 * n)}) {
+      const Quat q = quat::from_error(goal, tilt + reference);  // some orientation near the reference's
+      const Vec3 e = quat::error_with_turns(goal, q, reference);
+      EXPECT_LT((quat::from_error(goal, e) - q).norm(), 1e-9) << "a lift";
+      EXPECT_NEAR(e.norm(), reference.norm(), 0.45) << turns << " turns";
+    }
+  }
+  for (const auto& fx : test::fixtures()) {
+    const Vec3 p = quat::error(goal, fx.q);
+    EXPECT_TRUE((quat::error_with_turns(goal, fx.q, p).array() == p.array()).all()) << fx.name;
+  }
+}
+
+TEST(EdotAt, InvertsOmegaMapBeyondOneTurnAndMatchesFiniteDifferences) {
+  const Quat goal = axis_angle(0.2, Vec3(1, 0, 1));
+  std::mt19937 rng(11);
+  for (double turn : {1.0, 3.0, 7.0, 9.0, 11.0, 14.0}) {
+    for (int i = 0; i < 5; ++i) {
+      const Vec3 e = turn * test::random_vector(rng).normalized();
+      const Vec3 edot = test::random_vector(rng);
+      const Quat q = quat::from_error(goal, e);
+      const Vec3 omega = quat::omega_from_edot(e, edot);
+      EXPECT_MATRIX_NEAR(quat::edot_at(e, goal, q, omega), edot, 1e-8) << "|e| = " << turn;
+      // omega from finite differences of Q along e + t edot.
+      const double h = 1e-6;
+      const Quat qp = quat::from_error(goal, e + h * edot), qm = quat::from_error(goal, e - h * edot);
+      const Vec3 omega_fd = quat::error(qp, qm) / (2.0 * h);
+      EXPECT_MATRIX_NEAR(omega, omega_fd, 1e-6) << "|e| = " << turn;
+    }
+  }
+  EXPECT_GT(quat::turn_shell_distance(Vec3(2.0 * kPi + 0.05, 0, 0)), 0.049);
+  EXPECT_LT(quat::turn_shell_distance(Vec3(0, 4.0 * kPi - 0.01, 0)), 0.011);
+  EXPECT_EQ(quat::turn_shell_distance(Vec3(1.0, 0, 0)), std::numeric_limits<double>::infinity());
+}
+
+// A screwing motion: `turn` radians about n, ending at the goal, with a
+// minimum-jerk profile over 1.5 s at 500 Hz, and a small sideways sway
+// that vanishes at both ends.
+struct Screw {
+  Eigen::VectorXd t;
+  QuatStack q;
+  Quat goal;
+  Vec3 n;
+};
+
+Screw screw(double turn, double duration = 1.5) {
+  Screw s;
+  s.n = Vec3(0.2, -0.3, 1.0).normalized();
+  s.goal = axis_angle(0.6, Vec3(1, 1, 0));
+  const Vec3 side = s.n.cross(Vec3(1, 0, 0)).normalized();
+  const int samples = static_cast<int>(duration * 500) + 1;
+  s.t = Eigen::VectorXd::LinSpaced(samples, 0.0, duration);
+  s.q.resize(samples, 4);
+  for (int k = 0; k < samples; ++k) {
+    const double u = s.t[k] / duration;
+    const double left = 1.0 - u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    const Vec3 e = turn * left * s.n + 0.3 * std::sin(kPi * u) * std::sin(kPi * u) * side;
+    s.q.row(k) = quat::from_error(s.goal, e).transpose();
+  }
+  return s;
+}
+
+// The turn of a trajectory about n: the integral of omega . n.
+double turned_about(const OrientationTrajectory& tr, const Vec3& n) {
+  double sum = 0.0;
+  for (Eigen::Index k = 1; k < tr.t.size(); ++k)
+    sum += 0.5 * (tr.omega.row(k) + tr.omega.row(k - 1)).dot(n.transpose()) * (tr.t[k] - tr.t[k - 1]);
+  return sum;
+}
+
+// The same of the demo's samples: the sum of the interval rotations about n.
+double turned_about(const Screw& demo) {
+  double sum = 0.0;
+  for (Eigen::Index k = 1; k < demo.t.size(); ++k)
+    sum += quat::error(demo.q.row(k).transpose(), demo.q.row(k - 1).transpose()).dot(demo.n);
+  return sum;
+}
+
+// The angle turned along a trajectory: the integral of |omega|.
+double angle_turned(const OrientationTrajectory& tr) {
+  double sum = 0.0;
+  for (Eigen::Index k = 1; k < tr.t.size(); ++k)
+    sum += 0.5 * (tr.omega.row(k).norm() + tr.omega.row(k - 1).norm()) * (tr.t[k] - tr.t[k - 1]);
+  return sum;
+}
+
+double largest_deviation(const OrientationTrajectory& tr, const Screw& demo) {
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < demo.t.size(); ++k) {
+    const Eigen::Index i = std::min<Eigen::Index>(tr.t.size() - 1, std::lround(demo.t[k] / (tr.t[1] - tr.t[0])));
+    const Quat a = tr.q.row(i).transpose(), b = demo.q.row(k).transpose();
+    worst = std::max(worst, quat::error(quat::same_hemisphere(a, b), b).norm());
+  }
+  return worst;
+}
+
+class Turns : public ::testing::TestWithParam<double> {};
+
+TEST_P(Turns, TheErrorFormulationFollowsTheDemoTheWholeWay) {
+  const double turn = GetParam();
+  const Screw demo = screw(turn);
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  EXPECT_NEAR(dmp.model().e0.dot(demo.n), turn, 1e-6) << "the model keeps the start's whole turns";
+  EXPECT_TRUE(dmp.model().weights.allFinite());
+  EXPECT_LT(dmp.model().weights.cwiseAbs().maxCoeff(), 1e5);
+  const OrientationTrajectory tr = dmp.rollout(1e-3);
+  EXPECT_LT(largest_deviation(tr, demo), 0.02);
+  EXPECT_NEAR(turned_about(tr, demo.n), turned_about(demo), 0.01) << "it turns the demo's way, all of it";
+  EXPECT_NEAR(turned_about(demo), turn, 0.05);
+  const Quat end = tr.q.row(tr.t.size() - 1).transpose();
+  EXPECT_LT(quat::error(quat::same_hemisphere(demo.goal, end), end).norm(), 1e-3);
+}
+
+TEST_P(Turns, UdeRefusesAFullTurnAndNamesTheLimit) {
+  const Screw demo = screw(GetParam());
+  OrientationDMP dmp(50, Gains{}, Formulation::Ude);
+  try {
+    dmp.fit(demo.t, demo.q);
+    FAIL() << "a full turn was accepted";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.argument(), "q");
+    EXPECT_NE(what.find("full turn"), std::string::npos) << what;
+    EXPECT_NE(what.find("formulation='error'"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(dmp.trained()) << "nothing was kept";
+}
+
+TEST_P(Turns, ANewGoalKeepsTheDemosNumberOfTurns) {
+  const double turn = GetParam();
+  const Screw demo = screw(turn);
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  for (double extra : {0.2, -0.3}) {  // further or less far about the screw axis
+    const Quat goal = quat::mul(quat::exp(0.5 * extra * demo.n), demo.goal);
+    OrientationStart start;
+    start.goal = goal;
+    const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+    EXPECT_NEAR(turned_about(tr, demo.n), turned_about(demo) + extra, 0.02);
+    const Quat end = tr.q.row(tr.t.size() - 1).transpose();
+    EXPECT_LT(quat::error(quat::same_hemisphere(goal, end), end).norm(), 2e-3);
+  }
+  // A goal rotated sideways: the lifts of a rotation lie along its own axis,
+  // so the screw axis swings toward the composite rotation's (the most at
+  // whole turns, where q0 = +-goal leaves it undefined); the turns are kept.
+  const Quat goal = quat::mul(quat::exp(0.5 * 0.1 * demo.n.cross(Vec3(0, 1, 0)).normalized()), demo.goal);
+  OrientationStart start;
+  start.goal = goal;
+  dmp.reset(start);
+  EXPECT_NEAR(dmp.system().error().norm(), turn, 0.1 + 1e-9);
+  const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+  EXPECT_GT(angle_turned(tr), turn - 0.1);
+  const Quat end = tr.q.row(tr.t.size() - 1).transpose();
+  EXPECT_LT(quat::error(quat::same_hemisphere(goal, end), end).norm(), 2e-3);
+}
+
+TEST_P(Turns, AGoalSwitchMidMotionKeepsTheRemainingTurns) {
+  const double turn = GetParam();
+  const Screw demo = screw(turn);
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  const Quat goal = quat::mul(quat::exp(0.5 * 0.25 * demo.n), demo.goal);
+  for (double filter_gain : {0.0, 20.0}) {
+    const OrientationTrajectory tr =
+        dmp.rollout(1e-3, 2.5, OrientationStart{}, OrientationDMP::Switch{0.3, goal, filter_gain});
+    EXPECT_NEAR(turned_about(tr, demo.n), turned_about(demo) + 0.25, 0.03) << "filter gain " << filter_gain;
+    double jump = 0.0;
+    for (Eigen::Index k = 1; k < tr.t.size(); ++k) jump = std::max(jump, (tr.omega.row(k) - tr.omega.row(k - 1)).norm());
+    EXPECT_LT(jump, 0.2) << "omega stays continuous across the switch";
+  }
+}
+
+TEST_P(Turns, TheTurnsSurviveSaveAndLoad) {
+  const Screw demo = screw(GetParam());
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  const OrientationDMP loaded = std::get<OrientationDMP>(dmp_from_json(to_json(dmp)));
+  EXPECT_TRUE((loaded.model().e0.array() == dmp.model().e0.array()).all());
+  OrientationDMP a = dmp, b = loaded;
+  EXPECT_TRUE((a.rollout(1e-3).q.array() == b.rollout(1e-3).q.array()).all());
+}
+
+INSTANTIATE_TEST_SUITE_P(Screwing, Turns, ::testing::Values(360.0 * kDeg, 370.0 * kDeg, 720.0 * kDeg),
+                         [](const auto& info) { return std::to_string(std::lround(info.param / kDeg)) + "deg"; });
+
+TEST(Turns, UdeStillFollowsADemoShortOfAFullTurn) {
+  const Screw demo = screw(350.0 * kDeg);
+  OrientationDMP dmp(50, Gains{}, Formulation::Ude);
+  dmp.fit(demo.t, demo.q);
+  EXPECT_NEAR(dmp.model().e0.dot(demo.n), 350.0 * kDeg, 1e-6);
+}
+
+TEST(Turns, AModelWhoseE0DoesNotTurnGoalIntoQ0IsRefused) {
+  const Screw demo = screw(370.0 * kDeg);
+  OrientationDMP dmp(20);
+  dmp.fit(demo.t, demo.q);
+  OrientationModel m = dmp.model();
+  m.e0 += 2.0 * kPi * demo.n;  // a rotation of a whole turn: the same rotation, not the same quaternion
+  OrientationDMP other(20);
+  EXPECT_THROW(other.set_model(m), InvalidArgument);
+  m = dmp.model();
+  m.formulation = Formulation::Ude;
+  EXPECT_THROW(other.set_model(m), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace qdmp

@@ -1,0 +1,64 @@
+"""Motions that turn a full turn or more relative to their goal (screwing,
+valve turning): followed by the error formulation, refused by Ude's."""
+
+import numpy as np
+import pytest
+
+import qdmp
+from qdmp import quat
+
+AXIS = np.array([0.2, -0.3, 1.0]) / np.linalg.norm([0.2, -0.3, 1.0])
+GOAL = quat.exp(np.array([0.3, 0.3, 0.0]))
+
+
+def screw(turn, duration=1.5, rate=500):
+    """`turn` radians about AXIS toward GOAL, minimum jerk, with a sideways sway."""
+    t = np.linspace(0.0, duration, int(duration * rate) + 1)
+    u = t / duration
+    left = 1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
+    side = np.cross(AXIS, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    e = turn * left[:, None] * AXIS + 0.3 * (np.sin(np.pi * u) ** 2)[:, None] * side
+    q = quat.mul(quat.exp(-0.5 * e), np.tile(GOAL, (len(t), 1)))  # Q = exp(-e/2) Qg
+    return t, q
+
+
+def turned_about(q, axis):
+    """The sum of the interval rotations of sampled quaternions about an axis."""
+    q = quat.make_continuous(q)
+    return float((quat.error(q[1:], q[:-1]) @ axis).sum())
+
+
+@pytest.mark.parametrize("degrees", [360, 370, 720])
+def test_the_error_formulation_follows_a_multi_turn_demo(degrees):
+    turn = np.radians(degrees)
+    t, q = screw(turn)
+    dmp = qdmp.OrientationDMP(50).fit(t, q)
+    assert dmp.model.e0 @ AXIS == pytest.approx(turn, abs=1e-6)
+    tr = dmp.rollout(dt=2e-3)
+    angle = np.linalg.norm(quat.error(quat.make_continuous(tr.q), q), axis=1)
+    assert angle.max() < 0.02
+    assert turned_about(tr.q, AXIS) == pytest.approx(turned_about(q, AXIS), abs=0.01)
+    # a new goal 0.2 rad further about the axis: the demo's turns and 0.2 more
+    goal = quat.mul(quat.exp(0.1 * AXIS), GOAL)
+    tr = dmp.rollout(dt=2e-3, goal=goal)
+    assert turned_about(tr.q, AXIS) == pytest.approx(turned_about(q, AXIS) + 0.2, abs=0.02)
+    assert np.linalg.norm(quat.error(goal, quat.same_hemisphere(tr.q[-1], goal))) < 2e-3
+    # saved and loaded, the turns are kept
+    again = qdmp.io.from_dict(qdmp.io.to_dict(dmp))
+    assert np.array_equal(again.model.e0, dmp.model.e0)
+
+
+@pytest.mark.parametrize("degrees", [360, 370, 720])
+def test_ude_refuses_a_full_turn_and_names_the_limit(degrees):
+    t, q = screw(np.radians(degrees))
+    dmp = qdmp.OrientationDMP(50, formulation="ude")
+    with pytest.raises(ValueError, match=r"^q: turns .* full turn.*formulation='error'"):
+        dmp.fit(t, q)
+    assert not dmp.is_fitted
+
+
+def test_ude_still_fits_a_demo_short_of_a_full_turn():
+    t, q = screw(np.radians(350))
+    dmp = qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
+    assert dmp.model.e0 @ AXIS == pytest.approx(np.radians(350), abs=1e-6)
