@@ -48,6 +48,13 @@ CASES = {
     "q-shape": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.ones((3, 3))),
     "q-rows": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.0, 0, 0, 0], (4, 1))),
     "q-norm": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.5, 0, 0, 0], (3, 1))),
+    "q-full-turn": lambda: qdmp.OrientationDMP(formulation="ude").fit(
+        np.linspace(0, 1, 50), quat.exp(np.outer(np.linspace(3.3, 0.0, 50), [0.0, 0.0, 1.0]))),
+    "demos-index": lambda: qdmp.OrientationDMP().fit(
+        [[0, 1, 2]] * 4, [np.tile([1.0, 0, 0, 0], (3, 1))] * 3 + [np.array([[1.0, 0, 0, 0], [2.0, 0, 0, 0], [1, 0, 0, 0]])]),
+    "demos-count": lambda: qdmp.OrientationDMP().fit([[0, 1, 2], [0, 1, 2]], [np.tile([1.0, 0, 0, 0], (3, 1))]),
+    "demos-columns": lambda: qdmp.PositionDMP().fit([[0, 1, 2], [0, 1, 2]], [np.zeros((3, 2)), np.zeros((3, 3))]),
+    "model-e0": lambda: qdmp.io.from_dict({**qdmp.io.to_dict(_fitted()), "e0": [0.0, 0.0, 0.1]}),
     "q-nan": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [[1, 0, 0, 0], [np.inf, 0, 0, 0], [1, 0, 0, 0]]),
     "q-dtype": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [["a", "b", "c", "d"]] * 3),
     "omega-pair": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, omega=np.zeros((101, 3))),

@@ -183,6 +183,7 @@ class OrientationSystem
     model_ = m;
     weights_ = model_.weights;
     memo_.clear();
+    error_at_q_ = false;
   }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
@@ -202,6 +203,7 @@ class OrientationSystem
     model_ = checked;
     weights_ = model_.weights;
     memo_.clear();
+    error_at_q_ = false;
   }
 
   const OrientationModel& model() const { return model_; }
@@ -241,6 +243,7 @@ class OrientationSystem
     filter_gain_ = 0.0;
     e0_ = start_error(goal_, q0_);
     update_scale();
+    error_at_q_ = false;
     if (model_.formulation == Formulation::Ude) {
       eta_ = tau * omega0;
     } else {
@@ -307,6 +310,7 @@ class OrientationSystem
       eta_ += dt * rate_;
       q_ = quat::integrate(q_, (eta_ + coupling_e_) / tau, dt);
       q_.normalize();
+      error_at_q_ = false;
     } else {
       z_ += dt * rate_;
       e_ += (dt / tau) * (z_ + coupling_e_);
@@ -347,13 +351,16 @@ class OrientationSystem
       runge_kutta4(phi, eta_, dt, stages_, [&](const Vec3& p, const Vec3& eta, int stage, Vec3& dphi, Vec3& deta) {
         const int c = kStageTime[stage];
         const Quat back = quat::exp(-0.5 * p);
-        deta = (gate[c] * g.alpha_z * (g.beta_z * 2.0 * quat::log(quat::mul(to_goal, back)) - eta) + push[c]) / tau;  // (8)
+        // Stage 0 is at Q_start itself, whose error the last evaluate() computed (bit for bit the same).
+        const Vec3 e = stage == 0 && error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(quat::mul(to_goal, back)));
+        deta = (gate[c] * g.alpha_z * (g.beta_z * e - eta) + push[c]) / tau;  // (8)
         Vec3 coupling = e_c;
         if (spatial) coupling += m.coupling_gain * 2.0 * quat::log(quat::mul(to_robot, back));
         const Vec3 omega = (eta + coupling) / tau;
         dphi = omega - 0.5 * p.cross(omega) + (1.0 / 12.0) * p.cross(p.cross(omega));  // dexp^-1_phi(omega)
       });
       q_ = quat::mul(quat::exp(0.5 * phi), q_start).normalized();
+      error_at_q_ = false;
     } else {
       const Vec3 e_robot =
           spatial ? quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_)
@@ -390,6 +397,8 @@ class OrientationSystem
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
     if (model_.formulation == Formulation::Ude) {
       const Vec3 e = quat::error(goal_, q_);
+      ude_error_ = e;
+      error_at_q_ = true;
       if (spatial) coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
       rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) / tau;  // (8)
       omega_ = (eta_ + coupling_e_) / tau;
@@ -542,6 +551,7 @@ class OrientationSystem
   void move_goal_to(const Quat& goal) {
     if (model_.formulation != Formulation::Error) {
       goal_ = goal;
+      error_at_q_ = false;
       e0_ = quat::error(goal_, q0_);
       update_scale();
       return;
@@ -582,6 +592,8 @@ class OrientationSystem
   double filter_gain_ = 0.0;
   Vec3 scale_ = Vec3::Ones();
   Vec3 e0_ = Vec3::Zero();  // the run's start error toward the current goal
+  Vec3 ude_error_ = Vec3::Zero();  // Ude: 2 log(Qg conj(Q)) of the last evaluate(), valid while error_at_q_
+  bool error_at_q_ = false;
   Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
   Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
   Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
