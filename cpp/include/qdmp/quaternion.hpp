@@ -108,45 +108,54 @@ inline Quat exp(const Vec3& v) {
 // turns Q into Qg, in the base frame. Its norm lies in [0, 2 pi].
 inline Vec3 error(const Quat& goal, const Quat& q) { return 2.0 * log(mul(goal, conj(q))); }
 
+namespace detail {
+// The lifts of Q's error: every e with exp(-1/2 e) * Qg = Q is s n with
+// s = a + 4 pi m (m integer), a n the principal error (a in [0, 2 pi]).
+// Where the axis is undefined (Q = +-Qg to rounding) n is the reference's.
+struct ErrorLifts {
+  Vec3 principal, n;
+  double a = 0.0;
+  bool axis_defined = true;
+
+  ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference, double ref_norm) {
+    constexpr double kUndefinedAxis = 1e-7;  // |vec(P)| / |P| below this: P = +-1 to rounding
+    const Quat r = mul(goal, conj(q));
+    principal = 2.0 * log(r);
+    a = principal.norm();
+    axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
+    n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
+  }
+  // The lift a + 4 pi m; the principal error itself (bit for bit) for m = 0.
+  Vec3 at(double m) const {
+    if (m == 0.0 && (axis_defined || a < kPi)) return principal;
+    return (a + 4.0 * kPi * m) * n;
+  }
+};
+}  // namespace detail
+
 // The quaternion error nearest to `reference` among all e with
 // exp(-1/2 e) * Qg = Q: e_Q unwrapped past |e_Q| = 2 pi, for motions that
-// turn more than once relative to the goal. With the principal e = a n
-// (a = |e| in [0, 2 pi]) these are n (a + 4 pi m), m integer. It returns the
-// principal error itself (bit for bit) where that is the nearest; where the
-// axis is undefined (Q = +-Qg) it takes the reference's direction.
+// turn more than once relative to the goal (detail::ErrorLifts). It returns
+// the principal error itself where that is the nearest.
 inline Vec3 error_near(const Quat& goal, const Quat& q, const Vec3& reference) {
-  const Quat r = mul(goal, conj(q));
-  const Vec3 principal = 2.0 * log(r);
   const double ref_norm = reference.norm();
-  if (ref_norm == 0.0) return principal;
-  constexpr double kUndefinedAxis = 1e-7;  // |vec(P)| / |P| below this: P = +-1 to rounding
-  const double a = principal.norm();
-  const bool axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
-  const Vec3 n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
-  const double m = std::round((n.dot(reference) - a) / (4.0 * kPi));
-  if (m == 0.0 && (axis_defined || a < kPi)) return principal;
-  return (a + 4.0 * kPi * m) * n;
+  if (ref_norm == 0.0) return error(goal, q);
+  const detail::ErrorLifts lifts(goal, q, reference, ref_norm);
+  return lifts.at(std::round((lifts.n.dot(reference) - lifts.a) / (4.0 * kPi)));
 }
 
-// The lift of Q's error (see error_near) with the whole turns of
-// `reference`: on the lifts' line s n (s = a + 4 pi m), the s nearest to
-// +-|reference|, signed as reference's side of the line. For a new goal of a
-// motion that turns: unlike error_near it keeps the turns when the new goal
-// swings the lifts' axis, as a goal rotated sideways from a start a whole
-// turn away does (there the axis is undefined and swings the most).
+// The lift of Q's error with the whole turns of `reference`: on the lifts'
+// line s n, the s nearest to +-|reference|, signed as reference's side of the
+// line. For a new goal of a motion that turns: unlike error_near it keeps the
+// turns when the new goal swings the lifts' axis, as a goal rotated sideways
+// from a start a whole turn away does (there the axis is undefined and swings
+// the most).
 inline Vec3 error_with_turns(const Quat& goal, const Quat& q, const Vec3& reference) {
-  const Quat r = mul(goal, conj(q));
-  const Vec3 principal = 2.0 * log(r);
   const double ref_norm = reference.norm();
-  if (ref_norm == 0.0) return principal;
-  constexpr double kUndefinedAxis = 1e-7;
-  const double a = principal.norm();
-  const bool axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
-  const Vec3 n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
-  const double target = n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
-  const double m = std::round((target - a) / (4.0 * kPi));
-  if (m == 0.0 && (axis_defined || a < kPi)) return principal;
-  return (a + 4.0 * kPi * m) * n;
+  if (ref_norm == 0.0) return error(goal, q);
+  const detail::ErrorLifts lifts(goal, q, reference, ref_norm);
+  const double target = lifts.n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
+  return lifts.at(std::round((target - lifts.a) / (4.0 * kPi)));
 }
 
 // The distance of |e_Q| to the nearest 2 pi k, k >= 1: where the relation
