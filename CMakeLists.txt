@@ -138,6 +138,11 @@ if(QDMP_BUILD_TESTS)
     list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
   endif()
   add_executable(qdmp_tests ${qdmp_test_sources})
+  # Every suite instantiates the same DMP templates; compiled in two batches
+  # (one a core) they are instantiated and optimised twice, not twelve times.
+  list(LENGTH qdmp_test_sources qdmp_test_count)
+  math(EXPR qdmp_test_batch "(${qdmp_test_count} + 1) / 2")
+  set_target_properties(qdmp_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${qdmp_test_batch})
   target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
   if(QDMP_BUILD_ROBOT)
     target_link_libraries(qdmp_tests PRIVATE qdmp::robot)
@@ -170,6 +175,9 @@ if(QDMP_BUILD_TESTS)
   if(QDMP_BUILD_ROBOT)
     add_test(NAME qdmp_rt_help COMMAND qdmp-rt --help)
     add_test(NAME qdmp_rt_free_run COMMAND qdmp-rt --duration 0.2 --free-run)
+    # A saved orientation model whose start the seed's flange position cannot reach: held elsewhere.
+    add_test(NAME qdmp_rt_orientation_model_held_position COMMAND qdmp-rt --model
+             ${CMAKE_CURRENT_SOURCE_DIR}/tests/data/format_v2/orientation.json --position 0.45,-0.1,0.6 --free-run)
   endif()
 endif()
 

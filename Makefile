@@ -24,7 +24,7 @@ test: test-cpp test-consumer test-core-only test-python
 CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 
 test-cpp: system-deps venv
-	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_BENCH=ON
+	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
@@ -37,13 +37,14 @@ test-consumer: test-cpp
 	  -DCMAKE_PREFIX_PATH=$(abspath build/prefix)
 	$(CMAKE) --build build/consumer -j$(JOBS)
 
-# qdmp without its robot part (no KDL, no urdfdom): the core tests and the
-# Python module still build; the Python tests import that module.
+# qdmp without its robot part (no KDL, no urdfdom): the Python module, which
+# includes every core header, still builds; the Python tests import it. (The
+# core's gtest suites are the same sources as in test-cpp: not built twice;
+# unoptimised, as only the build and one tiny run are tested.)
 test-core-only: system-deps venv
-	$(CMAKE_CONFIGURE) -S . -B build/core-only -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_ROBOT=OFF \
-	  -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_PYTHON=ON -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
-	$(CMAKE) --build build/core-only -j$(JOBS)
-	$(VENV)/bin/ctest --test-dir build/core-only --output-on-failure -j$(JOBS)
+	$(CMAKE_CONFIGURE) -S . -B build/core-only -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 -DQDMP_BUILD_ROBOT=OFF \
+	  -DQDMP_BUILD_PYTHON=ON -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
+	$(CMAKE) --build build/core-only -j$(JOBS) --target _core
 
 test-python: install
 	QDMP_CONSUMER=$(abspath build/consumer/qdmp_consumer) QDMP_CORE_ONLY=$(abspath build/core-only) \

@@ -36,6 +36,8 @@ const char* kHelp =
     "  --model FILE.json         run a saved model (orientation: the flange position is held;\n"
     "                            cartesian: 3-D positions and orientation), starting from the IK\n"
     "                            solution of the model's start pose\n"
+    "  --position x,y,z          orientation models: the flange position held, m (default: where the\n"
+    "                            IK seed puts the flange)\n"
     "  --urdf FILE --base LINK --tip LINK\n"
     "                            the arm from a URDF file (default: the KUKA LWR4+)\n"
     "  --q-init q1,...,qn        IK seed, rad (default: the experiment's seed on the LWR4+, else the\n"
@@ -95,6 +97,7 @@ struct Options {
   double servo = 0.0;
   std::string log_path, model_path, urdf_path, base_link, tip_link;
   std::optional<Eigen::VectorXd> q_init;
+  std::optional<Eigen::VectorXd> position;
 };
 
 Options parse(int argc, char** argv) {
@@ -133,6 +136,9 @@ Options parse(int argc, char** argv) {
       o.tip_link = required(a, next), ++i;
     } else if (a == "--q-init") {
       o.q_init = numbers(a, next), ++i;
+    } else if (a == "--position") {
+      o.position = numbers(a, next), ++i;
+      if (o.position->size() != 3) usage_error("--position needs 3 numbers x,y,z");
     } else if (a == "--free-run") {
       o.config.wall_clock = false;
     } else if (a == "--no-realtime") {
@@ -206,22 +212,25 @@ int main(int argc, char** argv) {
     KinematicChain arm = o.urdf_path.empty() ? lwr4p() : KinematicChain::from_urdf(o.urdf_path, o.base_link, o.tip_link);
     const JointVector q_seed = seed(o, arm);
     const Eigen::Vector3d seed_position = arm.forward(q_seed).position;
+    const Eigen::Vector3d held_position = o.position ? Eigen::Vector3d(*o.position) : seed_position;
     if (o.model_path.empty()) {
       const Demo demo = kinesthetic_demo(experiment_demo_spec());
       OrientationDMP dmp(60, Gains{60.0, 15.0, kDefaultAlphaX}, o.formulation);
       dmp.fit(demo.t, demo.q);
-      const JointVector q_start = inverse_kinematics(arm, Pose{seed_position, dmp.model().q0}, q_seed);
+      const JointVector q_start = inverse_kinematics(arm, Pose{held_position, dmp.model().q0}, q_seed);
       const std::string what = std::string("the paper's experiment, ") + formulation_name(o.formulation) + " formulation";
       return run(dmp, o, arm, q_start, what.c_str());
     }
     AnyDMP model = load_model(o.model_path);
     if (auto* orientation = std::get_if<OrientationDMP>(&model)) {
-      const JointVector q_start = inverse_kinematics(arm, Pose{seed_position, orientation->model().q0}, q_seed);
+      const JointVector q_start = inverse_kinematics(arm, Pose{held_position, orientation->model().q0}, q_seed);
       const std::string what = o.model_path + " (orientation, " + formulation_name(orientation->model().formulation) +
                                "; flange position held)";
       return run(*orientation, o, arm, q_start, what.c_str());
     }
     if (auto* cartesian = std::get_if<CartesianDMP>(&model)) {
+      if (o.position) throw InvalidArgument("position", "a Cartesian model has its own positions; --position is for "
+                                                        "orientation models");
       if (cartesian->system().dims() != 3)
         throw InvalidArgument(o.model_path, "holds a Cartesian model of " + std::to_string(cartesian->system().dims()) +
                                                 "-D positions; the arm needs 3-D positions");

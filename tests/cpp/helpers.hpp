@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <random>
 #include <sstream>
 #include <string>
@@ -77,6 +78,16 @@ inline std::vector<NamedQuat> fixtures(int n_random = 20) {
 inline Vec3 random_vector(std::mt19937& rng, double scale = 1.0) {
   std::normal_distribution<double> normal;
   return scale * Vec3(normal(rng), normal(rng), normal(rng));
+}
+
+// The goal of the paper's fig. 6 (a new goal for the case-1 demo).
+inline const Quat kFig6Goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
+
+// The largest change between consecutive rows (a jump in a sampled signal).
+inline double max_step(const Vec3Stack& w) {
+  double out = 0.0;
+  for (Eigen::Index k = 1; k < w.rows(); ++k) out = std::max(out, (w.row(k) - w.row(k - 1)).norm());
+  return out;
 }
 
 }  // namespace qdmp::test

@@ -8,6 +8,7 @@
 #include "qdmp/kinesthetic_demo.hpp"
 
 using namespace qdmp;
+using qdmp::test::max_step;
 
 namespace {
 
@@ -21,11 +22,6 @@ CartesianDMP fitted(Formulation f = Formulation::Error) {
 const Quat kNewGoal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
 const Eigen::Vector3d kNewY(0.6, 0.05, 0.5);
 
-double max_step(const Vec3Stack& w) {
-  double out = 0.0;
-  for (Eigen::Index k = 1; k < w.rows(); ++k) out = std::max(out, (w.row(k) - w.row(k - 1)).norm());
-  return out;
-}
 
 }  // namespace
 

@@ -11,10 +11,9 @@
 #include "qdmp/position_dmp.hpp"
 
 using namespace qdmp;
+using qdmp::test::kFig6Goal;
 
 namespace {
-
-const Quat kFig6Goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
 
 Gains case1() { return Gains{60.0, 15.0, kDefaultAlphaX}; }
 
@@ -30,14 +29,14 @@ double max_deviation(const Vec3Stack& a, const Vec3Stack& b) {
   return (a - b).rowwise().norm().maxCoeff();
 }
 
-struct Deviation {
+struct FormulationDeviation {
   double error_formulation, ude;
 };
 
 // Fit both formulations on `demo`, roll out to `goal` at the demo's sampling
 // and measure the distance from the demo's (scaled) error trajectory.
-Deviation deviations(const Demo& demo, const Gains& gains, const Quat& goal) {
-  Deviation out{};
+FormulationDeviation deviations(const Demo& demo, const Gains& gains, const Quat& goal) {
+  FormulationDeviation out{};
   const Quat q0 = demo.q.row(0).transpose(), g_demo = demo.q.row(demo.q.rows() - 1).transpose();
   const Vec3Stack e_demo = errors(demo.q, g_demo);
   const Vec3 e0_demo = e_demo.row(0).transpose();
@@ -64,7 +63,7 @@ Deviation deviations(const Demo& demo, const Gains& gains, const Quat& goal) {
 TEST(OrientationDMP, ErrorFormulationFollowsTheDemoAndUdeDeviates) {
   const Demo demo = kinesthetic_demo();
   const Quat goal = demo.q.row(demo.q.rows() - 1).transpose();
-  const Deviation d = deviations(demo, case1(), goal);
+  const FormulationDeviation d = deviations(demo, case1(), goal);
   std::printf("case 1 (alpha_z = 60): max deviation from demo: error formulation %.4f rad, Ude %.4f rad\n",
               d.error_formulation, d.ude);
   EXPECT_LT(d.error_formulation, 0.1);
@@ -73,7 +72,7 @@ TEST(OrientationDMP, ErrorFormulationFollowsTheDemoAndUdeDeviates) {
 
 TEST(OrientationDMP, ErrorFormulationFollowsTheScaledDemoToANewGoal) {
   const Demo demo = kinesthetic_demo();
-  const Deviation d = deviations(demo, case1(), kFig6Goal);
+  const FormulationDeviation d = deviations(demo, case1(), kFig6Goal);
   std::printf("fig. 6 goal: max deviation from S_g e_Q,d: error formulation %.4f rad, Ude %.4f rad\n",
               d.error_formulation, d.ude);
   EXPECT_LT(d.error_formulation, 0.15);

@@ -12,10 +12,9 @@
 #include "qdmp/kinesthetic_demo.hpp"
 
 using namespace qdmp;
+using qdmp::test::kFig6Goal;
 
 namespace {
-
-const Quat kFig6Goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
 
 // Largest orientation (rad) and position (m) gap of a rollout at dt from the
 // one at dt_fine, compared at the common sample times.

@@ -12,10 +12,10 @@
 #include "qdmp/sim.hpp"
 
 using namespace qdmp;
+using qdmp::test::kFig6Goal;
+using qdmp::test::max_step;
 
 namespace {
-
-const Quat kFig6Goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
 
 struct SimRun {
   Eigen::VectorXd t, x, tau;
@@ -31,8 +31,6 @@ SimRun simulate_for(OrientationDMP& dmp, double duration, const TrapezoidalDistu
   simulate(dmp, SimulatedRobot{}, dist, dt, r.t, r.q_dmp, r.q_robot, r.w_dmp, r.w_robot, r.x, r.tau);
   return r;
 }
-
-double max_step(const Vec3Stack& w) { return (w.bottomRows(w.rows() - 1) - w.topRows(w.rows() - 1)).rowwise().norm().maxCoeff(); }
 
 }  // namespace
 

@@ -166,6 +166,27 @@ TEST(Robot, InverseKinematicsReachesTheExperimentStart) {
   EXPECT_TRUE((q.array() <= arm.limits().upper.array()).all() && (q.array() >= arm.limits().lower.array()).all());
 }
 
+// Newton from the seed alone misses the default demo's start pose (it reaches
+// nothing from there); the restarts find a solution, the same one every call.
+TEST(Robot, InverseKinematicsRestartsWhereTheSeedDoesNotConverge) {
+  KinematicChain arm = lwr4p();
+  const Demo demo = kinesthetic_demo();
+  const Pose target{demo.y.row(0).transpose(), demo.q.row(0).transpose()};
+  EXPECT_THROW(inverse_kinematics(arm, target, nominal(), 1e-10, 500, /*restarts=*/0), InvalidArgument);
+  const JointVector q = inverse_kinematics(arm, target, nominal());
+  const Pose reached = arm.forward(q);
+  EXPECT_MATRIX_NEAR(reached.position, target.position, 1e-9);
+  EXPECT_LT(quat::error(quat::same_hemisphere(target.orientation, reached.orientation), reached.orientation).norm(), 1e-9);
+  EXPECT_TRUE((q.array() <= arm.limits().upper.array()).all() && (q.array() >= arm.limits().lower.array()).all());
+  EXPECT_MATRIX_NEAR(inverse_kinematics(arm, target, nominal()), q, 0.0);
+  try {
+    inverse_kinematics(arm, Pose{Eigen::Vector3d(3.0, 0.0, 0.0), target.orientation}, nominal());
+    FAIL() << "a pose 3 m away was reached";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("nor from 64 other starts"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {
   KinematicChain arm = lwr4p();
   DemoSpec spec = experiment_demo_spec();

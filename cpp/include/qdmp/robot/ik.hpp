@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <cmath>
+#include <random>
+#include <string>
 
 #include "qdmp/errors.hpp"
 #include "qdmp/quaternion.hpp"
@@ -144,28 +146,52 @@ inline Vec6 clik_twist(const Pose& reference, const Eigen::Vector3d& v_ref, cons
   return twist;
 }
 
-// Joint angles reaching `target` from `q_init` by damped Newton steps on the
-// CLIK error (limits respected); throws InvalidArgument when it does not
-// converge to `tolerance` (m and rad) within `max_iterations`.
-inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
-                                      double tolerance = 1e-10, int max_iterations = 500) {
-  chain.check_joints(q_init, "q_init");
-  JointVector q = q_init, dq(chain.dof());
+namespace detail {
+
+// Damped Newton steps on the CLIK error from q (limits respected); whether
+// they reached `target` to `tolerance` (m and rad) within `max_iterations`.
+inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q, double tolerance, int max_iterations) {
+  JointVector dq(chain.dof());
   Jacobian6 J(6, chain.dof());
   Pose p;
   DampingOptions options;
   options.damping = 1e-3;
+  const JointLimits limits{chain.limits().lower, chain.limits().upper, JointVector::Constant(chain.dof(), 1e9)};
   for (int it = 0; it < max_iterations; ++it) {
     chain.forward(q, p);
     const Vec6 err = clik_twist(target, Eigen::Vector3d::Zero(), Vec3::Zero(), p, 1.0, 1.0);
-    if (err.norm() < tolerance) return q;
+    if (err.norm() < tolerance) return true;
     chain.jacobian(q, J);
     damped_pinv_solve(J, err, options, dq);
-    apply_limits(q, dq, JointLimits{chain.limits().lower, chain.limits().upper,
-                                    JointVector::Constant(chain.dof(), 1e9)}, 1.0);
+    apply_limits(q, dq, limits, 1.0);
     q += dq;
   }
-  fail("target", "inverse kinematics did not converge (unreachable pose or a joint limit in the way)");
+  return false;
+}
+
+}  // namespace detail
+
+// Joint angles reaching `target`: damped Newton steps on the CLIK error from
+// `q_init`, and where they do not converge (Newton finds the solution near its
+// start, and a far pose may have none there), from `restarts` more starts spread
+// over the joint ranges by a fixed pseudo-random sequence, so the answer is
+// the same every run. Throws InvalidArgument when no start converges to
+// `tolerance` (m and rad) within `max_iterations`. Not for the control loop.
+inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
+                                      double tolerance = 1e-10, int max_iterations = 500, int restarts = 64) {
+  chain.check_joints(q_init, "q_init");
+  JointVector q = q_init;
+  if (detail::newton_ik(chain, target, q, tolerance, max_iterations)) return q;
+  std::mt19937 rng(20260);
+  std::uniform_real_distribution<double> unit(0.05, 0.95);  // inside the ranges, off the limits
+  const JointVector& lower = chain.limits().lower;
+  const JointVector& upper = chain.limits().upper;
+  for (int start = 0; start < restarts; ++start) {
+    for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = lower[i] + unit(rng) * (upper[i] - lower[i]);
+    if (detail::newton_ik(chain, target, q, tolerance, max_iterations)) return q;
+  }
+  fail("target", "inverse kinematics did not converge from the seed nor from " + std::to_string(restarts) +
+                     " other starts (unreachable pose or a joint limit in the way)");
 }
 
 }  // namespace qdmp::robot
