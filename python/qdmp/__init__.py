@@ -7,6 +7,7 @@ docs/conventions.md and the README for the conventions and a quick start.
 from typing import Any
 
 from . import _core, quat, sim
+from ._core import CartesianSample, OrientationSample, PositionSample
 from .data import default_demo, load_demo
 from .dmp import (
     DEFAULT_ALPHA_X,
@@ -35,5 +36,5 @@ def __getattr__(name: str) -> Any:
 __all__ = [
     "quat", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
     "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "save", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
-    "load_demo", "__version__",
+    "load_demo", "OrientationSample", "PositionSample", "CartesianSample", "__version__",
 ]

@@ -7,11 +7,16 @@ the C++ side expects, so that every wrong input raises ``ValueError``.
 
 from __future__ import annotations
 
+import sys
 from typing import Any, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["real_array", "finite_number", "quaternions", "vectors", "vector", "time_vector", "positive", "count", "optional_vector"]
+__all__ = ["real_array", "finite_number", "quaternions", "quaternion_order", "poses", "vectors", "vector",
+           "time_vector", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
+
+QUATERNION_ORDERS = ("wxyz", "xyzw")  # qdmp's (and the paper's) order; scipy's and Eigen's coeffs()
+POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")  # the (N, 7) pose layout of pytransform3d
 
 
 def real_array(name: str, value: Any) -> np.ndarray:
@@ -42,9 +47,47 @@ def _rows(name: str, value: Any, width: int, what: str) -> Tuple[np.ndarray, boo
     raise ValueError(f"{name}: must be {what} of shape ({width},) or a stack of shape (N, {width}), got shape {arr.shape}")
 
 
-def quaternions(name: str, value: Any) -> Tuple[np.ndarray, bool]:
-    """A stack (N, 4) of [w, x, y, z] rows and whether a single (4,) was given."""
-    return _rows(name, value, 4, "a quaternion [w, x, y, z]")
+def quaternion_order(order: Any) -> str:
+    """``order`` checked: ``"wxyz"`` (qdmp's) or ``"xyzw"`` (scipy's ``as_quat()``)."""
+    if not isinstance(order, str) or order.lower() not in QUATERNION_ORDERS:
+        raise ValueError(f"order: must be 'wxyz' or 'xyzw' (scipy's), got {order!r}")
+    return order.lower()
+
+
+def _scipy_rotation(value: Any) -> Optional[np.ndarray]:
+    """[w, x, y, z] of a scipy ``Rotation`` ((4,) or (N, 4)), or None for anything else.
+
+    scipy is not imported here: a ``Rotation`` can only exist once it is."""
+    transform = sys.modules.get("scipy.spatial.transform")
+    if transform is None or not isinstance(value, transform.Rotation):
+        return None
+    xyzw = np.asarray(value.as_quat(), dtype=np.float64)  # scalar last, scipy's order
+    return np.ascontiguousarray(xyzw[..., [3, 0, 1, 2]])
+
+
+def quaternions(name: str, value: Any, order: str = "wxyz") -> Tuple[np.ndarray, bool]:
+    """A stack (N, 4) of [w, x, y, z] rows and whether a single (4,) was given.
+
+    ``value``: quaternions in ``order`` (``"xyzw"``: reordered to [w, x, y, z])
+    or a scipy ``Rotation`` (single or a stack; ``order`` does not apply)."""
+    rotation = _scipy_rotation(value)
+    if rotation is not None:
+        value, order = rotation, "wxyz"
+    arr, single = _rows(name, value, 4, f"a quaternion [{', '.join(quaternion_order(order))}]")
+    if order == "xyzw":
+        arr = np.ascontiguousarray(arr[:, [3, 0, 1, 2]])
+    return arr, single
+
+
+def poses(name: str, value: Any, order: str = "wxyz") -> Tuple[np.ndarray, np.ndarray]:
+    """Positions (N, 3) and quaternions (N, 4) [w, x, y, z] of poses (N, 7)
+    ``[x, y, z, qw, qx, qy, qz]`` (``order="xyzw"``: ``[x, y, z, qx, qy, qz, qw]``)."""
+    arr = real_array(name, value)
+    if arr.ndim != 2 or arr.shape[1] != 7:
+        layout = "x, y, z, qw, qx, qy, qz" if quaternion_order(order) == "wxyz" else "x, y, z, qx, qy, qz, qw"
+        raise ValueError(f"{name}: must be poses of shape (N, 7) [{layout}], got shape {arr.shape}")
+    q, _ = quaternions(name, arr[:, 3:], order)
+    return np.ascontiguousarray(arr[:, :3]), q
 
 
 def vectors(name: str, value: Any, width: int = 3) -> Tuple[np.ndarray, bool]:

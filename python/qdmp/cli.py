@@ -7,7 +7,7 @@ import json
 import os
 import sys
 import time
-from typing import Any, List, NoReturn, Optional
+from typing import Any, List, NoReturn, Optional, Tuple
 
 import numpy as np
 
@@ -62,10 +62,21 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fit(args: argparse.Namespace) -> int:
-    from . import CartesianDMP, OrientationDMP, load_demo
+def _demo(path: str, args: argparse.Namespace) -> Any:
+    """One demo file, or the poses of ``--topic`` in a ROS bag."""
+    from .data import from_rosbag, load_demo
 
-    demos = [load_demo(path) for path in args.demo]
+    if args.topic is not None:
+        return from_rosbag(path, args.topic, frame=args.frame, child_frame=args.child_frame)
+    if args.frame is not None or args.child_frame is not None:
+        raise ValueError("frame: --frame and --child-frame pick a transform of a ROS bag's --topic")
+    return load_demo(path)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from . import CartesianDMP, OrientationDMP
+
+    demos = [_demo(path, args) for path in args.demo]
     with_positions = [d.y is not None for d in demos]
     cartesian = all(with_positions) and not args.orientation_only
     if any(with_positions) and not all(with_positions) and not args.orientation_only:
@@ -82,56 +93,89 @@ def _fit(args: argparse.Namespace) -> int:
     dmp.save(args.out)
     tau = dmp.model.position.tau if isinstance(dmp, CartesianDMP) else dmp.model.tau
     samples = " + ".join(str(len(t)) for t in ts)
+    for path, d in zip(args.demo, demos):
+        if d.ignored:
+            print(f"{path}: left out the columns {', '.join(d.ignored)}")
     print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demos)} "
           f"demo{'s' if several else ''} ({samples} samples), tau = {tau:.3f} s (of the first); wrote {args.out}")
     return 0
 
 
-def _parse_quaternion(text: str) -> np.ndarray:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected w,x,y,z numbers, got {text!r}") from None
-    if len(values) != 4:
-        raise argparse.ArgumentTypeError(f"expected 4 numbers w,x,y,z, got {len(values)}")
-    return np.array(values)
+def _numbers(what: str, count: Optional[int] = None) -> Any:
+    """An argparse type: comma-separated numbers (``count`` of them when given)."""
+    def parse(text: str) -> np.ndarray:
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} numbers, got {text!r}") from None
+        if count is not None and len(values) != count:
+            raise argparse.ArgumentTypeError(f"expected {count} numbers {what}, got {len(values)}")
+        return np.array(values)
+    return parse
+
+
+def _names(prefix: str, values: np.ndarray) -> str:
+    return ",".join(f"{prefix}{k}" for k in range(values.shape[1]))
 
 
 def _rollout(args: argparse.Namespace) -> int:
-    from . import CartesianDMP, load
-    from .data import DEMO_COLUMNS
+    from . import CartesianDMP, OrientationDMP, PositionDMP, load
 
     dmp = load(args.model)
+    if isinstance(dmp, OrientationDMP) and args.goal_position is not None:
+        raise ValueError("goal_position: this model has no position part (it is an OrientationDMP)")
+    if isinstance(dmp, PositionDMP) and args.goal is not None:
+        raise ValueError("goal: this model has no orientation part (it is a PositionDMP); use --goal-position")
+    if (args.demo or args.plot_frames) and not args.plot:
+        raise ValueError("plot: --demo and --plot-frames go with --plot FILE")
+    if args.plot_frames and not isinstance(dmp, CartesianDMP):
+        raise ValueError("plot_frames: needs a Cartesian model (positions and orientations)")
+    columns: List[Tuple[str, np.ndarray]]
+    tr: Any
     if isinstance(dmp, CartesianDMP):
-        tr = dmp.rollout(dt=args.dt, tau=args.tau, q_goal=args.goal)
-        table = np.hstack([tr.t[:, None], tr.q, tr.y])
-        header = ",".join(DEMO_COLUMNS) + ",wx,wy,wz"
-        table = np.hstack([table, tr.omega])
-    elif hasattr(dmp, "formulation"):
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, y_goal=args.goal_position, q_goal=args.goal)
+        columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
+                   ("qw,qx,qy,qz", tr.q), ("wx,wy,wz", tr.omega)]
+    elif isinstance(dmp, OrientationDMP):
         tr = dmp.rollout(dt=args.dt, tau=args.tau, goal=args.goal)
-        table = np.hstack([tr.t[:, None], tr.q, tr.omega])
-        header = ",".join(DEMO_COLUMNS[:5]) + ",wx,wy,wz"
+        columns = [("t", tr.t), ("qw,qx,qy,qz", tr.q), ("wx,wy,wz", tr.omega)]
     else:
-        print("qdmp rollout: position-only models are not supported by this command", file=sys.stderr)
-        return 2
-    np.savetxt(args.out, table, delimiter=",", header=header, comments="", fmt="%.10g")
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, goal=args.goal_position)
+        columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
+                   (_names("yd", tr.yd), tr.yd)]
+    table = np.hstack([v.reshape(len(tr.t), -1) for _, v in columns]) + 0.0  # + 0.0: no "-0" in the file
+    np.savetxt(args.out, table, delimiter=",", header=",".join(n for n, _ in columns), comments="", fmt="%.10g")
     print(f"wrote {len(tr.t)} samples to {args.out}")
     if args.plot:
-        from . import quat
-        from .plots import STYLE, plot_components
+        from . import plot
 
-        goal = dmp.q_goal if isinstance(dmp, CartesianDMP) else dmp.goal  # the run's goal, hemisphere-aligned
-        plot_components(args.plot, f"rollout of {os.path.basename(args.model)}", "e",
-                        [("DMP", tr.t, quat.error(goal, tr.q), STYLE["error"])])
+        demo = _demo(args.demo, args) if args.demo else None
+        goal = None if isinstance(dmp, PositionDMP) else (dmp.q_goal if isinstance(dmp, CartesianDMP) else dmp.goal)
+        title = f"Rollout of {os.path.basename(args.model)}" + (
+            f" against {os.path.basename(args.demo)}" if args.demo else "")
+        plot.close(plot.trajectory(tr, demo, goal=goal, title=title, path=args.plot))
         print(f"wrote {args.plot}")
+        if args.plot_frames:
+            plot.close(plot.frames(tr, demo, path=args.plot_frames))
+            print(f"wrote {args.plot_frames}")
     return 0
+
+
+class _HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default, unless its help already says it or it has none."""
+
+    def _get_help_string(self, action: argparse.Action) -> Optional[str]:
+        text = action.help or ""
+        if "default" in text or action.default is None or action.default is False:
+            return text
+        return super()._get_help_string(action)
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit status 2) and the defaults in the help."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("formatter_class", _HelpWithDefaults)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
@@ -163,26 +207,40 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"qdmp {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("reproduce", help="run the paper's simulation study: figures, metrics.json, report.md")
-    r.add_argument("--out", default="results", help="output folder (default: results)")
-    r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios")
+    r.add_argument("--out", default="results", help="output folder")
+    r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios (default: all)")
     r.set_defaults(func=_reproduce)
-    f = sub.add_parser("fit", help="fit a DMP to one demo file or several (CSV or NPY: t,qw,qx,qy,qz[,x,y,z])")
-    f.add_argument("demo", nargs="+", help="demo file(s): CSV with a header t,qw,qx,qy,qz[,x,y,z], or NPY; "
-                   "several files are demos of one motion, learnt as one model (its start, goal and tau: the first's)")
-    f.add_argument("--out", required=True, help="model file to write (JSON)")
+    f = sub.add_parser("fit", help="fit a DMP to one demo file or several (CSV, TSV, NPY or a ROS bag)")
+    f.add_argument("demo", nargs="+", help="demo file(s): CSV/TSV with a header naming t, qw, qx, qy, qz and "
+                   "optionally x, y, z in any order; NPY (N, 5) [t, qw, qx, qy, qz] or (N, 8) [t, x, y, z, qw, qx, "
+                   "qy, qz]; or a ROS bag with --topic. Several files are demos of one motion, learnt as one model "
+                   "(its start, goal and tau: the first's)")
+    f.add_argument("--topic", help="the pose topic of a ROS 1/ROS 2 bag (PoseStamped, TransformStamped, "
+                   "tf2_msgs/TFMessage, Pose, Odometry, ...); needs qdmp[ros]")
+    f.add_argument("--frame", help="of a tf topic: the transform's parent frame (header.frame_id)")
+    f.add_argument("--child-frame", help="of a tf topic: the transform's child frame (child_frame_id)")
+    f.add_argument("--out", required=True, help="model file to write (JSON; required)")
     f.add_argument("--formulation", choices=("error", "ude"), default="error",
                    help="orientation formulation: the quaternion-error DMP or Ude et al.'s")
     f.add_argument("--kernels", type=int, default=60, help=f"Gaussian kernels per component (1..{_core.MAX_KERNELS})")
     f.add_argument("--alpha-z", type=float, default=60.0, help="alpha_z gain (beta_z = alpha_z / 4)")
-    f.add_argument("--orientation-only", action="store_true", help="ignore position columns")
+    f.add_argument("--orientation-only", action="store_true", help="fit the orientations alone, leaving out positions")
     f.set_defaults(func=_fit)
     o = sub.add_parser("rollout", help="roll out a saved model to CSV")
     o.add_argument("model", help="model file (JSON) written by qdmp fit or dmp.save")
-    o.add_argument("--goal", type=_parse_quaternion, help="new orientation goal w,x,y,z")
+    o.add_argument("--goal", type=_numbers("w,x,y,z", 4), help="new orientation goal w,x,y,z (default: the trained one)")
+    o.add_argument("--goal-position", type=_numbers("x,y,z"), metavar="X,Y,Z",
+                   help="new position goal x,y,z (default: the trained one)")
     o.add_argument("--tau", type=float, help="new duration tau [s] (default: the trained one)")
     o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
-    o.add_argument("--out", required=True, help="CSV file to write")
-    o.add_argument("--plot", help="also write the error trajectory as a PNG")
+    o.add_argument("--out", required=True, help="CSV file to write (required)")
+    o.add_argument("--plot", metavar="PNG", help="also draw the rollout: positions, quaternions and e_Q")
+    o.add_argument("--demo", help="with --plot: a demo file (as for fit) drawn under the rollout")
+    o.add_argument("--topic", help="with --demo: its ROS bag topic")
+    o.add_argument("--frame", help="with --demo and --topic: the tf parent frame")
+    o.add_argument("--child-frame", help="with --demo and --topic: the tf child frame")
+    o.add_argument("--plot-frames", metavar="PNG", help="with --plot: also the 3D path with orientation frames "
+                   "(Cartesian models; needs pytransform3d)")
     o.set_defaults(func=_rollout)
     return p
 

@@ -5,36 +5,74 @@ package: the paper's case-1 start and goal, a rotation axis that turns along
 the way, filtered recording noise, and a recording that starts while already
 moving.
 
-Demo files (CSV or NPY) have one sample a row with the columns
-``t, qw, qx, qy, qz`` and optionally ``x, y, z`` (positions): 5 or 8 columns.
-A CSV file has that header line; an NPY file holds the (N, 5) or (N, 8)
-float array.
+Demo files, one sample a row (docs/guide.md):
+
+* CSV or TSV (any delimiter of ``,``, tab, ``;``; a UTF-8 byte-order mark is
+  fine) with a header line naming the columns, in any order: ``t``, ``qw``,
+  ``qx``, ``qy``, ``qz`` and optionally ``x``, ``y``, ``z``. Common other
+  names are understood (``time``, ``stamp``, ``w``, ``quat_w``,
+  ``orientation.w``, ``pos_x``, ``position.x``, ``translation.x``, a unit such
+  as ``t [s]``); columns with other names are left out and named in
+  ``Demo.ignored``.
+* NPY: an (N, 5) array ``[t, qw, qx, qy, qz]`` or (N, 8) ``[t, x, y, z, qw,
+  qx, qy, qz]`` (the time, then the pose in pytransform3d's layout).
+* ROS bags: :func:`from_rosbag`.
 """
 
 from __future__ import annotations
 
 import csv
 import os
-from dataclasses import dataclass
-from typing import Any, Optional, Union
+import re
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
 from . import _core
 from ._validate import real_array
 
-__all__ = ["Demo", "default_demo", "load_demo", "save_demo", "angular_velocity", "DEMO_COLUMNS"]
+__all__ = ["Demo", "default_demo", "load_demo", "save_demo", "from_rosbag", "angular_velocity", "DEMO_COLUMNS",
+           "COLUMN_NAMES"]
 
-DEMO_COLUMNS = ("t", "qw", "qx", "qy", "qz", "x", "y", "z")
+DEMO_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")  # the columns save_demo writes, NPY's (N, 8) layout
+
+# Header names understood for each column, after normalisation (lower case,
+# separators as "_", a unit in brackets dropped); a name also matches by its
+# last two parts ("field.pose.position.x" -> "position_x").
+COLUMN_NAMES: Dict[str, Tuple[str, ...]] = {
+    "t": ("t", "time", "times", "timestamp", "stamp", "header_stamp", "time_s", "sec", "secs", "seconds"),
+    "x": ("x", "px", "pos_x", "position_x", "translation_x", "tx", "p_x"),
+    "y": ("y", "py", "pos_y", "position_y", "translation_y", "ty", "p_y"),
+    "z": ("z", "pz", "pos_z", "position_z", "translation_z", "tz", "p_z"),
+    "qw": ("qw", "w", "q_w", "quat_w", "quaternion_w", "orientation_w", "rotation_w", "ori_w"),
+    "qx": ("qx", "q_x", "quat_x", "quaternion_x", "orientation_x", "rotation_x", "ori_x"),
+    "qy": ("qy", "q_y", "quat_y", "quaternion_y", "orientation_y", "rotation_y", "ori_y"),
+    "qz": ("qz", "q_z", "quat_z", "quaternion_z", "orientation_z", "rotation_z", "ori_z"),
+}
+_COLUMN_OF = {alias: column for column, aliases in COLUMN_NAMES.items() for alias in aliases}
 
 
 @dataclass(frozen=True)
 class Demo:
-    """A demonstration: times ``t`` (N,), quaternions ``q`` (N, 4), positions ``y`` (N, 3) or None."""
+    """A demonstration: times ``t`` (N,), quaternions ``q`` (N, 4) [w, x, y, z],
+    positions ``y`` (N, 3) or None; ``ignored``: the file's columns left out."""
 
     t: np.ndarray
     q: np.ndarray
     y: Optional[np.ndarray] = None
+    ignored: Tuple[str, ...] = field(default=())
+
+    @property
+    def poses(self) -> np.ndarray:
+        """``[x, y, z, qw, qx, qy, qz]`` rows (N, 7), for ``CartesianDMP.fit(t, poses)``."""
+        if self.y is None:
+            raise ValueError("demo: has no positions, so no poses (fit an OrientationDMP to demo.q)")
+        return np.hstack([self.y, self.q])
+
+    def __repr__(self) -> str:
+        kind = "poses" if self.y is not None else "orientations"
+        return f"Demo({len(self.t)} samples of {kind} over {self.t[-1] - self.t[0]:.3g} s)"
 
 
 def default_demo(**spec: Any) -> Demo:
@@ -67,21 +105,108 @@ def angular_velocity(t: Any, q: Any) -> tuple:
     return omega, _core.gradient(times, omega)
 
 
-def _from_table(table: np.ndarray, where: str) -> Demo:
-    if table.ndim != 2 or table.shape[1] not in (5, 8):
-        raise ValueError(f"{where}: must have 5 columns (t, qw, qx, qy, qz) or 8 (and x, y, z), "
-                         f"got shape {table.shape}")
+def _normalised(name: str) -> str:
+    name = re.sub(r"[\[(].*?[\])]", "", name.strip().lower())  # "t [s]", "time(s)"
+    return re.sub(r"[^a-z0-9]+", "_", name).strip("_")
+
+
+def _column(name: str) -> Optional[str]:
+    """The demo column a header name stands for, or None."""
+    key = _normalised(name)
+    if key in _COLUMN_OF:
+        return _COLUMN_OF[key]
+    parts = key.split("_")
+    return _COLUMN_OF.get("_".join(parts[-2:])) if len(parts) > 2 else None
+
+
+def _columns(where: str, header: List[str]) -> Tuple[Dict[str, int], List[str]]:
+    """Index of each demo column in ``header``, and the names left out."""
+    found: Dict[str, int] = {}
+    ignored = []
+    for k, name in enumerate(header):
+        column = _column(name)
+        if column is None:
+            ignored.append(name.strip())
+        elif column in found:
+            raise ValueError(f"{where}: columns {header[found[column]].strip()!r} and {name.strip()!r} both name "
+                             f"{column}")
+        else:
+            found[column] = k
+    missing = [c for c in ("t", "qw", "qx", "qy", "qz") if c not in found]
+    if missing:
+        raise ValueError(f"{where}: no column for {', '.join(missing)} in the header {','.join(h.strip() for h in header)!r}"
+                         f" (needs t, qw, qx, qy, qz and optionally x, y, z, in any order)")
+    positions = [c for c in "xyz" if c in found]
+    if positions and len(positions) != 3:
+        raise ValueError(f"{where}: has position column(s) {', '.join(positions)} but not all of x, y, z")
+    return found, ignored
+
+
+def _checked(where: str, t: np.ndarray, q: np.ndarray, y: Optional[np.ndarray], ignored: List[str]) -> Demo:
+    table = np.hstack([t[:, None], q] + ([y] if y is not None else []))
     if table.shape[0] < _core.MIN_DEMO_SAMPLES:
         raise ValueError(f"{where}: needs at least {_core.MIN_DEMO_SAMPLES} samples, got {table.shape[0]}")
     if not np.all(np.isfinite(table)):
         row = int(np.argwhere(~np.isfinite(table))[0][0])
         raise ValueError(f"{where}: contains NaN or Inf in row {row}")
-    y = np.ascontiguousarray(table[:, 5:8]) if table.shape[1] == 8 else None
-    return Demo(t=np.ascontiguousarray(table[:, 0]), q=np.ascontiguousarray(table[:, 1:5]), y=y)
+    return Demo(t=np.ascontiguousarray(t), q=np.ascontiguousarray(q),
+                y=None if y is None else np.ascontiguousarray(y), ignored=tuple(ignored))
+
+
+def _unit_rows(q: np.ndarray) -> bool:
+    return bool(np.all(np.abs(np.linalg.norm(q, axis=1) - 1.0) < 0.05))
+
+
+def _from_npy(table: np.ndarray, where: str) -> Demo:
+    if table.ndim != 2 or table.shape[1] not in (5, 8):
+        raise ValueError(f"{where}: must have 5 columns (t, qw, qx, qy, qz) or 8 (t, x, y, z, qw, qx, qy, qz), "
+                         f"got shape {table.shape}")
+    if table.shape[1] == 5:
+        return _checked(where, table[:, 0], table[:, 1:5], None, [])
+    q = table[:, 4:8]
+    if np.all(np.isfinite(table)) and not _unit_rows(q) and _unit_rows(table[:, 1:5]):
+        raise ValueError(f"{where}: columns 4-7 are not unit quaternions but columns 1-4 are: this looks like "
+                         "the layout t, qw, qx, qy, qz, x, y, z of qdmp 0.2; an (N, 8) NPY demo is "
+                         "t, x, y, z, qw, qx, qy, qz (reorder it with table[:, [0, 5, 6, 7, 1, 2, 3, 4]])")
+    return _checked(where, table[:, 0], q, table[:, 1:4], [])
+
+
+def _delimiter(line: str) -> str:
+    if "\t" in line:
+        return "\t"
+    if ";" in line and "," not in line:
+        return ";"
+    return ","
+
+
+def _from_text(path: str) -> Demo:
+    with open(path, newline="", encoding="utf-8-sig") as f:  # -sig: a BOM (Excel's CSV) is not a column name
+        text = f.read()
+    lines = text.splitlines()
+    if not lines or not lines[0].strip():
+        raise ValueError(f"{path}: is empty (or its first line is): a demo file starts with a header line")
+    rows = list(csv.reader(lines, delimiter=_delimiter(lines[0])))
+    header = rows[0]
+    found, ignored = _columns(path, header)
+    body = [(k, r) for k, r in enumerate(rows[1:], start=2) if r and any(c.strip() for c in r)]
+    for k, r in body:
+        if len(r) != len(header):
+            raise ValueError(f"{path}: line {k} has {len(r)} fields, expected {len(header)}")
+    wanted = [found[c] for c in ("t", "qw", "qx", "qy", "qz")] + ([found[c] for c in "xyz"] if "x" in found else [])
+    table = np.empty((len(body), len(wanted)))
+    for i, (k, r) in enumerate(body):
+        for j, col in enumerate(wanted):
+            try:
+                table[i, j] = float(r[col])
+            except ValueError:
+                raise ValueError(f"{path}: line {k}, column {header[col].strip()!r}: {r[col]!r} is not a number") from None
+    y = table[:, 5:8] if table.shape[1] == 8 else None
+    return _checked(path, table[:, 0], table[:, 1:5], y, ignored)
 
 
 def load_demo(path: Union[str, os.PathLike]) -> Demo:
-    """Reads a CSV (with header) or NPY demo; ValueError on a malformed file."""
+    """Reads a CSV/TSV (with a header) or NPY demo (see the module's doc);
+    ValueError naming the file and what is wrong with it."""
     path = os.fspath(path)
     if path.endswith(".npy"):
         try:
@@ -90,33 +215,41 @@ def load_demo(path: Union[str, os.PathLike]) -> Demo:
             raise ValueError(f"{path}: not a numeric NPY array ({exc})") from None
         if not np.issubdtype(table.dtype, np.number):
             raise ValueError(f"{path}: must hold numbers, got dtype {table.dtype}")
-        return _from_table(np.asarray(table, dtype=np.float64), path)
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
-    if not rows:
-        raise ValueError(f"{path}: is empty")
-    header = [h.strip().lower() for h in rows[0]]
-    if tuple(header) not in (DEMO_COLUMNS[:5], DEMO_COLUMNS):
-        raise ValueError(f"{path}: header must be {','.join(DEMO_COLUMNS[:5])} (optionally ,x,y,z), "
-                         f"got {','.join(rows[0])}")
-    body = [r for r in rows[1:] if r and any(c.strip() for c in r)]
-    for k, r in enumerate(body, start=2):
-        if len(r) != len(header):
-            raise ValueError(f"{path}: line {k} has {len(r)} fields, expected {len(header)}")
-    try:
-        table = np.array([[float(c) for c in r] for r in body], dtype=np.float64).reshape(-1, len(header))
-    except ValueError as exc:
-        raise ValueError(f"{path}: a field is not a number ({exc})") from None
-    return _from_table(table, path)
+        return _from_npy(np.asarray(table, dtype=np.float64), path)
+    if path.endswith((".bag", ".db3", ".mcap")) or os.path.isdir(path):
+        raise ValueError(f"{path}: is a ROS bag: give the topic (qdmp.data.from_rosbag(path, topic), "
+                         "qdmp fit --topic NAME)")
+    return _from_text(path)
+
+
+def from_rosbag(path: Union[str, os.PathLike], topic: str, *, frame: Optional[str] = None,
+                child_frame: Optional[str] = None) -> Demo:
+    """The poses of one topic of a ROS 1 (``.bag``) or ROS 2 (a folder, or its
+    ``.db3``/``.mcap`` file) bag as a demo; needs the ``rosbags`` package
+    (``pip install 'qdmp[ros]'``).
+
+    Message types: ``geometry_msgs/PoseStamped``, ``PoseWithCovarianceStamped``,
+    ``TransformStamped``, ``Pose``, ``Transform``, ``nav_msgs/Odometry`` and
+    ``tf2_msgs/TFMessage`` (``/tf``: the transforms with ``frame``
+    (``header.frame_id``) and ``child_frame`` (``child_frame_id``); both are
+    required when the topic holds more than one). Times are the header stamps
+    where the message has them, else the bag's receive times; ``t`` starts at 0.
+    ValueError names the topics the bag holds when ``topic`` is not one.
+    """
+    from ._rosbag import read_poses
+
+    t, y, q, where = read_poses(os.fspath(path), topic, frame, child_frame)
+    return _checked(where, t, q, y, [])
 
 
 def save_demo(demo: Demo, path: Union[str, os.PathLike]) -> None:
-    """Writes a demo as CSV (with header) or NPY, by the file's extension."""
-    columns = [demo.t[:, None], demo.q] + ([demo.y] if demo.y is not None else [])
+    """Writes a demo as CSV (header ``t,x,y,z,qw,qx,qy,qz``, or ``t,qw,qx,qy,qz``
+    without positions) or NPY (the layouts :func:`load_demo` reads), by the extension."""
+    columns = [demo.t[:, None]] + ([demo.y] if demo.y is not None else []) + [demo.q]
     table = np.hstack(columns)
     path = os.fspath(path)
     if path.endswith(".npy"):
         np.save(path, table)
         return
-    header = ",".join(DEMO_COLUMNS[: table.shape[1]])
-    np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.17g")
+    names = DEMO_COLUMNS if demo.y is not None else ("t", "qw", "qx", "qy", "qz")
+    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.17g")

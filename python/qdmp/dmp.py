@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _core
-from ._validate import count, finite_number, optional_vector, positive, quaternions, real_array, time_vector, vectors
+from ._validate import (count, finite_number, optional_vector, poses, positive, quaternion_order, quaternions,
+                        real_array, time_vector, vectors)
 
 __all__ = [
     "DEFAULT_ALPHA_X", "OrientationDMP", "PositionDMP", "CartesianDMP",
@@ -61,12 +63,13 @@ def _optional_duration(value: Any) -> Optional[float]:
     return None if value is None else finite_number("duration", value)
 
 
-def _optional_quaternion(name: str, value: Any) -> Optional[np.ndarray]:
+def _optional_quaternion(name: str, value: Any, order: str = "wxyz") -> Optional[np.ndarray]:
+    """One quaternion (4,) [w, x, y, z] from ``value`` in ``order`` or a single scipy ``Rotation``; None stays None."""
     if value is None:
         return None
-    q, single = quaternions(name, value)
+    q, single = quaternions(name, value, order)
     if not single:
-        raise ValueError(f"{name}: must be one quaternion [w, x, y, z] of shape (4,), got shape {np.shape(value)}")
+        raise ValueError(f"{name}: must be one quaternion of shape (4,), got {q.shape[0]} of them")
     return q[0]
 
 
@@ -95,10 +98,12 @@ def _switch_time(goal_change: Any, form: str = "a pair (t_switch, goal)") -> Tup
     return finite_number("goal_change", goal_change[0]), tuple(goal_change[1:])
 
 
-def _stack(name: str, value: Any, rows: int, width: int) -> np.ndarray:
-    arr, _ = quaternions(name, value) if width == 4 else vectors(name, value, width)
-    if arr.shape != (rows, width) or np.ndim(value) != 2:
-        raise ValueError(f"{name}: must have shape ({rows}, {width}) to match t, got shape {np.shape(value)}")
+def _stack(name: str, value: Any, rows: int, width: int, order: str = "wxyz") -> np.ndarray:
+    """Samples (rows, width); width 4: quaternions in ``order`` or a scipy ``Rotation`` stack."""
+    arr, single = quaternions(name, value, order) if width == 4 else vectors(name, value, width)
+    if arr.shape != (rows, width) or single:
+        shape = (width,) if single else arr.shape
+        raise ValueError(f"{name}: must have shape ({rows}, {width}) to match t, got shape {shape}")
     return arr
 
 
@@ -130,6 +135,11 @@ def _demos(t: Any, **series: Any) -> Tuple[int, list, Dict[str, list]]:
     return n, [(f"demos[{i}].t", item) for i, item in enumerate(ts)], out
 
 
+def _checked(inputs: List[Tuple[str, Any, Callable[[str, Any], Any]]]) -> List[Any]:
+    """Each (name, value, checker) as its checked array; None stays None."""
+    return [None if value is None else check(name, value) for name, value, check in inputs]
+
+
 def _rows(name: str, value: Any, rows: int) -> np.ndarray:
     """Samples (N, D), a 1-D (N,) taken as one column."""
     arr = real_array(name, value)
@@ -145,12 +155,12 @@ class OrientationTrajectory:
     """A rollout: times ``t`` (M,), quaternions ``q`` (M, 4) [w, x, y, z],
     base-frame angular velocity ``omega`` and acceleration ``domega`` (M, 3)."""
 
-    t: np.ndarray
-    q: np.ndarray
-    omega: np.ndarray
-    domega: np.ndarray
+    t: npt.NDArray[np.float64]
+    q: npt.NDArray[np.float64]
+    omega: npt.NDArray[np.float64]
+    domega: npt.NDArray[np.float64]
 
-    def error(self, goal: Any) -> np.ndarray:
+    def error(self, goal: Any) -> npt.NDArray[np.float64]:
         """The error trajectory ``2 log(goal * conj(q))`` (M, 3)."""
         from . import quat
 
@@ -161,23 +171,29 @@ class OrientationTrajectory:
 class PositionTrajectory:
     """A rollout: times ``t`` (M,), positions ``y``, velocities ``yd``, accelerations ``ydd`` (M, D)."""
 
-    t: np.ndarray
-    y: np.ndarray
-    yd: np.ndarray
-    ydd: np.ndarray
+    t: npt.NDArray[np.float64]
+    y: npt.NDArray[np.float64]
+    yd: npt.NDArray[np.float64]
+    ydd: npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
 class CartesianTrajectory:
     """A rollout of position (``y``, ``yd``, ``ydd``) and orientation (``q``, ``omega``, ``domega``)."""
 
-    t: np.ndarray
-    y: np.ndarray
-    yd: np.ndarray
-    ydd: np.ndarray
-    q: np.ndarray
-    omega: np.ndarray
-    domega: np.ndarray
+    t: npt.NDArray[np.float64]
+    y: npt.NDArray[np.float64]
+    yd: npt.NDArray[np.float64]
+    ydd: npt.NDArray[np.float64]
+    q: npt.NDArray[np.float64]
+    omega: npt.NDArray[np.float64]
+    domega: npt.NDArray[np.float64]
+
+    @property
+    def poses(self) -> npt.NDArray[np.float64]:
+        """The poses ``[y, q]`` (M, D + 4): ``[x, y, z, qw, qx, qy, qz]`` rows for 3-D
+        positions, the layout of pytransform3d and of ``CartesianDMP.fit(t, poses)``."""
+        return np.hstack([self.y, self.q])
 
 
 class _DMP:
@@ -325,14 +341,12 @@ class _DMP:
         self._require_fitted()
         return self._core.sample
 
-    def _step_error(self, dt: Any, *inputs: Tuple[str, Any, Any]) -> None:
-        """After a TypeError of the binding: the ValueError that names the bad
-        argument; ``inputs`` are (name, value, checker)."""
+    def _step_slow(self, dt: Any, *inputs: Tuple[str, Any, Callable[[str, Any], Any]]) -> Any:
+        """After a TypeError of the binding's fast path: each input converted
+        (lists, scipy Rotations) or a ValueError naming the bad one; then the step.
+        ``inputs`` are (name, value, checker), in the order the core takes them."""
         self._require_fitted()
-        positive("dt", dt)
-        for name, value, check in inputs:
-            if value is not None:
-                check(name, value)
+        return self._core.step(positive("dt", dt), *_checked(list(inputs)))
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
@@ -404,7 +418,8 @@ class OrientationDMP(_DMP):
 
     def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
-            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "OrientationDMP":
+            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol,
+            order: str = "wxyz") -> "OrientationDMP":
         """Learns the forcing term from one demonstration or several; then ``reset()``.
 
         Several demos: ``t``, ``q`` (and ``omega``, ``domega``) as lists with
@@ -416,7 +431,9 @@ class OrientationDMP(_DMP):
         ``demos[2].q: ...``.
 
         ``t`` (N,) strictly increasing seconds; ``q`` (N, 4) unit quaternions
-        [w, x, y, z] (normalised, and made sign-continuous, q_k . q_{k-1} >= 0);
+        [w, x, y, z] (``order="xyzw"``: scipy's order [x, y, z, w]) or a
+        scipy ``Rotation`` of N rotations (normalised, and made
+        sign-continuous, q_k . q_{k-1} >= 0);
         ``omega``, ``domega`` (N, 3) base-frame angular velocity and
         acceleration, or None: then omega is estimated from the samples (the
         interval rotations ``2 log(q_{k+1} conj(q_k)) / h_k``, combined by
@@ -442,6 +459,7 @@ class OrientationDMP(_DMP):
         """
         if (omega is None) != (domega is None):
             raise ValueError("omega: give omega and domega together, or neither")
+        order = quaternion_order(order)
         _, ts, series = _demos(t, q=q, omega=omega, domega=domega)
         t_list, q_list, w_list, dw_list = [], [], [], []
         for (t_name, t_i), (q_name, q_i), (w_name, w_i), (dw_name, dw_i) in zip(
@@ -449,7 +467,7 @@ class OrientationDMP(_DMP):
             t_arr = time_vector(t_name, t_i)
             n = t_arr.shape[0]
             t_list.append(t_arr)
-            q_list.append(_stack(q_name, q_i, n, 4))
+            q_list.append(_stack(q_name, q_i, n, 4, order))
             if omega is not None:
                 w_list.append(_stack(w_name, w_i, n, 3))
                 dw_list.append(_stack(dw_name, dw_i, n, 3))
@@ -464,7 +482,7 @@ class OrientationDMP(_DMP):
         return np.array(self._core.goal)
 
     def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, omega0: Any = None,
-              align_goal: bool = True, demo_velocity: bool = False) -> None:
+              align_goal: bool = True, demo_velocity: bool = False, order: str = "wxyz") -> None:
         """Starts an online run (see :meth:`step`). Unset values take the trained ones.
 
         A given ``goal`` is moved to the trained goal's hemisphere (unless
@@ -475,27 +493,29 @@ class OrientationDMP(_DMP):
         ``demo_velocity=True`` starts with the demo's own (``model.omega0``),
         scaled by ``S_g`` for a new goal and by ``model.tau / tau`` in time:
         a demo recorded while already moving is then followed from its start.
+        ``q0``, ``goal``: [w, x, y, z], [x, y, z, w] with ``order="xyzw"``, or scipy ``Rotation``s.
         """
         self._require_fitted()
-        self._core.reset(q0=_optional_quaternion("q0", q0), goal=_optional_quaternion("goal", goal),
+        order = quaternion_order(order)
+        self._core.reset(q0=_optional_quaternion("q0", q0, order), goal=_optional_quaternion("goal", goal, order),
                          omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
                          align_goal=bool(align_goal), demo_velocity=bool(demo_velocity))
 
-    def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
+    def set_goal(self, goal: Any, filter_gain: float = 0.0, *, order: str = "wxyz") -> None:
         """Changes the goal during a run: at once (``filter_gain=0``) or through
         the goal filter of eq. (25), ``omega_g = alpha_g 2 log(Qg_new conj(Qg))``
-        with ``alpha_g = filter_gain``."""
+        with ``alpha_g = filter_gain``. ``goal``: as in :meth:`reset`."""
         self._require_fitted()
-        g = _optional_quaternion("goal", goal)
+        g = _optional_quaternion("goal", goal, quaternion_order(order))
         if g is None:
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def step(self, dt: float, q_robot: Any = None, z_c: Any = None, e_c: Any = None) -> Any:
+    def step(self, dt: float, q_robot: Any = None, z_c: Any = None, e_c: Any = None) -> _core.OrientationSample:
         """Advances the run by ``dt`` and returns the new sample
         (``t, x, tau, q, omega, domega``).
 
-        ``q_robot``: the robot's orientation, used by phase stopping (26),
+        ``q_robot``: the robot's orientation ([w, x, y, z] or a scipy ``Rotation``), used by phase stopping (26),
         tau adaptation (27) and the spatial coupling (28) chosen with
         :meth:`set_modulation`. ``z_c``, ``e_c``: coupling terms of eq. (28)
         added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
@@ -504,36 +524,37 @@ class OrientationDMP(_DMP):
         try:  # the fast path converts nothing; the core checks values and state
             return self._core.step(dt, q_robot, z_c, e_c)
         except TypeError:
-            self._step_error(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
-                             ("e_c", e_c, _vector3))
-            raise
+            return self._step_slow(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
+                                   ("e_c", e_c, _vector3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, omega0: Any = None, align_goal: bool = True,
                 demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
-                filter_gain: float = 0.0) -> OrientationTrajectory:
+                filter_gain: float = 0.0, order: str = "wxyz") -> OrientationTrajectory:
         """A whole run in one call, integrated at ``dt`` in C++.
 
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
         trained one or ``tau``), both ends included. Starts at rest unless
         ``omega0`` is given or ``demo_velocity=True`` (see :meth:`reset`). ``goal_change=(t_switch, goal)`` switches the goal
         before the first sample with t >= t_switch, through the filter (25)
-        when ``filter_gain > 0``.
+        when ``filter_gain > 0``. Quaternions: as in :meth:`reset`.
         """
+        order = quaternion_order(order)
         switch_time, parts = _switch_time(goal_change)
-        return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0),
-                             goal=_optional_quaternion("goal", goal), omega0=optional_vector("omega0", omega0, 3),
+        return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0, order),
+                             goal=_optional_quaternion("goal", goal, order),
+                             omega0=optional_vector("omega0", omega0, 3),
                              tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
                              demo_velocity=bool(demo_velocity),
-                             switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None),
+                             switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None, order),
                              filter_gain=_filter_gain(filter_gain))
 
-    def goal_scale(self, goal: Any) -> np.ndarray:
+    def goal_scale(self, goal: Any, *, order: str = "wxyz") -> np.ndarray:
         """S_g of the paper (section 2) for a run from the trained start to ``goal``:
         per component ``e'_0,k / e_0,k``, 1 where the degenerate-scaling policy
         leaves the component unscaled (docs/conventions.md), (3,)."""
         self._require_fitted()
-        g = _optional_quaternion("goal", goal)
+        g = _optional_quaternion("goal", goal, quaternion_order(order))
         if g is None:
             raise ValueError("goal: is required, got None")
         return np.array(self._core.goal_scale(g))
@@ -617,16 +638,15 @@ class PositionDMP(_Positions, _DMP):
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def step(self, dt: float, y_robot: Any = None, z_c: Any = None, y_c: Any = None) -> Any:
+    def step(self, dt: float, y_robot: Any = None, z_c: Any = None, y_c: Any = None) -> _core.PositionSample:
         """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``).
         ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
         ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
         try:  # the fast path converts nothing; the core checks values and state
             return self._core.step(dt, y_robot, z_c, y_c)
         except TypeError:
-            self._step_error(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
-                             ("y_c", y_c, self._vector))
-            raise
+            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
+                                   ("y_c", y_c, self._vector))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, yd0: Any = None, demo_velocity: bool = False,
@@ -672,20 +692,32 @@ class CartesianDMP(_Positions, _DMP):
     def rotation_weight(self) -> float:
         return float(self._core.modulation.rotation_weight)
 
-    def fit(self, t: Any, y: Any, q: Any, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
+    def fit(self, t: Any, y: Any, q: Any = None, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
             ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
-            scaling_rtol: float = _FIT.scaling_rtol) -> "CartesianDMP":
+            scaling_rtol: float = _FIT.scaling_rtol, order: str = "wxyz") -> "CartesianDMP":
         """Learns both parts from one demo or several: ``t`` (N,), ``y`` (N, D),
-        ``q`` (N, 4); several as lists with one array per demo. Both parts are
-        fitted before either is kept. Several demos, options: as
-        :meth:`OrientationDMP.fit`."""
+        ``q`` (N, 4) (or a scipy ``Rotation``; ``order`` as in
+        :meth:`OrientationDMP.fit`); or ``fit(t, poses)`` with ``q`` left out
+        and ``poses`` (N, 7) ``[x, y, z, qw, qx, qy, qz]`` (pytransform3d's
+        layout; ``[x, y, z, qx, qy, qz, qw]`` with ``order="xyzw"``).
+        Several demos: lists with one array per demo. Both parts are fitted
+        before either is kept. Options: as :meth:`OrientationDMP.fit`."""
+        order = quaternion_order(order)
         _, ts, series = _demos(t, y=y, q=q)
         t_list, y_list, q_list = [], [], []
         for (t_name, t_i), (y_name, y_i), (q_name, q_i) in zip(ts, series["y"], series["q"]):
             t_arr = time_vector(t_name, t_i)
             t_list.append(t_arr)
+            if q is None:
+                name = y_name.replace(".y", ".poses") if y_name.startswith("demos[") else "poses"
+                y_arr, q_arr = poses(name, y_i, order)
+                if y_arr.shape[0] != t_arr.shape[0]:
+                    raise ValueError(f"{name}: has {y_arr.shape[0]} rows, t has {t_arr.shape[0]}")
+                y_list.append(y_arr)
+                q_list.append(q_arr)
+                continue
             y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
-            q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4))
+            q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4, order))
         self._core.fit(t_list, y_list, q_list, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
         return self
 
@@ -702,26 +734,31 @@ class CartesianDMP(_Positions, _DMP):
         return np.array(self._core.q_goal)
 
     def reset(self, y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, tau: Any = None, *,
-              yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False) -> None:
+              yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
+              order: str = "wxyz") -> None:
         """Starts an online run; unset values take the trained ones (see the single DMPs' ``reset``)."""
         self._require_fitted()
+        order = quaternion_order(order)
         self._core.reset(y0=self._vector("y0", y0), y_goal=self._vector("y_goal", y_goal),
-                         yd0=self._vector("yd0", yd0), q0=_optional_quaternion("q0", q0),
-                         q_goal=_optional_quaternion("q_goal", q_goal), omega0=optional_vector("omega0", omega0, 3),
+                         yd0=self._vector("yd0", yd0), q0=_optional_quaternion("q0", q0, order),
+                         q_goal=_optional_quaternion("q_goal", q_goal, order),
+                         omega0=optional_vector("omega0", omega0, 3),
                          tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
                          demo_velocity=bool(demo_velocity))
 
-    def set_goal(self, y_goal: Any = None, q_goal: Any = None, filter_gain: float = 0.0) -> None:
+    def set_goal(self, y_goal: Any = None, q_goal: Any = None, filter_gain: float = 0.0, *,
+                 order: str = "wxyz") -> None:
         """Changes the position goal, the orientation goal or both during a run:
         at once (``filter_gain=0``) or through the goal filter (25)."""
         self._require_fitted()
         if y_goal is None and q_goal is None:
             raise ValueError("y_goal: give y_goal, q_goal or both")
-        self._core.set_goal(y_goal=self._vector("y_goal", y_goal), q_goal=_optional_quaternion("q_goal", q_goal),
+        self._core.set_goal(y_goal=self._vector("y_goal", y_goal),
+                            q_goal=_optional_quaternion("q_goal", q_goal, quaternion_order(order)),
                             filter_gain=_filter_gain(filter_gain))
 
     def step(self, dt: float, y_robot: Any = None, q_robot: Any = None, *, z_c_position: Any = None,
-             y_c: Any = None, z_c_orientation: Any = None, e_c: Any = None) -> Any:
+             y_c: Any = None, z_c_orientation: Any = None, e_c: Any = None) -> _core.CartesianSample:
         """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd, q, omega, domega``).
 
         ``y_robot``, ``q_robot``: the measured pose, for phase stopping, tau
@@ -732,27 +769,29 @@ class CartesianDMP(_Positions, _DMP):
         try:  # the fast path converts nothing; the core checks values and state
             return self._core.step(dt, y_robot, q_robot, z_c_position, y_c, z_c_orientation, e_c)
         except TypeError:
-            self._step_error(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
-                             ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
-                             ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
-            raise
+            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
+                                   ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
+                                   ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *, yd0: Any = None,
                 omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
-                goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0) -> CartesianTrajectory:
+                goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0,
+                order: str = "wxyz") -> CartesianTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`).
         ``goal_change=(t_switch, y_goal, q_goal)``, either goal may be None."""
         self._require_fitted()
+        order = quaternion_order(order)
         switch_time, parts = _switch_time(goal_change, "a triple (t_switch, y_goal, q_goal)")
         if switch_time is not None and parts[0] is None and parts[1] is None:
             raise ValueError("goal_change: needs y_goal, q_goal or both")
         y_switch, q_switch = parts if parts else (None, None)
         return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0),
                              y_goal=self._vector("y_goal", y_goal), yd0=self._vector("yd0", yd0),
-                             q0=_optional_quaternion("q0", q0), q_goal=_optional_quaternion("q_goal", q_goal),
+                             q0=_optional_quaternion("q0", q0, order),
+                             q_goal=_optional_quaternion("q_goal", q_goal, order),
                              omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
                              align_goal=bool(align_goal), demo_velocity=bool(demo_velocity),
                              switch_y_goal=self._vector("goal_change", y_switch),
-                             switch_q_goal=_optional_quaternion("goal_change", q_switch),
+                             switch_q_goal=_optional_quaternion("goal_change", q_switch, order),
                              filter_gain=_filter_gain(filter_gain))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional
 
@@ -19,7 +20,8 @@ from . import quat, sim
 from .data import Demo, angular_velocity, default_demo
 from .dmp import DEFAULT_ALPHA_X, OrientationDMP
 from .metrics import deviation, excess_reversals, per_component_scale
-from .plots import STYLE, plot_components, plot_lasa, plot_phase_stop
+from .plot import FORMULATION_LABELS, STYLE, plot_components, plot_lasa, plot_phase_stop, plot_sensitivity
+from .report import verdict_note
 
 __all__ = ["PAPER", "Context", "Outcome", "SCENARIOS", "DEFAULT_SCENARIOS", "run_scenario"]
 
@@ -46,6 +48,7 @@ class Context:
     out: str
     demo: Demo = field(default_factory=default_demo)
     plots: bool = True
+    lasa_shapes: Optional[int] = None  # the sensitivity scenario on the first few LASA shapes only (tests)
 
     @property
     def dt(self) -> float:
@@ -75,7 +78,7 @@ class Outcome:
 
 
 def _label(formulation: str) -> str:
-    return {"error": "quaternion error (proposed)", "ude": "Ude et al. (classic)"}[formulation]
+    return FORMULATION_LABELS[formulation]
 
 
 def _record(scenario: str, formulation: str, gains: Dict[str, float], tau: float, run_error: np.ndarray,
@@ -111,9 +114,9 @@ def case1(ctx: Context) -> Outcome:
     if ctx.plots:
         demo_e = ("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"])
         demo_w = ("demonstration", ctx.demo.t, ctx.omega_demo, STYLE["demo"])
-        figures.append(plot_components(ctx.path("case1_error.png"), "Case 1 (alpha_z = 60): quaternion error e_Q (figs. 1, 3)",
+        figures.append(plot_components(ctx.path("case1_error.png"), "Case 1 (alpha_z = 60): quaternion error e_Q (figs. 1, 3)" + verdict_note(records, "case1"),
                                        "e", [demo_e] + e_curves))
-        figures.append(plot_components(ctx.path("case1_omega.png"), "Case 1: angular velocity (fig. 4)", r"\omega",
+        figures.append(plot_components(ctx.path("case1_omega.png"), "Case 1: angular velocity (fig. 4)" + verdict_note(records, "case1"), r"\omega",
                                        [demo_w] + w_curves, unit="rad/s"))
     return Outcome(records, figures)
 
@@ -163,7 +166,8 @@ def case2(ctx: Context) -> Outcome:
     figures = []
     if ctx.plots:
         figures.append(plot_components(ctx.path("case2_error.png"),
-                                       "Case 2 (alpha_z = 15): original goal and new goal Q'_g (fig. 2)", "e", curves))
+                                       "Case 2 (alpha_z = 15): original goal and new goal Q'_g (fig. 2)"
+                                       + verdict_note(records, "case2"), "e", curves))
     return Outcome(records, figures)
 
 
@@ -187,7 +191,7 @@ def tau2(ctx: Context) -> Outcome:
                         dict(color="grey", linestyle=":", linewidth=1.6))]
     figures = []
     if ctx.plots:
-        figures.append(plot_components(ctx.path("tau2_error.png"), "Temporal scaling: tau = 2 against tau = 1 (fig. 5)",
+        figures.append(plot_components(ctx.path("tau2_error.png"), "Temporal scaling: tau = 2 against tau = 1 (fig. 5)" + verdict_note(records, "tau2"),
                                        "e", curves))
     return Outcome(records, figures, notes)
 
@@ -195,7 +199,11 @@ def tau2(ctx: Context) -> Outcome:
 def newgoal(ctx: Context) -> Outcome:
     """Paper fig. 6: the goal Q'_g = [0.3635, 0.6599, -0.5918, 0.2867]."""
     goal6 = PAPER["fig6_goal"] / np.linalg.norm(PAPER["fig6_goal"])
-    records, curves = [], [("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"])]
+    # The pairs that should coincide (the demo and the run to its own goal, the
+    # scaled demo and the run to the new goal) are drawn as a wide pale band
+    # with a thin line on it, so that neither hides the other.
+    band = dict(linewidth=5.0, alpha=0.25, solid_capstyle="butt")
+    records, curves = [], [("demonstration (band)", ctx.demo.t, ctx.e_demo, dict(band, color="black"))]
     for f in FORMULATIONS:
         dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q)
         base = dmp.rollout(dt=ctx.dt)
@@ -210,13 +218,13 @@ def newgoal(ctx: Context) -> Outcome:
                                expected_scale=[round(float(v), 4) for v in s_g]))
         curves.append((_label(f) + ", new goal", tr.t, e, STYLE[f]))
         if f == "error":
-            curves.insert(1, ("demonstration scaled by S_g", ctx.demo.t, reference,
-                              dict(color="grey", linestyle=":", linewidth=1.6)))
-            curves.append(("proposed, original goal", base.t, base.error(dmp.model.goal),
-                           dict(color="tab:blue", alpha=0.4, linewidth=1.2)))
+            curves.insert(1, ("demonstration scaled by S_g (band)", ctx.demo.t, reference,
+                              dict(band, color="tab:green")))
+            curves.append(("quaternion error (proposed), original goal", base.t, base.error(dmp.model.goal),
+                           dict(color="tab:blue", linestyle="--", linewidth=1.1)))
     figures = []
     if ctx.plots:
-        figures.append(plot_components(ctx.path("newgoal_error.png"), "Spatial scaling to a new goal (fig. 6)", "e",
+        figures.append(plot_components(ctx.path("newgoal_error.png"), "Spatial scaling to a new goal (fig. 6)" + verdict_note(records, "newgoal"), "e",
                                        curves))
     return Outcome(records, figures)
 
@@ -239,7 +247,8 @@ def phase_stop(ctx: Context) -> Outcome:
     if ctx.plots:
         figures.append(plot_phase_stop(ctx.path("phase_stop_tau.png"), r.t, DISTURBANCE(r.t), r.tau))
         figures.append(plot_components(
-            ctx.path("phase_stop_error.png"), "Tau adaptation under disturbance: DMP and simulated robot (fig. 8)", "e",
+            ctx.path("phase_stop_error.png"), "Tau adaptation under disturbance: DMP and simulated robot (fig. 8)"
+            + verdict_note([rec], "phase_stop"), "e",
             [("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"]),
              ("DMP (proposed, tau adaptation)", r.t, e_dmp, STYLE["error"]),
              ("simulated robot (29)", r.t, e_robot, dict(color="tab:orange", linewidth=1.3))]))
@@ -278,10 +287,10 @@ def lwr4p(ctx: Context) -> Outcome:
     figures = []
     if ctx.plots:
         figures.append(plot_components(ctx.path("lwr4p_error.png"),
-                                       "Simulated LWR4+ at 1 kHz: quaternion error (fig. 9)", "e",
+                                       "Simulated LWR4+ at 1 kHz: quaternion error (fig. 9)" + verdict_note(records, "lwr4p"), "e",
                                        [("demonstration", demo.t, e_demo, STYLE["demo"])] + e_curves))
         figures.append(plot_components(ctx.path("lwr4p_omega.png"),
-                                       "Simulated LWR4+ at 1 kHz: angular velocity (fig. 10)", r"\omega",
+                                       "Simulated LWR4+ at 1 kHz: angular velocity (fig. 10)" + verdict_note(records, "lwr4p"), r"\omega",
                                        [("demonstration", demo.t, omega_demo, STYLE["demo"])] + w_curves,
                                        unit="rad/s"))
     return Outcome(records, figures, notes)
@@ -343,11 +352,56 @@ def lasa(ctx: Context) -> Outcome:
     return Outcome(rows, figures, notes)
 
 
+def sensitivity(ctx: Context) -> Outcome:
+    """What drives each formulation off the demo: alpha_z, the goal, the rotation's size and a moving start swept
+    one at a time on the embedded demo, a control demo and the LASA shapes; the claims checked on each demo."""
+    from . import sensitivity as sweeps
+
+    timings = []
+    start = time.perf_counter()
+    cases = sweeps.demo_cases(ctx.demo, ctx.lasa_shapes)
+    timings.append(("demos", time.perf_counter() - start))
+    runs, checks = [], []
+    for data in ("embedded", "control", "lasa"):
+        start = time.perf_counter()
+        group = [c for c in cases if c.data == data]
+        for case in group:
+            case_runs = sweeps.sweep(case)
+            runs += case_runs
+            checks.append((case, sweeps.claim_checks(case_runs)))
+        timings.append((f"{data} ({len(group)} demo{'s' if len(group) > 1 else ''}, "
+                        f"{sum(1 for r in runs if r['data'] == data)} runs)", time.perf_counter() - start))
+    records = sweeps.summarise(runs)
+    for claim in sweeps.CLAIMS:
+        for data in ("embedded", "control", "lasa"):
+            values = [(c, v[claim]) for c, v in checks if c.data == data]
+            decided = [bool(v) for _, v in values if v is not None]
+            records.append({"scenario": "sensitivity_claims", "claim": claim, "data": data,
+                            "holds": None if not decided else float(np.mean(decided)), "demos": len(values),
+                            "undecided": len(values) - len(decided),
+                            "max_error_norm_rad": float(np.median([c.max_error_norm for c, _ in values]))})
+    start = time.perf_counter()
+    figures = [plot_sensitivity(ctx.path("sensitivity.png"), records)] if ctx.plots else []
+    timings.append(("figure", time.perf_counter() - start))
+    notes = ["Each run: a C++ fit (60 kernels, least squares) and rollout at the demo's step, compared with the "
+             "(scaled) demo on SO(3): the largest angle |2 log(q_ref conj(q))|, q_ref = exp(-S_g e_Q,d / 2) Qg. "
+             "Sweeps: alpha_z (beta_z = alpha_z / 4); the goal moved along e_Q0 (e'_Q0 = s e_Q0) or turned 0.5 rad "
+             "about an axis perpendicular to e_Q0; the demo's shape scaled to |e_Q0| = 0.5 .. 6.0 rad; the demo cut "
+             "0-30 % into its motion, rolled out from rest and from the demo's velocity. All at alpha_z = 60 but the "
+             "alpha_z sweep. The control demo: the embedded one's start and goal without its wind-up, starting at "
+             "rest. max_dev_rad None: the formulation refuses the demo (Ude past a full turn). For LASA, "
+             "max_dev_rad and omega_reversals are medians over the shapes, worst_* the worst shape; a goal turned "
+             "perpendicular to a small e_Q0 meets large S_g components (the goal-scaling degeneracy of DMPs).",
+             "Time: " + "; ".join(f"{label} {seconds:.1f} s" for label, seconds in timings) + "."]
+    return Outcome(records, figures, notes)
+
+
 SCENARIOS: Dict[str, Callable[[Context], Outcome]] = {
     "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lwr4p": lwr4p,
-    "lasa": lasa, "start_velocity": start_velocity,
+    "lasa": lasa, "start_velocity": start_velocity, "sensitivity": sensitivity,
 }
-DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa", "start_velocity")
+DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa", "start_velocity",
+                     "sensitivity")
 
 
 def run_scenario(name: str, ctx: Context) -> Outcome:

@@ -30,15 +30,11 @@ def count_reversals(omega: Any, threshold: Any) -> int:
     if w.ndim != 2:
         raise ValueError(f"omega: must have shape (M, 3), got {w.shape}")
     thr = np.broadcast_to(real_array("threshold", threshold), (w.shape[1],))
+    signs = np.where(w > thr, 1, np.where(w < -thr, -1, 0))
     total = 0
     for c in range(w.shape[1]):
-        sign = 0
-        for value in w[:, c]:
-            s = 1 if value > thr[c] else (-1 if value < -thr[c] else 0)
-            if s != 0:
-                if sign != 0 and s != sign:
-                    total += 1
-                sign = s
+        outside = signs[signs[:, c] != 0, c]  # the band |omega| <= threshold keeps the last sign
+        total += int(np.count_nonzero(outside[1:] != outside[:-1]))
     return total
 
 

@@ -5,7 +5,12 @@ Conventions (docs/conventions.md):
 * quaternions are ``[w, x, y, z]``, shape ``(4,)`` or ``(N, 4)``;
 * ``log(q) = theta * n`` with ``theta = atan2(|v|, w)`` in ``[0, pi]`` (no
   flip to ``w >= 0``), so ``error`` has norm up to ``2 pi``;
-* angular velocity ``omega`` is in the base frame: ``dq/dt = 1/2 [0, omega] * q``.
+* angular velocity ``omega`` is in the base frame: ``dq/dt = 1/2 [0, omega] * q``;
+* ``log``/``exp`` are the paper's half-angle maps: ``exp([0, 0, pi/2])`` is a
+  turn of pi (180 degrees). scipy's rotation vectors are full-angle:
+  ``from_rotvec``/``to_rotvec`` convert those (``from_rotvec(r) = exp(r / 2)``).
+
+Every quaternion argument also takes a scipy ``Rotation`` (single or a stack).
 
 Functions that the paper defines for unit quaternions (``log``, ``error``,
 ``from_error``, ``integrate``, the Jacobians and rate relations) reject a
@@ -28,7 +33,7 @@ __all__ = [
     "mul", "conj", "log", "exp", "error", "from_error", "integrate", "dq_dlog", "dlog_dq",
     "edot_from_omega", "omega_from_edot", "qdot_from_edot", "edot_from_qdot",
     "domega_from_eddot", "eddot_from_domega", "make_continuous", "normalize",
-    "from_scipy", "to_scipy", "identity", "same_hemisphere", "UNIT_NORM_TOLERANCE",
+    "from_scipy", "to_scipy", "from_rotvec", "to_rotvec", "identity", "same_hemisphere", "UNIT_NORM_TOLERANCE",
 ]
 
 UNIT_NORM_TOLERANCE: float = _core.quat.UNIT_NORM_TOLERANCE
@@ -85,13 +90,17 @@ def conj(q: Any) -> np.ndarray:
 
 
 def log(q: Any) -> np.ndarray:
-    """``log(q) = theta n``, theta = atan2(|v|, w) in [0, pi] (paper eq. 32)."""
+    """``log(q) = theta n``, theta = atan2(|v|, w) in [0, pi] (paper eq. 32).
+
+    Half the rotation angle: ``2 log(q)`` is a rotation vector (see :func:`to_rotvec`)."""
     q2, single = _units("q", q)
     return _result(_q.log(q2), single)
 
 
 def exp(v: Any) -> np.ndarray:
-    """``exp(v) = [cos|v|, sin|v| v/|v|]`` (paper eq. 34)."""
+    """``exp(v) = [cos|v|, sin|v| v/|v|]`` (paper eq. 34): a turn of ``2 |v|`` about ``v``.
+
+    Not scipy's ``Rotation.from_rotvec``, which turns by ``|v|``: that is :func:`from_rotvec`."""
     v2, single = vectors("v", v)
     return _result(_q.exp(v2), single)
 
@@ -192,5 +201,22 @@ def to_scipy(q: Any) -> np.ndarray:
     """``[w, x, y, z]`` to ``[x, y, z, w]`` for scipy's ``Rotation.from_quat``."""
     q2, single = quaternions("q", q)
     return _result(np.ascontiguousarray(q2[:, [1, 2, 3, 0]]), single)
+
+
+def from_rotvec(rotvec: Any) -> np.ndarray:
+    """The quaternion of a rotation vector in scipy's full-angle convention
+    (``Rotation.from_rotvec``: a turn of ``|rotvec|`` about ``rotvec``):
+    ``exp(rotvec / 2)``, [w, x, y, z]."""
+    r, single = vectors("rotvec", rotvec)
+    return _result(_q.exp(np.ascontiguousarray(0.5 * r)), single)
+
+
+def to_rotvec(q: Any) -> np.ndarray:
+    """The rotation vector of a unit quaternion in scipy's full-angle convention
+    (``Rotation.as_rotvec``): angle in [0, pi] about the axis, the sign of
+    ``q`` chosen with ``w >= 0`` as scipy does, ``2 log(+-q)``."""
+    q2, single = _units("q", q)
+    signs = np.where(q2[:, :1] < 0.0, -1.0, 1.0)
+    return _result(2.0 * _q.log(np.ascontiguousarray(signs * q2)), single)
 
 

@@ -6,7 +6,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["claims", "write_report"]
+__all__ = ["claims", "claims_on_demos", "verdict_note", "write_report"]
 
 Record = Dict[str, Any]
 
@@ -24,12 +24,27 @@ def _verdict(ok: bool, partly: bool = False) -> str:
 
 def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
     """(claim, what qdmp measured, verdict) for each claim of the paper whose scenario ran."""
-    out: List[Tuple[str, str, str]] = []
+    return [(claim, measured, verdict) for _, claim, measured, verdict in _claims(records)]
+
+
+def verdict_note(records: List[Record], scenario: str) -> str:
+    """For a figure's title: "" when every claim drawn from ``scenario``'s records
+    is reproduced, else which verdict it got (" — claim not reproduced")."""
+    verdicts = [v for name, _, _, v in _claims(records) if name == scenario]
+    for verdict in ("not reproduced", "partly"):
+        if verdict in verdicts:
+            return f" — paper's claim {verdict}" if verdict == "not reproduced" else " — paper's claim partly reproduced"
+    return ""
+
+
+def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
+    """(scenario, claim, what qdmp measured, verdict)."""
+    out: List[Tuple[str, str, str, str]] = []
     e1, u1 = _find(records, scenario="case1", formulation="error"), _find(records, scenario="case1", formulation="ude")
     if e1 and u1:
         ratio = u1["max_dev_rad"] / e1["max_dev_rad"]
         osc = u1["omega_reversals"] > e1["omega_reversals"]
-        out.append(("Case 1 (alpha_z = 60): the classic formulation oscillates and deviates from the demo; the "
+        out.append(("case1", "Case 1 (alpha_z = 60): the classic formulation oscillates and deviates from the demo; the "
                     "proposed one follows it (figs. 1, 3, 4)",
                     f"max deviation: Ude {u1['max_dev_rad']:.3f} rad, proposed {e1['max_dev_rad']:.3f} rad "
                     f"({ratio:.1f}x); extra omega reversals: Ude {u1['omega_reversals']}, proposed {e1['omega_reversals']}",
@@ -39,7 +54,7 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
     if u2o and e2o:
         calm = u2o["omega_reversals"] <= max(e2o["omega_reversals"], 0)
         close = u2o["max_dev_rad"] < 3 * e2o["max_dev_rad"]
-        out.append(("Case 2 (alpha_z = 15): the classic formulation reproduces the demo to the original goal "
+        out.append(("case2", "Case 2 (alpha_z = 15): the classic formulation reproduces the demo to the original goal "
                     "without oscillation (fig. 2)",
                     f"Ude max deviation {u2o['max_dev_rad']:.3f} rad (proposed {e2o['max_dev_rad']:.3f} rad), extra "
                     f"omega reversals {u2o['omega_reversals']}",
@@ -48,7 +63,7 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
     e2n = _find(records, scenario="case2", formulation="error", target="new goal")
     if u2n and e2n:
         ratio = u2n["max_dev_rad"] / e2n["max_dev_rad"]
-        out.append(("Case 2: to the new goal Q'_g the classic formulation oscillates again (fig. 2)",
+        out.append(("case2", "Case 2: to the new goal Q'_g the classic formulation oscillates again (fig. 2)",
                     f"max deviation from S_g e_Q,d: Ude {u2n['max_dev_rad']:.3f} rad, proposed "
                     f"{e2n['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude "
                     f"{u2n['omega_reversals']}, proposed {e2n['omega_reversals']}",
@@ -57,19 +72,19 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
     if e6:
         scale = np.array(e6["component_scale"])
         err = float(np.abs(scale - [1.8, 0.5, 0.4]).max())
-        out.append(("The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
+        out.append(("newgoal", "The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
                     f"measured per-component scale {scale.tolist()} (S_g of the embedded demo "
                     f"{e6['expected_scale']}); largest difference from the paper's rounded values {err:.3f}",
                     _verdict(err < 0.05, err < 0.1)))
     t2 = _find(records, scenario="tau2", formulation="error")
     if t2:
-        out.append(("tau = 2 stretches the motion in time (fig. 5)",
+        out.append(("tau2", "tau = 2 stretches the motion in time (fig. 5)",
                     f"the tau = 2 run equals the tau = 1 run stretched in time to {t2['stretch_error_rad']:.1e} rad",
                     _verdict(t2["stretch_error_rad"] < 1e-6)))
     ps = _find(records, scenario="phase_stop")
     if ps:
         ok = ps["tau_max"] > 10 and ps["final_error_rad"] < 1e-3 and ps["robot_final_error_rad"] < 1e-3
-        out.append(("Under the trapezoidal disturbance tau rises to large values (max 48.58), the DMP waits, then "
+        out.append(("phase_stop", "Under the trapezoidal disturbance tau rises to large values (max 48.58), the DMP waits, then "
                     "completes the motion (figs. 7, 8)",
                     f"max tau {ps['tau_max']:.2f}; final error DMP {ps['final_error_rad']:.1e} rad, robot "
                     f"{ps['robot_final_error_rad']:.1e} rad. The peak value depends on the disturbance's size, which "
@@ -77,7 +92,7 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
     el, ul = _find(records, scenario="lwr4p", formulation="error"), _find(records, scenario="lwr4p", formulation="ude")
     if el and ul:
         ratio = ul["max_dev_rad"] / el["max_dev_rad"]
-        out.append(("Experiment (section 5, LWR4+ at 1 kHz): the proposed formulation follows the demo, the classic one "
+        out.append(("lwr4p", "Experiment (section 5, LWR4+ at 1 kHz): the proposed formulation follows the demo, the classic one "
                     "oscillates (figs. 9, 10) — here on a simulated arm",
                     f"robot's max deviation from the demo: Ude {ul['max_dev_rad']:.3f} rad, proposed "
                     f"{el['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude {ul['omega_reversals']}, "
@@ -86,12 +101,66 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
                        "the classic formulation is nearly linear, and the generated demo at a pace the arm allows "
                        "keeps it there; the paper's recording is not available"),
                     _verdict(ratio > 3 and ul["omega_reversals"] > el["omega_reversals"], ratio > 1.5)))
+    ude_alpha = {r["value"]: r for r in records if (r.get("scenario"), r.get("sweep"), r.get("data"),
+                                                    r.get("formulation")) == ("sensitivity", "alpha_z", "embedded", "ude")}
+    if all(a in ude_alpha and ude_alpha[a]["max_dev_rad"] is not None for a in (15.0, 120.0, 250.0)):
+        low, high, top = ude_alpha[15.0], ude_alpha[120.0], ude_alpha[250.0]
+        out.append(("sensitivity", "For larger alpha_z/tau, beta_z/tau the classic formulation's oscillations become "
+                    "more intense (section 4)",
+                    "Ude's max deviation from the demo at alpha_z = 15, 60, 120, 250: "
+                    + ", ".join(f"{ude_alpha[a]['max_dev_rad']:.3f}" for a in (15.0, 60.0, 120.0, 250.0) if a in ude_alpha)
+                    + f" rad; extra omega reversals {low['omega_reversals']} -> {high['omega_reversals']} -> "
+                    f"{top['omega_reversals']} (embedded demo; the control demo and LASA below)",
+                    _verdict(high["max_dev_rad"] > 2 * low["max_dev_rad"]
+                             and high["omega_reversals"] >= low["omega_reversals"],
+                             top["max_dev_rad"] > low["max_dev_rad"])))
     follow = [r for r in records if r.get("formulation") == "error" and r["scenario"] in ("case1", "case2", "newgoal", "tau2")]
     if follow:
         worst = max(r["max_dev_rad"] for r in follow)
-        out.append(("The proposed formulation follows the (scaled) demo in every scenario",
+        out.append(("follow", "The proposed formulation follows the (scaled) demo in every scenario",
                     f"largest deviation over {len(follow)} runs: {worst:.3f} rad", _verdict(worst < 0.15, worst < 0.3)))
     return out
+
+
+def claims_on_demos(records: List[Record]) -> List[Tuple[str, str, str, str, str, str]]:
+    """(claim, the demo property that drives it, embedded, control, LASA, reading) from the
+    sensitivity scenario's claim checks: whether each claim holds on each demo (LASA: the share of shapes)."""
+    from .sensitivity import CLAIMS
+
+    checks = {(r["claim"], r["data"]): r for r in records if r.get("scenario") == "sensitivity_claims"}
+    out = []
+    for claim, (text, driver) in CLAIMS.items():
+        row = [checks.get((claim, d)) for d in ("embedded", "control", "lasa")]
+        if not any(row):
+            continue
+
+        def cell(r: Optional[Record], share: bool) -> str:
+            if r is None or r["holds"] is None:
+                return "-"
+            if share:
+                return f"{100 * r['holds']:.0f} % of {r['demos'] - r['undecided']}"
+            return "holds" if r["holds"] else "does not hold"
+
+        embedded, control, lasa = row
+        holds = [r is not None and r["holds"] is not None and r["holds"] >= 0.5 for r in row]
+        if all(holds):
+            reading = "holds on every demo set"
+        elif holds[0] and not holds[1] and not holds[2]:
+            reading = "holds only on the embedded demo, which was built for it (docs/demo.md)"
+        elif not any(holds):
+            reading = "does not hold on these demos"
+        else:
+            reading = "depends on the demo"
+        if claim == "case1":
+            driver += "; " + ", ".join(f"{name} {r['max_error_norm_rad']:.2f} rad" for name, r in
+                                       zip(("embedded", "control", "LASA median"), row) if r is not None)
+        out.append((text, driver, cell(embedded, False), cell(control, False), cell(lasa, True), reading))
+    return out
+
+
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: a "|" (as in |e_Q|) would end the cell."""
+    return text.replace("|", "\\|")
 
 
 def _fmt(value: Any) -> str:
@@ -106,6 +175,8 @@ def _fmt(value: Any) -> str:
 
 COLUMNS = ("formulation", "target", "start", "omega0_norm", "alpha_z", "beta_z", "tau", "max_dev_rad", "rms_dev_rad", "final_error_rad",
            "omega_reversals", "tau_max", "component_scale", "position_drift_m", "robot_dmp_gap_rad", "cycle_median_us")
+SENSITIVITY_COLUMNS = ("sweep", "value", "start", "data", "formulation", "max_dev_rad", "omega_reversals",
+                       "worst_max_dev_rad", "worst_omega_reversals", "worst_shape", "refused")
 LASA_COLUMNS = ("scale", "goal", "alpha_z", "formulation", "demos", "median_max_dev_rad", "worst_max_dev_rad",
                 "worst_shape", "worst_max_abs_scale")
 
@@ -129,10 +200,20 @@ def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_n
              "the demo's own (5% hysteresis).", ""]
     lines += ["## Claims of the paper", "", "| claim | measured | verdict |", "|---|---|---|"]
     for claim, measured, verdict in claims(records):
-        lines.append(f"| {claim} | {measured} | **{verdict}** |")
+        lines.append(f"| {_cell(claim)} | {_cell(measured)} | **{verdict}** |")
+    wide = claims_on_demos(records)
+    if wide:
+        lines += ["", "## Claims on more than one demo", "",
+                  "Each claim checked, with the criteria of the table above, on the embedded demo, the control demo "
+                  "(the same start and goal without the wind-up, starting at rest) and the 30 LASA shapes on S^3 "
+                  "(the share of shapes where it holds), from the runs of the sensitivity scenario (deviation on "
+                  "SO(3)).", "",
+                  "| claim | what drives it | embedded | control | LASA | reading |", "|---|---|---|---|---|---|"]
+        lines += [f"| {' | '.join(_cell(c) for c in row)} |" for row in wide]
     for name, doc, outcome, seconds in scenarios:
         lines += ["", f"## {name}", "", doc.strip().splitlines()[0], "", f"(ran in {seconds:.2f} s)", ""]
-        lines += _table(outcome.records, LASA_COLUMNS if name == "lasa" else COLUMNS)
+        shown = [r for r in outcome.records if r.get("scenario") != "sensitivity_claims"]
+        lines += _table(shown, {"lasa": LASA_COLUMNS, "sensitivity": SENSITIVITY_COLUMNS}.get(name, COLUMNS))
         for note in outcome.notes:
             lines += ["", note]
         for fig in outcome.figures:

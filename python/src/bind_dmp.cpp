@@ -104,10 +104,28 @@ void bind_model_common(py::class_<Model>& c) {
       .def_readonly("scaled", &Model::scaled);
 }
 
+// "Name(t=..., x=..., tau=..., q=[...], ...)": every field of a sample, vectors
+// printed by numpy (6 digits), so that a sample reads at a glance.
+std::string sample_repr(const py::object& self, const char* name, const std::vector<const char*>& fields) {
+  const py::object to_text = py::module_::import("numpy").attr("array2string");
+  std::string out = std::string(name) + "(";
+  for (size_t k = 0; k < fields.size(); ++k) {
+    const py::object value = self.attr(fields[k]);
+    const py::object text = py::isinstance<py::float_>(value)
+                                ? py::object(py::str("{:.6g}").format(value))
+                                : to_text(value, py::arg("precision") = 6, py::arg("separator") = ", ");
+    out += (k ? ", " : "") + std::string(fields[k]) + "=" + py::cast<std::string>(py::str(text));
+  }
+  return out + ")";
+}
+
 template <class Sample>
-py::class_<Sample> bind_sample(py::module_& m, const char* name) {
+py::class_<Sample> bind_sample(py::module_& m, const char* name, std::vector<const char*> vectors) {
   py::class_<Sample> c(m, name);
   c.def_readonly("t", &Sample::t).def_readonly("x", &Sample::x).def_readonly("tau", &Sample::tau);
+  std::vector<const char*> fields{"t", "x", "tau"};
+  fields.insert(fields.end(), vectors.begin(), vectors.end());
+  c.def("__repr__", [name, fields](const py::object& self) { return sample_repr(self, name, fields); });
   return c;
 }
 
@@ -185,7 +203,7 @@ void bind_position(py::module_& m) {
   py::class_<PositionModel> model(m, "PositionModel");
   bind_model_common(model);
   model.def_readonly("y0", &PositionModel::y0).def_readonly("yd0", &PositionModel::yd0);
-  bind_sample<PositionSample>(m, "PositionSample")
+  bind_sample<PositionSample>(m, "PositionSample", {"y", "yd", "ydd"})
       .def_readonly("y", &PositionSample::y)
       .def_readonly("yd", &PositionSample::yd)
       .def_readonly("ydd", &PositionSample::ydd);
@@ -238,7 +256,7 @@ void bind_orientation(py::module_& m) {
       .def_readonly("q0", &OrientationModel::q0)
       .def_readonly("omega0", &OrientationModel::omega0)
       .def_readonly("e0", &OrientationModel::e0, "The demo's start error 2 log(goal conj(q0)) with its whole turns.");
-  bind_sample<OrientationSample>(m, "OrientationSample")
+  bind_sample<OrientationSample>(m, "OrientationSample", {"q", "omega", "domega"})
       .def_readonly("q", &OrientationSample::q)
       .def_readonly("omega", &OrientationSample::omega)
       .def_readonly("domega", &OrientationSample::domega);
@@ -298,7 +316,7 @@ void bind_cartesian(py::module_& m) {
   py::class_<CartesianModel>(m, "CartesianModel")
       .def_readonly("position", &CartesianModel::position)
       .def_readonly("orientation", &CartesianModel::orientation);
-  bind_sample<CartesianSample>(m, "CartesianSample")
+  bind_sample<CartesianSample>(m, "CartesianSample", {"y", "yd", "ydd", "q", "omega", "domega"})
       .def_readonly("y", &CartesianSample::y)
       .def_readonly("yd", &CartesianSample::yd)
       .def_readonly("ydd", &CartesianSample::ydd)

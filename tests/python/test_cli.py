@@ -139,3 +139,57 @@ def test_version_and_help_show_defaults(capsys):
 def test_module_entry_point_runs():
     out = subprocess.run([sys.executable, "-m", "qdmp", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "reproduce" in out.stdout
+
+
+def test_every_option_has_a_help_line_and_defaults_are_shown(capsys):
+    parser = qdmp.cli._parser()
+    commands = parser._subparsers._group_actions[0].choices
+    for name, sub in commands.items():
+        for action in sub._actions:
+            if action.option_strings and action.dest != "help":
+                assert action.help, f"{name} {action.option_strings[0]} has no help"
+                if action.default not in (None, False):
+                    with pytest.raises(SystemExit):
+                        main([name, "--help"])
+                    out = " ".join(capsys.readouterr().out.split())
+                    assert f"(default: {action.default})" in out, (name, action.dest)
+
+
+def test_fit_a_users_tsv_with_its_own_column_order(tmp_path, small_demo, capsys):
+    d = small_demo
+    table = np.hstack([d.t[:, None], d.y, d.q[:, 1:], d.q[:, :1]])  # t, x, y, z, qx, qy, qz, qw
+    path = tmp_path / "rec.tsv"
+    with open(path, "w", encoding="utf-8-sig") as f:  # a BOM, as spreadsheets write it
+        f.write("time [s]\tx\ty\tz\tqx\tqy\tqz\tqw\n")
+        np.savetxt(f, table, delimiter="\t", fmt="%.17g")
+    model = tmp_path / "m.json"
+    assert main(["fit", str(path), "--out", str(model), "--kernels", "20"]) == 0
+    expected = qdmp.CartesianDMP(20).fit(d.t, d.y, d.q)
+    assert np.array_equal(qdmp.load(model).model.orientation.weights, expected.model.orientation.weights)
+
+
+def test_rollout_to_a_new_position_goal_and_of_a_position_model(tmp_path, small_demo):
+    d = small_demo
+    model, out = tmp_path / "m.json", tmp_path / "r.csv"
+    qdmp.CartesianDMP(20).fit(d.t, d.poses).save(model)
+    assert main(["rollout", str(model), "--goal-position", "0.5,0.1,0.4", "--out", str(out)]) == 0
+    back = qdmp.load_demo(out)
+    assert np.allclose(back.y[-1], [0.5, 0.1, 0.4], atol=1e-3)
+    position = tmp_path / "p.json"
+    qdmp.PositionDMP(20).fit(d.t, d.y).save(position)
+    assert main(["rollout", str(position), "--goal-position", "0.5,0.1,0.4", "--out", str(out)]) == 0
+    header = out.read_text().splitlines()[0]
+    assert header == "t,x,y,z,yd0,yd1,yd2"
+    assert np.allclose(np.loadtxt(out, delimiter=",", skiprows=1)[-1, 1:4], [0.5, 0.1, 0.4], atol=1e-3)
+    assert main(["rollout", str(position), "--goal", "1,0,0,0", "--out", str(out)]) == 2
+
+
+def test_rollout_plots_against_the_demo_with_frames(tmp_path, small_demo):
+    demo, model = tmp_path / "demo.csv", tmp_path / "m.json"
+    save_demo(small_demo, demo)
+    assert main(["fit", str(demo), "--out", str(model), "--kernels", "20"]) == 0
+    png, frames = tmp_path / "r.png", tmp_path / "f.png"
+    assert main(["rollout", str(model), "--out", str(tmp_path / "r.csv"), "--plot", str(png), "--demo", str(demo),
+                 "--plot-frames", str(frames)]) == 0
+    assert png.stat().st_size > 20_000 and frames.stat().st_size > 20_000
+    assert main(["rollout", str(model), "--out", str(tmp_path / "r.csv"), "--demo", str(demo)]) == 2

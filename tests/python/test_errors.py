@@ -28,6 +28,29 @@ def _pos():
     return qdmp.PositionDMP(10).fit(d.t, d.y)
 
 
+def _load_text_demo(text, name="demo.csv"):
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, name)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        qdmp.load_demo(path)
+
+
+def _rosbag_without(topic):
+    import tempfile
+
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "empty.bag")
+        with Writer(path) as w:
+            w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=get_typestore(Stores.ROS1_NOETIC))
+        qdmp.data.from_rosbag(path, topic)
+
+
 def _huge_file_load():
     import tempfile
 
@@ -103,7 +126,15 @@ CASES = {
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),
     "quat-rows": lambda: quat.mul(np.ones((2, 4)), np.ones((3, 4))),
-    "demo-header": lambda: qdmp.data._from_table(np.zeros((5, 6)), "demo.csv"),
+    "demo-header": lambda: qdmp.data._from_npy(np.zeros((5, 6)), "demo.npy"),
+    "demo-column": lambda: _load_text_demo("time,x,y,z,qx,qy,qz\n"),
+    "demo-column-twice": lambda: _load_text_demo("t,time,qw,qx,qy,qz\n"),
+    "demo-positions": lambda: _load_text_demo("t,qw,qx,qy,qz,x,y\n"),
+    "demo-old-layout": lambda: qdmp.data._from_npy(np.hstack([np.arange(5.0)[:, None], np.tile([1.0, 0, 0, 0, 0.4, 0.5, 0.6], (5, 1))]), "demo.npy"),
+    "demo-bag": lambda: qdmp.load_demo(os.path.join(os.path.dirname(__file__), "no_such.bag")),
+    "rosbag-topic": lambda: _rosbag_without("/pose"),
+    "poses-shape": lambda: qdmp.CartesianDMP(10).fit(_demo().t, _demo().y),
+    "order": lambda: _fitted().rollout(goal=[0.0, 0.0, 0.0, 1.0], order="zxyw"),
     "robot-joints": lambda: qdmp.robot.LWR4p().fk(np.zeros(6)),
     "robot-gain": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), np.zeros(7), orientation_gain=1e4),
 }

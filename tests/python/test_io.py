@@ -93,7 +93,7 @@ def test_demo_loaders_round_trip(tmp_path, small_demo):
     "text, message",
     [
         ("", "is empty"),
-        ("a,b,c\n1,2,3\n", "header must be"),
+        ("a,b,c\n1,2,3\n", "no column for t, qw, qx, qy, qz in the header"),
         ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,1,0,0\n", "line 3 has 4 fields"),
         ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,x,0,0,0\n2,1,0,0,0\n", "not a number"),
         ("t,qw,qx,qy,qz\n0,1,0,0,0\n1,nan,0,0,0\n2,1,0,0,0\n", "NaN or Inf"),

@@ -45,3 +45,24 @@ def test_excess_reversals_against_the_demo():
 def test_per_component_scale():
     base = np.random.default_rng(2).normal(size=(50, 3))
     assert np.allclose(per_component_scale(base, base * [1.8, 0.5, 0.4]), [1.8, 0.5, 0.4])
+
+
+def _reversals_by_hand(w, threshold):
+    total = 0
+    for c in range(w.shape[1]):
+        sign = 0
+        for value in w[:, c]:
+            s = 1 if value > threshold else (-1 if value < -threshold else 0)
+            if s != 0:
+                if sign != 0 and s != sign:
+                    total += 1
+                sign = s
+    return total
+
+
+def test_reversals_match_a_sample_by_sample_count():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        w = np.cumsum(rng.normal(size=(rng.integers(1, 300), 3)), axis=0) * rng.uniform(0.01, 1.0)
+        threshold = float(rng.uniform(0.0, 2.0))
+        assert count_reversals(w, threshold) == _reversals_by_hand(w, threshold)

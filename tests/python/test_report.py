@@ -60,7 +60,9 @@ def test_no_records_no_claims():
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory):
     ctx = experiments.Context(out=str(tmp_path_factory.mktemp("reproduce")), plots=False)
-    return {name: experiments.run_scenario(name, ctx) for name in experiments.DEFAULT_SCENARIOS}
+    # The sensitivity scenario has its own tests (test_sensitivity.py), on fewer LASA shapes.
+    return {name: experiments.run_scenario(name, ctx) for name in experiments.DEFAULT_SCENARIOS
+            if name != "sensitivity"}
 
 
 def test_every_scenario_runs_and_writes_records(outcomes):
