@@ -23,8 +23,12 @@ test: test-cpp test-consumer test-core-only test-python
 
 CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 
+# The gtest suites at -O1: the same code and IEEE arithmetic as at -O3 (no
+# fast-math), compiled a fifth faster; the Python tests run the -O3 wheel, and
+# `make bench` rebuilds at -O3.
 test-cpp: system-deps venv
-	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_TESTS=ON
+	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+	  -DQDMP_BUILD_TESTS=ON
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
@@ -48,7 +52,7 @@ test-core-only: system-deps venv
 
 test-python: install
 	QDMP_CONSUMER=$(abspath build/consumer/qdmp_consumer) QDMP_CORE_ONLY=$(abspath build/core-only) \
-	  $(PY) -m pytest -q tests/python
+	  $(PY) -m pytest -q -n $(JOBS) tests/python
 
 # The typed stubs of the private module qdmp._core, generated from the built
 # module (a test fails when the committed stubs no longer match it).
@@ -108,7 +112,7 @@ install: venv
 bench: install
 	$(PIP) install -q wheel setuptools cython  # the peers build from sdists in this environment
 	$(PIP) install -q --no-build-isolation ".[bench]"
-	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DQDMP_BUILD_BENCH=ON \
+	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DQDMP_BUILD_BENCH=ON \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench
 	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \

@@ -125,8 +125,12 @@ def start_velocity(ctx: Context) -> Outcome:
     """A demo that starts moving (the embedded one): case 1 from rest and from the demo's velocity (demo_velocity).
 
     From rest is the paper's DMP; demo_velocity=True starts with the demo's own initial angular velocity."""
-    records, curves = [], [("demonstration", ctx.demo.t, ctx.omega_demo, STYLE["demo"])]
-    for f in FORMULATIONS:
+    # From the demo's velocity both formulations lie on the demo: the demo is a
+    # wide pale band, Ude's run a narrower one on it, the proposed one a thin line on top.
+    records, curves = [], [("demonstration (band)", ctx.demo.t, ctx.omega_demo,
+                            dict(color="black", linewidth=6.0, alpha=0.2, solid_capstyle="butt"))]
+    on_top = []
+    for f in ("ude", "error"):
         dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q)
         for start, from_demo in (("at rest", False), ("demo velocity", True)):
             tr = dmp.rollout(dt=ctx.dt, demo_velocity=from_demo)
@@ -134,8 +138,12 @@ def start_velocity(ctx: Context) -> Outcome:
             records.append(_record("start_velocity", f, CASE1, dmp.model.tau, e, ctx.e_demo, tr.q[-1], dmp.model.goal,
                                    tr.omega, ctx.omega_demo, start=start,
                                    omega0_norm=round(float(np.linalg.norm(tr.omega[0])), 4)))
-            style = dict(STYLE[f], alpha=1.0 if from_demo else 0.45, linestyle="-" if from_demo else "--")
-            curves.append((f"{_label(f)}, {start}", tr.t, tr.omega, style))
+            width = (3.0 if f == "ude" else 1.2) if from_demo else 1.1
+            style = dict(color=STYLE[f]["color"], linewidth=width, alpha=0.55 if f == "ude" and from_demo else 1.0,
+                         linestyle="-" if from_demo else "--")
+            (on_top if from_demo else curves).append((f"{_label(f)}, {start}", tr.t, tr.omega, style))
+    curves += on_top
+    records.sort(key=lambda r: FORMULATIONS.index(r["formulation"]))
     figures = []
     if ctx.plots:
         figures.append(plot_components(ctx.path("start_velocity_omega.png"),
