@@ -13,13 +13,17 @@ APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev nloh
   liburdfdom-dev libgtest-dev libbenchmark-dev
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
-.PHONY: demo test test-cpp test-consumer test-core-only test-python stubs test-sanitize fuzz bench system-deps venv \
+.PHONY: demo test test-cpp test-consumer consumer-build test-core-only test-python pytest-run stubs test-sanitize fuzz bench system-deps venv \
   install clean
 
 demo: install
 	$(VENV)/bin/qdmp reproduce --out results
 
-test: test-cpp test-consumer test-core-only test-python
+# After the gtest suites, the consumer program, the core-only module and the
+# package build side by side: each alone leaves a core idle part of the time.
+test: test-cpp
+	@$(MAKE) --no-print-directory -j3 consumer-build test-core-only install
+	@$(MAKE) --no-print-directory pytest-run
 
 CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 
@@ -36,6 +40,9 @@ test-cpp: system-deps venv
 # build/prefix, and a program outside the tree built against it with
 # find_package(qdmp); the Python tests run it on models saved from Python.
 test-consumer: test-cpp
+	@$(MAKE) --no-print-directory consumer-build
+
+consumer-build:
 	$(CMAKE) --install $(CPP_BUILD) --prefix build/prefix > /dev/null
 	$(CMAKE_CONFIGURE) -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
 	  -DCMAKE_PREFIX_PATH=$(abspath build/prefix)
@@ -51,6 +58,9 @@ test-core-only: system-deps venv
 	$(CMAKE) --build build/core-only -j$(JOBS) --target _core
 
 test-python: install
+	@$(MAKE) --no-print-directory pytest-run
+
+pytest-run:
 	QDMP_CONSUMER=$(abspath build/consumer/qdmp_consumer) QDMP_CORE_ONLY=$(abspath build/core-only) \
 	  $(PY) -m pytest -q -n $(JOBS) tests/python
 

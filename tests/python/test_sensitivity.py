@@ -55,6 +55,9 @@ def test_alpha_z_magnitude_and_a_moving_start_as_measured(outcome):
     r = outcome.records
     # alpha_z: the classic formulation leaves the control demo at large gains.
     assert _dev(r, "alpha_z", 250.0, "control", "ude") > 10 * _dev(r, "alpha_z", 30.0, "control", "ude")
+    # A goal turned sideways takes the classic formulation off the control demo, not the proposed one.
+    assert _dev(r, "goal_perpendicular", 0.5, "control", "ude") > 10 * _dev(r, "alpha_z", 60.0, "control", "ude")
+    assert _dev(r, "goal_perpendicular", 0.5, "control", "error") < 0.01
     # Size: the same shape, past pi, takes the classic formulation off it.
     assert _dev(r, "magnitude", 5.0, "control", "ude") > 100 * _dev(r, "magnitude", 2.0, "control", "ude")
     assert _dev(r, "magnitude", 5.0, "control", "error") < 0.05
