@@ -8,7 +8,7 @@ import numpy as np
 
 from ._validate import real_array
 
-__all__ = ["deviation", "count_reversals", "excess_reversals", "per_component_scale"]
+__all__ = ["deviation", "orientation_gap", "count_reversals", "excess_reversals", "per_component_scale"]
 
 
 def deviation(run: Any, reference: Any) -> Dict[str, float]:
@@ -19,6 +19,14 @@ def deviation(run: Any, reference: Any) -> Dict[str, float]:
         raise ValueError(f"reference: must have the shape of run {a.shape}, got {b.shape}")
     d = np.linalg.norm(a - b, axis=1)
     return {"max_dev_rad": float(d.max()), "rms_dev_rad": float(np.sqrt(np.mean(d ** 2)))}
+
+
+def orientation_gap(q_ref: Any, q: Any) -> np.ndarray:
+    """The angle |2 log(q_ref conj(q))| between two orientation trajectories (M,): a distance on
+    SO(3), meaningful also where an error trajectory leaves the |e| < 2 pi range of log."""
+    from . import quat
+
+    return np.linalg.norm(quat.error(q_ref, q), axis=1)
 
 
 def count_reversals(omega: Any, threshold: Any) -> int:

@@ -6,7 +6,30 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["claims", "claims_on_demos", "verdict_note", "write_report"]
+__all__ = ["claims", "claims_on_demos", "verdict_note", "write_report", "deviates_and_oscillates", "follows_calmly",
+           "worse_with_gain", "STRETCH_TOLERANCE", "FOLLOW_TOLERANCE", "SCALE_TOLERANCE"]
+
+# The criteria of the claims, on records with max_dev_rad and omega_reversals; the
+# per-demo checks of the sensitivity scenario use the same ones.
+STRETCH_TOLERANCE = 1e-6  # rad: tau = 2 is the tau = 1 run stretched
+FOLLOW_TOLERANCE = 0.15  # rad: the proposed formulation follows the (scaled) demo
+SCALE_TOLERANCE = 0.05  # per-component scale against S_g
+
+
+def deviates_and_oscillates(ude: Record, error: Record) -> bool:
+    """The classic formulation deviates (over 3x the proposed one) and reverses omega more often."""
+    return bool(ude["max_dev_rad"] > 3 * error["max_dev_rad"] and ude["omega_reversals"] > error["omega_reversals"])
+
+
+def follows_calmly(ude: Record, error: Record) -> bool:
+    """The classic formulation stays within 3x the proposed one's deviation, without extra reversals."""
+    return bool(ude["max_dev_rad"] < 3 * error["max_dev_rad"]
+                and ude["omega_reversals"] <= max(error["omega_reversals"], 0))
+
+
+def worse_with_gain(low: Record, high: Record) -> bool:
+    """At the higher alpha_z the deviation is over twice that at the lower one, with no fewer reversals."""
+    return bool(high["max_dev_rad"] > 2 * low["max_dev_rad"] and high["omega_reversals"] >= low["omega_reversals"])
 
 Record = Dict[str, Any]
 
@@ -43,12 +66,11 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
     e1, u1 = _find(records, scenario="case1", formulation="error"), _find(records, scenario="case1", formulation="ude")
     if e1 and u1:
         ratio = u1["max_dev_rad"] / e1["max_dev_rad"]
-        osc = u1["omega_reversals"] > e1["omega_reversals"]
         out.append(("case1", "Case 1 (alpha_z = 60): the classic formulation oscillates and deviates from the demo; the "
                     "proposed one follows it (figs. 1, 3, 4)",
                     f"max deviation: Ude {u1['max_dev_rad']:.3f} rad, proposed {e1['max_dev_rad']:.3f} rad "
                     f"({ratio:.1f}x); extra omega reversals: Ude {u1['omega_reversals']}, proposed {e1['omega_reversals']}",
-                    _verdict(ratio > 3 and osc, ratio > 1.5)))
+                    _verdict(deviates_and_oscillates(u1, e1), ratio > 1.5)))
     u2o = _find(records, scenario="case2", formulation="ude", target="original goal")
     e2o = _find(records, scenario="case2", formulation="error", target="original goal")
     if u2o and e2o:
@@ -58,7 +80,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
                     "without oscillation (fig. 2)",
                     f"Ude max deviation {u2o['max_dev_rad']:.3f} rad (proposed {e2o['max_dev_rad']:.3f} rad), extra "
                     f"omega reversals {u2o['omega_reversals']}",
-                    _verdict(calm and close, calm or close)))
+                    _verdict(follows_calmly(u2o, e2o), calm or close)))
     u2n = _find(records, scenario="case2", formulation="ude", target="new goal")
     e2n = _find(records, scenario="case2", formulation="error", target="new goal")
     if u2n and e2n:
@@ -67,7 +89,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
                     f"max deviation from S_g e_Q,d: Ude {u2n['max_dev_rad']:.3f} rad, proposed "
                     f"{e2n['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude "
                     f"{u2n['omega_reversals']}, proposed {e2n['omega_reversals']}",
-                    _verdict(ratio > 3 and u2n["omega_reversals"] > e2n["omega_reversals"], ratio > 1.5)))
+                    _verdict(deviates_and_oscillates(u2n, e2n), ratio > 1.5)))
     e6 = _find(records, scenario="newgoal", formulation="error")
     if e6:
         scale = np.array(e6["component_scale"])
@@ -75,12 +97,12 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
         out.append(("newgoal", "The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
                     f"measured per-component scale {scale.tolist()} (S_g of the embedded demo "
                     f"{e6['expected_scale']}); largest difference from the paper's rounded values {err:.3f}",
-                    _verdict(err < 0.05, err < 0.1)))
+                    _verdict(err < SCALE_TOLERANCE, err < 2 * SCALE_TOLERANCE)))
     t2 = _find(records, scenario="tau2", formulation="error")
     if t2:
         out.append(("tau2", "tau = 2 stretches the motion in time (fig. 5)",
                     f"the tau = 2 run equals the tau = 1 run stretched in time to {t2['stretch_error_rad']:.1e} rad",
-                    _verdict(t2["stretch_error_rad"] < 1e-6)))
+                    _verdict(t2["stretch_error_rad"] < STRETCH_TOLERANCE)))
     ps = _find(records, scenario="phase_stop")
     if ps:
         ok = ps["tau_max"] > 10 and ps["final_error_rad"] < 1e-3 and ps["robot_final_error_rad"] < 1e-3
@@ -100,7 +122,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
                     + ("" if ratio > 1.5 else ". Why not: this start and goal are |e_Q0| = 2.03 rad apart (< pi), where "
                        "the classic formulation is nearly linear, and the generated demo at a pace the arm allows "
                        "keeps it there; the paper's recording is not available"),
-                    _verdict(ratio > 3 and ul["omega_reversals"] > el["omega_reversals"], ratio > 1.5)))
+                    _verdict(deviates_and_oscillates(ul, el), ratio > 1.5)))
     ude_alpha = {r["value"]: r for r in records if (r.get("scenario"), r.get("sweep"), r.get("data"),
                                                     r.get("formulation")) == ("sensitivity", "alpha_z", "embedded", "ude")}
     if all(a in ude_alpha and ude_alpha[a]["max_dev_rad"] is not None for a in (15.0, 120.0, 250.0)):
@@ -111,14 +133,12 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
                     + ", ".join(f"{ude_alpha[a]['max_dev_rad']:.3f}" for a in (15.0, 60.0, 120.0, 250.0) if a in ude_alpha)
                     + f" rad; extra omega reversals {low['omega_reversals']} -> {high['omega_reversals']} -> "
                     f"{top['omega_reversals']} (embedded demo; the control demo and LASA below)",
-                    _verdict(high["max_dev_rad"] > 2 * low["max_dev_rad"]
-                             and high["omega_reversals"] >= low["omega_reversals"],
-                             top["max_dev_rad"] > low["max_dev_rad"])))
+                    _verdict(worse_with_gain(low, high), top["max_dev_rad"] > low["max_dev_rad"])))
     follow = [r for r in records if r.get("formulation") == "error" and r["scenario"] in ("case1", "case2", "newgoal", "tau2")]
     if follow:
         worst = max(r["max_dev_rad"] for r in follow)
         out.append(("follow", "The proposed formulation follows the (scaled) demo in every scenario",
-                    f"largest deviation over {len(follow)} runs: {worst:.3f} rad", _verdict(worst < 0.15, worst < 0.3)))
+                    f"largest deviation over {len(follow)} runs: {worst:.3f} rad", _verdict(worst < FOLLOW_TOLERANCE, worst < 2 * FOLLOW_TOLERANCE)))
     return out
 
 
