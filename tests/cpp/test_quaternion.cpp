@@ -73,6 +73,57 @@ TEST(Quaternion, LogIsAccurateNearIdentity) {
   EXPECT_MATRIX_NEAR(quat::log(quat::exp(v)), v, 1e-24);
 }
 
+TEST(Quaternion, ExpSeriesInTheSquaredNormMeetsTheClosedForm) {
+  // exp switches from its series in |v|^2 to cos/sin at |v| = kSeriesAngle:
+  // both sides of the switch agree with the closed form to rounding.
+  for (double r : {1e-300, 1e-9, 1e-4, 0.019999, 0.02, 0.020001}) {
+    const Vec3 v = r * Vec3(2, -1, 2).normalized();
+    const Quat closed(std::cos(r), 0, 0, 0);
+    const Quat expected = closed + quat::pure(std::sin(r) / r * v);
+    EXPECT_MATRIX_NEAR(quat::exp(v), expected, 2e-16) << "r = " << r;
+  }
+}
+
+TEST(Quaternion, AngleNearAReferenceEqualsItsAtan2) {
+  // angled_near finds theta from a nearby quaternion's without atan2: at
+  // every fixture (theta -> 0, theta -> pi, w ~ 0 among them), moved by small
+  // rotations on either side, theta and log agree with atan2's to rounding.
+  std::mt19937 rng(7);
+  for (const auto& [name, ref] : fixtures()) {
+    SCOPED_TRACE(name);
+    const quat::Angled a_ref = quat::angled(ref);
+    for (double step : {0.0, 1e-12, 1e-6, 1e-3, 9e-3}) {
+      for (int k = 0; k < 4; ++k) {
+        const Quat q = quat::mul(ref, quat::exp(step * test::random_vector(rng).normalized()));
+        const quat::Angled near = quat::angled_near(q, a_ref), exact = quat::angled(q);
+        EXPECT_NEAR(near.angle, exact.angle, 1e-15) << "step " << step;
+        EXPECT_DOUBLE_EQ(near.sine, exact.sine);
+        EXPECT_MATRIX_NEAR(quat::log(near), quat::log(q), 2e-15);
+      }
+    }
+  }
+}
+
+TEST(Quaternion, AngleFarFromTheReferenceFallsBackToAtan2) {
+  const Quat ref = test::axis_angle(0.3, Vec3(1, 0, 0));
+  const Quat q = test::axis_angle(0.5, Vec3(0, 1, 0));  // 0.2 rad or more apart in angle
+  const quat::Angled near = quat::angled_near(q, quat::angled(ref)), exact = quat::angled(q);
+  EXPECT_EQ(near.angle, exact.angle);
+  // w < 0 and theta = pi: the same fallback, and exp(log) still holds.
+  const quat::Angled flip = quat::angled_near(Quat(-1, 0, 0, 0), quat::angled(ref));
+  EXPECT_DOUBLE_EQ(flip.angle, kPi);
+  EXPECT_MATRIX_NEAR(quat::exp(quat::log(flip)), Quat(-1, 0, 0, 0), 1e-15);
+}
+
+TEST(Quaternion, RenormalizedEqualsTheNormalisedQuaternion) {
+  // A Newton step where |Q| is 1 to rounding, the square root elsewhere.
+  const Quat q = test::axis_angle(1.1, Vec3(1, -2, 0.5));
+  for (double scale : {1.0, 1.0 + 2e-16, 1.0 - 3e-9, 1.0 + 4e-9, 1.5, 0.2}) {
+    const Quat scaled = scale * q;
+    EXPECT_MATRIX_NEAR(quat::renormalized(scaled), scaled.normalized(), 3e-16) << "scale " << scale;
+  }
+}
+
 TEST(Quaternion, PaperErrorNumbers) {
   // Section 2, case 1: e_Q0 = [2.9199, -0.8740, -1.3364].
   EXPECT_MATRIX_NEAR(quat::error(kPaperQg, kPaperQ0), Vec3(2.9199, -0.8740, -1.3364), 1e-3);

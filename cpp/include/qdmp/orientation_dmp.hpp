@@ -340,37 +340,46 @@ class OrientationSystem
     }
     const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
       // With Q = exp(phi / 2) * Q_start, 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)):
-      // the constant products are formed once, a stage needs one exp.
+      // the constant products are formed once, a stage needs one exp, and the angle of each
+      // stage's log is found from the start's (quat::angled_near), which the last step left.
       const Quat q_start = q_;
-      const Quat to_goal = quat::mul(goal_, quat::conj(q_start));
+      const quat::Angled to_goal = error_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_start)));
+      const Vec3 e_start = error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(to_goal));
       const Quat to_robot =
-          spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_start), quat::conj(q_start)) : to_goal;
+          spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_start), quat::conj(q_start))
+                  : to_goal.q;
       Vec3 phi = Vec3::Zero();
       runge_kutta4(phi, eta_, dt, stages_, [&](const Vec3& p, const Vec3& eta, int stage, Vec3& dphi, Vec3& deta) {
         const int c = kStageTime[stage];
-        const Quat back = quat::exp(-0.5 * p);
-        // Stage 0 is at Q_start itself, whose error the last evaluate() computed (bit for bit the same).
-        const Vec3 e = stage == 0 && error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(quat::mul(to_goal, back)));
-        deta = (gate[c] * g.alpha_z * (g.beta_z * e - eta) + push[c]) / tau;  // (8)
+        // Stage 0 is at Q_start itself (phi = 0).
+        const Quat back = stage == 0 ? quat::identity() : quat::exp(-0.5 * p);
+        const Vec3 e = stage == 0 ? e_start
+                                  : Vec3(2.0 * quat::log(quat::angled_near(quat::mul(to_goal.q, back), to_goal)));
+        deta = (gate[c] * g.alpha_z * (g.beta_z * e - eta) + push[c]) * inv_tau;  // (8)
         Vec3 coupling = e_c;
         if (spatial) coupling += m.coupling_gain * 2.0 * quat::log(quat::mul(to_robot, back));
-        const Vec3 omega = (eta + coupling) / tau;
-        dphi = omega - 0.5 * p.cross(omega) + (1.0 / 12.0) * p.cross(p.cross(omega));  // dexp^-1_phi(omega)
+        const Vec3 omega = (eta + coupling) * inv_tau;
+        dphi = omega;  // dexp^-1_phi(omega), omega itself at phi = 0
+        if (stage > 0) dphi += (1.0 / 12.0) * p.cross(p.cross(omega)) - 0.5 * p.cross(omega);
       });
-      q_ = quat::mul(quat::exp(0.5 * phi), q_start).normalized();
-      error_at_q_ = false;
+      q_ = quat::renormalized(quat::mul(quat::exp(0.5 * phi), q_start));
+      // The error at the new Q, for the next evaluate() and step.
+      goal_angled_ = quat::angled_near(quat::mul(goal_, quat::conj(q_)), to_goal);
+      ude_error_ = 2.0 * quat::log(goal_angled_);
+      error_at_q_ = true;
     } else {
       const Vec3 e_robot =
           spatial ? quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_)
                   : Vec3::Zero();
       runge_kutta4(e_, z_, dt, stages_, [&](const Vec3& e, const Vec3& z, int stage, Vec3& de, Vec3& dz) {
         const int c = kStageTime[stage];
-        dz = (-gate[c] * g.alpha_z * (g.beta_z * e + z) + push[c]) / tau;  // (14), (28)
+        dz = (-gate[c] * g.alpha_z * (g.beta_z * e + z) + push[c]) * inv_tau;  // (14), (28)
         de = z + e_c;
         if (spatial) de += m.coupling_gain * (e_robot - e);
-        de /= tau;
+        de *= inv_tau;
       });
       if (filter_gain_ > 0.0) q_ = quat::from_error(goal_, e_);
     }
@@ -395,22 +404,26 @@ class OrientationSystem
     const Vec3 push = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
     coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
-      const Vec3 e = quat::error(goal_, q_);
-      ude_error_ = e;
-      error_at_q_ = true;
+      if (!error_at_q_) {
+        goal_angled_ = quat::angled(quat::mul(goal_, quat::conj(q_)));
+        ude_error_ = 2.0 * quat::log(goal_angled_);
+        error_at_q_ = true;
+      }
+      const Vec3& e = ude_error_;
       if (spatial) coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
-      rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) / tau;  // (8)
-      omega_ = (eta_ + coupling_e_) / tau;
-      domega_ = rate_ / tau;
+      rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) * inv_tau;  // (8)
+      omega_ = (eta_ + coupling_e_) * inv_tau;
+      domega_ = rate_ * inv_tau;
     } else {
       if (spatial) {
         const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
         coupling_e_ += m.coupling_gain * (e_robot - e_);
       }
       tau_ = tau;
-      rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) / tau;  // (14), (28)
-      quat::motion_from_error(goal_, e_, (z_ + coupling_e_) / tau, rate_ / tau, motion_);
+      rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) * inv_tau;  // (14), (28)
+      quat::motion_from_error(goal_, e_, (z_ + coupling_e_) * inv_tau, rate_ * inv_tau, motion_);
       q_ = motion_.q;
       omega_ = motion_.omega;
       domega_ = motion_.domega;
@@ -592,7 +605,9 @@ class OrientationSystem
   double filter_gain_ = 0.0;
   Vec3 scale_ = Vec3::Ones();
   Vec3 e0_ = Vec3::Zero();  // the run's start error toward the current goal
-  Vec3 ude_error_ = Vec3::Zero();  // Ude: 2 log(Qg conj(Q)) of the last evaluate(), valid while error_at_q_
+  // Ude, valid while error_at_q_: Qg conj(Q) with its angle, and e_Q = 2 log of it.
+  quat::Angled goal_angled_;
+  Vec3 ude_error_ = Vec3::Zero();
   bool error_at_q_ = false;
   Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
   Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)

@@ -238,15 +238,16 @@ class PositionSystem
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
+    const double inv_tau = 1.0 / tau;
     runge_kutta4(y_, z_, dt, stages_,
                  [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int stage, Eigen::VectorXd& dy,
                      Eigen::VectorXd& dz) {
                    const int c = kStageTime[stage];
-                   dz = (gate[c] * g.alpha_z * (g.beta_z * (goal_ - y) - z) + stage_f_[c]) / tau;  // (1)
+                   dz = (gate[c] * g.alpha_z * (g.beta_z * (goal_ - y) - z) + stage_f_[c]) * inv_tau;  // (1)
                    dy = z;
                    if (in.y_c) dy += *in.y_c;
                    if (spatial) dy += m.coupling_gain * (*in.y_robot - y);
-                   dy /= tau;
+                   dy *= inv_tau;
                  });
     filter_goal(dt);
   }

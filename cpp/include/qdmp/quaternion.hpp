@@ -36,22 +36,17 @@ namespace detail {
 constexpr double kSeriesAngle = 2e-2;
 constexpr double kSeriesAngleC3 = 1e-1;
 
+// The series of sin(r) / r and cos(r) in r2 = r^2, for r < kSeriesAngle (the
+// exponential map of a 1 ms step), multiplied by the constants' reciprocals:
+// divisions would be most of their cost.
+inline double sinc_series(double r2) {
+  return 1.0 - r2 * (1.0 / 6.0) * (1.0 - r2 * (1.0 / 20.0) * (1.0 - r2 * (1.0 / 42.0)));
+}
+inline double cosine_series(double r2) {
+  return 1.0 - r2 * 0.5 * (1.0 - r2 * (1.0 / 12.0) * (1.0 - r2 * (1.0 / 30.0) * (1.0 - r2 * (1.0 / 56.0))));
+}
 // sin(r) / r
-inline double sinc(double r) {
-  if (r < kSeriesAngle) {
-    const double r2 = r * r;
-    return 1.0 - r2 / 6.0 * (1.0 - r2 / 20.0 * (1.0 - r2 / 42.0));
-  }
-  return std::sin(r) / r;
-}
-// cos(r), by its series where sinc uses one (the exponential map of a 1 ms step).
-inline double cosine(double r) {
-  if (r < kSeriesAngle) {
-    const double r2 = r * r;
-    return 1.0 - r2 / 2.0 * (1.0 - r2 / 12.0 * (1.0 - r2 / 30.0 * (1.0 - r2 / 56.0)));
-  }
-  return std::cos(r);
-}
+inline double sinc(double r) { return r < kSeriesAngle ? sinc_series(r * r) : std::sin(r) / r; }
 // (cos r - sin r / r) / r^2, so that d/du [sinc(|u|) u] = sinc I + c2 u u^T
 inline double c2(double r) {
   if (r < kSeriesAngle) {
@@ -75,32 +70,82 @@ inline Quat pure(const Vec3& v) { return Quat(0.0, v.x(), v.y(), v.z()); }
 // The vector part vec(Q) = [x, y, z].
 inline Vec3 vec(const Quat& q) { return q.tail<3>(); }
 
-// Q1 * Q2, Appendix A.
-inline Quat mul(const Quat& a, const Quat& b) {
-  Quat r;
-  r[0] = a[0] * b[0] - a.tail<3>().dot(b.tail<3>());
-  r.tail<3>() = a[0] * b.tail<3>() + b[0] * a.tail<3>() + a.tail<3>().cross(b.tail<3>());
-  return r;
+// Q1 * Q2, Appendix A: [w1 w2 - v1.v2, w1 v2 + w2 v1 + v1 x v2], written out
+// and always inlined, like exp: a step of Ude's formulation takes five
+// products and four exps, which GCC would otherwise call out of line.
+EIGEN_ALWAYS_INLINE Quat mul(const Quat& a, const Quat& b) {
+  return Quat(a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+              a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+              a[0] * b[2] + a[2] * b[0] + a[3] * b[1] - a[1] * b[3],
+              a[0] * b[3] + a[3] * b[0] + a[1] * b[2] - a[2] * b[1]);
 }
 
 inline Quat conj(const Quat& q) { return Quat(q[0], -q[1], -q[2], -q[3]); }
 
+// A quaternion with the angle of its log: theta = atan2(|vec(Q)|, w) (32).
+struct Angled {
+  Quat q;
+  double sine = 0.0;   // |vec(Q)| (sin theta for a unit Q)
+  double angle = 0.0;  // theta in [0, pi]
+  double ratio = 0.0;  // theta / |vec(Q)|, so that log(Q) = ratio vec(Q); 0 where vec(Q) = 0
+};
+
+inline Angled angled(const Quat& q) {
+  const double s = q.tail<3>().norm();
+  const double angle = std::atan2(s, q[0]);
+  return Angled{q, s, angle, s > 0.0 ? angle / s : 0.0};
+}
+
+// The angle of Q taken from that of a quaternion near it: theta_Q =
+// theta_ref + delta, delta the argument of z_Q conj(z_ref) with z = w + i |vec|,
+// by the series of atan where |delta| < kSeriesAngle, which spares the stages
+// of a Runge-Kutta step on the group an atan2 each; angled(q) farther away.
+// One division gives both delta's quotient and theta / |vec(Q)|.
+inline Angled angled_near(const Quat& q, const Angled& ref) {
+  const double s = q.tail<3>().norm();
+  const double num = s * ref.q[0] - q[0] * ref.sine;
+  const double den = q[0] * ref.q[0] + s * ref.sine;
+  if (!(s > 0.0 && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
+  const double inv = 1.0 / (den * s);
+  const double u = num * s * inv, u2 = u * u;
+  const double delta = u * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0)))));
+  const double angle = ref.angle + delta;
+  return Angled{q, s, angle, angle * den * inv};
+}
+
+// log(Q) = theta n (32) of a quaternion whose angle is known.
+inline Vec3 log(const Angled& a) {
+  if (a.sine == 0.0) return a.q[0] >= 0.0 ? Vec3::Zero() : Vec3(kPi, 0.0, 0.0);
+  return a.ratio * a.q.tail<3>();
+}
+
+// Q / |Q| for a Q that is unit to rounding (| |Q|^2 - 1 | < 1e-8, as after a
+// product of unit quaternions): one Newton step of 1 / sqrt, exact to
+// rounding there, instead of a square root and a division; Q / |Q| otherwise.
+inline Quat renormalized(const Quat& q) {
+  const double n2 = q.squaredNorm();
+  if (std::abs(n2 - 1.0) < 1e-8) return q * (1.5 - 0.5 * n2);
+  return q / std::sqrt(n2);
+}
+
 // log(Q) = theta n, theta = atan2(|v|, w) in [0, pi] (32). It depends only on
 // the direction of q, not its norm. For Q = [-1, 0, 0, 0] (theta = pi, axis
 // undefined) it returns [pi, 0, 0], so that exp(log Q) = Q still holds.
-inline Vec3 log(const Quat& q) {
-  const Vec3 v = q.tail<3>();
-  const double s = v.norm();
-  if (s == 0.0) return q[0] >= 0.0 ? Vec3::Zero() : Vec3(kPi, 0.0, 0.0);
-  return (std::atan2(s, q[0]) / s) * v;
-}
+inline Vec3 log(const Quat& q) { return log(angled(q)); }
 
-// exp(v) = [cos|v|, sin|v| v/|v|] (34).
-inline Quat exp(const Vec3& v) {
-  const double r = v.norm();
+// exp(v) = [cos|v|, sin|v| v/|v|] (34). A short v (the step of a control
+// loop) takes the series in |v|^2, which needs no square root.
+EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
+  const double r2 = v.squaredNorm();
   Quat q;
-  q[0] = detail::cosine(r);
-  q.tail<3>() = detail::sinc(r) * v;
+  if (r2 < detail::kSeriesAngle * detail::kSeriesAngle) {
+    q[0] = detail::cosine_series(r2);
+    q.tail<3>() = detail::sinc_series(r2) * v;
+    return q;
+  }
+  const double r = std::sqrt(r2);
+  q[0] = std::cos(r);
+  q.tail<3>() = (std::sin(r) / r) * v;
   return q;
 }
 
@@ -255,17 +300,19 @@ inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot,
   const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
   const double r = u.norm();
   const double sn = std::sin(r), cs = std::cos(r);
+  // Constant divisors are written as reciprocals and 1 / r^2 is taken once:
+  // divisions are the slow part of this function.
   double s, k2, k3;
+  const double r2 = r * r;
   if (r < detail::kSeriesAngleC3) {
-    const double r2 = r * r;
-    s = r < detail::kSeriesAngle ? 1.0 - r2 / 6.0 + r2 * r2 / 120.0 : sn / r;
-    k2 = r < detail::kSeriesAngle ? -1.0 / 3.0 + r2 / 30.0 - r2 * r2 / 840.0 : (cs - s) / r2;
-    k3 = 1.0 / 15.0 - r2 / 210.0 + r2 * r2 / 7560.0;
+    s = r < detail::kSeriesAngle ? 1.0 - r2 * (1.0 / 6.0) + r2 * r2 * (1.0 / 120.0) : sn / r;
+    k2 = r < detail::kSeriesAngle ? -1.0 / 3.0 + r2 * (1.0 / 30.0) - r2 * r2 * (1.0 / 840.0) : (cs - s) / r2;
+    k3 = 1.0 / 15.0 - r2 * (1.0 / 210.0) + r2 * r2 * (1.0 / 7560.0);
   } else {
-    const double r2 = r * r;
+    const double inv_r2 = 1.0 / r2;
     s = sn / r;
-    k2 = (cs - s) / r2;
-    k3 = -(s + 3.0 * k2) / r2;
+    k2 = (cs - s) * inv_r2;
+    k3 = -(s + 3.0 * k2) * inv_r2;
   }
   const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
   const Quat P(cs, s * u.x(), s * u.y(), s * u.z());
