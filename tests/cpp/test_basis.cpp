@@ -40,6 +40,21 @@ TEST(Basis, TruncatedForcingEqualsTheFullSum) {
   }
 }
 
+TEST(Basis, ForcingWhereEveryActivationUnderflows) {
+  // 2000 kernels and x far below the last centre: every Psi_i(x) underflows
+  // to 0, but the forcing term takes the activations relative to the nearest
+  // kernel's, so it is the nearest kernel's weight times x, finite.
+  const int n = 2000;
+  const GaussianBasis basis(n, kDefaultAlphaX);
+  ASSERT_EQ(basis.activation(n - 1, 1e-9), 0.0);
+  std::mt19937 rng(12);
+  Eigen::MatrixXd w(n, 3);
+  for (int i = 0; i < n; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+  Vec3 f;
+  basis.forcing(1e-9, w, f);
+  EXPECT_MATRIX_NEAR(f, Vec3(1e-9 * w.row(n - 1).transpose()), 1e-22);
+}
+
 TEST(Basis, LocallyWeightedRegressionFitsASmoothTarget) {
   const int n_samples = 1000;
   Eigen::VectorXd x(n_samples);

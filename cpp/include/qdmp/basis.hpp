@@ -80,29 +80,33 @@ class GaussianBasis {
   // then outwards on each side while Psi_i >= kRelativeTruncation * Psi_nearest,
   // tested on the exponents so that no left-out kernel is evaluated (past x
   // the exponent grows monotonically on either side). `hint`, when given, is
-  // the nearest kernel of the previous call and is updated.
+  // the nearest kernel of the previous call and is updated. relative: psi_i
+  // is Psi_i / Psi_nearest instead (1 for the nearest, which needs no exp).
   template <class Visit>
-  void for_active(double x, Visit&& visit, int* hint = nullptr) const {
+  void for_active(double x, Visit&& visit, int* hint = nullptr, bool relative = false) const {
     const int n = size();
     const int i0 = hint ? (*hint = nearest_from(x, *hint)) : nearest(x);
     const double d0 = x - centres_[i0];
     const double e0 = widths_[i0] * d0 * d0;
     const double limit = e0 + kLogTruncation;
-    visit(i0, std::exp(-e0));
+    const double shift = relative ? e0 : 0.0;
+    visit(i0, relative ? 1.0 : std::exp(-e0));
     for (int i = i0 - 1; i >= 0; --i) {
       const double d = x - centres_[i], e = widths_[i] * d * d;
       if (e > limit && centres_[i] >= x) break;
-      visit(i, std::exp(-e));
+      visit(i, std::exp(shift - e));
     }
     for (int i = i0 + 1; i < n; ++i) {
       const double d = x - centres_[i], e = widths_[i] * d * d;
       if (e > limit && centres_[i] <= x) break;
-      visit(i, std::exp(-e));
+      visit(i, std::exp(shift - e));
     }
   }
 
   // f(x) = sum_i w_i Psi_i(x) / sum_i Psi_i(x) * x (2), for every column of the
   // weights (one kernel a row) at once. `out` must have weights.cols() rows.
+  // The activations are taken relative to the nearest kernel's: the ratio is
+  // the same, an exp is saved, and far from every centre none underflows.
   template <class Weights, class Out>
   void forcing(double x, const Weights& weights, Out& out, int* hint = nullptr) const {
     out.setZero();
@@ -113,9 +117,8 @@ class GaussianBasis {
           sum += psi;
           out += psi * weights.row(i).transpose();
         },
-        hint);
-    if (sum > 0.0) out *= x / sum;
-    else out = x * weights.row(nearest(x)).transpose();  // every activation underflowed
+        hint, true);
+    out *= x / sum;  // sum >= 1: the nearest kernel counts 1
   }
 
   // Weights (N x D) such that f(x_t) approximates target.row(t).
