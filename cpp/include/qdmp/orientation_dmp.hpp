@@ -367,9 +367,7 @@ class OrientationSystem
       });
       q_ = quat::renormalized(quat::mul(quat::exp(0.5 * phi), q_start));
       // The error at the new Q, for the next evaluate() and step.
-      goal_angled_ = quat::angled_near(quat::mul(goal_, quat::conj(q_)), to_goal);
-      ude_error_ = 2.0 * quat::log(goal_angled_);
-      error_at_q_ = true;
+      keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(q_)), to_goal));
     } else {
       const Vec3 e_robot =
           spatial ? quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_)
@@ -406,11 +404,7 @@ class OrientationSystem
     const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
     const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
-      if (!error_at_q_) {
-        goal_angled_ = quat::angled(quat::mul(goal_, quat::conj(q_)));
-        ude_error_ = 2.0 * quat::log(goal_angled_);
-        error_at_q_ = true;
-      }
+      if (!error_at_q_) keep_ude_error(quat::angled(quat::mul(goal_, quat::conj(q_))));
       const Vec3& e = ude_error_;
       if (spatial) coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
       rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) * inv_tau;  // (8)
@@ -554,6 +548,13 @@ class OrientationSystem
   }
 
   void update_scale() { scaling_factors(e0_, model_.scaled, scale_); }
+
+  // Ude: keeps Qg conj(Q) of the current Q, with its angle, and e_Q = 2 log of it.
+  void keep_ude_error(const quat::Angled& to_goal) {
+    goal_angled_ = to_goal;
+    ude_error_ = 2.0 * quat::log(to_goal);
+    error_at_q_ = true;
+  }
 
   // Moves the current goal; the error formulation re-expresses its state in
   // the new goal so that Q stays continuous.
