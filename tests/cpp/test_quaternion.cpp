@@ -3,6 +3,8 @@
 // and w ~ 0 among the fixtures.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include "helpers.hpp"
 #include "qdmp/finite_difference.hpp"
 #include "qdmp/quaternion.hpp"
@@ -276,6 +278,26 @@ TEST(Quaternion, RelationsBetweenErrorRateAndMotion) {
     EXPECT_MATRIX_NEAR(quat::omega_map(e) * edot, omega, 1e-8);
     EXPECT_MATRIX_NEAR(quat::domega_from_eddot(e, edot, eddot), domega, 2e-6);
     EXPECT_MATRIX_NEAR(quat::eddot_from_domega(e, edot, domega), eddot, 2e-6);
+  }
+}
+
+// omega_map_solve (closed form of J_r^-1) inverts omega_map at every angle:
+// t -> 0, both sides of its series switch (0.1), pi, and past one and two
+// turns up to a hair from the shells 2 pi k, where omega_map is singular.
+TEST(Quaternion, OmegaMapSolveInvertsOmegaMap) {
+  std::mt19937 rng(11);
+  for (double t : {0.0, 1e-9, 1e-4, 0.0999, 0.1, 0.1001, 1.0, kPi - 1e-6, kPi, kPi + 0.5, 2 * kPi - 0.3,
+                   2 * kPi - 1e-3, 2 * kPi + 1e-3, 2 * kPi + 0.3, 4 * kPi - 0.5, 4 * kPi + 1.0, 6 * kPi + 0.2}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      const Vec3 e = t * test::random_vector(rng).normalized(), v = test::random_vector(rng);
+      SCOPED_TRACE(::testing::Message() << "|e| = " << t << ", e = " << e.transpose());
+      const Mat3 M = quat::omega_map(e);
+      const Vec3 x = quat::omega_map_solve(e, v);
+      // omega_map's condition number grows as 1 / (distance to the nearest shell).
+      const double tolerance = 1e-13 * (1.0 + t) / std::min(quat::turn_shell_distance(e), 1.0);
+      EXPECT_MATRIX_NEAR(M * x, v, tolerance * v.norm());
+      EXPECT_MATRIX_NEAR(x, Vec3(M.partialPivLu().solve(v)), tolerance * x.norm());
+    }
   }
 }
 

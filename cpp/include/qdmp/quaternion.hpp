@@ -14,7 +14,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <Eigen/LU>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -356,19 +355,36 @@ inline Mat3 omega_map(const Vec3& e) {
   return M;
 }
 
+// x with omega_map(e) x = v, in closed form. omega_map(e) = -J_r(e), the right
+// Jacobian of SO(3) at the rotation vector e, whose inverse is
+// J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = 1/t^2 - cot(t/2) / (2 t), t = |e|
+// (series below t = 0.1). Not finite on a shell |e| = 2 pi k, k >= 1.
+inline Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
+  const double t = e.norm();
+  double k;
+  if (t < detail::kSeriesAngleC3) {
+    const double t2 = t * t;
+    k = 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1209600.0)));
+  } else {
+    k = 1.0 / (t * t) - 0.5 / (t * std::tan(0.5 * t));
+  }
+  const Vec3 ev = e.cross(v);
+  return -(v + 0.5 * ev + k * e.cross(ev));
+}
+
 // de_Q/dt from base-frame omega at the error e (unwrapped or not): (22) while
 // |e_Q| < 2 pi, where it equals the principal error's rate; beyond, the
 // inverse of omega_map. Not finite on a shell |e_Q| = 2 pi k.
 inline Vec3 edot_at(const Vec3& e, const Quat& goal, const Quat& q, const Vec3& omega) {
   if (e.norm() < 2.0 * kPi) return edot_from_omega(goal, q, omega);
-  return omega_map(e).partialPivLu().solve(omega);
+  return omega_map_solve(e, omega);
 }
 
 // d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the
 // inverse of domega_from_eddot, used to train the error formulation.
 inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domega) {
   const Vec3 velocity_part = domega_from_eddot(e, edot, Vec3::Zero());
-  return omega_map(e).partialPivLu().solve(domega - velocity_part);
+  return omega_map_solve(e, domega - velocity_part);
 }
 
 // The unit quaternion [w, x, y, z] of a rotation matrix (Shepperd's method:
