@@ -3,6 +3,8 @@
 // pseudo-inverse, limits, URDF loading, and the control loop's tracking.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include <random>
 
 #include "helpers.hpp"
@@ -116,6 +118,23 @@ TEST(Robot, DampedPseudoInverseReproducesTheTwistAndStaysBoundedNearSingularity)
   }
   EXPECT_LT(manipulability(Js), 1e-6);
   EXPECT_GT(manipulability(J), 1e-3);
+}
+
+// manipulability (the LDL^T pivots' product) against sqrt(det(J J^T)) by LU,
+// at random configurations and at the singular straight arm.
+TEST(Robot, ManipulabilityIsTheRootOfTheDeterminant) {
+  KinematicChain arm = lwr4p();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-2.0, 2.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    JointVector q(7);
+    for (int i = 0; i < 7; ++i) q[i] = angle(rng);
+    const Jacobian6 J = arm.jacobian(q);
+    const Eigen::Matrix<double, 6, 6> A = J * J.transpose();
+    const double expected = std::sqrt(std::max(0.0, A.partialPivLu().determinant()));
+    EXPECT_NEAR(manipulability(J), expected, 1e-12 * std::max(expected, 1.0)) << "trial " << trial;
+  }
+  EXPECT_NEAR(manipulability(arm.jacobian(JointVector::Zero(7))), 0.0, 1e-7);
 }
 
 TEST(Robot, LimitsAreRespectedAndFlagged) {

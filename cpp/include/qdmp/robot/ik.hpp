@@ -5,7 +5,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/LU>
 #include <cmath>
 #include <random>
 #include <string>
@@ -33,9 +32,15 @@ struct DampingOptions {
   }
 };
 
+// sqrt(det(A)) of A = J J^T, symmetric positive semi-definite: det(A) is the
+// product of the pivots of its LDL^T factorisation (a general LU is not needed).
+inline double manipulability_of(const Eigen::Matrix<double, 6, 6>& A) {
+  return std::sqrt(std::max(0.0, A.ldlt().vectorD().prod()));
+}
+
 inline double manipulability(const Jacobian6& J) {
   const Eigen::Matrix<double, 6, 6> A = J * J.transpose();
-  return std::sqrt(std::max(0.0, A.determinant()));
+  return manipulability_of(A);
 }
 
 // Writes qdot (size J.cols(), preallocated). Allocates nothing.
@@ -45,7 +50,7 @@ inline void damped_pinv_solve(const Jacobian6& J, const Vec6& twist, const Dampi
   A.noalias() = J * J.transpose();
   double lambda2 = options.damping * options.damping;
   if (options.manipulability_damping) {
-    const double w = std::sqrt(std::max(0.0, A.determinant()));
+    const double w = manipulability_of(A);
     const double ratio = w / options.threshold;
     lambda2 = ratio < 1.0 ? lambda2 * (1.0 - ratio * ratio) : 0.0;
   }
