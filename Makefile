@@ -51,9 +51,11 @@ consumer-build:
 # qdmp without its robot part (no KDL, no urdfdom): the Python module, which
 # includes every core header, still builds; the Python tests import it. (The
 # core's gtest suites are the same sources as in test-cpp: not built twice;
-# unoptimised, as only the build and one tiny run are tested.)
+# unoptimised, as only the build and one tiny run are tested, and in one
+# unity file, so that the headers are compiled once, not once a source.)
 test-core-only: system-deps venv
 	$(CMAKE_CONFIGURE) -S . -B build/core-only -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 -DQDMP_BUILD_ROBOT=OFF \
+	  -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=0 \
 	  -DQDMP_BUILD_PYTHON=ON -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
 	$(CMAKE) --build build/core-only -j$(JOBS) --target _core
 
