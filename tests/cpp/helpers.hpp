@@ -63,6 +63,9 @@ inline std::vector<NamedQuat> fixtures(int n_random = 20) {
       {"w ~ 0", axis_angle(kPi / 2 - 1e-7, Vec3(0.3, -0.2, 0.9))},
       {"w < 0", axis_angle(2.5, Vec3(1, -1, 1))},
       {"theta -> pi", axis_angle(kPi - 1e-4, Vec3(0.2, 0.7, -0.1))},
+      // |vec|^2 subnormal: a norm that squares loses digits there.
+      {"near identity, |vec| 1e-160", Quat(1.0, 1e-160, -2e-160, 3e-160)},
+      {"near -1, |vec| 1e-157", Quat(-1.0, 6.5e-158, 6.5e-158, 6.5e-158)},
       {"paper Q0", Quat(-0.0092, -0.7126, 0.7015, 0.0090).normalized()},
       {"paper Qg", Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()},
   };

@@ -202,6 +202,7 @@ TEST(Quaternion, DlogDqMatchesFiniteDifferencesAlongTheSphere) {
   std::mt19937 rng(4);
   for (const auto& [name, q] : fixtures()) {
     SCOPED_TRACE(name);
+    if (quat::log(q).norm() > kPi - 1e-9) continue;  // J_Q is singular at theta = pi: not defined there
     const Mat34 J = quat::dlog_dq(q);
     // A tangent direction of S^3 at q, and log along the unit-norm curve.
     for (int trial = 0; trial < 3; ++trial) {
@@ -221,6 +222,7 @@ TEST(Quaternion, DlogDqMatchesFiniteDifferencesAlongTheSphere) {
 TEST(Quaternion, DlogDqIsALeftInverseOfDqDlog) {
   for (const auto& [name, q] : fixtures()) {
     SCOPED_TRACE(name);
+    if (quat::log(q).norm() > kPi - 1e-9) continue;  // J_Q is singular at theta = pi: not defined there
     const Mat3 product = quat::dlog_dq(q) * quat::dq_dlog(q);
     const double theta = quat::log(q).norm();
     const double tol = theta > 3.0 ? 1e-8 : 1e-12;

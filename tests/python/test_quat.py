@@ -4,7 +4,7 @@ differences, the numpy reference, and hypothesis property tests."""
 import numpy as np
 import pytest
 from conftest import FIG6_GOAL, PAPER_Q0, PAPER_QG
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -103,6 +103,8 @@ def test_dlog_dq_against_finite_differences_on_the_sphere(theta):
 
 @settings(max_examples=200, deadline=None)
 @given(unit_quats)
+@example(np.array([-1.0, 6.5e-158, 6.5e-158, 6.5e-158]))  # |vec|^2 subnormal: found by hypothesis
+@example(np.array([1.0, 1e-160, -2e-160, 3e-160]))
 def test_exp_of_log_is_identity(q):
     assert np.allclose(quat.exp(quat.log(q)), q, atol=1e-12)
 

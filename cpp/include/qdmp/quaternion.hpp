@@ -89,8 +89,18 @@ struct Angled {
   double ratio = 0.0;  // theta / |vec(Q)|, so that log(Q) = ratio vec(Q); 0 where vec(Q) = 0
 };
 
+// |vec(Q)|, to rounding also where its square is subnormal or 0 (|vec(Q)| <
+// 1e-154, e.g. Q a hair from -1): the components are scaled first there, or
+// log(Q)'s norm would be off by up to 1e-9 of theta.
+inline double vec_norm(const Quat& q) {
+  const double s2 = q.tail<3>().squaredNorm();
+  if (s2 >= std::numeric_limits<double>::min()) return std::sqrt(s2);
+  const double largest = q.tail<3>().cwiseAbs().maxCoeff();
+  return largest > 0.0 ? largest * (q.tail<3>() / largest).norm() : 0.0;
+}
+
 inline Angled angled(const Quat& q) {
-  const double s = q.tail<3>().norm();
+  const double s = vec_norm(q);
   const double angle = std::atan2(s, q[0]);
   return Angled{q, s, angle, s > 0.0 ? angle / s : 0.0};
 }
@@ -101,7 +111,7 @@ inline Angled angled(const Quat& q) {
 // of a Runge-Kutta step on the group an atan2 each; angled(q) farther away.
 // One division gives both delta's quotient and theta / |vec(Q)|.
 inline Angled angled_near(const Quat& q, const Angled& ref) {
-  const double s = q.tail<3>().norm();
+  const double s = vec_norm(q);
   const double num = s * ref.q[0] - q[0] * ref.sine;
   const double den = q[0] * ref.q[0] + s * ref.sine;
   if (!(s > 0.0 && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
