@@ -66,6 +66,9 @@ inline std::vector<NamedQuat> fixtures(int n_random = 20) {
       // |vec|^2 subnormal: a norm that squares loses digits there.
       {"near identity, |vec| 1e-160", Quat(1.0, 1e-160, -2e-160, 3e-160)},
       {"near -1, |vec| 1e-157", Quat(-1.0, 6.5e-158, 6.5e-158, 6.5e-158)},
+      // Subnormal components: theta / |vec| overflows.
+      {"near -1, |vec| 4e-311", Quat(-1.0, 2.2e-311, 2.2e-311, 2.2e-311)},
+      {"near identity, |vec| 4e-311", Quat(1.0, -2.2e-311, 2.2e-311, 1e-311)},
       {"paper Q0", Quat(-0.0092, -0.7126, 0.7015, 0.0090).normalized()},
       {"paper Qg", Quat(0.8104, 0.3364, 0.2141, 0.4293).normalized()},
   };

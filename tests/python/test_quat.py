@@ -105,6 +105,7 @@ def test_dlog_dq_against_finite_differences_on_the_sphere(theta):
 @given(unit_quats)
 @example(np.array([-1.0, 6.5e-158, 6.5e-158, 6.5e-158]))  # |vec|^2 subnormal: found by hypothesis
 @example(np.array([1.0, 1e-160, -2e-160, 3e-160]))
+@example(np.array([-1.0, 2.2e-311, 2.2e-311, 2.2e-311]))  # subnormal: theta / |vec| overflows
 def test_exp_of_log_is_identity(q):
     assert np.allclose(quat.exp(quat.log(q)), q, atol=1e-12)
 

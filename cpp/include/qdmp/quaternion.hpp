@@ -34,6 +34,9 @@ namespace detail {
 // their Taylor series (checked against 40-digit arithmetic) are used instead.
 constexpr double kSeriesAngle = 2e-2;
 constexpr double kSeriesAngleC3 = 1e-1;
+// Below this |vec(Q)|, theta / |vec(Q)| could overflow (theta <= pi): log
+// takes the direction of vec(Q) first there.
+constexpr double kTinySine = 1e-300;
 
 // The series of sin(r) / r and cos(r) in r2 = r^2, for r < kSeriesAngle (the
 // exponential map of a 1 ms step), multiplied by the constants' reciprocals:
@@ -114,7 +117,7 @@ inline Angled angled_near(const Quat& q, const Angled& ref) {
   const double s = vec_norm(q);
   const double num = s * ref.q[0] - q[0] * ref.sine;
   const double den = q[0] * ref.q[0] + s * ref.sine;
-  if (!(s > 0.0 && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
+  if (!(s > detail::kTinySine && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
   const double inv = 1.0 / (den * s);
   const double u = num * s * inv, u2 = u * u;
   const double delta = u * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0)))));
@@ -124,8 +127,10 @@ inline Angled angled_near(const Quat& q, const Angled& ref) {
 
 // log(Q) = theta n (32) of a quaternion whose angle is known.
 inline Vec3 log(const Angled& a) {
+  if (a.sine >= detail::kTinySine) return a.ratio * a.q.tail<3>();
   if (a.sine == 0.0) return a.q[0] >= 0.0 ? Vec3::Zero() : Vec3(kPi, 0.0, 0.0);
-  return a.ratio * a.q.tail<3>();
+  const Vec3 v = a.q.tail<3>() / a.q.tail<3>().cwiseAbs().maxCoeff();  // scaled out of the subnormals
+  return (a.angle / v.norm()) * v;
 }
 
 // Q / |Q| for a Q that is unit to rounding (| |Q|^2 - 1 | < 1e-8, as after a
