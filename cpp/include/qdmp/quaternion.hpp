@@ -34,8 +34,8 @@ namespace detail {
 // their Taylor series (checked against 40-digit arithmetic) are used instead.
 constexpr double kSeriesAngle = 2e-2;
 constexpr double kSeriesAngleC3 = 1e-1;
-// Below this |vec(Q)|, theta / |vec(Q)| could overflow (theta <= pi): log
-// takes the direction of vec(Q) first there.
+// A |vec(Q)| below this counts as 0: theta / |vec(Q)| could overflow, and the
+// axis of such a Q (1 or -1 to 1e-300) is not defined to rounding anyway.
 constexpr double kTinySine = 1e-300;
 
 // The series of sin(r) / r and cos(r) in r2 = r^2, for r < kSeriesAngle (the
@@ -95,17 +95,24 @@ struct Angled {
 // |vec(Q)|, to rounding also where its square is subnormal or 0 (|vec(Q)| <
 // 1e-154, e.g. Q a hair from -1): the components are scaled first there, or
 // log(Q)'s norm would be off by up to 1e-9 of theta.
-inline double vec_norm(const Quat& q) {
-  const double s2 = q.tail<3>().squaredNorm();
-  if (s2 >= std::numeric_limits<double>::min()) return std::sqrt(s2);
+namespace detail {
+// Out of line: the rare path, kept out of the inlined common one.
+EIGEN_DONT_INLINE inline double scaled_vec_norm(const Quat& q) {
   const double largest = q.tail<3>().cwiseAbs().maxCoeff();
   return largest > 0.0 ? largest * (q.tail<3>() / largest).norm() : 0.0;
+}
+}  // namespace detail
+
+inline double vec_norm(const Quat& q) {
+  const double s2 = q.tail<3>().squaredNorm();
+  return s2 >= std::numeric_limits<double>::min() ? std::sqrt(s2) : detail::scaled_vec_norm(q);
 }
 
 inline Angled angled(const Quat& q) {
   const double s = vec_norm(q);
   const double angle = std::atan2(s, q[0]);
-  return Angled{q, s, angle, s > 0.0 ? angle / s : 0.0};
+  if (s < detail::kTinySine) return Angled{q, 0.0, angle, 0.0};
+  return Angled{q, s, angle, angle / s};
 }
 
 // The angle of Q taken from that of a quaternion near it: theta_Q =
@@ -114,10 +121,11 @@ inline Angled angled(const Quat& q) {
 // of a Runge-Kutta step on the group an atan2 each; angled(q) farther away.
 // One division gives both delta's quotient and theta / |vec(Q)|.
 inline Angled angled_near(const Quat& q, const Angled& ref) {
-  const double s = vec_norm(q);
+  const double s = q.tail<3>().norm();
   const double num = s * ref.q[0] - q[0] * ref.sine;
   const double den = q[0] * ref.q[0] + s * ref.sine;
-  if (!(s > detail::kTinySine && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
+  // Below 1e-150, |vec(Q)|^2 may be subnormal: angled(q) takes |vec(Q)| to rounding.
+  if (!(s > 1e-150 && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
   const double inv = 1.0 / (den * s);
   const double u = num * s * inv, u2 = u * u;
   const double delta = u * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0)))));
@@ -127,10 +135,8 @@ inline Angled angled_near(const Quat& q, const Angled& ref) {
 
 // log(Q) = theta n (32) of a quaternion whose angle is known.
 inline Vec3 log(const Angled& a) {
-  if (a.sine >= detail::kTinySine) return a.ratio * a.q.tail<3>();
   if (a.sine == 0.0) return a.q[0] >= 0.0 ? Vec3::Zero() : Vec3(kPi, 0.0, 0.0);
-  const Vec3 v = a.q.tail<3>() / a.q.tail<3>().cwiseAbs().maxCoeff();  // scaled out of the subnormals
-  return (a.angle / v.norm()) * v;
+  return a.ratio * a.q.tail<3>();
 }
 
 // Q / |Q| for a Q that is unit to rounding (| |Q|^2 - 1 | < 1e-8, as after a
