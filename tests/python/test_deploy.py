@@ -181,22 +181,33 @@ def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
 
 @pytest.mark.parametrize("kind", ["orientation", "position", "cartesian"])
 def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
-    """Written by qdmp 0.2.0; rolled out there with Runge-Kutta 4 at 10 ms."""
+    """Written by qdmp 0.2.0; rolled out there with Runge-Kutta 4 at 10 ms.
+
+    0.2.0's step evaluated the forcing term at its middle stages; qdmp now
+    interpolates it there from the step's ends (docs/conventions.md,
+    Integration). That moves these 10 ms rollouts by up to 2e-9, less than
+    the scheme's own error at that step, which stays what it was: each
+    rollout is compared with 0.2.0's to 1e-8 (a misread field would move it
+    by far more), and its error against a 0.1 ms rollout with 0.2.0's."""
     dmp = qdmp.load(os.path.join(DATA, "format_v2", f"{kind}.json"))
     expected = np.load(os.path.join(DATA, "format_v2", "rollouts.npz"))
+    start = {"demo_velocity": True} if kind != "cartesian" else {}
+    coarse, fine = dmp.rollout(dt=0.01, **start), dmp.rollout(dt=1e-4, **start)
     if kind == "orientation":
         assert dmp.formulation == "error" and dmp.stop == "phase"
-        tr = dmp.rollout(dt=0.01, demo_velocity=True)
-        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-12
         assert np.allclose(dmp.model.e0, quat.error(dmp.model.goal, dmp.model.q0), rtol=0, atol=1e-15)
+        compared = [("q", "o_q")]
     elif kind == "position":
         assert dmp.gate == "phase"
-        assert np.abs(dmp.rollout(dt=0.01, demo_velocity=True).y - expected["p_y"]).max() <= 1e-12
+        compared = [("y", "p_y")]
     else:
         assert dmp.formulation == "ude" and dmp.coupling == "spatial" and dmp.rotation_weight == 0.5
-        tr = dmp.rollout(dt=0.01)
-        assert np.abs(tr.y - expected["c_y"]).max() <= 1e-12
-        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-12
+        compared = [("y", "c_y"), ("q", "c_q")]
+    for field, key in compared:
+        now, then, reference = getattr(coarse, field), expected[key], getattr(fine, field)[::100]
+        assert now.shape == then.shape
+        assert np.abs(now - then).max() <= 1e-8, field
+        assert np.abs(now - reference).max() <= 2.0 * np.abs(then - reference).max(), field
 
 
 def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, small_demo):

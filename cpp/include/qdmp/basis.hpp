@@ -109,16 +109,17 @@ class GaussianBasis {
   // the same, an exp is saved, and far from every centre none underflows.
   template <class Weights, class Out>
   void forcing(double x, const Weights& weights, Out& out, int* hint = nullptr) const {
-    out.setZero();
-    double sum = 0.0;
-    for_active(
-        x,
-        [&](int i, double psi) {
-          sum += psi;
-          out += psi * weights.row(i).transpose();
-        },
-        hint, true);
-    out *= x / sum;  // sum >= 1: the nearest kernel counts 1
+    accumulate_forcing<false>(x, weights, out, out, hint);
+  }
+
+  // f(x) as forcing() gives it, and its slope df/dx over the same kernels
+  // from the same activations (dPsi_i/dx = -2 h_i (x - c_i) Psi_i): with
+  // m = A / S, A = sum Psi_i w_i, S = sum Psi_i, df/dx = m + x dm/dx and
+  // dm/dx = (sum Psi_i' w_i - m sum Psi_i') / S. A common factor of the
+  // activations cancels in m, so the relative ones serve here too.
+  template <class Weights, class Out>
+  void forcing_and_slope(double x, const Weights& weights, Out& out, Out& slope, int* hint = nullptr) const {
+    accumulate_forcing<true>(x, weights, out, slope, hint);
   }
 
   // Weights (N x D) such that f(x_t) approximates target.row(t).
@@ -212,34 +213,121 @@ class GaussianBasis {
   double alpha_x_ = 0.0;
   static constexpr double kLogTruncation = 23.025850929940457;  // -ln(kRelativeTruncation)
   Eigen::VectorXd centres_, widths_;
+
+  // The sums of forcing() and forcing_and_slope(). A fixed-size term
+  // (orientation's 3) is summed in locals, which stay in registers across
+  // the calls to exp; a dynamic one in place.
+  template <bool kSlope, class Weights, class Out>
+  void accumulate_forcing(double x, const Weights& weights, Out& out, Out& slope, int* hint) const {
+    if constexpr (Out::SizeAtCompileTime != Eigen::Dynamic) {
+      typename Out::PlainObject f, df;
+      sum_forcing<kSlope>(x, weights, f, df, hint);
+      out = f;
+      if (kSlope) slope = df;
+    } else {
+      sum_forcing<kSlope>(x, weights, out, slope, hint);
+    }
+  }
+
+  template <bool kSlope, class Weights, class Out>
+  void sum_forcing(double x, const Weights& weights, Out& out, Out& slope, int* hint) const {
+    out.setZero();
+    if (kSlope) slope.setZero();
+    double sum = 0.0, sum_rate = 0.0;
+    for_active(
+        x,
+        [&](int i, double psi) {
+          sum += psi;
+          out += psi * weights.row(i).transpose();
+          if (kSlope) {
+            const double rate = -2.0 * widths_[i] * (x - centres_[i]) * psi;  // dPsi_i/dx, relative
+            sum_rate += rate;
+            slope += rate * weights.row(i).transpose();
+          }
+        },
+        hint, true);
+    const double inv_sum = 1.0 / sum;  // sum >= 1: the nearest kernel counts 1
+    out *= inv_sum;                    // m = A / S
+    if (kSlope) slope = (slope - sum_rate * out) * (x * inv_sum) + out;  // m + x dm/dx
+    out *= x;
+  }
 };
 
-// The forcing term at the last two phases asked for. A Runge-Kutta step asks
-// for it at the phase of the previous evaluation and at the one of the next,
-// so two of its three phases come from here; a model change must clear() it.
+// The cubic Hermite interpolant at x of a function known with its slope at
+// x0 and x1 (f0, d0 and f1, d1). Its error is at most h^4 / 384 times the
+// largest 4th derivative (h = x1 - x0), of the order of a Runge-Kutta
+// (order 4) step's own: the middle stage of such a step takes the forcing
+// term from the ends of the step this way instead of from a third
+// evaluation. x0 == x1 gives f0.
+template <class Out, class V>
+void hermite_between(double x0, const V& f0, const V& d0, double x1, const V& f1, const V& d1, double x, Out& out) {
+  const double h = x1 - x0;
+  if (h == 0.0) {
+    out = f0;
+    return;
+  }
+  const double s = (x - x0) / h, s2 = s * s, s3 = s2 * s;
+  out = (2.0 * s3 - 3.0 * s2 + 1.0) * f0 + ((s3 - 2.0 * s2 + s) * h) * d0 + (3.0 * s2 - 2.0 * s3) * f1 +
+        ((s3 - s2) * h) * d1;
+}
+
+// The forcing term at the last two phases asked for, with its slope where
+// that was asked for too. A Runge-Kutta step asks for it at the start and the
+// end of the step (the middle stage is interpolated between them,
+// hermite_between), and its start is the previous step's end: one evaluation
+// a step. A model change must clear() it.
 template <class Vector>
 class ForcingMemo {
  public:
   void clear() { x_[0] = x_[1] = -1.0; }
   void resize(Eigen::Index n) {
-    f_[0].setZero(n);
-    f_[1].setZero(n);
+    for (int i = 0; i < 2; ++i) {
+      f_[i].setZero(n);
+      slope_[i].setZero(n);
+    }
     clear();
   }
+
+  // f(x).
   template <class Weights>
   const Vector& at(const GaussianBasis& basis, const Weights& weights, double x, int* hint) {
-    for (int i = 0; i < 2; ++i)
-      if (x_[i] == x) return f_[i];
-    const int slot = next_;
-    next_ = 1 - next_;
-    basis.forcing(x, weights, f_[slot], hint);
-    x_[slot] = x;
-    return f_[slot];
+    return f_[slot(basis, weights, x, hint, false)];
+  }
+
+  // The forcing term at the three phases x of a Runge-Kutta step
+  // (StagePhases): evaluated at the start and the end, interpolated between
+  // them for the middle. Each out[i] must have the weights' column count.
+  template <class Weights, class Out>
+  void at_stages(const GaussianBasis& basis, const Weights& weights, const double (&x)[3], int* hint, Out (&out)[3]) {
+    const int start = slot(basis, weights, x[0], hint, true);
+    const int end = slot(basis, weights, x[2], hint, true, start);
+    hermite_between(x[0], f_[start], slope_[start], x[2], f_[end], slope_[end], x[1], out[1]);
+    out[0] = f_[start];
+    out[2] = f_[end];
   }
 
  private:
+  // The slot holding x (with its slope, if asked for), filled first where
+  // need be, never over `keep`.
+  template <class Weights>
+  int slot(const GaussianBasis& basis, const Weights& weights, double x, int* hint, bool with_slope, int keep = -1) {
+    for (int i = 0; i < 2; ++i)
+      if (x_[i] == x && (has_slope_[i] || !with_slope)) return i;
+    int s = x_[0] == x ? 0 : x_[1] == x ? 1 : next_;
+    if (s == keep) s = 1 - s;
+    next_ = 1 - s;
+    if (with_slope)
+      basis.forcing_and_slope(x, weights, f_[s], slope_[s], hint);
+    else
+      basis.forcing(x, weights, f_[s], hint);
+    x_[s] = x;
+    has_slope_[s] = with_slope;
+    return s;
+  }
+
   double x_[2] = {-1.0, -1.0};  // phases are > 0: -1 is no entry
-  Vector f_[2];
+  bool has_slope_[2] = {false, false};
+  Vector f_[2], slope_[2];
   int next_ = 0;
 };
 

@@ -321,7 +321,9 @@ class OrientationSystem
   }
 
   // One Runge-Kutta step (order 4) over dt, inputs held over the step, the
-  // phase exact at every stage (x_start to x_end). The error formulation
+  // phase exact at every stage (x_start to x_end), the forcing term
+  // evaluated at the ends and interpolated between them for the middle
+  // stages (ForcingMemo::at_stages). The error formulation
   // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
   // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
   // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order
@@ -333,9 +335,9 @@ class OrientationSystem
     const StagePhases phases(x_start, x_end);
     double gate[3];
     Vec3 push[3];
+    memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, push);
     for (int i = 0; i < 3; ++i) {
-      push[i] = scale_.cwiseProduct(memo_.at(basis_, weights_, phases.x[i], &kernel_hint_)) +
-                (in.z_c ? *in.z_c : Vec3::Zero());
+      push[i] = scale_.cwiseProduct(push[i]) + (in.z_c ? *in.z_c : Vec3::Zero());
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
     const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();

@@ -225,15 +225,17 @@ class PositionSystem
   }
 
   // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
-  // step, the phase exact at every stage (x_start to x_end); the goal filter
+  // step, the phase exact at every stage (x_start to x_end), the forcing term
+  // interpolated for the middle stages (ForcingMemo::at_stages); the goal filter
   // is then solved exactly over the step.
   void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
                      const PositionInput& in) {
     const Gains& g = model_.gains;
     const StagePhases phases(x_start, x_end);
     double gate[3];
+    memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, stage_f_);
     for (int i = 0; i < 3; ++i) {
-      stage_f_[i] = scale_.cwiseProduct(memo_.at(basis_, weights_, phases.x[i], &kernel_hint_));
+      stage_f_[i] = scale_.cwiseProduct(stage_f_[i]);
       if (in.z_c) stage_f_[i] += *in.z_c;
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
