@@ -86,6 +86,15 @@ inline Vec3 random_vector(std::mt19937& rng, double scale = 1.0) {
   return scale * Vec3(normal(rng), normal(rng), normal(rng));
 }
 
+// Forcing-term weights for n kernels, one random_vector(rng, scale) a row, in
+// the layout Weights (the models' column-major one, or the step's row-major).
+template <class Weights = Eigen::MatrixXd>
+Weights random_weights(std::mt19937& rng, int n, double scale = 100.0) {
+  Weights w(n, 3);
+  for (int i = 0; i < n; ++i) w.row(i) = random_vector(rng, scale).transpose();
+  return w;
+}
+
 // The goal of the paper's fig. 6 (a new goal for the case-1 demo).
 inline const Quat kFig6Goal = Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized();
 

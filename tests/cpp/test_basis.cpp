@@ -31,8 +31,7 @@ TEST(Basis, TruncatedForcingEqualsTheFullSum) {
   std::mt19937 rng(11);
   for (int n : {1, 2, 10, 60, 240}) {
     const GaussianBasis basis(n, kDefaultAlphaX);
-    Eigen::MatrixXd w(n, 3);
-    for (int i = 0; i < n; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+    const Eigen::MatrixXd w = test::random_weights(rng, n);
     for (double x : {1.0, 0.999, 0.7, 0.3, 0.05, 0.0101, 0.01, 0.005, 1e-4, 1e-9}) {
       Vec3 fast, full;
       basis.forcing(x, w, fast);
@@ -50,8 +49,7 @@ TEST(Basis, ForcingWhereEveryActivationUnderflows) {
   const GaussianBasis basis(n, kDefaultAlphaX);
   ASSERT_EQ(basis.activation(n - 1, 1e-9), 0.0);
   std::mt19937 rng(12);
-  Eigen::MatrixXd w(n, 3);
-  for (int i = 0; i < n; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+  const Eigen::MatrixXd w = test::random_weights(rng, n);
   Vec3 f;
   basis.forcing(1e-9, w, f);
   EXPECT_MATRIX_NEAR(f, Vec3(1e-9 * w.row(n - 1).transpose()), 1e-22);
@@ -63,8 +61,7 @@ TEST(Basis, ForcingSlopeMatchesFiniteDifferences) {
   std::mt19937 rng(13);
   for (int n : {1, 2, 10, 60, 240}) {
     const GaussianBasis basis(n, kDefaultAlphaX);
-    Eigen::MatrixXd w(n, 3);
-    for (int i = 0; i < n; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+    const Eigen::MatrixXd w = test::random_weights(rng, n);
     for (double x : {1.0, 0.999, 0.7, 0.3, 0.05, 0.0101, 0.01, 0.005, 1e-4}) {
       Vec3 f, slope, plain;
       basis.forcing_and_slope(x, w, f, slope);
@@ -104,8 +101,7 @@ TEST(Basis, StageForcingInterpolatesTheMiddleToFourthOrder) {
   std::mt19937 rng(14);
   const int n = 60;
   const GaussianBasis basis(n, kDefaultAlphaX);
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> w(n, 3);
-  for (int i = 0; i < n; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+  const auto w = test::random_weights<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(rng, n);
   const double largest = w.cwiseAbs().maxCoeff();
   const auto middle_error = [&](double x0, double dt) {
     ForcingMemo<Vec3> memo;
@@ -135,8 +131,7 @@ TEST(Basis, StageForcingAddsTheSlopeToAValueOnlyEntry) {
   // step from that phase then needs the slope there too.
   std::mt19937 rng(15);
   const GaussianBasis basis(30, kDefaultAlphaX);
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> w(30, 3);
-  for (int i = 0; i < 30; ++i) w.row(i) = test::random_vector(rng, 100.0).transpose();
+  const auto w = test::random_weights<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(rng, 30);
   const StagePhases phases(0.4, 0.399);
   ForcingMemo<Vec3> warm, cold;
   int hint_warm = 0, hint_cold = 0;
