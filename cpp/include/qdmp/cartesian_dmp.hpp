@@ -156,6 +156,13 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.integrate_rk4(dt, tau, x_start, x_end, m, in.orientation);
   }
 
+  bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }
+
+  void move_goal(double s, const Modulation& m, const CartesianInput& in) {
+    position_.move_goal(s, m, in.position);
+    orientation_.move_goal(s, m, in.orientation);
+  }
+
   double fastest_rate(double tau) const {
     return std::max(position_.fastest_rate(tau), orientation_.fastest_rate(tau));
   }

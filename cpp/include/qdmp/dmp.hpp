@@ -10,7 +10,10 @@
 //   distance2(input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   fastest_rate(tau)             1/s, for the substep rule (integrator.hpp)
 //   integrate(h, tau)             one semi-implicit Euler substep with the last evaluation
-//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep
+//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep, goal held
+//   goal_moves()                  whether the goal filter is moving the goal
+//   move_goal(s, modulation, input)   the goal filter's exact motion over s (s < 0 too), the
+//                                 state held; it ends the filter once the goal is at its target
 //   evaluate(x, tau, modulation, input)   derivatives at the current state
 //   write(sample)                 the current state into a sample
 //   goal()                        the current goal
@@ -200,7 +203,10 @@ class DMP {
 
   // Advances the run by dt and returns the new sample. Allocates nothing. The
   // step integrates with the derivatives evaluated at the previous sample and
-  // then evaluates them at the new one with this step's inputs.
+  // then evaluates them at the new one with this step's inputs. While the
+  // goal filter moves the goal, the Runge-Kutta step composes the system's
+  // motion and the goal's to order 4 (split_goal_motion); semi-implicit Euler
+  // moves the goal after the step (order 1 either way).
   const Sample& step(double dt, const Input& in = Input{}) {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
@@ -209,10 +215,18 @@ class DMP {
     advance_in_substeps(
         dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
         [&](double h, double x_start, double x_end) {
-          if (integrator_ == Integrator::RungeKutta4)
-            system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
-          else
+          const auto move_goal = [&](double s) { system_.move_goal(s, modulation_, in); };
+          const auto integrate_rk4 = [&](double s, double x0, double x1) {
+            system_.integrate_rk4(s, timing_.tau, x0, x1, modulation_, in);
+          };
+          if (integrator_ == Integrator::SemiImplicitEuler) {
             system_.integrate(h, timing_.tau);
+            move_goal(h);
+          } else if (system_.goal_moves()) {
+            split_goal_motion(h, x_start, x_end, move_goal, integrate_rk4);
+          } else {
+            integrate_rk4(h, x_start, x_end);
+          }
         },
         [&] { evaluate(in); });
     clock_.advance(dt);

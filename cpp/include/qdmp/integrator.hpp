@@ -55,14 +55,29 @@ void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, doubl
   }
 }
 
-// The stages of runge_kutta4 for states of type V, kept so that a step
-// allocates nothing.
+// The stages of a classical Runge-Kutta step (order 4) for states of type V,
+// kept so that a step allocates nothing: kp[k], kv[k] the derivatives of
+// stage k, (p, v) the state of the stage being formed.
 template <class V>
 struct RungeKuttaStages {
   V kp[4], kv[4], p, v;
 
   void resize(Eigen::Index n) {
     for (V* s : {&kp[0], &kp[1], &kp[2], &kp[3], &kv[0], &kv[1], &kv[2], &kv[3], &p, &v}) s->setZero(n);
+  }
+
+  // The state (p, v) of stage k >= 1: the start (p0, v0) moved over h/2
+  // (h for stage 3) along stage k - 1's derivatives.
+  void form(int k, const V& p0, const V& v0, double h) {
+    const double c = k == 3 ? h : 0.5 * h;
+    p = p0 + c * kp[k - 1];
+    v = v0 + c * kv[k - 1];
+  }
+
+  // The end of the step, from the start (p0, v0) and the four derivatives.
+  void finish(V& p0, V& v0, double h) const {
+    p0 += (h / 6.0) * (kp[0] + 2.0 * kp[1] + 2.0 * kp[2] + kp[3]);
+    v0 += (h / 6.0) * (kv[0] + 2.0 * kv[1] + 2.0 * kv[2] + kv[3]);
   }
 };
 
@@ -82,17 +97,39 @@ constexpr int kStageTime[4] = {0, 1, 1, 2};
 template <class V, class Derivative>
 void runge_kutta4(V& p, V& v, double h, RungeKuttaStages<V>& s, Derivative&& derivative) {
   derivative(p, v, 0, s.kp[0], s.kv[0]);
-  s.p = p + (0.5 * h) * s.kp[0];
-  s.v = v + (0.5 * h) * s.kv[0];
-  derivative(s.p, s.v, 1, s.kp[1], s.kv[1]);
-  s.p = p + (0.5 * h) * s.kp[1];
-  s.v = v + (0.5 * h) * s.kv[1];
-  derivative(s.p, s.v, 2, s.kp[2], s.kv[2]);
-  s.p = p + h * s.kp[2];
-  s.v = v + h * s.kv[2];
-  derivative(s.p, s.v, 3, s.kp[3], s.kv[3]);
-  p += (h / 6.0) * (s.kp[0] + 2.0 * s.kp[1] + 2.0 * s.kp[2] + s.kp[3]);
-  v += (h / 6.0) * (s.kv[0] + 2.0 * s.kv[1] + 2.0 * s.kv[2] + s.kv[3]);
+  for (int k = 1; k < 4; ++k) {
+    s.form(k, p, v, h);
+    derivative(s.p, s.v, k, s.kp[k], s.kv[k]);
+  }
+  s.finish(p, v, h);
+}
+
+// The weights of Yoshida's triple jump (1990): three steps of a symmetric
+// method of order 2 over w1 h, w0 h, w1 h make one of order 4 over h.
+inline const double kTripleJumpOuter = 1.0 / (2.0 - std::cbrt(2.0));
+inline const double kTripleJumpInner = 1.0 - 2.0 * kTripleJumpOuter;  // < 0: a step back in time
+
+// One step over h, to order 4, of a system whose goal moves by a flow of its
+// own while the goal filter (25) is on: integrate(h', x_a, x_b) is the
+// Runge-Kutta step of the transformation system with the goal held (phase
+// x_a to x_b), move_goal(s) the goal's exact motion over s with the system's
+// state (Q, omega; y, dy/dt) held. Their sum is the continuous system. Half a
+// goal move, a step, half a goal move (Strang splitting) is symmetric and of
+// order 2; the triple jump raises it to 4, with the phase exact at each
+// substep (x_start (x_end / x_start)^(t / h) for the step's constant rate).
+template <class MoveGoal, class Integrate>
+void split_goal_motion(double h, double x_start, double x_end, MoveGoal&& move_goal, Integrate&& integrate) {
+  const double w[3] = {kTripleJumpOuter, kTripleJumpInner, kTripleJumpOuter};
+  const double phase_ratio = x_end / x_start;
+  double reached = 0.0, x = x_start;
+  move_goal(0.5 * w[0] * h);
+  for (int i = 0; i < 3; ++i) {
+    reached += w[i];
+    const double x_next = i == 2 ? x_end : x_start * std::pow(phase_ratio, reached);
+    integrate(w[i] * h, x, x_next);
+    x = x_next;
+    move_goal(0.5 * (w[i] + (i == 2 ? 0.0 : w[i + 1])) * h);
+  }
 }
 
 }  // namespace qdmp

@@ -314,10 +314,7 @@ class OrientationSystem
     } else {
       z_ += dt * rate_;
       e_ += (dt / tau) * (z_ + coupling_e_);
-      // Q itself is computed with omega in evaluate(); the goal filter needs it now.
-      if (filter_gain_ > 0.0) q_ = quat::from_error(goal_, e_);
     }
-    if (filter_gain_ > 0.0) filter_goal(dt);
   }
 
   // One Runge-Kutta step (order 4) over dt, inputs held over the step, the
@@ -327,8 +324,8 @@ class OrientationSystem
   // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
   // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
   // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order
-  // the method needs, so |Q| = 1 by construction. The goal filter (25) then
-  // moves the goal over the step, as in the first-order scheme.
+  // the method needs, so |Q| = 1 by construction. The goal is held (the
+  // runner moves it, move_goal).
   void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
                      const OrientationInput& in) {
     const Gains& g = model_.gains;
@@ -381,9 +378,33 @@ class OrientationSystem
         if (spatial) de += m.coupling_gain * (e_robot - e);
         de *= inv_tau;
       });
-      if (filter_gain_ > 0.0) q_ = quat::from_error(goal_, e_);
     }
-    if (filter_gain_ > 0.0) filter_goal(dt);
+  }
+
+  bool goal_moves() const { return filter_gain_ > 0.0; }
+
+  // (25), omega_g = alpha_g 2 log(Qg_new conj(Qg)), solved exactly over s: for
+  // a fixed Qg_new the goal turns about the fixed axis of r = 2 log(Qg_new
+  // conj(Qg)), Qg(t + s) = exp(1/2 (1 - e^(-alpha_g s)) r) * Qg(t). Q and omega
+  // are held: the error formulation re-expresses e_Q and z in the moved goal
+  // (move_goal_to) with the coupling term at the current state. Within 1e-12
+  // rad of its target the goal is set to it and the filter ends.
+  void move_goal(double s, const Modulation& m, const OrientationInput& in) {
+    if (!(filter_gain_ > 0.0)) return;
+    if (model_.formulation == Formulation::Error) coupling_e_ = error_coupling(m, in);
+    const Vec3 to_target = quat::error(goal_target_, goal_);
+    if (to_target.squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      move_goal_to(goal_target_);
+    } else {
+      const double turned = -std::expm1(-filter_gain_ * s);
+      move_goal_to(quat::renormalized(quat::mul(quat::exp((0.5 * turned) * to_target), goal_)));
+    }
+    if (model_.formulation != Formulation::Error) return;
+    // z + e_C keeps omega: where e_C moved with the goal (spatial coupling), z takes the difference.
+    const Vec3 coupling = error_coupling(m, in);
+    z_ += coupling_e_ - coupling;
+    coupling_e_ = coupling;
   }
 
   // The fastest rate of the system (1/s): alpha_z / tau or the goal filter's gain.
@@ -413,10 +434,7 @@ class OrientationSystem
       omega_ = (eta_ + coupling_e_) * inv_tau;
       domega_ = rate_ * inv_tau;
     } else {
-      if (spatial) {
-        const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
-        coupling_e_ += m.coupling_gain * (e_robot - e_);
-      }
+      coupling_e_ = error_coupling(m, in);
       tau_ = tau;
       rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) * inv_tau;  // (14), (28)
       quat::motion_from_error(goal_, e_, (z_ + coupling_e_) * inv_tau, rate_ * inv_tau, motion_);
@@ -542,6 +560,18 @@ class OrientationSystem
   // recomputed from e_Q.
   Quat current_q() const { return model_.formulation == Formulation::Error ? quat::from_error(goal_, e_) : q_; }
 
+  // The error formulation's e_C of (28) at the current state: e_c plus, with
+  // spatial coupling and a robot orientation, k (e_robot - e_Q), e_robot the
+  // robot's error lift nearest to e_Q.
+  Vec3 error_coupling(const Modulation& m, const OrientationInput& in) const {
+    Vec3 coupling = in.e_c ? *in.e_c : Vec3::Zero();
+    if (m.coupling == Coupling::Spatial && in.q_robot) {
+      const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
+      coupling += m.coupling_gain * (e_robot - e_);
+    }
+    return coupling;
+  }
+
   // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
   // error formulation; principal for Ude.
   Vec3 start_error(const Quat& goal, const Quat& q0) const {
@@ -584,18 +614,6 @@ class OrientationSystem
     if (z.allFinite()) z_ = z;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
   }
 
-  // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)), integrated with the exponential map.
-  void filter_goal(double dt) {
-    const Vec3 to_target = quat::error(goal_target_, goal_);
-    if (to_target.squaredNorm() < 1e-24) {
-      filter_gain_ = 0.0;
-      move_goal_to(goal_target_);
-      return;
-    }
-    Quat next = quat::integrate(goal_, filter_gain_ * to_target, dt);
-    next.normalize();
-    move_goal_to(next);
-  }
 
   OrientationModel model_;
   GaussianBasis basis_;

@@ -221,13 +221,12 @@ class PositionSystem
   void integrate(double dt, double tau) {
     z_ += dt * rate_;
     y_ += (dt / tau) * (z_ + coupling_y_);
-    filter_goal(dt);
   }
 
   // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
   // step, the phase exact at every stage (x_start to x_end), the forcing term
-  // interpolated for the middle stages (ForcingMemo::at_stages); the goal filter
-  // is then solved exactly over the step.
+  // interpolated for the middle stages (ForcingMemo::at_stages), the goal
+  // held (the runner moves it, move_goal).
   void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
                      const PositionInput& in) {
     const Gains& g = model_.gains;
@@ -251,7 +250,21 @@ class PositionSystem
                    if (spatial) dy += m.coupling_gain * (*in.y_robot - y);
                    dy *= inv_tau;
                  });
-    filter_goal(dt);
+  }
+
+  bool goal_moves() const { return filter_gain_ > 0.0; }
+
+  // dg/dt = alpha_g (g_new - g), solved exactly over s, y and z held. Within
+  // 1e-12 of its target the goal is set to it and the filter ends.
+  void move_goal(double s, const Modulation&, const PositionInput&) {
+    if (!(filter_gain_ > 0.0)) return;
+    if ((goal_ - goal_target_).squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      goal_ = goal_target_;
+    } else {
+      goal_ = goal_target_ + std::exp(-filter_gain_ * s) * (goal_ - goal_target_);
+    }
+    update_scale();
   }
 
   // The fastest rate of the system (1/s); the goal filter is solved exactly.
@@ -330,12 +343,6 @@ class PositionSystem
   }
   void update_scale() {
     for (Eigen::Index k = 0; k < dims(); ++k) scale_[k] = model_.scaled[k] ? goal_[k] - y0_[k] : 1.0;
-  }
-  // dg/dt = alpha_g (g_new - g), solved exactly over the step.
-  void filter_goal(double dt) {
-    if (!(filter_gain_ > 0.0)) return;
-    goal_ = goal_target_ + std::exp(-filter_gain_ * dt) * (goal_ - goal_target_);
-    update_scale();
   }
 
   PositionModel model_;
