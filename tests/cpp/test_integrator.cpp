@@ -49,38 +49,61 @@ Gap gap(Integrator integrator, Formulation f, double dt, const std::optional<Qua
   return gap_between(dmp.rollout(dt, 1.0, start), dmp.rollout(dt_fine, 1.0, start), dt, dt_fine);
 }
 
-// A run of step() over 1.2 s that calls set_goal(goal, filter_gain) at
-// switch_time, a sample time of every grid, so that runs at different dt
-// switch at the same time.
-CartesianTrajectory run_with_switch(CartesianDMP& dmp, double dt, double switch_time, const CartesianGoal& goal,
-                                    double filter_gain) {
+// A run of step(dt, in) over 1.2 s that calls set_goal(goal, filter_gain) at
+// switch_time (if given), a sample time of every grid, so that runs at
+// different dt switch at the same time.
+CartesianTrajectory run_online(CartesianDMP& dmp, double dt, const CartesianInput& in,
+                               std::optional<double> switch_time = std::nullopt, const CartesianGoal& goal = {},
+                               double filter_gain = 0.0) {
   dmp.reset();
-  const Eigen::Index n = rollout_samples(dt, 1.2), at = std::lround(switch_time / dt);
+  const Eigen::Index n = rollout_samples(dt, 1.2), at = switch_time ? std::lround(*switch_time / dt) : -1;
   CartesianTrajectory out(n, dmp.system());
   for (Eigen::Index k = 0; k < n; ++k) {
-    if (k > 0) dmp.step(dt);
+    if (k > 0) dmp.step(dt, in);
     out.store(k, dmp.sample());
     if (k == at) dmp.set_goal(goal, filter_gain);
   }
   return out;
 }
 
-// Runs whose goal is filtered (gain 20) to the fig. 6 goal and to the
-// position goal + 0.1 m from switch_time on, gap() at dt against one at 1e-5.
-struct FilteredRuns {
+// Runs of step() at dt against one at 1e-5, with a modulation and a robot
+// held at a pose 0.05 m and 0.1 rad off the demo's start (given one), and a
+// goal filtered (gain 20) to q_goal (the fig. 6 goal unless given) and to the
+// position goal + 0.1 m from switch_time on (given one).
+struct OnlineRuns {
   static constexpr double kFine = 1e-5;
   CartesianDMP dmp;
+  Eigen::VectorXd y_robot;
+  Quat q_robot;
+  CartesianInput in;
+  std::optional<double> switch_time;
   CartesianGoal goal;
-  double switch_time;
   CartesianTrajectory fine;
 
-  FilteredRuns(Integrator integrator, Formulation f, double switch_time_) : dmp(fitted(f)), switch_time(switch_time_) {
+  OnlineRuns(Integrator integrator, Formulation f, std::optional<double> switch_time_,
+             std::optional<Modulation> modulation = std::nullopt, const Quat& q_goal = kFig6Goal)
+      : dmp(fitted(f)), switch_time(switch_time_) {
     dmp.set_integrator(integrator);
-    goal = CartesianGoal{Eigen::VectorXd(dmp.model().position.goal.array() + 0.1), kFig6Goal};
-    fine = run_with_switch(dmp, kFine, switch_time, goal, 20.0);
+    goal = CartesianGoal{Eigen::VectorXd(dmp.model().position.goal.array() + 0.1), q_goal};
+    y_robot = dmp.model().position.y0.array() + 0.05 / std::sqrt(3.0);
+    q_robot = quat::mul(quat::exp(Vec3(0.05, 0.0, 0.0)), dmp.model().orientation.q0);  // 0.1 rad
+    if (modulation) {
+      dmp.set_modulation(*modulation);
+      in.position.y_robot = &y_robot;
+      in.orientation.q_robot = &q_robot;
+    }
+    fine = run(kFine);
   }
-  Gap gap(double dt) { return gap_between(run_with_switch(dmp, dt, switch_time, goal, 20.0), fine, dt, kFine); }
+  CartesianTrajectory run(double dt) { return run_online(dmp, dt, in, switch_time, goal, 20.0); }
+  Gap gap(double dt) { return gap_between(run(dt), fine, dt, kFine); }
 };
+
+Modulation stopping(Stop stop, double gain) {
+  Modulation m;
+  m.stop = stop;
+  m.stop_gain = gain;
+  return m;
+}
 
 }  // namespace
 
@@ -128,7 +151,7 @@ TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
   // switch in mid-run.
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (double switch_time : {0.0, 0.3}) {
-      FilteredRuns runs(Integrator::RungeKutta4, f, switch_time);
+      OnlineRuns runs(Integrator::RungeKutta4, f, switch_time);
       const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
       std::printf("%s, filtered from t = %.1f: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad "
                   "(ratio %.1f), %.2e -> %.2e m (ratio %.1f)\n",
@@ -144,10 +167,46 @@ TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
 
 TEST(Integrator, EulerWithAGoalFilterStaysFirstOrder) {
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    FilteredRuns runs(Integrator::SemiImplicitEuler, f, 0.3);
+    OnlineRuns runs(Integrator::SemiImplicitEuler, f, 0.3);
     const double eu_4 = runs.gap(1.5e-3).rad, eu_2 = runs.gap(7.5e-4).rad;
     std::printf("%s, filtered, Euler: %.2e -> %.2e rad (ratio %.1f)\n", formulation_name(f), eu_4, eu_2, eu_4 / eu_2);
     EXPECT_GT(eu_4 / eu_2, 1.6);
     EXPECT_LT(eu_4 / eu_2, 2.6);
+  }
+}
+
+TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
+  // With a robot held off the DMP, the phase and tau of each stage come from
+  // the distance at that stage's state, and the phase is integrated with the
+  // system: the run stays of order 4, also with a goal filter. (The goal
+  // is 0.3 rad off the trained one: on the way to the fig. 6 goal, phase
+  // stopping holds Ude's DMP about pi from the robot, where the distance
+  // |2 log(Q_robot conj(Q))| has its kink and no scheme keeps its order.)
+  const Quat near_goal =
+      quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), fitted(Formulation::Error).model().orientation.goal);
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    for (Stop stop : {Stop::Phase, Stop::Tau}) {
+      for (std::optional<double> switch_time : {std::optional<double>{}, std::optional<double>{0.3}}) {
+        OnlineRuns runs(Integrator::RungeKutta4, f, switch_time, stopping(stop, 20.0), near_goal);
+        // The modulation acts: at the end of the run the phase lags the
+        // unmodulated run's (and, under tau adaptation, tau has grown).
+        run_online(runs.dmp, 1e-3, CartesianInput{});
+        const double free_phase = runs.dmp.phase();
+        runs.run(1e-3);
+        std::printf("phase %.4f against %.4f unmodulated, tau %.3f of %.3f\n", runs.dmp.phase(), free_phase,
+                    runs.dmp.sample().tau, runs.dmp.tau());
+        EXPECT_GT(runs.dmp.phase(), 1.5 * free_phase);
+        if (stop == Stop::Tau) EXPECT_GT(runs.dmp.sample().tau, 1.5 * runs.dmp.tau());
+        const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
+        std::printf("%s, stop %s%s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
+                    "%.2e -> %.2e m (ratio %.1f)\n",
+                    formulation_name(f), stop == Stop::Phase ? "phase" : "tau", switch_time ? ", filtered goal" : "",
+                    at_1ms.rad, at_1ms.m, rk_4.rad, rk_2.rad, rk_4.rad / rk_2.rad, rk_4.m, rk_2.m, rk_4.m / rk_2.m);
+        EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
+        EXPECT_LE(at_1ms.m, 1e-6);
+        EXPECT_GT(rk_4.rad / rk_2.rad, 10.0);  // order 4: 16
+        EXPECT_GT(rk_4.m / rk_2.m, 10.0);
+      }
+    }
   }
 }

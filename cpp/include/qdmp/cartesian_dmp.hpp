@@ -150,10 +150,38 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.integrate(dt, tau);
   }
 
+  // Each part by itself: a goal filter of one part does not touch the other's step.
   void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
                      const CartesianInput& in) {
     position_.integrate_rk4(dt, tau, x_start, x_end, m, in.position);
     orientation_.integrate_rk4(dt, tau, x_start, x_end, m, in.orientation);
+  }
+
+  // integrate_rk4 stage by stage (OrientationSystem's begin_stages), both
+  // parts at each stage, for the pose distance of their stage states.
+  void begin_stages(const Modulation& m, const CartesianInput& in) {
+    position_.begin_stages(m, in.position);
+    orientation_.begin_stages(m, in.orientation);
+  }
+  void form_stage(int k, double h) {
+    position_.form_stage(k, h);
+    orientation_.form_stage(k, h);
+  }
+  double stage_distance2(int k, const CartesianInput& in, const Modulation& m) const {
+    return position_.stage_distance2(k, in.position, m) +
+           m.rotation_weight * m.rotation_weight * orientation_.stage_distance2(k, in.orientation, m);
+  }
+  void take_stage(int k, double x, double tau, const Modulation& m, const CartesianInput& in) {
+    position_.take_stage(k, x, tau, m, in.position);
+    orientation_.take_stage(k, x, tau, m, in.orientation);
+  }
+  void end_stages(double h) {
+    position_.end_stages(h);
+    orientation_.end_stages(h);
+  }
+
+  static bool measured(const CartesianInput& in) {
+    return PositionSystem::measured(in.position) || OrientationSystem::measured(in.orientation);
   }
 
   bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }

@@ -10,7 +10,11 @@
 //   distance2(input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   fastest_rate(tau)             1/s, for the substep rule (integrator.hpp)
 //   integrate(h, tau)             one semi-implicit Euler substep with the last evaluation
-//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep, goal held
+//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep, composed
+//                                 with the goal's motion while the goal filter moves it
+//   begin_stages, form_stage, stage_distance2, take_stage, end_stages   the same stage by stage,
+//                                 each stage at a phase and tau the runner gives (phase stopping)
+//   measured(input)               whether the input carries a robot state (a distance to measure)
 //   goal_moves()                  whether the goal filter is moving the goal
 //   move_goal(s, modulation, input)   the goal filter's exact motion over s (s < 0 too), the
 //                                 state held; it ends the filter once the goal is at its target
@@ -22,6 +26,8 @@
 // start, goal, weights); tau, goal, phase and sample belong to the current run.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -86,6 +92,32 @@ struct SampleFit {
   void fit(const Eigen::VectorXd& t, const Samples& samples, const Derivatives& first, const Derivatives& second,
            const FitOptions& options = FitOptions{}) {
     static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, first, second}}, options);
+  }
+};
+
+// integrate_rk4 of a transformation system (the runner's interface) from
+// its integrate_rk4_held, the step with the goal held: while the goal filter
+// moves the goal (goal_moves()), composed with the goal's exact motion
+// (move_goal) by split_goal_motion, which keeps the order 4.
+template <class System, class Input>
+struct GoalMotionSplit {
+  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m, const Input& in) {
+    System& system = static_cast<System&>(*this);
+    if (system.goal_moves())
+      integrate_rk4_moving_goal(dt, tau, x_start, x_end, m, in);
+    else
+      system.integrate_rk4_held(dt, tau, x_start, x_end, m, in);
+  }
+
+  // Out of line, so that the common step stays small enough to inline.
+  EIGEN_DONT_INLINE void integrate_rk4_moving_goal(double dt, double tau, double x_start, double x_end,
+                                                   const Modulation& m, const Input& in) {
+    System& system = static_cast<System&>(*this);
+    const auto move = [&](double s) { system.move_goal(s, m, in); };
+    split_goal_motion(dt, x_start, x_end, move, [&](double s, double x0, double x1) {
+      system.integrate_rk4_held(s, tau, x0, x1, m, in);
+      return x1;
+    });
   }
 };
 
@@ -205,8 +237,9 @@ class DMP {
   // step integrates with the derivatives evaluated at the previous sample and
   // then evaluates them at the new one with this step's inputs. While the
   // goal filter moves the goal, the Runge-Kutta step composes the system's
-  // motion and the goal's to order 4 (split_goal_motion); semi-implicit Euler
-  // moves the goal after the step (order 1 either way).
+  // motion and the goal's to order 4 (split_goal_motion; the system does so
+  // itself unless its stages are measured); semi-implicit Euler moves the
+  // goal after the step (order 1 either way).
   const Sample& step(double dt, const Input& in = Input{}) {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
@@ -216,17 +249,18 @@ class DMP {
         dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
         [&](double h, double x_start, double x_end) {
           const auto move_goal = [&](double s) { system_.move_goal(s, modulation_, in); };
-          const auto integrate_rk4 = [&](double s, double x0, double x1) {
-            system_.integrate_rk4(s, timing_.tau, x0, x1, modulation_, in);
-          };
           if (integrator_ == Integrator::SemiImplicitEuler) {
             system_.integrate(h, timing_.tau);
-            move_goal(h);
-          } else if (system_.goal_moves()) {
-            split_goal_motion(h, x_start, x_end, move_goal, integrate_rk4);
-          } else {
-            integrate_rk4(h, x_start, x_end);
+            if (system_.goal_moves()) move_goal(h);
+            return x_end;
           }
+          if (modulation_.stop != Stop::None && system_.measured(in)) {
+            const auto stages = [&](double s, double x0, double) { return integrate_measured_stages(s, x0, in); };
+            return system_.goal_moves() ? split_goal_motion(h, x_start, x_end, move_goal, stages)
+                                        : stages(h, x_start, x_end);
+          }
+          system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
+          return x_end;
         },
         [&] { evaluate(in); });
     clock_.advance(dt);
@@ -288,6 +322,34 @@ class DMP {
     sample_.t = clock_.now();
     sample_.x = x_;
     sample_.tau = timing_.tau;
+  }
+
+  // A Runge-Kutta step (order 4) over h from phase x0 under phase stopping
+  // (26) or tau adaptation (27) with a measured robot: each stage takes its
+  // tau and phase rate from the robot-to-DMP distance at its own state, and
+  // the phase is integrated with the system, in log x (d log x / dt = -r(d^2)),
+  // so that it stays > 0 and a rate that does not change over the step gives
+  // x0 exp(-r h) exactly, as PhaseStepper does (the robot's measurement held
+  // over the step). Returns the phase reached.
+  // Out of line: the common step stays small enough to inline.
+  EIGEN_DONT_INLINE double integrate_measured_stages(double h, double x0, const Input& in) {
+    system_.begin_stages(modulation_, in);
+    double rate[4];
+    double x = x0;
+    for (int k = 0; k < 4; ++k) {
+      if (k > 0) {
+        system_.form_stage(k, h);
+        x = x0 * std::exp(-(k == 3 ? h : 0.5 * h) * rate[k - 1]);
+      }
+      const Timing t =
+          modulated_timing(modulation_, system_.alpha_x(), tau_, system_.stage_distance2(k, in, modulation_));
+      rate[k] = t.phase_rate;
+      system_.take_stage(k, x, t.tau, modulation_, in);
+    }
+    system_.end_stages(h);
+    const bool constant = rate[0] == rate[1] && rate[1] == rate[2] && rate[2] == rate[3];
+    const double mean = constant ? rate[0] : (rate[0] + 2.0 * rate[1] + 2.0 * rate[2] + rate[3]) / 6.0;
+    return std::max(x0 * std::exp(-mean * h), kPhaseFloor);
   }
 
   System system_;

@@ -38,20 +38,21 @@ enum class Integrator { RungeKutta4, SemiImplicitEuler };
 
 inline const char* integrator_name(Integrator i) { return i == Integrator::RungeKutta4 ? "rk4" : "euler"; }
 
-// One step over dt: in substeps(dt, fastest_rate) equal substeps h, advance
-// the phase at the current timing's rate and integrate the transformation
-// system with integrate(h, x_start, x_end); between substeps evaluate()
-// refreshes the derivatives (and `timing`) with the step's inputs.
+// One step over dt: in substeps(dt, fastest_rate) equal substeps h,
+// integrate the transformation system with integrate(h, x_start, x_end),
+// x_end the phase advanced exactly at the current timing's rate, which
+// returns the phase the substep reached (x_end, or the phase integrated with
+// the system where the rate depends on its state); between substeps
+// evaluate() refreshes the derivatives (and `timing`) with the step's inputs.
 template <class Stepper, class Timing, class Integrate, class Evaluate>
-void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, double& x, const Timing& timing,
-                         Integrate&& integrate, Evaluate&& evaluate) {
+EIGEN_ALWAYS_INLINE void advance_in_substeps(double dt, double fastest_rate, Stepper& stepper, double& x,
+                                             const Timing& timing, Integrate&& integrate, Evaluate&& evaluate) {
   const int n = substeps(dt, fastest_rate);
   const double h = dt / n;
   for (int i = 0; i < n; ++i) {
     if (i > 0) evaluate();
     const double x_start = x;
-    x = stepper.advance(x, timing.phase_rate, h);
-    integrate(h, x_start, x);
+    x = integrate(h, x_start, stepper.advance(x, timing.phase_rate, h));
   }
 }
 
@@ -68,14 +69,14 @@ struct RungeKuttaStages {
 
   // The state (p, v) of stage k >= 1: the start (p0, v0) moved over h/2
   // (h for stage 3) along stage k - 1's derivatives.
-  void form(int k, const V& p0, const V& v0, double h) {
+  EIGEN_ALWAYS_INLINE void form(int k, const V& p0, const V& v0, double h) {
     const double c = k == 3 ? h : 0.5 * h;
     p = p0 + c * kp[k - 1];
     v = v0 + c * kv[k - 1];
   }
 
   // The end of the step, from the start (p0, v0) and the four derivatives.
-  void finish(V& p0, V& v0, double h) const {
+  EIGEN_ALWAYS_INLINE void finish(V& p0, V& v0, double h) const {
     p0 += (h / 6.0) * (kp[0] + 2.0 * kp[1] + 2.0 * kp[2] + kp[3]);
     v0 += (h / 6.0) * (kv[0] + 2.0 * kv[1] + 2.0 * kv[2] + kv[3]);
   }
@@ -91,16 +92,28 @@ struct StagePhases {
 // The stage (0: start, 1: middle, 2: end of the step) of Runge-Kutta stage k.
 constexpr int kStageTime[4] = {0, 1, 1, 2};
 
+// Put after a stage derivative lambda's parameters: GCC would otherwise call
+// it out of line from the four stages of runge_kutta4 (70 instructions a step
+// more, measured with callgrind).
+#if defined(__GNUC__)
+#define QDMP_INLINE_STAGE __attribute__((always_inline))
+#else
+#define QDMP_INLINE_STAGE
+#endif
+
 // One classical Runge-Kutta step (order 4) of the pair (p, v) over h, the
 // inputs held over the step: derivative(p, v, stage, dp, dv) writes dp/dt and
 // dv/dt at the state (p, v) and the stage time kStageTime[stage].
 template <class V, class Derivative>
 void runge_kutta4(V& p, V& v, double h, RungeKuttaStages<V>& s, Derivative&& derivative) {
+  // Written out, so that `stage` is a constant in each inlined derivative.
   derivative(p, v, 0, s.kp[0], s.kv[0]);
-  for (int k = 1; k < 4; ++k) {
-    s.form(k, p, v, h);
-    derivative(s.p, s.v, k, s.kp[k], s.kv[k]);
-  }
+  s.form(1, p, v, h);
+  derivative(s.p, s.v, 1, s.kp[1], s.kv[1]);
+  s.form(2, p, v, h);
+  derivative(s.p, s.v, 2, s.kp[2], s.kv[2]);
+  s.form(3, p, v, h);
+  derivative(s.p, s.v, 3, s.kp[3], s.kv[3]);
   s.finish(p, v, h);
 }
 
@@ -112,24 +125,24 @@ inline const double kTripleJumpInner = 1.0 - 2.0 * kTripleJumpOuter;  // < 0: a 
 // One step over h, to order 4, of a system whose goal moves by a flow of its
 // own while the goal filter (25) is on: integrate(h', x_a, x_b) is the
 // Runge-Kutta step of the transformation system with the goal held (phase
-// x_a to x_b), move_goal(s) the goal's exact motion over s with the system's
+// x_a to x_b, returning the phase reached, as in advance_in_substeps),
+// move_goal(s) the goal's exact motion over s with the system's
 // state (Q, omega; y, dy/dt) held. Their sum is the continuous system. Half a
 // goal move, a step, half a goal move (Strang splitting) is symmetric and of
 // order 2; the triple jump raises it to 4, with the phase exact at each
 // substep (x_start (x_end / x_start)^(t / h) for the step's constant rate).
 template <class MoveGoal, class Integrate>
-void split_goal_motion(double h, double x_start, double x_end, MoveGoal&& move_goal, Integrate&& integrate) {
+double split_goal_motion(double h, double x_start, double x_end, MoveGoal&& move_goal, Integrate&& integrate) {
   const double w[3] = {kTripleJumpOuter, kTripleJumpInner, kTripleJumpOuter};
   const double phase_ratio = x_end / x_start;
   double reached = 0.0, x = x_start;
   move_goal(0.5 * w[0] * h);
   for (int i = 0; i < 3; ++i) {
     reached += w[i];
-    const double x_next = i == 2 ? x_end : x_start * std::pow(phase_ratio, reached);
-    integrate(w[i] * h, x, x_next);
-    x = x_next;
+    x = integrate(w[i] * h, x, i == 2 ? x_end : x_start * std::pow(phase_ratio, reached));
     move_goal(0.5 * (w[i] + (i == 2 ? 0.0 : w[i + 1])) * h);
   }
+  return x;
 }
 
 }  // namespace qdmp

@@ -133,6 +133,7 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
 class OrientationSystem
     : public SystemTypes<OrientationModel, OrientationStart, Quat, OrientationInput, OrientationSample,
                          OrientationTrajectory>,
+      public GoalMotionSplit<OrientationSystem, OrientationInput>,
       public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack> {
  public:
   using SampleFit::fit;
@@ -324,62 +325,77 @@ class OrientationSystem
   // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
   // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
   // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order
-  // the method needs, so |Q| = 1 by construction. The goal is held (the
-  // runner moves it, move_goal).
-  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
-                     const OrientationInput& in) {
-    const Gains& g = model_.gains;
+  // the method needs, so |Q| = 1 by construction. The goal is held;
+  // integrate_rk4 (GoalMotionSplit) composes the step with the goal's motion
+  // while the goal filter moves the goal.
+  void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
+                          const OrientationInput& in) {
     const StagePhases phases(x_start, x_end);
     double gate[3];
     Vec3 push[3];
     memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, push);
     for (int i = 0; i < 3; ++i) {
-      push[i] = scale_.cwiseProduct(push[i]) + (in.z_c ? *in.z_c : Vec3::Zero());
+      push[i] = pushed(push[i], in);
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
-    const Vec3 e_c = in.e_c ? *in.e_c : Vec3::Zero();
-    const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
     const double inv_tau = 1.0 / tau;
+    const StepConstants c = step_constants(m, in);
     if (model_.formulation == Formulation::Ude) {
-      // With Q = exp(phi / 2) * Q_start, 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)):
-      // the constant products are formed once, a stage needs one exp, and the angle of each
-      // stage's log is found from the start's (quat::angled_near), which the last step left.
-      const Quat q_start = q_;
-      const quat::Angled to_goal = error_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_start)));
-      const Vec3 e_start = error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(to_goal));
-      const Quat to_robot =
-          spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_start), quat::conj(q_start))
-                  : to_goal.q;
       Vec3 phi = Vec3::Zero();
-      runge_kutta4(phi, eta_, dt, stages_, [&](const Vec3& p, const Vec3& eta, int stage, Vec3& dphi, Vec3& deta) {
-        const int c = kStageTime[stage];
-        // Stage 0 is at Q_start itself (phi = 0).
-        const Quat back = stage == 0 ? quat::identity() : quat::exp(-0.5 * p);
-        const Vec3 e = stage == 0 ? e_start
-                                  : Vec3(2.0 * quat::log(quat::angled_near(quat::mul(to_goal.q, back), to_goal)));
-        deta = (gate[c] * g.alpha_z * (g.beta_z * e - eta) + push[c]) * inv_tau;  // (8)
-        Vec3 coupling = e_c;
-        if (spatial) coupling += m.coupling_gain * 2.0 * quat::log(quat::mul(to_robot, back));
-        const Vec3 omega = (eta + coupling) * inv_tau;
-        dphi = omega;  // dexp^-1_phi(omega), omega itself at phi = 0
-        if (stage > 0) dphi += (1.0 / 12.0) * p.cross(p.cross(omega)) - 0.5 * p.cross(omega);
-      });
-      q_ = quat::renormalized(quat::mul(quat::exp(0.5 * phi), q_start));
-      // The error at the new Q, for the next evaluate() and step.
-      keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(q_)), to_goal));
+      const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
+        ude_stage(c, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
+      };
+      runge_kutta4(phi, eta_, dt, stages_, stage);
+      end_ude_step(c, phi);
     } else {
-      const Vec3 e_robot =
-          spatial ? quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_)
-                  : Vec3::Zero();
-      runge_kutta4(e_, z_, dt, stages_, [&](const Vec3& e, const Vec3& z, int stage, Vec3& de, Vec3& dz) {
-        const int c = kStageTime[stage];
-        dz = (-gate[c] * g.alpha_z * (g.beta_z * e + z) + push[c]) * inv_tau;  // (14), (28)
-        de = z + e_c;
-        if (spatial) de += m.coupling_gain * (e_robot - e);
-        de *= inv_tau;
-      });
+      const auto stage = [&](const Vec3& e, const Vec3& z, int k, Vec3& de, Vec3& dz) QDMP_INLINE_STAGE {
+        error_stage(c, e, z, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, de, dz);
+      };
+      runge_kutta4(e_, z_, dt, stages_, stage);
     }
   }
+
+  // integrate_rk4 stage by stage, for a step whose stages take their phase
+  // and tau from the distance at each stage's state (phase stopping (26),
+  // tau adaptation (27)): begin_stages, then for k = 0..3 form_stage(k)
+  // (k >= 1), stage_distance2(k), take_stage(k, x, tau); then end_stages.
+  void begin_stages(const Modulation& m, const OrientationInput& in) {
+    stage_constants_ = step_constants(m, in);
+    stage_phi_.setZero();
+  }
+  void form_stage(int k, double h) {
+    stages_.form(k, model_.formulation == Formulation::Ude ? stage_phi_ : e_,
+                 model_.formulation == Formulation::Ude ? eta_ : z_, h);
+  }
+  double stage_distance2(int k, const OrientationInput& in, const Modulation&) const {
+    if (!in.q_robot) return 0.0;
+    if (k == 0) return distance2_to(current_q(), in);
+    return distance2_to(model_.formulation == Formulation::Ude
+                            ? quat::mul(quat::exp(0.5 * stages_.p), stage_constants_.q_start)
+                            : quat::from_error(goal_, stages_.p),
+                        in);
+  }
+  void take_stage(int k, double x, double tau, const Modulation&, const OrientationInput& in) {
+    const Vec3 push = pushed(memo_.at(basis_, weights_, x, &kernel_hint_), in);
+    const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
+    const StepConstants& c = stage_constants_;
+    if (model_.formulation == Formulation::Ude)
+      ude_stage(c, k == 0 ? stage_phi_ : stages_.p, k == 0 ? eta_ : stages_.v, k, gate, push, inv_tau,
+                stages_.kp[k], stages_.kv[k]);
+    else
+      error_stage(c, k == 0 ? e_ : stages_.p, k == 0 ? z_ : stages_.v, gate, push, inv_tau, stages_.kp[k],
+                  stages_.kv[k]);
+  }
+  void end_stages(double h) {
+    if (model_.formulation == Formulation::Ude) {
+      stages_.finish(stage_phi_, eta_, h);
+      end_ude_step(stage_constants_, stage_phi_);
+    } else {
+      stages_.finish(e_, z_, h);
+    }
+  }
+
+  static bool measured(const OrientationInput& in) { return in.q_robot != nullptr; }
 
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
@@ -412,9 +428,7 @@ class OrientationSystem
 
   // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
   double distance2(const OrientationInput& in, const Modulation&) const {
-    if (!in.q_robot) return 0.0;
-    const Quat q = current_q();
-    return quat::error(quat::same_hemisphere(in.q_robot->normalized(), q), q).squaredNorm();
+    return in.q_robot ? distance2_to(current_q(), in) : 0.0;
   }
 
   // The derivatives at the current state, for phase x and this step's tau.
@@ -422,14 +436,14 @@ class OrientationSystem
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
     const Vec3& f = memo_.at(basis_, weights_, x, &kernel_hint_);
-    const Vec3 push = scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
-    coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
-    const bool spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    const Vec3 push = pushed(f, in);
     const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
       if (!error_at_q_) keep_ude_error(quat::angled(quat::mul(goal_, quat::conj(q_))));
       const Vec3& e = ude_error_;
-      if (spatial) coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
+      coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
+      if (m.coupling == Coupling::Spatial && in.q_robot)
+        coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
       rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) * inv_tau;  // (8)
       omega_ = (eta_ + coupling_e_) * inv_tau;
       domega_ = rate_ * inv_tau;
@@ -563,13 +577,86 @@ class OrientationSystem
   // The error formulation's e_C of (28) at the current state: e_c plus, with
   // spatial coupling and a robot orientation, k (e_robot - e_Q), e_robot the
   // robot's error lift nearest to e_Q.
-  Vec3 error_coupling(const Modulation& m, const OrientationInput& in) const {
+  EIGEN_ALWAYS_INLINE Vec3 error_coupling(const Modulation& m, const OrientationInput& in) const {
     Vec3 coupling = in.e_c ? *in.e_c : Vec3::Zero();
     if (m.coupling == Coupling::Spatial && in.q_robot) {
       const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
       coupling += m.coupling_gain * (e_robot - e_);
     }
     return coupling;
+  }
+
+  // |2 log(Q_robot conj(q))|^2 for the robot orientation of `in`.
+  static double distance2_to(const Quat& q, const OrientationInput& in) {
+    return quat::error(quat::same_hemisphere(in.q_robot->normalized(), q), q).squaredNorm();
+  }
+
+  // The forcing term f at a stage, spatially scaled, with z_c added: the push of (8) and (14).
+  Vec3 pushed(const Vec3& f, const OrientationInput& in) const {
+    return scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
+  }
+
+  // What a Runge-Kutta step holds fixed. Ude: with Q = exp(phi / 2) * Q_start,
+  // 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)): the constant
+  // products are formed once, a stage needs one exp, and the angle of each
+  // stage's log is found from the start's (quat::angled_near), which the last
+  // step left. The error formulation: the robot's e_Q for spatial coupling.
+  struct StepConstants {
+    Vec3 e_c = Vec3::Zero();
+    bool spatial = false;
+    double coupling_gain = 0.0;
+    Quat q_start = quat::identity(), to_robot = quat::identity();
+    quat::Angled to_goal;
+    Vec3 e_start = Vec3::Zero(), e_robot = Vec3::Zero();
+  };
+
+  StepConstants step_constants(const Modulation& m, const OrientationInput& in) const {
+    StepConstants c;
+    c.e_c = in.e_c ? *in.e_c : Vec3::Zero();
+    c.spatial = m.coupling == Coupling::Spatial && in.q_robot;
+    c.coupling_gain = m.coupling_gain;
+    if (model_.formulation == Formulation::Ude) {
+      c.q_start = q_;
+      c.to_goal = error_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
+      c.e_start = error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(c.to_goal));
+      c.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
+                             : c.to_goal.q;
+    } else if (c.spatial) {
+      c.e_robot = quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_);
+    }
+    return c;
+  }
+
+  // Ude's (8) at stage k, on the group: dphi/dt = dexp^-1_phi(omega) (omega
+  // itself at phi = 0, stage 0, which is at Q_start).
+  EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const Vec3& p, const Vec3& eta, int k, double gate,
+                                     const Vec3& push, double inv_tau, Vec3& dphi, Vec3& deta) const {
+    const Gains& g = model_.gains;
+    const Quat back = k == 0 ? quat::identity() : quat::exp(-0.5 * p);
+    const Vec3 e =
+        k == 0 ? c.e_start : Vec3(2.0 * quat::log(quat::angled_near(quat::mul(c.to_goal.q, back), c.to_goal)));
+    deta = (gate * g.alpha_z * (g.beta_z * e - eta) + push) * inv_tau;  // (8)
+    Vec3 coupling = c.e_c;
+    if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(c.to_robot, back));
+    const Vec3 omega = (eta + coupling) * inv_tau;
+    dphi = omega;
+    if (k > 0) dphi += (1.0 / 12.0) * p.cross(p.cross(omega)) - 0.5 * p.cross(omega);
+  }
+
+  // The new Q of Ude's step, and the error at it for the next evaluate() and step.
+  void end_ude_step(const StepConstants& c, const Vec3& phi) {
+    q_ = quat::renormalized(quat::mul(quat::exp(0.5 * phi), c.q_start));
+    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(q_)), c.to_goal));
+  }
+
+  // (14), (28) of the error formulation at a stage (e_Q, z).
+  EIGEN_ALWAYS_INLINE void error_stage(const StepConstants& c, const Vec3& e, const Vec3& z, double gate,
+                                       const Vec3& push, double inv_tau, Vec3& de, Vec3& dz) const {
+    const Gains& g = model_.gains;
+    dz = (-gate * g.alpha_z * (g.beta_z * e + z) + push) * inv_tau;  // (14), (28)
+    de = z + c.e_c;
+    if (c.spatial) de += c.coupling_gain * (c.e_robot - e);
+    de *= inv_tau;
   }
 
   // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
@@ -636,6 +723,8 @@ class OrientationSystem
   Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
   quat::ErrorMotion motion_;
   RungeKuttaStages<Vec3> stages_;
+  StepConstants stage_constants_;  // of the step that begin_stages began
+  Vec3 stage_phi_ = Vec3::Zero();  // Ude's phi of that step
   ForcingMemo<Vec3> memo_;
 };
 

@@ -95,6 +95,7 @@ struct PositionTrajectory : TimeRows, PositionRows {
 class PositionSystem
     : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
                          PositionTrajectory>,
+      public GoalMotionSplit<PositionSystem, PositionInput>,
       public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix> {
  public:
   using SampleFit::fit;
@@ -226,31 +227,42 @@ class PositionSystem
   // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
   // step, the phase exact at every stage (x_start to x_end), the forcing term
   // interpolated for the middle stages (ForcingMemo::at_stages), the goal
-  // held (the runner moves it, move_goal).
-  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
-                     const PositionInput& in) {
-    const Gains& g = model_.gains;
+  // held; integrate_rk4 (GoalMotionSplit) composes it with the goal's motion
+  // while the goal filter moves the goal.
+  void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
+                          const PositionInput& in) {
     const StagePhases phases(x_start, x_end);
     double gate[3];
     memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, stage_f_);
     for (int i = 0; i < 3; ++i) {
-      stage_f_[i] = scale_.cwiseProduct(stage_f_[i]);
-      if (in.z_c) stage_f_[i] += *in.z_c;
+      push(stage_f_[i], in);
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
-    const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const double inv_tau = 1.0 / tau;
     runge_kutta4(y_, z_, dt, stages_,
-                 [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int stage, Eigen::VectorXd& dy,
-                     Eigen::VectorXd& dz) {
-                   const int c = kStageTime[stage];
-                   dz = (gate[c] * g.alpha_z * (g.beta_z * (goal_ - y) - z) + stage_f_[c]) * inv_tau;  // (1)
-                   dy = z;
-                   if (in.y_c) dy += *in.y_c;
-                   if (spatial) dy += m.coupling_gain * (*in.y_robot - y);
-                   dy *= inv_tau;
+                 [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int k, Eigen::VectorXd& dy,
+                     Eigen::VectorXd& dz) QDMP_INLINE_STAGE {
+                   derivative(y, z, gate[kStageTime[k]], stage_f_[kStageTime[k]], inv_tau, m, in, dy, dz);
                  });
   }
+
+  // integrate_rk4 stage by stage, for a step whose stages take their phase
+  // and tau from the distance at each stage's state (OrientationSystem's
+  // begin_stages).
+  void begin_stages(const Modulation&, const PositionInput&) {}
+  void form_stage(int k, double h) { stages_.form(k, y_, z_, h); }
+  double stage_distance2(int k, const PositionInput& in, const Modulation&) const {
+    return in.y_robot ? (*in.y_robot - (k == 0 ? y_ : stages_.p)).squaredNorm() : 0.0;
+  }
+  void take_stage(int k, double x, double tau, const Modulation& m, const PositionInput& in) {
+    stage_f_[0] = memo_.at(basis_, weights_, x, &kernel_hint_);
+    push(stage_f_[0], in);
+    derivative(k == 0 ? y_ : stages_.p, k == 0 ? z_ : stages_.v, gate_value(model_.gate, x), stage_f_[0], 1.0 / tau,
+               m, in, stages_.kp[k], stages_.kv[k]);
+  }
+  void end_stages(double h) { stages_.finish(y_, z_, h); }
+
+  static bool measured(const PositionInput& in) { return in.y_robot != nullptr; }
 
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
@@ -341,6 +353,24 @@ class PositionSystem
     memo_.resize(d);
     weights_ = model_.weights;
   }
+  // The forcing term f at a stage, spatially scaled, with z_c added (in place).
+  void push(Eigen::VectorXd& f, const PositionInput& in) const {
+    f = scale_.cwiseProduct(f);
+    if (in.z_c) f += *in.z_c;
+  }
+
+  // (1), (28) at a stage (y, z), pushed by `push`.
+  EIGEN_ALWAYS_INLINE void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, double gate, const Eigen::VectorXd& push,
+                  double inv_tau, const Modulation& m, const PositionInput& in, Eigen::VectorXd& dy,
+                  Eigen::VectorXd& dz) const {
+    const Gains& g = model_.gains;
+    dz = (gate * g.alpha_z * (g.beta_z * (goal_ - y) - z) + push) * inv_tau;  // (1)
+    dy = z;
+    if (in.y_c) dy += *in.y_c;
+    if (m.coupling == Coupling::Spatial && in.y_robot) dy += m.coupling_gain * (*in.y_robot - y);
+    dy *= inv_tau;
+  }
+
   void update_scale() {
     for (Eigen::Index k = 0; k < dims(); ++k) scale_[k] = model_.scaled[k] ? goal_[k] - y0_[k] : 1.0;
   }
