@@ -115,6 +115,32 @@ static void BM_step_orientation(benchmark::State& s) {
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
+// A step while the goal filter (25) moves the goal (gain 20; the goal is set
+// anew after each reset, every 1000 steps, and the filter runs longer than
+// that): the Runge-Kutta step is then composed with the goal's exact motion,
+// three steps' work (split_goal_motion).
+static void BM_step_goal_filter(benchmark::State& s) {
+  const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
+  OrientationDMP dmp(60, Gains{}, f);
+  dmp.fit(demo().t, demo().q);
+  const Quat goal = quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), dmp.model().goal);
+  dmp.reset();
+  dmp.set_goal(goal, 20.0);
+  int k = 0;
+  for (auto _ : s) {
+    if (++k == 1000) {
+      s.PauseTiming();
+      dmp.reset();
+      dmp.set_goal(goal, 20.0);
+      k = 0;
+      s.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(dmp.step(1e-3).q[0]);
+  }
+  s.SetLabel(std::string(formulation_name(f)) + ", rk4, goal filter moving the goal");
+}
+BENCHMARK(BM_step_goal_filter)->Arg(0)->Arg(1);
+
 // A step at t = 0.5 tau and at t = 1000 tau (long after the motion, where the
 // phase would otherwise be subnormal): the cost must not depend on how long
 // the DMP has run. Each timed step starts from the same state (a copy).
