@@ -536,7 +536,8 @@ class OrientationDMP(_DMP):
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
         trained one or ``tau``), both ends included. Starts at rest unless
         ``omega0`` is given or ``demo_velocity=True`` (see :meth:`reset`). ``goal_change=(t_switch, goal)`` switches the goal
-        before the first sample with t >= t_switch, through the filter (25)
+        at t_switch exactly (the step across it is split there; at a sample's time, right after that
+        sample), through the filter (25)
         when ``filter_gain > 0``. Quaternions: as in :meth:`reset`.
         """
         order = quaternion_order(order)

@@ -210,3 +210,31 @@ TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
     }
   }
 }
+
+TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
+  // The step across the switch is split at its time, so the rollout keeps
+  // order 4 whether or not the time is a sample time of the grid, with an
+  // instant and with a filtered switch.
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    CartesianDMP dmp = fitted(f);
+    const CartesianGoal goal{Eigen::VectorXd(dmp.model().position.goal.array() + 0.1),
+                             quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), dmp.model().orientation.goal)};
+    for (double gain : {0.0, 20.0}) {
+      for (double time : {0.4, 0.40037}) {
+        const CartesianDMP::Switch at{time, goal, gain};
+        const auto run = [&](double dt) { return dmp.rollout(dt, 1.2, CartesianStart{}, at); };
+        const CartesianTrajectory fine = run(1e-5);
+        const Gap at_1ms = gap_between(run(1e-3), fine, 1e-3, 1e-5);
+        const Gap rk_4 = gap_between(run(1.5e-3), fine, 1.5e-3, 1e-5);
+        const Gap rk_2 = gap_between(run(7.5e-4), fine, 7.5e-4, 1e-5);
+        std::printf("%s, switch at %.5f, gain %.0f: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms ratio %.1f (rad), "
+                    "%.1f (m)\n",
+                    formulation_name(f), time, gain, at_1ms.rad, at_1ms.m, rk_4.rad / rk_2.rad, rk_4.m / rk_2.m);
+        EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
+        EXPECT_LE(at_1ms.m, 1e-6);
+        EXPECT_GT(rk_4.rad / rk_2.rad, 10.0);
+        EXPECT_GT(rk_4.m / rk_2.m, 10.0);
+      }
+    }
+  }
+}

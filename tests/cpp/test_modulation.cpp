@@ -264,9 +264,10 @@ TEST(Modulation, AnInstantGoalSwitchKeepsOmegaContinuous) {
       const double dt = i == 0 ? 1e-3 : 1e-4;
       OrientationDMP dmp(60, Gains{}, f);
       dmp.fit(demo.t, demo.q);
+      // The switch acts at t = 0.4, right after sample k.
       const Eigen::Index k = std::lround(0.4 / dt);
       const OrientationTrajectory tr = dmp.rollout(dt, 0.5, OrientationStart{}, GoalSwitch<Quat>{0.4, goal, 0.0});
-      jump[i] = (tr.omega.row(k) - tr.omega.row(k - 1)).norm();
+      jump[i] = (tr.omega.row(k + 1) - tr.omega.row(k)).norm();
     }
     std::printf("%s: omega change across the switch %.3g (dt 1 ms), %.3g (dt 0.1 ms) rad/s\n", formulation_name(f),
                 jump[0], jump[1]);

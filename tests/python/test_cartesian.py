@@ -48,7 +48,7 @@ def test_set_goal_online_matches_the_rollout_switch(cart):
     dmp.reset()
     ys, qs = [dmp.sample.y], [dmp.sample.q]
     for k in range(1, len(ref.t)):
-        if k == 500:
+        if k == 501:  # the switch at t = 0.5 acts right after the sample at 0.5
             dmp.set_goal(y_goal=NEW_Y, q_goal=NEW_Q, filter_gain=15.0)
         s = dmp.step(1e-3)
         ys.append(s.y)

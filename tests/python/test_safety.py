@@ -119,16 +119,21 @@ def test_failed_updates_leave_the_dmp_as_it_was(small_demo):
     assert np.array_equal(dmp.model.weights, before)
 
 
-def test_a_goal_switch_fires_at_the_first_sample_at_or_after_its_time(small_demo):
+def test_a_goal_switch_acts_at_its_time(small_demo):
+    """At a sample's time the switch acts right after that sample; between two
+    samples the step across it is split there; at t = 0 before the first step."""
     dmp = _fitted("orientation", small_demo)
     goal = quat.mul(quat.exp([0.2, 0.0, 0.0]), dmp.model.goal)
     base = dmp.rollout(dt=1e-3)
-    for t_switch, first_changed in ((0.4, 400), (0.4005, 401), (0.0, 1)):
+    for t_switch, first_changed in ((0.4, 401), (0.4005, 401), (0.0, 1)):
         tr = dmp.rollout(dt=1e-3, goal_change=(t_switch, goal))
         assert np.array_equal(tr.q[:first_changed], base.q[:first_changed])
-        # the sample at the switch is the first one computed after it: it differs
-        assert tr.t[first_changed] >= t_switch and not np.array_equal(tr.omega[first_changed + 1],
-                                                                      base.omega[first_changed + 1])
+        assert np.array_equal(tr.omega[:first_changed], base.omega[:first_changed])
+        # the first sample after the switch differs
+        assert tr.t[first_changed] > t_switch and not np.array_equal(tr.omega[first_changed], base.omega[first_changed])
+    # between samples, the switch's time counts, not the sample it falls before
+    late, early = (dmp.rollout(dt=1e-3, goal_change=(t, goal)) for t in (0.4009, 0.4001))
+    assert not np.array_equal(late.q[401:], early.q[401:])
 
 
 def test_time_does_not_drift_over_a_long_run(small_demo):

@@ -59,8 +59,8 @@ struct TimeRows {
   void store(Eigen::Index k, const SampleTime& s) { t[k] = s.t; }
 };
 
-// A goal switch at a given time of a rollout: it takes effect before the step
-// that produces the first sample with t >= time.
+// A goal switch at a given time of a rollout: it acts at that time exactly
+// (DMP::rollout_into).
 template <class Goal>
 struct GoalSwitch {
   double time = 0.0;
@@ -245,24 +245,7 @@ class DMP {
     system_.require_trained();
     require_positive(dt, "dt");
     system_.check(in);
-    advance_in_substeps(
-        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
-        [&](double h, double x_start, double x_end) {
-          const auto move_goal = [&](double s) { system_.move_goal(s, modulation_, in); };
-          if (integrator_ == Integrator::SemiImplicitEuler) {
-            system_.integrate(h, timing_.tau);
-            if (system_.goal_moves()) move_goal(h);
-            return x_end;
-          }
-          if (modulation_.stop != Stop::None && system_.measured(in)) {
-            const auto stages = [&](double s, double x0, double) { return integrate_measured_stages(s, x0, in); };
-            return system_.goal_moves() ? split_goal_motion(h, x_start, x_end, move_goal, stages)
-                                        : stages(h, x_start, x_end);
-          }
-          system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
-          return x_end;
-        },
-        [&] { evaluate(in); });
+    integrate_over(dt, in);
     clock_.advance(dt);
     evaluate(in);
     return sample_;
@@ -271,8 +254,11 @@ class DMP {
   const Sample& sample() const { return sample_; }
 
   // Steps from the current state `n` samples at dt (sample 0: the current
-  // one), calling write(k, sample) for each; a goal switch, if given, is
-  // applied before the step that reaches its time.
+  // one), calling write(k, sample) for each. A goal switch, if given, acts at
+  // its time exactly, whatever dt: the step across it is integrated up to
+  // it, the goal switches, and the step goes on (a switch at a sample's time
+  // acts right after that sample, one at or before the start before the
+  // first step).
   template <class Write>
   void rollout_into(double dt, Eigen::Index n, Write&& write, const std::optional<Switch>& goal_switch = std::nullopt) {
     const Hold hold(owner_, "dmp");
@@ -280,11 +266,12 @@ class DMP {
     bool switched = !goal_switch.has_value();
     for (Eigen::Index k = 0; k < n; ++k) {
       if (k > 0) {
-        if (!switched && clock_.peek(dt) >= goal_switch->time - 1e-9 * dt) {
-          set_goal(goal_switch->goal, goal_switch->filter_gain);
+        if (!switched && clock_.peek(dt) > goal_switch->time + 1e-9 * dt) {
           switched = true;
+          step_across_switch(dt, *goal_switch);
+        } else {
+          step(dt);
         }
-        step(dt);
       }
       write(k, sample_);
     }
@@ -315,6 +302,45 @@ class DMP {
   Goal goal() const { return system_.goal(); }  // the current goal (it moves under the goal filter)
 
  private:
+  // The step of a rollout (no robot inputs) in which its goal switch acts:
+  // up to the switch's time, the switch, the rest of dt; one sample at the end.
+  void step_across_switch(double dt, const Switch& goal_switch) {
+    system_.require_trained();
+    const double before = goal_switch.time - clock_.now();
+    const bool within = before > 1e-9 * dt;
+    if (within) {
+      integrate_over(before, Input{});
+      evaluate(Input{});
+    }
+    set_goal(goal_switch.goal, goal_switch.filter_gain);
+    integrate_over(within ? dt - before : dt, Input{});
+    clock_.advance(dt);
+    evaluate(Input{});
+  }
+
+  // Integrates the run over dt from the current state and the derivatives
+  // of the last evaluate() (the clock and the sample are the caller's).
+  void integrate_over(double dt, const Input& in) {
+    advance_in_substeps(
+        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
+        [&](double h, double x_start, double x_end) {
+          const auto move_goal = [&](double s) { system_.move_goal(s, modulation_, in); };
+          if (integrator_ == Integrator::SemiImplicitEuler) {
+            system_.integrate(h, timing_.tau);
+            if (system_.goal_moves()) move_goal(h);
+            return x_end;
+          }
+          if (modulation_.stop != Stop::None && system_.measured(in)) {
+            const auto stages = [&](double s, double x0, double) { return integrate_measured_stages(s, x0, in); };
+            return system_.goal_moves() ? split_goal_motion(h, x_start, x_end, move_goal, stages)
+                                        : stages(h, x_start, x_end);
+          }
+          system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
+          return x_end;
+        },
+        [&] { evaluate(in); });
+  }
+
   void evaluate(const Input& in) {
     timing_ = modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(in, modulation_));
     system_.evaluate(x_, timing_.tau, modulation_, in);
