@@ -235,7 +235,7 @@ class PositionSystem
     double gate[3];
     memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, stage_f_);
     for (int i = 0; i < 3; ++i) {
-      push(stage_f_[i], in);
+      make_push(stage_f_[i], in);
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
     const double inv_tau = 1.0 / tau;
@@ -255,8 +255,8 @@ class PositionSystem
     return in.y_robot ? (*in.y_robot - (k == 0 ? y_ : stages_.p)).squaredNorm() : 0.0;
   }
   void take_stage(int k, double x, double tau, const Modulation& m, const PositionInput& in) {
-    stage_f_[0] = memo_.at(basis_, weights_, x, &kernel_hint_);
-    push(stage_f_[0], in);
+    stage_f_[0] = memo_.at(basis_, weights_, x, &kernel_hint_);  // scratch: this stage's push
+    make_push(stage_f_[0], in);
     derivative(k == 0 ? y_ : stages_.p, k == 0 ? z_ : stages_.v, gate_value(model_.gate, x), stage_f_[0], 1.0 / tau,
                m, in, stages_.kp[k], stages_.kv[k]);
   }
@@ -353,16 +353,17 @@ class PositionSystem
     memo_.resize(d);
     weights_ = model_.weights;
   }
-  // The forcing term f at a stage, spatially scaled, with z_c added (in place).
-  void push(Eigen::VectorXd& f, const PositionInput& in) const {
+  // The forcing term f at a stage made the push of (1): spatially scaled,
+  // with z_c added (in place).
+  void make_push(Eigen::VectorXd& f, const PositionInput& in) const {
     f = scale_.cwiseProduct(f);
     if (in.z_c) f += *in.z_c;
   }
 
-  // (1), (28) at a stage (y, z), pushed by `push`.
-  EIGEN_ALWAYS_INLINE void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, double gate, const Eigen::VectorXd& push,
-                  double inv_tau, const Modulation& m, const PositionInput& in, Eigen::VectorXd& dy,
-                  Eigen::VectorXd& dz) const {
+  // (1), (28) at a stage (y, z), pushed by `push` (make_push).
+  EIGEN_ALWAYS_INLINE void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, double gate,
+                                      const Eigen::VectorXd& push, double inv_tau, const Modulation& m,
+                                      const PositionInput& in, Eigen::VectorXd& dy, Eigen::VectorXd& dz) const {
     const Gains& g = model_.gains;
     dz = (gate * g.alpha_z * (g.beta_z * (goal_ - y) - z) + push) * inv_tau;  // (1)
     dy = z;
