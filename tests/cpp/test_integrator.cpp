@@ -178,16 +178,24 @@ TEST(Integrator, EulerWithAGoalFilterStaysFirstOrder) {
 TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
   // With a robot held off the DMP, the phase and tau of each stage come from
   // the distance at that stage's state, and the phase is integrated with the
-  // system: the run stays of order 4, also with a goal filter. (The goal
+  // system: the run stays of order 4, also with spatial coupling and with a
+  // goal filter (whose motion re-expresses the coupling term). (The goal
   // is 0.3 rad off the trained one: on the way to the fig. 6 goal, phase
   // stopping holds Ude's DMP about pi from the robot, where the distance
   // |2 log(Q_robot conj(Q))| has its kink and no scheme keeps its order.)
   const Quat near_goal =
       quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), fitted(Formulation::Error).model().orientation.goal);
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    for (Stop stop : {Stop::Phase, Stop::Tau}) {
+    for (int mode = 0; mode < 3; ++mode) {
+      // Phase stopping, tau adaptation, and phase stopping with spatial coupling (gain 5).
+      const Stop stop = mode == 1 ? Stop::Tau : Stop::Phase;
+      Modulation modulation = stopping(stop, 20.0);
+      if (mode == 2) {
+        modulation.coupling = Coupling::Spatial;
+        modulation.coupling_gain = 5.0;
+      }
       for (std::optional<double> switch_time : {std::optional<double>{}, std::optional<double>{0.3}}) {
-        OnlineRuns runs(Integrator::RungeKutta4, f, switch_time, stopping(stop, 20.0), near_goal);
+        OnlineRuns runs(Integrator::RungeKutta4, f, switch_time, modulation, near_goal);
         // The modulation acts: at the end of the run the phase lags the
         // unmodulated run's (and, under tau adaptation, tau has grown).
         run_online(runs.dmp, 1e-3, CartesianInput{});
@@ -198,9 +206,10 @@ TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
         EXPECT_GT(runs.dmp.phase(), 1.5 * free_phase);
         if (stop == Stop::Tau) EXPECT_GT(runs.dmp.sample().tau, 1.5 * runs.dmp.tau());
         const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
-        std::printf("%s, stop %s%s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
+        std::printf("%s, stop %s%s%s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
                     "%.2e -> %.2e m (ratio %.1f)\n",
-                    formulation_name(f), stop == Stop::Phase ? "phase" : "tau", switch_time ? ", filtered goal" : "",
+                    formulation_name(f), stop == Stop::Phase ? "phase" : "tau", mode == 2 ? " +spatial coupling" : "",
+                    switch_time ? ", filtered goal" : "",
                     at_1ms.rad, at_1ms.m, rk_4.rad, rk_2.rad, rk_4.rad / rk_2.rad, rk_4.m, rk_2.m, rk_4.m / rk_2.m);
         EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
         EXPECT_LE(at_1ms.m, 1e-6);
