@@ -204,7 +204,9 @@ TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
         std::printf("phase %.4f against %.4f unmodulated, tau %.3f of %.3f\n", runs.dmp.phase(), free_phase,
                     runs.dmp.sample().tau, runs.dmp.tau());
         EXPECT_GT(runs.dmp.phase(), 1.5 * free_phase);
-        if (stop == Stop::Tau) EXPECT_GT(runs.dmp.sample().tau, 1.5 * runs.dmp.tau());
+        if (stop == Stop::Tau) {
+          EXPECT_GT(runs.dmp.sample().tau, 1.5 * runs.dmp.tau());
+        }
         const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
         std::printf("%s, stop %s%s%s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
                     "%.2e -> %.2e m (ratio %.1f)\n",
