@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "helpers.hpp"
 #include "qdmp/cartesian_dmp.hpp"
@@ -105,6 +106,25 @@ Modulation stopping(Stop stop, double gain) {
   return m;
 }
 
+// A goal 0.3 rad off the trained one and the position goal 0.1 m off.
+CartesianGoal goal_near_the_trained(const CartesianDMP& dmp) {
+  return CartesianGoal{Eigen::VectorXd(dmp.model().position.goal.array() + 0.1),
+                       quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), dmp.model().orientation.goal)};
+}
+
+// The targets at 1 ms and order 4 (halving dt from 1.5 ms divides the gap
+// by more than 10; 16 in theory), printed with `label`.
+void expect_order_four(Formulation f, const std::string& label, const Gap& at_1ms, const Gap& rk_4, const Gap& rk_2) {
+  std::printf("%s, %s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
+              "%.2e -> %.2e m (ratio %.1f)\n",
+              formulation_name(f), label.c_str(), at_1ms.rad, at_1ms.m, rk_4.rad, rk_2.rad, rk_4.rad / rk_2.rad,
+              rk_4.m, rk_2.m, rk_4.m / rk_2.m);
+  EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4) << label;
+  EXPECT_LE(at_1ms.m, 1e-6) << label;
+  EXPECT_GT(rk_4.rad / rk_2.rad, 10.0) << label;
+  EXPECT_GT(rk_4.m / rk_2.m, 10.0) << label;
+}
+
 }  // namespace
 
 TEST(Integrator, RungeKuttaMeetsTheTargetsAtOneMillisecond) {
@@ -152,15 +172,8 @@ TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (double switch_time : {0.0, 0.3}) {
       OnlineRuns runs(Integrator::RungeKutta4, f, switch_time);
-      const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
-      std::printf("%s, filtered from t = %.1f: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad "
-                  "(ratio %.1f), %.2e -> %.2e m (ratio %.1f)\n",
-                  formulation_name(f), switch_time, at_1ms.rad, at_1ms.m, rk_4.rad, rk_2.rad, rk_4.rad / rk_2.rad,
-                  rk_4.m, rk_2.m, rk_4.m / rk_2.m);
-      EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
-      EXPECT_LE(at_1ms.m, 1e-6);
-      EXPECT_GT(rk_4.rad / rk_2.rad, 10.0);  // order 4: 16
-      EXPECT_GT(rk_4.m / rk_2.m, 10.0);
+      expect_order_four(f, "filtered from t = " + std::to_string(switch_time), runs.gap(1e-3), runs.gap(1.5e-3),
+                        runs.gap(7.5e-4));
     }
   }
 }
@@ -183,8 +196,7 @@ TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
   // is 0.3 rad off the trained one: on the way to the fig. 6 goal, phase
   // stopping holds Ude's DMP about pi from the robot, where the distance
   // |2 log(Q_robot conj(Q))| has its kink and no scheme keeps its order.)
-  const Quat near_goal =
-      quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), fitted(Formulation::Error).model().orientation.goal);
+  const Quat near_goal = *goal_near_the_trained(fitted(Formulation::Error)).q;
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (int mode = 0; mode < 3; ++mode) {
       // Phase stopping, tau adaptation, and phase stopping with spatial coupling (gain 5).
@@ -207,16 +219,10 @@ TEST(Integrator, PhaseStoppingAndTauAdaptationKeepTheOrder) {
         if (stop == Stop::Tau) {
           EXPECT_GT(runs.dmp.sample().tau, 1.5 * runs.dmp.tau());
         }
-        const Gap at_1ms = runs.gap(1e-3), rk_4 = runs.gap(1.5e-3), rk_2 = runs.gap(7.5e-4);
-        std::printf("%s, stop %s%s%s: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms: %.2e -> %.2e rad (ratio %.1f), "
-                    "%.2e -> %.2e m (ratio %.1f)\n",
-                    formulation_name(f), stop == Stop::Phase ? "phase" : "tau", mode == 2 ? " +spatial coupling" : "",
-                    switch_time ? ", filtered goal" : "",
-                    at_1ms.rad, at_1ms.m, rk_4.rad, rk_2.rad, rk_4.rad / rk_2.rad, rk_4.m, rk_2.m, rk_4.m / rk_2.m);
-        EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
-        EXPECT_LE(at_1ms.m, 1e-6);
-        EXPECT_GT(rk_4.rad / rk_2.rad, 10.0);  // order 4: 16
-        EXPECT_GT(rk_4.m / rk_2.m, 10.0);
+        expect_order_four(f,
+                          std::string("stop ") + (stop == Stop::Phase ? "phase" : "tau") +
+                              (mode == 2 ? " +spatial coupling" : "") + (switch_time ? ", filtered goal" : ""),
+                          runs.gap(1e-3), runs.gap(1.5e-3), runs.gap(7.5e-4));
       }
     }
   }
@@ -228,23 +234,15 @@ TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
   // instant and with a filtered switch.
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     CartesianDMP dmp = fitted(f);
-    const CartesianGoal goal{Eigen::VectorXd(dmp.model().position.goal.array() + 0.1),
-                             quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), dmp.model().orientation.goal)};
+    const CartesianGoal goal = goal_near_the_trained(dmp);
     for (double gain : {0.0, 20.0}) {
       for (double time : {0.4, 0.40037}) {
         const CartesianDMP::Switch at{time, goal, gain};
         const auto run = [&](double dt) { return dmp.rollout(dt, 1.2, CartesianStart{}, at); };
         const CartesianTrajectory fine = run(1e-5);
-        const Gap at_1ms = gap_between(run(1e-3), fine, 1e-3, 1e-5);
-        const Gap rk_4 = gap_between(run(1.5e-3), fine, 1.5e-3, 1e-5);
-        const Gap rk_2 = gap_between(run(7.5e-4), fine, 7.5e-4, 1e-5);
-        std::printf("%s, switch at %.5f, gain %.0f: rk4 at 1 ms %.2e rad, %.2e m; 1.5 -> 0.75 ms ratio %.1f (rad), "
-                    "%.1f (m)\n",
-                    formulation_name(f), time, gain, at_1ms.rad, at_1ms.m, rk_4.rad / rk_2.rad, rk_4.m / rk_2.m);
-        EXPECT_LE(at_1ms.rad, f == Formulation::Error ? 1e-5 : 1e-4);
-        EXPECT_LE(at_1ms.m, 1e-6);
-        EXPECT_GT(rk_4.rad / rk_2.rad, 10.0);
-        EXPECT_GT(rk_4.m / rk_2.m, 10.0);
+        const auto gap_at = [&](double dt) { return gap_between(run(dt), fine, dt, 1e-5); };
+        expect_order_four(f, "switch at " + std::to_string(time) + ", gain " + std::to_string(gain), gap_at(1e-3),
+                          gap_at(1.5e-3), gap_at(7.5e-4));
       }
     }
   }
