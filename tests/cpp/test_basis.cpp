@@ -1,15 +1,57 @@
 // Kernels, the truncated forcing term against the full sum, and training.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "helpers.hpp"
 #include "qdmp/basis.hpp"
 #include "qdmp/finite_difference.hpp"
+#include "qdmp/inline_exp.hpp"
 #include "qdmp/integrator.hpp"
 #include "qdmp/phase.hpp"
 
 using namespace qdmp;
+
+namespace {
+// |a - b| in units of the last place of b.
+double ulps(double a, long double exact) {
+  const double b = static_cast<double>(exact);
+  const double ulp = std::nextafter(b, INFINITY) - b;
+  return static_cast<double>(std::abs(static_cast<long double>(a) - exact) / ulp);
+}
+}  // namespace
+
+// The kernels' exp: within 1.5 ulp of the exact value (long double's expl) over
+// the exponents the forcing term takes, [-30, 0], over the whole normal range,
+// and near 0, at a million points each; at the edges of the range and at the
+// special values it returns what std::exp returns.
+TEST(InlineExp, IsWithinOneAndAHalfUlpOfTheExactValue) {
+  std::mt19937_64 rng(5);
+  const double ranges[][2] = {{-30.0, 0.0}, {-707.9, 707.9}, {-1e-3, 1e-3}};
+  for (const auto& range : ranges) {
+    std::uniform_real_distribution<double> a(range[0], range[1]);
+    double worst = 0.0, worst_at = 0.0;
+    for (int i = 0; i < 1000000; ++i) {
+      const double v = a(rng);
+      const double err = ulps(inline_exp(v), std::exp(static_cast<long double>(v)));
+      if (err > worst) worst = err, worst_at = v;
+    }
+    EXPECT_LE(worst, 1.5) << "in [" << range[0] << ", " << range[1] << "], worst at a = " << worst_at;
+  }
+  for (int j = 0; j <= 64; ++j) {  // the table's points, exact to rounding
+    const double v = j * std::log(2.0) / 64.0 - 20.0 * std::log(2.0);
+    EXPECT_LE(ulps(inline_exp(v), std::exp(static_cast<long double>(v))), 1.5) << "a = " << v;
+  }
+  EXPECT_EQ(inline_exp(0.0), 1.0);
+  EXPECT_EQ(inline_exp(-0.0), 1.0);
+  for (double v : {-707.999, 707.999})  // the last of the inline range
+    EXPECT_LE(ulps(inline_exp(v), std::exp(static_cast<long double>(v))), 1.5) << "a = " << v;
+  for (double v : {-708.0, 708.0, -745.0, -745.2, -746.0, 709.7, 710.0, -HUGE_VAL, HUGE_VAL})
+    EXPECT_EQ(inline_exp(v), std::exp(v)) << "a = " << v;
+  EXPECT_TRUE(std::isnan(inline_exp(NAN)));
+}
 
 TEST(Basis, CentresAreEquallySpacedInTime) {
   const GaussianBasis basis(60, kDefaultAlphaX);

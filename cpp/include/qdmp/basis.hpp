@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/inline_exp.hpp"
 #include "qdmp/limits.hpp"
 
 namespace qdmp {
@@ -90,16 +91,16 @@ class GaussianBasis {
     const double e0 = widths_[i0] * d0 * d0;
     const double limit = e0 + kLogTruncation;
     const double shift = relative ? e0 : 0.0;
-    visit(i0, relative ? 1.0 : std::exp(-e0));
+    visit(i0, relative ? 1.0 : inline_exp(-e0));
     for (int i = i0 - 1; i >= 0; --i) {
       const double d = x - centres_[i], e = widths_[i] * d * d;
       if (e > limit && centres_[i] >= x) break;
-      visit(i, std::exp(shift - e));
+      visit(i, inline_exp(shift - e));
     }
     for (int i = i0 + 1; i < n; ++i) {
       const double d = x - centres_[i], e = widths_[i] * d * d;
       if (e > limit && centres_[i] <= x) break;
-      visit(i, std::exp(shift - e));
+      visit(i, inline_exp(shift - e));
     }
   }
 
