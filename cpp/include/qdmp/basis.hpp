@@ -216,12 +216,19 @@ class GaussianBasis {
   Eigen::VectorXd centres_, widths_;
 
   // The sums of forcing() and forcing_and_slope(). A fixed-size term
-  // (orientation's 3) is summed in locals, which stay in registers across
-  // the calls to exp; a dynamic one in place.
+  // (orientation's 3) is summed in locals, which stay in registers in the
+  // kernel loop; so is a dynamic one of 3 (a 3-D position), whose loop over
+  // its entries would otherwise cost more than the rest of the sum; any
+  // other in place.
   template <bool kSlope, class Weights, class Out>
   void accumulate_forcing(double x, const Weights& weights, Out& out, Out& slope, int* hint) const {
     if constexpr (Out::SizeAtCompileTime != Eigen::Dynamic) {
       typename Out::PlainObject f, df;
+      sum_forcing<kSlope>(x, weights, f, df, hint);
+      out = f;
+      if (kSlope) slope = df;
+    } else if (weights.cols() == 3) {
+      Eigen::Vector3d f, df;
       sum_forcing<kSlope>(x, weights, f, df, hint);
       out = f;
       if (kSlope) slope = df;
@@ -232,6 +239,13 @@ class GaussianBasis {
 
   template <bool kSlope, class Weights, class Out>
   void sum_forcing(double x, const Weights& weights, Out& out, Out& slope, int* hint) const {
+    constexpr int kSize = Out::SizeAtCompileTime;
+    const auto row = [&](int i) {
+      if constexpr (kSize != Eigen::Dynamic)
+        return weights.row(i).template head<kSize>().transpose();
+      else
+        return weights.row(i).transpose();
+    };
     out.setZero();
     if (kSlope) slope.setZero();
     double sum = 0.0, sum_rate = 0.0;
@@ -239,11 +253,11 @@ class GaussianBasis {
         x,
         [&](int i, double psi) {
           sum += psi;
-          out += psi * weights.row(i).transpose();
+          out += psi * row(i);
           if (kSlope) {
             const double rate = -2.0 * widths_[i] * (x - centres_[i]) * psi;  // dPsi_i/dx, relative
             sum_rate += rate;
-            slope += rate * weights.row(i).transpose();
+            slope += rate * row(i);
           }
         },
         hint, true);
