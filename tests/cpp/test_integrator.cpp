@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
 
 #include "helpers.hpp"
@@ -154,6 +155,47 @@ TEST(Integrator, ErrorsFallWithDtAsTheOrderSays) {
     EXPECT_GT(rk_4 / rk_2, 10.0);  // order 4: 16
     EXPECT_GT(eu_4 / eu_2, 1.6);   // order 1: 2
     EXPECT_LT(eu_4 / eu_2, 2.6);
+  }
+}
+
+// LinearRungeKutta4 is runge_kutta4's four stages in closed form: on random
+// linear systems (a coupling term in p's row, negative steps as the triple
+// jump takes, fixed and dynamic states), both give the same step to
+// rounding (relative to the state's size), and prepare() forms the matrices
+// anew when A or h changes.
+TEST(Integrator, ALinearSystemsStepIsItsFourStagesInClosedForm) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  LinearRungeKutta4 linear;
+  const auto check = [&](auto p, auto v, const Eigen::Matrix2d& a, double h) {
+    using V = decltype(p);
+    V bp = p, bv[3] = {p, p, p};
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      bp[i] = normal(rng);
+      for (V& b : bv) b[i] = normal(rng);
+    }
+    V p_stages = p, v_stages = v;
+    RungeKuttaStages<V> stages;
+    stages.resize(p.size());
+    runge_kutta4(p_stages, v_stages, h, stages, [&](const V& sp, const V& sv, int k, V& dp, V& dv) {
+      dp = a(0, 0) * sp + a(0, 1) * sv + bp;
+      dv = a(1, 0) * sp + a(1, 1) * sv + bv[kStageTime[k]];
+    });
+    linear.prepare(a, h);
+    linear.step(p, v, bp, bv[0], bv[1], bv[2]);
+    const double scale = 1.0 + std::max(p_stages.cwiseAbs().maxCoeff(), v_stages.cwiseAbs().maxCoeff());
+    EXPECT_MATRIX_NEAR(p, p_stages, 1e-14 * scale);
+    EXPECT_MATRIX_NEAR(v, v_stages, 1e-14 * scale);
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    const Gains g;
+    const double inv_tau = 0.2 + std::abs(normal(rng)), coupling = trial % 2 ? std::abs(normal(rng)) : 0.0;
+    const Eigen::Matrix2d dmp = transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling);
+    const Eigen::Matrix2d any = Eigen::Matrix2d::Random();
+    for (double h : {1e-3, 0.05, -0.0017, 1.3e-3}) {
+      check(Vec3(Vec3::Random()), Vec3(Vec3::Random()), dmp, h);
+      check(Eigen::VectorXd(Eigen::VectorXd::Random(5)), Eigen::VectorXd(Eigen::VectorXd::Random(5)), any, h);
+    }
   }
 }
 

@@ -117,6 +117,60 @@ void runge_kutta4(V& p, V& v, double h, RungeKuttaStages<V>& s, Derivative&& der
   s.finish(p, v, h);
 }
 
+// The classical Runge-Kutta step (order 4) of a linear system whose
+// components i all follow one 2x2 matrix A:
+//   p_i' = A00 p_i + A01 v_i + bp_i,  v_i' = A10 p_i + A11 v_i + bv_i(t),
+// bp held over the step and bv taken at the stage times (start, middle, end),
+// as the transformation systems (1) and (14) are with the gains, tau and the
+// coupling gain held. runge_kutta4's four stages then sum to a matrix
+// polynomial of Z = h A: s+ = M s + N0 b(0) + N1 b(h/2) + (h/6) b(h), with
+//   M = I + Z + Z^2/2 + Z^3/6 + Z^4/24,
+//   N0 = h/6 (I + Z + Z^2/2 + Z^3/4),  N1 = h/6 (4 I + 2 Z + Z^2/2),
+// the same step to rounding at a fifth of the work. prepare() forms the
+// matrices for (A, h) and keeps them while A and h stay the same.
+class LinearRungeKutta4 {
+ public:
+  void prepare(const Eigen::Matrix2d& a, double h) {
+    if (h == h_ && a == a_) return;
+    a_ = a;
+    h_ = h;
+    const Eigen::Matrix2d i = Eigen::Matrix2d::Identity(), z = h * a, z2 = z * z, z3 = z2 * z;
+    m_ = i + z + 0.5 * z2 + (1.0 / 6.0) * z3 + (1.0 / 24.0) * (z2 * z2);
+    n0_ = (h / 6.0) * (i + z + 0.5 * z2 + 0.25 * z3);
+    n1_ = (h / 6.0) * (4.0 * i + 2.0 * z + 0.5 * z2);
+    held_ = n0_.col(0) + n1_.col(0);
+    held_[0] += h / 6.0;
+  }
+
+  // One step of every component of (p, v); bv0, bv_mid, bv_end are bv at the
+  // stage times. Coefficient-wise, so a dynamic V allocates nothing.
+  template <class V>
+  void step(V& p, V& v, const V& bp, const V& bv0, const V& bv_mid, const V& bv_end) const {
+    const double e = h_ / 6.0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      const double p0 = p[i], v0 = v[i];
+      p[i] = m_(0, 0) * p0 + m_(0, 1) * v0 + held_[0] * bp[i] + n0_(0, 1) * bv0[i] + n1_(0, 1) * bv_mid[i];
+      v[i] = m_(1, 0) * p0 + m_(1, 1) * v0 + held_[1] * bp[i] + n0_(1, 1) * bv0[i] + n1_(1, 1) * bv_mid[i] +
+             e * bv_end[i];
+    }
+  }
+
+ private:
+  Eigen::Matrix2d a_ = Eigen::Matrix2d::Zero(), m_, n0_, n1_;
+  Eigen::Vector2d held_;  // the response to bp, held over the stages: column 0 of N0 + N1 + h/6 I
+  double h_ = -1.0;       // no step prepared
+};
+
+// The matrix A of LinearRungeKutta4 for the transformation systems (1) and
+// (14) in (p, v) = (y, z) or (e_Q, z), gate off: tau v' = -alpha_z (beta_z p +
+// v) + ..., tau p' = v - k_c p + ... with k_c the spatial coupling gain (0
+// without spatial coupling).
+inline Eigen::Matrix2d transformation_matrix(double alpha_z, double beta_z, double inv_tau, double coupling_gain) {
+  Eigen::Matrix2d a;
+  a << -coupling_gain * inv_tau, inv_tau, -alpha_z * beta_z * inv_tau, -alpha_z * inv_tau;
+  return a;
+}
+
 // The weights of Yoshida's triple jump (1990): three steps of a symmetric
 // method of order 2 over w1 h, w0 h, w1 h make one of order 4 over h.
 inline const double kTripleJumpOuter = 1.0 / (2.0 - std::cbrt(2.0));

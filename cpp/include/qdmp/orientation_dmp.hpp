@@ -347,6 +347,14 @@ class OrientationSystem
       };
       runge_kutta4(phi, eta_, dt, stages_, stage);
       end_ude_step(c, phi);
+    } else if (model_.gate == LinearGate::None) {
+      // (14), (28) are linear in (e_Q, z) with the gains held: the same
+      // Runge-Kutta step as error_stage's four stages, in closed form.
+      const double coupling_gain = c.spatial ? c.coupling_gain : 0.0;
+      const Gains& g = model_.gains;
+      linear_step_.prepare(transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling_gain), dt);
+      const Vec3 held = (c.e_c + coupling_gain * c.e_robot) * inv_tau;
+      linear_step_.step(e_, z_, held, Vec3(push[0] * inv_tau), Vec3(push[1] * inv_tau), Vec3(push[2] * inv_tau));
     } else {
       const auto stage = [&](const Vec3& e, const Vec3& z, int k, Vec3& de, Vec3& dz) QDMP_INLINE_STAGE {
         error_stage(c, e, z, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, de, dz);
@@ -723,6 +731,7 @@ class OrientationSystem
   Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
   quat::ErrorMotion motion_;
   RungeKuttaStages<Vec3> stages_;
+  LinearRungeKutta4 linear_step_;  // the error formulation's step, gate off
   StepConstants stage_constants_;  // of the step that begin_stages began
   Vec3 stage_phi_ = Vec3::Zero();  // Ude's phi of that step
   ForcingMemo<Vec3> memo_;

@@ -239,11 +239,34 @@ class PositionSystem
       gate[i] = gate_value(model_.gate, phases.x[i]);
     }
     const double inv_tau = 1.0 / tau;
+    if (model_.gate == LinearGate::None) {
+      linear_rk4_held(dt, inv_tau, m, in);
+      return;
+    }
     runge_kutta4(y_, z_, dt, stages_,
                  [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int k, Eigen::VectorXd& dy,
                      Eigen::VectorXd& dz) QDMP_INLINE_STAGE {
                    derivative(y, z, gate[kStageTime[k]], stage_f_[kStageTime[k]], inv_tau, m, in, dy, dz);
                  });
+  }
+
+  // (1), (28) are linear in (y, z) with the gains held: the same Runge-Kutta
+  // step as derivative()'s four stages, in closed form. stage_f_ holds the
+  // pushes at the stage times; they become the inputs of z's equation, and
+  // the goal's alpha_z beta_z g / tau is added to them in place.
+  void linear_rk4_held(double dt, double inv_tau, const Modulation& m, const PositionInput& in) {
+    const Gains& g = model_.gains;
+    const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
+    const double coupling_gain = spatial ? m.coupling_gain : 0.0;
+    linear_step_.prepare(transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling_gain), dt);
+    for (Eigen::VectorXd& f : stage_f_) f = (f + (g.alpha_z * g.beta_z) * goal_) * inv_tau;
+    Eigen::VectorXd& held = stages_.p;  // scratch: the input of y's equation
+    if (in.y_c)
+      held = *in.y_c * inv_tau;
+    else
+      held.setZero();
+    if (spatial) held += (coupling_gain * inv_tau) * *in.y_robot;
+    linear_step_.step(y_, z_, held, stage_f_[0], stage_f_[1], stage_f_[2]);
   }
 
   // integrate_rk4 stage by stage, for a step whose stages take their phase
@@ -385,6 +408,7 @@ class PositionSystem
   ForcingMemo<Eigen::VectorXd> memo_;
   Eigen::VectorXd stage_f_[3];  // scaled forcing (and z_c) at the Runge-Kutta stage times
   RungeKuttaStages<Eigen::VectorXd> stages_;
+  LinearRungeKutta4 linear_step_;  // the step with the gate off
 };
 
 inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {
