@@ -143,7 +143,9 @@ BENCHMARK(BM_step_goal_filter)->Arg(0)->Arg(1);
 
 // A step at t = 0.5 tau and at t = 1000 tau (long after the motion, where the
 // phase would otherwise be subnormal): the cost must not depend on how long
-// the DMP has run. Each timed step starts from the same state (a copy).
+// the DMP has run. The run goes back to the state reached there (a copy,
+// outside the timing) every 100 steps, so the steps timed lie within 0.1 tau
+// after it (the demo's tau is 1 s).
 static void BM_step_after(benchmark::State& s) {
   const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
   OrientationDMP dmp(60, Gains{}, f);
@@ -151,7 +153,17 @@ static void BM_step_after(benchmark::State& s) {
   dmp.reset();
   const long steps = s.range(1) == 0 ? 500 : 1000000;  // 0.5 tau or 1000 tau at 1 ms
   for (long k = 0; k < steps; ++k) dmp.step(1e-3);
-  for (auto _ : s) benchmark::DoNotOptimize(dmp.step(1e-3).q[0]);
+  const OrientationDMP reached = dmp;
+  int k = 0;
+  for (auto _ : s) {
+    if (++k == 100) {
+      s.PauseTiming();
+      dmp = reached;
+      k = 0;
+      s.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(dmp.step(1e-3).q[0]);
+  }
   s.SetLabel(std::string(formulation_name(f)) + (s.range(1) == 0 ? " at t = 0.5 tau" : " at t = 1000 tau"));
 }
 BENCHMARK(BM_step_after)->ArgsProduct({{0, 1}, {0, 1}});

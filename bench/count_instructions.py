@@ -1,12 +1,14 @@
-"""Instructions of one C++ orientation step, counted by callgrind.
+"""Instructions of one C++ DMP step, counted by callgrind.
 
 Runs bench/step_instructions.cpp under `valgrind --tool=callgrind` for 1000
 and for 11000 steps and prints the difference over 10000 steps, for both
-formulations and both integrators: the fit and the set-up cancel out. Unlike
+orientation formulations and both integrators: the fit and the set-up cancel
+out. Given bench/step_instructions_cartesian.cpp's program too, it counts the
+Runge-Kutta step of a 3-D position DMP and of a Cartesian DMP the same way. Unlike
 the times of bench_core.cpp, these counts repeat exactly whatever the load
 of the machine, so they compare two versions of the code across sessions.
 
-    python bench/count_instructions.py build/cpp/qdmp_step_instructions
+    python bench/count_instructions.py build/cpp/qdmp_step_instructions [build/cpp/qdmp_step_instructions_cartesian]
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import tempfile
 from pathlib import Path
 
 CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler")]
+CARTESIAN_CASES = [("position", "rk4"), ("cartesian", "rk4")]
 SHORT, LONG = 1000, 11000
 
 
@@ -34,20 +37,24 @@ def instructions(program: Path, steps: int, formulation: str, integrator: str) -
     return int(found.group(1).replace(",", ""))
 
 
+def per_step(program: Path, kind: str, integrator: str) -> float:
+    return (instructions(program, LONG, kind, integrator)
+            - instructions(program, SHORT, kind, integrator)) / (LONG - SHORT)
+
+
 def main() -> int:
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 3):
         print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
         return 2
-    program = Path(sys.argv[1])
+    programs = [(Path(sys.argv[1]), CASES)] + ([(Path(sys.argv[2]), CARTESIAN_CASES)] if len(sys.argv) == 3 else [])
     if shutil.which("valgrind") is None:
         print("valgrind not found: instruction counts skipped")
         return 0
-    print(f"Instructions of one orientation step (callgrind, ({LONG} - {SHORT}) steps / {LONG - SHORT}; "
-          "embedded demo, 60 kernels, 1 ms):")
-    for formulation, integrator in CASES:
-        per_step = (instructions(program, LONG, formulation, integrator)
-                    - instructions(program, SHORT, formulation, integrator)) / (LONG - SHORT)
-        print(f"  {formulation:<6} {integrator:<6} {per_step:7.0f}")
+    print(f"Instructions of one step (callgrind, ({LONG} - {SHORT}) steps / {LONG - SHORT}; "
+          "embedded demo, 60 kernels, 1 ms; error and ude: orientation):")
+    for program, cases in programs:
+        for kind, integrator in cases:
+            print(f"  {kind:<9} {integrator:<6} {per_step(program, kind, integrator):7.0f}")
     return 0
 
 
