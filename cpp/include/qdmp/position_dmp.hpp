@@ -232,17 +232,15 @@ class PositionSystem
   void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
                           const PositionInput& in) {
     const StagePhases phases(x_start, x_end);
-    double gate[3];
     memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, stage_f_);
-    for (int i = 0; i < 3; ++i) {
-      make_push(stage_f_[i], in);
-      gate[i] = gate_value(model_.gate, phases.x[i]);
-    }
+    for (Eigen::VectorXd& f : stage_f_) make_push(f, in);
     const double inv_tau = 1.0 / tau;
     if (model_.gate == LinearGate::None) {
       linear_rk4_held(dt, inv_tau, m, in);
       return;
     }
+    double gate[3];
+    for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
     runge_kutta4(y_, z_, dt, stages_,
                  [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int k, Eigen::VectorXd& dy,
                      Eigen::VectorXd& dz) QDMP_INLINE_STAGE {
