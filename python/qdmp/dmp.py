@@ -77,6 +77,14 @@ def _vector3(name: str, value: Any) -> Optional[np.ndarray]:
     return optional_vector(name, value, 3)
 
 
+def _amplification_limit(value: Any) -> float:
+    """ude_max_amplification: a number >= 1, inf for no check (C++ checks the range)."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"ude_max_amplification: must be a number >= 1 (infinity: no check), got {value!r}") from None
+
+
 def _filter_gain(value: Any) -> float:
     """alpha_g of the goal filter (25): 0 switches at once, > 0 filters (as in C++)."""
     try:
@@ -309,10 +317,12 @@ class _DMP:
         return self._core.model
 
     @staticmethod
-    def _fit_options(regression: str, ridge: float, scaling_atol: float, scaling_rtol: float) -> Any:
+    def _fit_options(regression: str, ridge: float, scaling_atol: float, scaling_rtol: float,
+                     ude_max_amplification: float = _FIT.ude_max_amplification) -> Any:
         return _core.FitOptions(regression=choice("regression", regression, REGRESSIONS),
                                 ridge=finite_number("ridge", ridge), scaling_atol=finite_number("scaling_atol", scaling_atol),
-                                scaling_rtol=finite_number("scaling_rtol", scaling_rtol))
+                                scaling_rtol=finite_number("scaling_rtol", scaling_rtol),
+                                ude_max_amplification=_amplification_limit(ude_max_amplification))
 
     def save(self, path: Any) -> None:
         """Writes the model as versioned JSON, atomically (docs/model-format.md):
@@ -419,7 +429,7 @@ class OrientationDMP(_DMP):
     def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
             scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol,
-            order: str = "wxyz") -> "OrientationDMP":
+            ude_max_amplification: float = _FIT.ude_max_amplification, order: str = "wxyz") -> "OrientationDMP":
         """Learns the forcing term from one demonstration or several; then ``reset()``.
 
         Several demos: ``t``, ``q`` (and ``omega``, ``domega``) as lists with
@@ -446,6 +456,11 @@ class OrientationDMP(_DMP):
         unwrapped past 2 pi along the demo and ``model.e0`` keeps the
         start's whole turns, which a new goal keeps too. Ude's formulation
         cannot follow them and refuses such a demo (docs/conventions.md).
+        Nor can it follow a demo whose |e_Q| stays large for long: (8) is
+        unstable across its own path above about 2.53 rad (default gains),
+        and a demo along which it would amplify a deviation more than
+        ``ude_max_amplification``-fold (default 1000) is refused too
+        (``float("inf")``: no check; docs/conventions.md).
 
         Training: eq. (12) for Ude, the corrected eq. (23) for the error
         formulation; ``regression="ridge"`` (the default: regularised least
@@ -472,7 +487,7 @@ class OrientationDMP(_DMP):
                 w_list.append(_stack(w_name, w_i, n, 3))
                 dw_list.append(_stack(dw_name, dw_i, n, 3))
         self._core.fit(t_list, q_list, w_list if omega is not None else None, dw_list if omega is not None else None,
-                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification))
         return self
 
     @property
@@ -695,7 +710,8 @@ class CartesianDMP(_Positions, _DMP):
 
     def fit(self, t: Any, y: Any, q: Any = None, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
             ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
-            scaling_rtol: float = _FIT.scaling_rtol, order: str = "wxyz") -> "CartesianDMP":
+            scaling_rtol: float = _FIT.scaling_rtol, ude_max_amplification: float = _FIT.ude_max_amplification,
+            order: str = "wxyz") -> "CartesianDMP":
         """Learns both parts from one demo or several: ``t`` (N,), ``y`` (N, D),
         ``q`` (N, 4) (or a scipy ``Rotation``; ``order`` as in
         :meth:`OrientationDMP.fit`); or ``fit(t, poses)`` with ``q`` left out
@@ -719,7 +735,8 @@ class CartesianDMP(_Positions, _DMP):
                 continue
             y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
             q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4, order))
-        self._core.fit(t_list, y_list, q_list, self._fit_options(regression, ridge, scaling_atol, scaling_rtol))
+        self._core.fit(t_list, y_list, q_list,
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification))
         return self
 
     @property

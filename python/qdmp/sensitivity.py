@@ -103,10 +103,11 @@ def _with_magnitude(case: DemoCase, magnitude: float) -> Tuple[np.ndarray, np.nd
 
 
 def _fit(formulation: str, alpha_z: float, t: np.ndarray, q: np.ndarray) -> Optional[OrientationDMP]:
-    """A fitted DMP, or None where the formulation refuses the demo (Ude reaching a full turn)."""
+    """A fitted DMP, or None where the formulation refuses the demo (Ude reaching a full turn). Ude's
+    stability check is off: the sweep shows (8) where it is unstable too."""
     try:
         return OrientationDMP(n_kernels=N_KERNELS, alpha_z=alpha_z, beta_z=alpha_z / 4.0, alpha_x=DEFAULT_ALPHA_X,
-                              formulation=formulation).fit(t, q)
+                              formulation=formulation).fit(t, q, ude_max_amplification=float("inf"))
     except ValueError as exc:
         if "full turn" in str(exc):
             return None

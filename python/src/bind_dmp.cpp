@@ -171,21 +171,25 @@ void bind_options(py::module_& m) {
   // The defaults of fit live here, in the C++ struct; Python reads them.
   const FitOptions fo;
   py::class_<FitOptions>(m, "FitOptions")
-      .def(py::init([](Regression regression, double ridge, double scaling_atol, double scaling_rtol) {
+      .def(py::init([](Regression regression, double ridge, double scaling_atol, double scaling_rtol,
+                       double ude_max_amplification) {
              FitOptions out;
              out.regression = regression;
              out.ridge = ridge;
              out.scaling_atol = scaling_atol;
              out.scaling_rtol = scaling_rtol;
+             out.ude_max_amplification = ude_max_amplification;
              out.validate();
              return out;
            }),
            py::arg("regression") = fo.regression, py::arg("ridge") = fo.ridge,
-           py::arg("scaling_atol") = fo.scaling_atol, py::arg("scaling_rtol") = fo.scaling_rtol)
+           py::arg("scaling_atol") = fo.scaling_atol, py::arg("scaling_rtol") = fo.scaling_rtol,
+           py::arg("ude_max_amplification") = fo.ude_max_amplification)
       .def_readonly("regression", &FitOptions::regression)
       .def_readonly("ridge", &FitOptions::ridge)
       .def_readonly("scaling_atol", &FitOptions::scaling_atol)
-      .def_readonly("scaling_rtol", &FitOptions::scaling_rtol);
+      .def_readonly("scaling_rtol", &FitOptions::scaling_rtol)
+      .def_readonly("ude_max_amplification", &FitOptions::ude_max_amplification);
 
   m.attr("DEFAULT_ALPHA_X") = kDefaultAlphaX;
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;

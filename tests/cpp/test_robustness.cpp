@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 
 #include "helpers.hpp"
 #include "qdmp/cartesian_dmp.hpp"
@@ -67,9 +68,14 @@ TEST(Robustness, RotationsNear2PiAndAntipodalGoals) {
   spec.wind_up = 0.0;
   spec.axis_excursion = 0.3;
   const Demo demo = kinesthetic_demo(spec);
+  // Ude's fit refuses it ((8) is unstable across the path there,
+  // ude_stability.hpp); with that check off its runs stay finite too.
+  EXPECT_THROW(OrientationDMP(60, Gains{}, Formulation::Ude).fit(demo.t, demo.q), InvalidArgument);
+  FitOptions unchecked;
+  unchecked.ude_max_amplification = std::numeric_limits<double>::infinity();
   for (Formulation f : kBoth) {
     OrientationDMP dmp(60, Gains{}, f);
-    dmp.fit(demo.t, demo.q);
+    dmp.fit(demo.t, demo.q, unchecked);
     EXPECT_GT(quat::error(dmp.model().goal, dmp.model().q0).norm(), 5.9);
     const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
     EXPECT_TRUE(finite(tr)) << formulation_name(f);

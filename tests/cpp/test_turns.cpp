@@ -3,6 +3,7 @@
 // on 360, 370 and 720 degree screwing motions.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -10,6 +11,7 @@
 #include "helpers.hpp"
 #include "qdmp/model_json.hpp"
 #include "qdmp/orientation_dmp.hpp"
+#include "qdmp/ude_stability.hpp"
 
 namespace qdmp {
 namespace {
@@ -112,6 +114,60 @@ TEST(EdotAt, InvertsOmegaMapBeyondOneTurnAndMatchesFiniteDifferences) {
   EXPECT_GT(quat::turn_shell_distance(Vec3(2.0 * kPi + 0.05, 0, 0)), 0.049);
   EXPECT_LT(quat::turn_shell_distance(Vec3(0, 4.0 * kPi - 0.01, 0)), 0.011);
   EXPECT_EQ(quat::turn_shell_distance(Vec3(1.0, 0, 0)), std::numeric_limits<double>::infinity());
+}
+
+// The linearisation ude_stability.hpp starts from: turned sideways by delta
+// (perpendicular to n), Q's error 2 log(Qg conj(Q)) moves by
+// -(a delta + b n x delta), a = (E/2) cot(E/2), b = E/2; against central
+// differences, from near 0 to near a full turn.
+TEST(UdeStability, TheErrorAcrossThePathMovesByTheRightJacobiansInverse) {
+  const Quat goal = axis_angle(0.4, Vec3(1, -1, 2));
+  std::mt19937 rng(5);
+  for (double E : {1e-3, 0.5, 2.0, 3.1, kPi, 4.5, 6.0, 6.25}) {
+    const Vec3 n = test::random_vector(rng).normalized();
+    const Vec3 delta = n.cross(test::random_vector(rng)).normalized();
+    const Quat on_path = quat::from_error(goal, E * n);
+    const auto error_at = [&](double h) {
+      return quat::error_near(goal, quat::mul(quat::exp(0.5 * h * delta), on_path), E * n);
+    };
+    const double h = 1e-6;
+    const Vec3 numeric = (error_at(h) - error_at(-h)) / (2.0 * h);
+    const double a = 0.5 * E / std::tan(0.5 * E), b = 0.5 * E;
+    SCOPED_TRACE(E);
+    EXPECT_MATRIX_NEAR(numeric, Vec3(-(a * delta + b * n.cross(delta))), 1e-7 * (1.0 + std::abs(a)));
+  }
+}
+
+// The rate is the largest real part of the eigenvalues of the linearised
+// system delta'' + alpha g delta' + alpha beta g (a + b n x) delta = 0 on the
+// perpendicular plane, 4 x 4 (0 where none is positive).
+TEST(UdeStability, TheGrowthRateIsTheLinearisationsLargestEigenvalue) {
+  for (double g : {1.0, 0.3})
+    for (double alpha : {48.0, 15.0})
+      for (double E : {0.2, 2.0, 2.6, 3.5, 5.0, 6.2}) {
+        const double beta = alpha / 4.0, a = 0.5 * E / std::tan(0.5 * E), b = 0.5 * E;
+        Eigen::Matrix2d stiffness;
+        stiffness << a, -b, b, a;  // a + b n x on the basis (u, n x u)
+        Eigen::Matrix4d system = Eigen::Matrix4d::Zero();
+        system.topRightCorner<2, 2>().setIdentity();
+        system.bottomLeftCorner<2, 2>() = -alpha * beta * g * stiffness;
+        system.bottomRightCorner<2, 2>() = -alpha * g * Eigen::Matrix2d::Identity();
+        const double largest = Eigen::EigenSolver<Eigen::Matrix4d>(system).eigenvalues().real().maxCoeff();
+        EXPECT_NEAR(ude_cross_growth_rate(E, alpha, beta, g), std::max(largest, 0.0), 1e-9 * (1.0 + std::abs(largest)))
+            << "E " << E << " alpha " << alpha << " gate " << g;
+      }
+}
+
+// With alpha_z = 4 beta_z the rate turns positive where cot(E/2) = E/8
+// (the boundary a = (beta / alpha) b^2 of the roots' stability).
+TEST(UdeStability, TheOnsetIsWhereTheRateTurnsPositive) {
+  const double onset = ude_cross_growth_onset(48.0, 12.0);
+  EXPECT_NEAR(onset, 2.53, 0.005);
+  EXPECT_NEAR(1.0 / std::tan(0.5 * onset), onset / 8.0, 1e-9);
+  EXPECT_EQ(ude_cross_growth_rate(onset - 1e-6, 48.0, 12.0, 1.0), 0.0);
+  EXPECT_GT(ude_cross_growth_rate(onset + 1e-3, 48.0, 12.0, 1.0), 0.0);
+  EXPECT_EQ(ude_cross_growth_rate(0.0, 48.0, 12.0, 1.0), 0.0);
+  EXPECT_EQ(ude_cross_growth_rate(6.0, 48.0, 12.0, 0.0), 0.0) << "a closed gate holds nothing";
 }
 
 // A screwing motion: `turn` radians about n, ending at the goal, with a
@@ -265,11 +321,51 @@ TEST_P(Turns, TheTurnsSurviveSaveAndLoad) {
 INSTANTIATE_TEST_SUITE_P(Screwing, Turns, ::testing::Values(360.0 * kDeg, 370.0 * kDeg, 720.0 * kDeg),
                          [](const auto& info) { return std::to_string(std::lround(info.param / kDeg)) + "deg"; });
 
-TEST(Turns, UdeStillFollowsADemoShortOfAFullTurn) {
-  const Screw demo = screw(350.0 * kDeg);
-  OrientationDMP dmp(50, Gains{}, Formulation::Ude);
-  dmp.fit(demo.t, demo.q);
-  EXPECT_NEAR(dmp.model().e0.dot(demo.n), 350.0 * kDeg, 1e-6);
+// Short of a full turn, Ude's (8) is unstable across its path where |e_Q| is
+// large (ude_stability.hpp): it follows a 200 degree screw, but a 300 degree
+// one it leaves by more than a radian, and that fit is refused unless the
+// check is turned off.
+TEST(Turns, UdeFollowsAScrewItsCheckAcceptsAndNotOneItRefuses) {
+  const Screw accepted = screw(200.0 * kDeg);
+  OrientationDMP ude(50, Gains{}, Formulation::Ude);
+  ude.fit(accepted.t, accepted.q);
+  EXPECT_LT(largest_deviation(ude.rollout(1e-3), accepted), 0.01);
+
+  const Screw refused = screw(300.0 * kDeg);
+  try {
+    ude.fit(refused.t, refused.q);
+    FAIL() << "a demo (8) leaves was accepted";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.argument(), "q");
+    EXPECT_NE(what.find("amplify a deviation across its path"), std::string::npos) << what;
+    EXPECT_NE(what.find("2.53 rad"), std::string::npos) << what;
+    EXPECT_NE(what.find("formulation='error'"), std::string::npos) << what;
+  }
+  EXPECT_NEAR(ude.model().e0.dot(accepted.n), 200.0 * kDeg, 1e-6) << "a refused fit keeps the model";
+
+  FitOptions unchecked;
+  unchecked.ude_max_amplification = std::numeric_limits<double>::infinity();
+  ude.fit(refused.t, refused.q, unchecked);
+  EXPECT_GT(largest_deviation(ude.rollout(1e-3), refused), 1.0) << "what the check keeps from being used";
+  OrientationDMP error(50);
+  error.fit(refused.t, refused.q);
+  EXPECT_LT(largest_deviation(error.rollout(1e-3), refused), 0.01);
+}
+
+TEST(Turns, TheAmplificationLimitMustBeAtLeastOne) {
+  const Screw demo = screw(100.0 * kDeg);
+  OrientationDMP ude(20, Gains{}, Formulation::Ude);
+  for (double limit : {0.5, std::numeric_limits<double>::quiet_NaN()}) {
+    FitOptions options;
+    options.ude_max_amplification = limit;
+    try {
+      ude.fit(demo.t, demo.q, options);
+      FAIL() << limit;
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(e.argument(), "ude_max_amplification");
+    }
+  }
 }
 
 TEST(Turns, AModelWhoseE0DoesNotTurnGoalIntoQ0IsRefused) {

@@ -73,6 +73,10 @@ CASES = {
     "q-norm": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.5, 0, 0, 0], (3, 1))),
     "q-full-turn": lambda: qdmp.OrientationDMP(formulation="ude").fit(
         np.linspace(0, 1, 50), quat.exp(np.outer(np.linspace(3.3, 0.0, 50), [0.0, 0.0, 1.0]))),
+    "q-ude-unstable": lambda: qdmp.OrientationDMP(formulation="ude").fit(
+        np.linspace(0, 1, 50), quat.exp(np.outer(np.r_[np.full(25, 2.6), np.linspace(2.6, 0.0, 25)], [0.0, 0.0, 1.0]))),
+    "ude_max_amplification": lambda: qdmp.OrientationDMP().fit(
+        [0, 1, 2], np.tile([1.0, 0, 0, 0], (3, 1)), ude_max_amplification=0.0),
     "demos-index": lambda: qdmp.OrientationDMP().fit(
         [[0, 1, 2]] * 4, [np.tile([1.0, 0, 0, 0], (3, 1))] * 3 + [np.array([[1.0, 0, 0, 0], [2.0, 0, 0, 0], [1, 0, 0, 0]])]),
     "demos-count": lambda: qdmp.OrientationDMP().fit([[0, 1, 2], [0, 1, 2]], [np.tile([1.0, 0, 0, 0], (3, 1))]),

@@ -1,5 +1,6 @@
 """Motions that turn a full turn or more relative to their goal (screwing,
-valve turning): followed by the error formulation, refused by Ude's."""
+valve turning): followed by the error formulation, refused by Ude's, which
+also refuses a demo short of a full turn that its (8) would leave."""
 
 import numpy as np
 import pytest
@@ -58,7 +59,43 @@ def test_ude_refuses_a_full_turn_and_names_the_limit(degrees):
     assert not dmp.is_fitted
 
 
-def test_ude_still_fits_a_demo_short_of_a_full_turn():
-    t, q = screw(np.radians(350))
+def largest_deviation(tr, q, dt):
+    """The largest angle between the rollout and the demo at the demo's samples."""
+    rows = np.round(np.arange(len(q)) * (1.0 / 500.0) / dt).astype(int)
+    return float(np.linalg.norm(quat.error(quat.same_hemisphere(tr.q[rows], q), q), axis=1).max())
+
+
+def test_ude_follows_a_screw_short_of_the_limit():
+    t, q = screw(np.radians(200))
     dmp = qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
-    assert dmp.model.e0 @ AXIS == pytest.approx(np.radians(350), abs=1e-6)
+    assert dmp.model.e0 @ AXIS == pytest.approx(np.radians(200), abs=1e-6)
+    assert largest_deviation(dmp.rollout(dt=1e-3), q, 1e-3) < 0.01
+
+
+@pytest.mark.parametrize("degrees", [300, 340, 355])
+def test_ude_refuses_a_demo_its_formulation_would_leave(degrees):
+    """Short of a full turn, (8) is unstable across its path where |e_Q| is large: refused, naming the
+    limit; with the check off the rollout shows why (the error formulation follows the same demo)."""
+    t, q = screw(np.radians(degrees))
+    dmp = qdmp.OrientationDMP(50, formulation="ude")
+    with pytest.raises(ValueError, match=r"^q: along this demo the classic formulation \(8\) would amplify a deviation "
+                                         r"across its path .*-fold \(ude_max_amplification = 1e\+03\).*2\.53 rad.*"
+                                         r"formulation='error'"):
+        dmp.fit(t, q)
+    assert not dmp.is_fitted
+    dmp.fit(t, q, ude_max_amplification=float("inf"))
+    assert largest_deviation(dmp.rollout(dt=1e-3), q, 1e-3) > 1.0
+    error = qdmp.OrientationDMP(50).fit(t, q)
+    assert largest_deviation(error.rollout(dt=1e-3), q, 1e-3) < 0.01
+
+
+def test_the_amplification_limit_is_checked_and_reaches_the_cartesian_fit():
+    t, q = screw(np.radians(300))
+    with pytest.raises(ValueError, match=r"^ude_max_amplification: must be >= 1"):
+        qdmp.OrientationDMP(20, formulation="ude").fit(t, q, ude_max_amplification=0.5)
+    with pytest.raises(ValueError, match=r"^ude_max_amplification: must be a number"):
+        qdmp.OrientationDMP(20, formulation="ude").fit(t, q, ude_max_amplification="many")
+    y = np.outer(t, [0.1, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"would amplify a deviation"):
+        qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q)
+    qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q, ude_max_amplification=1e12)

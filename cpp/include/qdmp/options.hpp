@@ -58,11 +58,16 @@ struct FitOptions {
   double ridge = 1e-9;
   double scaling_atol = 1e-3;
   double scaling_rtol = 0.05;
+  // Ude's formulation only: a demo along which (8), linearised, would amplify
+  // a deviation across its path by more than this factor is refused
+  // (ude_stability.hpp); infinity turns the check off.
+  double ude_max_amplification = 1e3;
 
   void validate() const {
     require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
     require(std::isfinite(scaling_atol) && scaling_atol >= 0.0, "scaling_atol", "must be a finite number >= 0");
     require(std::isfinite(scaling_rtol) && scaling_rtol >= 0.0, "scaling_rtol", "must be a finite number >= 0");
+    require(ude_max_amplification >= 1.0, "ude_max_amplification", "must be >= 1 (infinity: no check)");
   }
 };
 

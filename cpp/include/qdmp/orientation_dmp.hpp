@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "qdmp/phase.hpp"
 #include "qdmp/quaternion.hpp"
 #include "qdmp/types.hpp"
+#include "qdmp/ude_stability.hpp"
 
 namespace qdmp {
 
@@ -489,6 +491,26 @@ class OrientationSystem
     Vec3 e0, omega0;
   };
 
+  // Refuses a demo along which (8) would amplify a deviation across its path
+  // more than `limit`-fold (ude_stability.hpp): its rollout would leave the
+  // demo, by up to half a turn, where the error formulation follows it.
+  void check_ude_follows(const Eigen::VectorXd& s, const Vec3Stack& e, double tau, double limit) const {
+    if (!std::isfinite(limit)) return;
+    const Gains& g = model_.gains;
+    Eigen::VectorXd gate(s.size());
+    for (Eigen::Index k = 0; k < s.size(); ++k) gate[k] = gate_value(model_.gate, phase_at(s[k], tau, g.alpha_x));
+    const Eigen::VectorXd norm = e.rowwise().norm();
+    const double growth = ude_cross_amplification_log(s, norm, gate, tau, g.alpha_z, g.beta_z);
+    if (growth <= std::log(limit)) return;
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "along this demo the classic formulation (8) would amplify a deviation across its path %.3g-fold "
+                  "(ude_max_amplification = %.3g): it is unstable across the path where |e_Q| exceeds %.2f rad "
+                  "with these gains, and this demo's |e_Q| reaches %.2f rad; formulation='error' follows it",
+                  std::exp(growth), limit, ude_cross_growth_onset(g.alpha_z, g.beta_z), norm.maxCoeff());
+    fail("q", text);
+  }
+
   // The forcing term one demo asks for at each of its samples: (12) for Ude,
   // the corrected (23) for the error formulation, on e_Q unwrapped along the
   // demo.
@@ -521,6 +543,7 @@ class OrientationSystem
         fail("q", "turns " + std::to_string(turn) +
                       " rad relative to its goal: the classic formulation (8) follows less than a full turn, "
                       "|e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows several turns");
+      check_ude_follows(s, e, tau, options.ude_max_amplification);
     }
     // Near a shell |e_Q| = 2 pi k the rates of e_Q come from its samples.
     Vec3Stack de_sampled, dde_sampled;

@@ -19,4 +19,5 @@
 #include "qdmp/quaternion.hpp"
 #include "qdmp/sim.hpp"
 #include "qdmp/types.hpp"
+#include "qdmp/ude_stability.hpp"
 #include "qdmp/version.hpp"

@@ -316,7 +316,7 @@ class Modulation:
     def stop_gain(self) -> float:
         ...
 class FitOptions:
-    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> None:
+    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05, ude_max_amplification: typing.SupportsFloat | typing.SupportsIndex = 1000.0) -> None:
         ...
     @property
     def regression(self) -> Regression:
@@ -329,6 +329,9 @@ class FitOptions:
         ...
     @property
     def scaling_rtol(self) -> float:
+        ...
+    @property
+    def ude_max_amplification(self) -> float:
         ...
 class PositionModel:
     @property
