@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 #include <cstdio>
 #include <random>
 
@@ -183,6 +184,41 @@ TEST(Basis, StageForcingAddsTheSlopeToAValueOnlyEntry) {
   warm.at_stages(basis, w, phases.x, &hint_warm, a);
   cold.at_stages(basis, w, phases.x, &hint_cold, b);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(a[i], b[i]) << "stage phase " << i;
+}
+
+// A sample's weight in fit() counts it that many times: weights of 1, 2 and
+// 3 equal the unweighted fit of the samples repeated so; all 1, the
+// unweighted fit bit for bit. Both regressions, and a kernel count above the
+// sample count (the untruncated columns of unreached kernels).
+TEST(Basis, ASamplesWeightCountsItThatManyTimes) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int kernels : {12, 40}) {
+    const GaussianBasis basis(kernels, kDefaultAlphaX);
+    const int n = 30;
+    Eigen::VectorXd x(n), weight(n);
+    Eigen::MatrixXd target(n, 2);
+    std::vector<int> repeat;
+    for (int k = 0; k < n; ++k) {
+      x[k] = phase_at(unit(rng), 1.0, kDefaultAlphaX);
+      target.row(k) << unit(rng) - 0.5, 3.0 * unit(rng);
+      weight[k] = 1 + k % 3;
+      for (int r = 0; r < weight[k]; ++r) repeat.push_back(k);
+    }
+    Eigen::VectorXd x_repeated(repeat.size());
+    Eigen::MatrixXd target_repeated(repeat.size(), 2);
+    for (size_t j = 0; j < repeat.size(); ++j) {
+      x_repeated[j] = x[repeat[j]];
+      target_repeated.row(j) = target.row(repeat[j]);
+    }
+    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(n);
+    for (Regression r : {Regression::LocallyWeighted, Regression::RidgeLeastSquares}) {
+      SCOPED_TRACE(kernels);
+      const Eigen::MatrixXd weighted = basis.fit(x, target, r, 1e-6, &weight);
+      EXPECT_MATRIX_NEAR(weighted, basis.fit(x_repeated, target_repeated, r, 1e-6), 1e-9 * (1.0 + weighted.norm()));
+      EXPECT_TRUE((basis.fit(x, target, r, 1e-6, &ones).array() == basis.fit(x, target, r, 1e-6).array()).all());
+    }
+  }
 }
 
 TEST(Basis, LocallyWeightedRegressionFitsASmoothTarget) {

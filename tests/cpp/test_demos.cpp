@@ -2,8 +2,10 @@
 // different starts, goals and durations, each in its normalised space.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "helpers.hpp"
@@ -83,73 +85,116 @@ Deviation position_deviation(const PositionTrajectory& tr, const Motion& truth) 
 // Rollouts at 0.5 ms, a step that divides the demos' 2.5 ms.
 constexpr double kDt = 5e-4;
 
-// Five noisy demos of one motion: starts and goals a little apart, 0.8 to 1.2 s.
+// Five noisy demos of one motion: starts and goals a little apart, 0.8 to
+// 1.2 s (or the durations given).
 struct Demos {
   Motion truth;
   std::vector<Motion> noisy;
 };
 
-Demos noisy_demos(double noise) {
-  std::mt19937 rng(5);
+const std::vector<double> kCloseDurations = {0.8, 0.9, 1.0, 1.1, 1.2}, kFarDurations = {0.5, 1.0, 1.5, 2.0, 3.0};
+
+Demos noisy_demos(double noise, const std::vector<double>& durations = kCloseDurations, unsigned seed = 5) {
+  std::mt19937 rng(seed);
   Demos d;
   const Quat goal = axis_angle(0.5, Vec3(1, -1, 2));
   const Vec3 e0(1.2, -0.8, 0.6), y_goal(0.4, 0.1, 0.3);
   d.truth = motion(goal, e0, y_goal, 1.0, 0.0, rng);
-  for (int i = 0; i < 5; ++i) {
+  for (double duration : durations) {
     const Quat g = quat::mul(quat::exp(0.5 * test::random_vector(rng, 0.03)), goal);
     const Vec3 e = e0 + test::random_vector(rng, 0.05);
-    d.noisy.push_back(motion(g, e, y_goal + test::random_vector(rng, 0.02), 0.8 + 0.1 * i, noise, rng));
+    d.noisy.push_back(motion(g, e, y_goal + test::random_vector(rng, 0.02), duration, noise, rng));
   }
   return d;
 }
 
 class SeveralDemos : public ::testing::TestWithParam<Formulation> {};
 
-TEST_P(SeveralDemos, OrientationLearntFromAllBeatsEveryOneAlone) {
-  const Demos d = noisy_demos(2e-3);
-  OrientationStart start;
-  start.q0 = d.truth.q.row(0).transpose();
-  start.goal = d.truth.q.row(d.truth.t.size() - 1).transpose();
-  start.tau = 1.0;
-  std::vector<OrientationDemo> all;
-  double best_single = 1e9;
-  for (const Motion& m : d.noisy) {
-    all.push_back(OrientationDemo{m.t, m.q, std::nullopt, std::nullopt});
-    OrientationDMP one(30, Gains{}, GetParam());
-    one.fit(m.t, m.q);
-    best_single = std::min(best_single, orientation_deviation(one.rollout(kDt, std::nullopt, start), d.truth).rms);
+// The rms deviation from the truth of a model fitted on all the demos, and
+// of each fitted on one alone (sorted).
+struct Comparison {
+  double combined = 0.0;
+  std::vector<double> singles;
+};
+
+// Different starts, goals and durations, over six draws of the noise:
+// better than the median single-demo model in each. 0.8 to 1.2 s: better
+// than the best one in at least four (each demo's goal is its own last,
+// noisy sample, an offset no fit removes). 0.5 to 3 s: the demos' noise
+// differs far more in the normalised space, and each demo is weighted by the
+// inverse of its own residual variance (learning.hpp), so the fit is about
+// as close as the best (least noisy) demo's alone: at least 0.9 of it in the
+// geometric mean (counted sample by sample, it was 4.5 times worse).
+template <class Compare>
+void expect_the_combined_fit_beats_the_single_ones(Compare&& compare) {
+  for (const std::vector<double>& durations : {kCloseDurations, kFarDurations}) {
+    int best = 0;
+    double log_ratio = 0.0;
+    std::string all;
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      const Comparison c = compare(noisy_demos(2e-3, durations, seed));
+      EXPECT_LT(c.combined, c.singles[c.singles.size() / 2]) << "seed " << seed << ", demos of " << durations.front()
+                                                              << " to " << durations.back() << " s";
+      best += c.combined < c.singles.front();
+      log_ratio += std::log(c.singles.front() / c.combined) / 6.0;
+      all += " " + std::to_string(c.combined) + "/" + std::to_string(c.singles.front());
+    }
+    if (durations == kCloseDurations)
+      EXPECT_GE(best, 4) << "demos of 0.8 to 1.2 s, combined/best:" << all;
+    else
+      EXPECT_GE(std::exp(log_ratio), 0.9) << "demos of 0.5 to 3 s, combined/best:" << all;
   }
-  OrientationDMP many(30, Gains{}, GetParam());
-  many.fit(all, FitOptions{});
-  const double combined = orientation_deviation(many.rollout(kDt, std::nullopt, start), d.truth).rms;
-  EXPECT_LT(combined, best_single) << "all five: " << combined << " rad rms, the best one alone: " << best_single;
-  // The model's start, goal and duration are the first demo's.
-  EXPECT_NEAR(many.model().tau, d.noisy[0].t[d.noisy[0].t.size() - 1], 1e-12);
-  EXPECT_MATRIX_NEAR(many.model().q0, quat::same_hemisphere(Quat(d.noisy[0].q.row(0).transpose()), many.model().q0),
-                     1e-9);
+}
+
+TEST_P(SeveralDemos, OrientationLearntFromAllBeatsEveryOneAlone) {
+  expect_the_combined_fit_beats_the_single_ones([&](const Demos& d) {
+    OrientationStart start;
+    start.q0 = d.truth.q.row(0).transpose();
+    start.goal = d.truth.q.row(d.truth.t.size() - 1).transpose();
+    start.tau = 1.0;
+    std::vector<OrientationDemo> all;
+    Comparison c;
+    for (const Motion& m : d.noisy) {
+      all.push_back(OrientationDemo{m.t, m.q, std::nullopt, std::nullopt});
+      OrientationDMP one(30, Gains{}, GetParam());
+      one.fit(m.t, m.q);
+      c.singles.push_back(orientation_deviation(one.rollout(kDt, std::nullopt, start), d.truth).rms);
+    }
+    std::sort(c.singles.begin(), c.singles.end());
+    OrientationDMP many(30, Gains{}, GetParam());
+    many.fit(all, FitOptions{});
+    c.combined = orientation_deviation(many.rollout(kDt, std::nullopt, start), d.truth).rms;
+    // The model's start, goal and duration are the first demo's.
+    EXPECT_NEAR(many.model().tau, d.noisy[0].t[d.noisy[0].t.size() - 1], 1e-12);
+    EXPECT_MATRIX_NEAR(many.model().q0,
+                       quat::same_hemisphere(Quat(d.noisy[0].q.row(0).transpose()), many.model().q0), 1e-9);
+    return c;
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(BothFormulations, SeveralDemos, ::testing::Values(Formulation::Error, Formulation::Ude),
                          [](const auto& info) { return std::string(formulation_name(info.param)); });
 
 TEST(SeveralDemos, PositionLearntFromAllBeatsEveryOneAlone) {
-  const Demos d = noisy_demos(2e-3);
-  PositionStart start;
-  start.y0 = d.truth.y.row(0).transpose();
-  start.goal = d.truth.y.row(d.truth.t.size() - 1).transpose();
-  start.tau = 1.0;
-  std::vector<PositionDemo> all;
-  double best_single = 1e9;
-  for (const Motion& m : d.noisy) {
-    all.push_back(PositionDemo{m.t, m.y, std::nullopt, std::nullopt});
-    PositionDMP one(30);
-    one.fit(m.t, m.y);
-    best_single = std::min(best_single, position_deviation(one.rollout(kDt, std::nullopt, start), d.truth).rms);
-  }
-  PositionDMP many(30);
-  many.fit(all, FitOptions{});
-  const double combined = position_deviation(many.rollout(kDt, std::nullopt, start), d.truth).rms;
-  EXPECT_LT(combined, best_single) << "all five: " << combined << " m rms, the best one alone: " << best_single;
+  expect_the_combined_fit_beats_the_single_ones([](const Demos& d) {
+    PositionStart start;
+    start.y0 = d.truth.y.row(0).transpose();
+    start.goal = d.truth.y.row(d.truth.t.size() - 1).transpose();
+    start.tau = 1.0;
+    std::vector<PositionDemo> all;
+    Comparison c;
+    for (const Motion& m : d.noisy) {
+      all.push_back(PositionDemo{m.t, m.y, std::nullopt, std::nullopt});
+      PositionDMP one(30);
+      one.fit(m.t, m.y);
+      c.singles.push_back(position_deviation(one.rollout(kDt, std::nullopt, start), d.truth).rms);
+    }
+    std::sort(c.singles.begin(), c.singles.end());
+    PositionDMP many(30);
+    many.fit(all, FitOptions{});
+    c.combined = position_deviation(many.rollout(kDt, std::nullopt, start), d.truth).rms;
+    return c;
+  });
 }
 
 TEST(SeveralDemos, NoiseFreeDemosOfOneMotionAreEachReproduced) {

@@ -143,21 +143,23 @@ class Basis:
         p = self.psi(x)
         return (p @ w) / p.sum() * x
 
-    def fit_lwr(self, x, target):
-        P = np.array([self.psi(xi) for xi in x])  # (T, N)
+    def fit_lwr(self, x, target, weight=None):
+        weight = np.ones(len(x)) if weight is None else weight
+        P = np.array([self.psi(xi) for xi in x]) * weight[:, None]  # (T, N)
         num = (P * x[:, None]).T @ target
         den = (P * x[:, None] ** 2).sum(axis=0)
         return num / den[:, None]
 
-    def fit_ridge(self, x, target, ridge=1e-9):
+    def fit_ridge(self, x, target, ridge=1e-9, weight=None):
+        weight = np.ones(len(x)) if weight is None else weight
         P = np.array([self.psi(xi) for xi in x])
         phi = P * (x / P.sum(axis=1))[:, None]
-        normal = phi.T @ phi
+        normal = phi.T @ (weight[:, None] * phi)
         normal[np.diag_indices_from(normal)] += max(ridge, 1e-12 * normal.diagonal().max())
-        return np.linalg.solve(normal, phi.T @ target)
+        return np.linalg.solve(normal, phi.T @ (weight[:, None] * target))
 
-    def fit(self, x, target, regression):
-        return self.fit_lwr(x, target) if regression == "lwr" else self.fit_ridge(x, target)
+    def fit(self, x, target, regression, weight=None):
+        return self.fit_lwr(x, target, weight) if regression == "lwr" else self.fit_ridge(x, target, weight=weight)
 
 
 def demo_list(t, *series):
@@ -169,11 +171,24 @@ def demo_list(t, *series):
 
 def learn(basis, parts, regression):
     """One forcing term from every demo's (x, forcing, displacement, mask):
-    scaled only where every demo scales, each divided by its own displacement."""
+    scaled only where every demo scales, each divided by its own displacement;
+    several demos weighted by the inverse of the mean square residual of each
+    one's own fit (relative to the largest, at most 1e12, mean weight 1)."""
     mask = np.logical_and.reduce([m for _, _, _, m in parts])
-    x = np.concatenate([x for x, _, _, _ in parts])
-    target = np.concatenate([f / np.where(mask, d, 1.0) for _, f, d, _ in parts])
-    return basis.fit(x, target, regression), mask
+    xs = [x for x, _, _, _ in parts]
+    targets = [f / np.where(mask, d, 1.0) for _, f, d, _ in parts]
+    x, target = np.concatenate(xs), np.concatenate(targets)
+    if len(parts) == 1:
+        return basis.fit(x, target, regression), mask
+    variance = []
+    for x_i, f_i in zip(xs, targets):
+        w_i = basis.fit(x_i, f_i, regression)
+        residual = f_i - np.array([basis.forcing(xk, w_i) for xk in x_i])
+        variance.append(np.mean(residual ** 2))
+    largest = max(variance)
+    per_demo = [largest / max(v, 1e-12 * largest) if largest > 0 else 1.0 for v in variance]
+    weight = np.concatenate([np.full(len(x_i), w) for x_i, w in zip(xs, per_demo)])
+    return basis.fit(x, target, regression, weight * len(weight) / weight.sum()), mask
 
 
 MAX_STEP_RATIO = 0.1  # a step longer than this many time constants alpha_z / tau is split

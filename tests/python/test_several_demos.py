@@ -29,16 +29,17 @@ def motion(goal, e0, y_goal, duration, noise, rng):
     return t, q, y
 
 
-def demos(noise, count=5, seed=5, varied=True):
+def demos(noise, count=5, seed=5, varied=True, durations=None):
     """The noise-free motion and `count` demos of it: with white noise of
     `noise` on every sample, and (varied) starts, goals and durations 0.8 to
-    1.2 s apart, or (not varied) the same start, goal and duration."""
+    1.2 s apart (or `durations`), or (not varied) the same start, goal and duration."""
     rng = np.random.default_rng(seed)
     truth = motion(GOAL, E0, Y_GOAL, 1.0, 0.0, rng)
     if not varied:
         return truth, [motion(GOAL, E0, Y_GOAL, 1.0, noise, rng) for _ in range(count)]
+    durations = [0.8 + 0.1 * i for i in range(count)] if durations is None else durations
     noisy = [motion(quat.mul(quat.exp(0.015 * rng.standard_normal(3)), GOAL), E0 + 0.05 * rng.standard_normal(3),
-                    Y_GOAL + 0.02 * rng.standard_normal(3), 0.8 + 0.1 * i, noise, rng) for i in range(count)]
+                    Y_GOAL + 0.02 * rng.standard_normal(3), d, noise, rng) for d in durations]
     return truth, noisy
 
 
@@ -74,6 +75,40 @@ def test_position_and_cartesian_from_several_noisy_demos_beat_any_one():
     c = qdmp.CartesianDMP(30).fit(ts, ys, qs)
     tr = c.rollout(dt=5e-4, y0=truth[2][0], y_goal=truth[2][-1], q0=truth[1][0], q_goal=truth[1][-1], tau=1.0)
     assert rms_distance(tr, truth) == pytest.approx(combined, rel=1e-9)
+
+
+def _fit_and_compare(kind, truth, noisy):
+    """The rms deviation from the truth of the model fitted on all demos, and of each fitted on one (sorted)."""
+    if kind == "position":
+        run = dict(dt=5e-4, y0=truth[2][0], goal=truth[2][-1], tau=1.0)
+        singles = [rms_distance(qdmp.PositionDMP(30).fit(t, y).rollout(**run), truth) for t, _, y in noisy]
+        many = qdmp.PositionDMP(30).fit([d[0] for d in noisy], [d[2] for d in noisy])
+        return rms_distance(many.rollout(**run), truth), sorted(singles)
+    run = dict(dt=5e-4, q0=truth[1][0], goal=truth[1][-1], tau=1.0)
+    singles = [rms_angle(qdmp.OrientationDMP(30, formulation=kind).fit(t, q).rollout(**run), truth) for t, q, _ in noisy]
+    many = qdmp.OrientationDMP(30, formulation=kind).fit([d[0] for d in noisy], [d[1] for d in noisy])
+    return rms_angle(many.rollout(**run), truth), sorted(singles)
+
+
+@pytest.mark.parametrize("durations", [None, [0.5, 1.0, 1.5, 2.0, 3.0]], ids=["0.8-1.2s", "0.5-3s"])
+@pytest.mark.parametrize("kind", ["error", "ude", "position"])
+def test_several_demos_with_other_starts_goals_and_durations_beat_the_single_ones(kind, durations):
+    """Over six draws of the noise: better than the median single-demo model in
+    each. 0.8-1.2 s: better than the best one in at least four (each demo's goal
+    is its own last, noisy sample, an offset no fit removes). 0.5-3 s: the demos'
+    noise differs far more in the normalised space, and each is weighted by the
+    inverse of its own residual variance, so the fit is about as close as the
+    best (least noisy) demo's alone: at least 0.9 of it in the geometric mean
+    (counted sample by sample, the 3 s demo's noise made it 4.5 times worse)."""
+    ratios = []
+    for seed in range(1, 7):
+        combined, singles = _fit_and_compare(kind, *demos(2e-3, seed=seed, durations=durations))
+        assert combined < singles[len(singles) // 2], (seed, combined, singles)
+        ratios.append(singles[0] / combined)
+    if durations is None:
+        assert sum(r > 1.0 for r in ratios) >= 4, ratios
+    else:
+        assert np.exp(np.mean(np.log(ratios))) >= 0.9, ratios
 
 
 def test_noise_free_demos_of_one_motion_are_each_reproduced():

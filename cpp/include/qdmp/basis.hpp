@@ -123,25 +123,27 @@ class GaussianBasis {
     accumulate_forcing<true>(x, weights, out, slope, hint);
   }
 
-  // Weights (N x D) such that f(x_t) approximates target.row(t).
+  // Weights (N x D) such that f(x_t) approximates target.row(t), each sample
+  // t counted with weight[t] (all 1 without `weight`).
   // LocallyWeighted: per kernel, w_i = sum_t Psi_i x_t F_t / sum_t Psi_i x_t^2.
   // RidgeLeastSquares: argmin |Phi w - F|^2 + ridge |w|^2 with
   // Phi_ti = Psi_i(x_t) x_t / sum_j Psi_j(x_t).
-  Eigen::MatrixXd fit(const Eigen::VectorXd& x, const Eigen::MatrixXd& target,
-                      Regression regression, double ridge) const {
-    return regression == Regression::LocallyWeighted ? fit_locally_weighted(x, target)
-                                                     : fit_ridge(x, target, ridge);
+  Eigen::MatrixXd fit(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, Regression regression, double ridge,
+                      const Eigen::VectorXd* weight = nullptr) const {
+    return regression == Regression::LocallyWeighted ? fit_locally_weighted(x, target, weight)
+                                                     : fit_ridge(x, target, ridge, weight);
   }
 
-  Eigen::MatrixXd fit_locally_weighted(const Eigen::VectorXd& x, const Eigen::MatrixXd& target) const {
+  Eigen::MatrixXd fit_locally_weighted(const Eigen::VectorXd& x, const Eigen::MatrixXd& target,
+                                       const Eigen::VectorXd* weight = nullptr) const {
     const int n = size();
     Eigen::MatrixXd numerator = Eigen::MatrixXd::Zero(n, target.cols());
     Eigen::VectorXd denominator = Eigen::VectorXd::Zero(n);
     for (Eigen::Index t = 0; t < x.size(); ++t) {
-      const double s = x[t];
+      const double s = x[t], w = weight ? (*weight)[t] : 1.0;
       for_active(s, [&](int i, double psi) {
-        numerator.row(i) += (psi * s) * target.row(t);
-        denominator[i] += psi * s * s;
+        numerator.row(i) += (w * psi * s) * target.row(t);
+        denominator[i] += w * psi * s * s;
       });
     }
     // A kernel that no sample reached within the truncation (a demo with fewer
@@ -149,7 +151,7 @@ class GaussianBasis {
     for (int i = 0; i < n; ++i) {
       if (denominator[i] > 0.0) continue;
       for (Eigen::Index t = 0; t < x.size(); ++t) {
-        const double psi = activation(i, x[t]);
+        const double psi = activation(i, x[t]) * (weight ? (*weight)[t] : 1.0);
         numerator.row(i) += (psi * x[t]) * target.row(t);
         denominator[i] += psi * x[t] * x[t];
       }
@@ -166,7 +168,8 @@ class GaussianBasis {
   // one), so a fit costs O(samples) and no dense N x K matrix is formed. A
   // kernel that no sample reached (a demo with fewer samples than kernels)
   // takes its column from every sample, untruncated.
-  Eigen::MatrixXd fit_ridge(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, double ridge) const {
+  Eigen::MatrixXd fit_ridge(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, double ridge,
+                            const Eigen::VectorXd* weight = nullptr) const {
     require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
     const int n = size();
     Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n, n);
@@ -182,11 +185,11 @@ class GaussianBasis {
         phi.push_back(psi);
         sum += psi;
       });
-      const double factor = sum > 0.0 ? x[t] / sum : 0.0;
+      const double factor = sum > 0.0 ? x[t] / sum : 0.0, w = weight ? (*weight)[t] : 1.0;
       for (size_t a = 0; a < index.size(); ++a) {
-        const double pa = phi[a] * factor;
-        rhs.row(index[a]) += pa * target.row(t);
-        for (size_t b = 0; b < index.size(); ++b) normal(index[a], index[b]) += pa * phi[b] * factor;
+        const double pa = phi[a] * factor, wpa = w * pa;
+        rhs.row(index[a]) += wpa * target.row(t);
+        for (size_t b = 0; b < index.size(); ++b) normal(index[a], index[b]) += wpa * phi[b] * factor;
       }
     }
     for (int i = 0; i < n; ++i) {
@@ -197,12 +200,13 @@ class GaussianBasis {
       for (Eigen::Index t = 0; t < x.size(); ++t) {
         double sum = 0.0;
         for (int j = 0; j < n; ++j) sum += activation(j, x[t]);
+        const double w = weight ? (*weight)[t] : 1.0;
         const double pi = sum > 0.0 ? activation(i, x[t]) * x[t] / sum : 0.0;
-        rhs.row(i) += pi * target.row(t);
+        rhs.row(i) += (w * pi) * target.row(t);
         for (int j = 0; j < n; ++j) {
           const double pj = sum > 0.0 ? activation(j, x[t]) * x[t] / sum : 0.0;
-          normal(i, j) += pi * pj;
-          if (j != i) normal(j, i) += pi * pj;
+          normal(i, j) += w * pi * pj;
+          if (j != i) normal(j, i) += w * pi * pj;
         }
       }
     }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,31 @@ struct ForcingTargets {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
 };
 
+// The mean square of what a fit of one demo's normalised targets alone
+// leaves unexplained: the demo's noise as the regression sees it.
+inline double residual_variance(const GaussianBasis& basis, const Eigen::VectorXd& x, const Eigen::MatrixXd& target,
+                                const FitOptions& options) {
+  const Eigen::MatrixXd weights = basis.fit(x, target, options.regression, options.ridge);
+  Eigen::VectorXd f(target.cols());
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < x.size(); ++k) {
+    basis.forcing(x[k], weights, f);
+    sum += (target.row(k).transpose() - f).squaredNorm();
+  }
+  return sum / static_cast<double>(x.size() * target.cols());
+}
+
 // Weights fitted to every demo's forcing term at once. A component is scaled
 // only where every demo scales it (the degenerate-scaling policy of each
 // demo); each demo's forcing is divided by its own displacement there, so the
 // demos agree in the normalised space. `scaled` receives that mask.
+//
+// Several demos are weighted by the inverse of their own residual variance
+// (each sample of demo i by 1 / v_i, normalised to a mean of 1): the targets
+// are second derivatives times tau^2, so a slow or densely sampled demo's
+// noise is far larger in the normalised space, and counted sample by sample
+// it would outweigh the others (a demo of 3 s made a fit with one of 0.5 s
+// 4.5 times worse than the short demo's alone).
 inline Eigen::MatrixXd learn_forcing(const GaussianBasis& basis, const std::vector<ForcingTargets>& demos,
                                      const FitOptions& options, Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
   scaled = demos.front().scaled;
@@ -47,7 +69,26 @@ inline Eigen::MatrixXd learn_forcing(const GaussianBasis& basis, const std::vect
       target.row(row) = d.forcing.row(k).cwiseQuotient(scale.transpose());
     }
   }
-  return basis.fit(x, target, options.regression, options.ridge);
+  if (demos.size() == 1) return basis.fit(x, target, options.regression, options.ridge);
+  std::vector<double> variance(demos.size());
+  row = 0;
+  for (size_t i = 0; i < demos.size(); ++i) {
+    const Eigen::Index n = demos[i].x.size();
+    variance[i] = residual_variance(basis, x.segment(row, n), target.middleRows(row, n), options);
+    row += n;
+  }
+  // Relative to the largest residual; a demo the basis fits exactly counts
+  // as if its residual were 1e-12 of that, and if none leaves any, all count alike.
+  const double largest = *std::max_element(variance.begin(), variance.end());
+  Eigen::VectorXd weight(samples);
+  row = 0;
+  for (size_t i = 0; i < demos.size(); ++i) {
+    const Eigen::Index n = demos[i].x.size();
+    weight.segment(row, n).setConstant(largest > 0.0 ? largest / std::max(variance[i], 1e-12 * largest) : 1.0);
+    row += n;
+  }
+  weight *= static_cast<double>(samples) / weight.sum();
+  return basis.fit(x, target, options.regression, options.ridge, &weight);
 }
 
 // The demos of a fit: at least one, at most kMaxDemos.
