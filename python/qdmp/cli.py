@@ -83,13 +83,16 @@ def _fit(args: argparse.Namespace) -> int:
         raise ValueError("demo: some files have position columns and some do not "
                          "(give --orientation-only to fit the orientations alone)")
     kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
+    limit = args.ude_max_amplification
     ts, qs = [d.t for d in demos], [d.q for d in demos]
     several = len(demos) > 1
     if cartesian:
         ys = [d.y for d in demos]
-        dmp = CartesianDMP(**kwargs).fit(ts, ys, qs) if several else CartesianDMP(**kwargs).fit(ts[0], ys[0], qs[0])
+        dmp = (CartesianDMP(**kwargs).fit(ts, ys, qs, ude_max_amplification=limit) if several
+               else CartesianDMP(**kwargs).fit(ts[0], ys[0], qs[0], ude_max_amplification=limit))
     else:
-        dmp = OrientationDMP(**kwargs).fit(ts, qs) if several else OrientationDMP(**kwargs).fit(ts[0], qs[0])
+        dmp = (OrientationDMP(**kwargs).fit(ts, qs, ude_max_amplification=limit) if several
+               else OrientationDMP(**kwargs).fit(ts[0], qs[0], ude_max_amplification=limit))
     dmp.save(args.out)
     tau = dmp.model.position.tau if isinstance(dmp, CartesianDMP) else dmp.model.tau
     samples = " + ".join(str(len(t)) for t in ts)
@@ -225,6 +228,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--kernels", type=int, default=60, help=f"Gaussian kernels per component (1..{_core.MAX_KERNELS})")
     f.add_argument("--alpha-z", type=float, default=60.0, help="alpha_z gain (beta_z = alpha_z / 4)")
     f.add_argument("--orientation-only", action="store_true", help="fit the orientations alone, leaving out positions")
+    f.add_argument("--ude-max-amplification", type=float, default=_core.FitOptions().ude_max_amplification,
+                   metavar="FACTOR", help="with --formulation ude: refuse a demo along which eq. (8) would amplify a "
+                   "deviation across its path more than this (inf: no check; docs/conventions.md)")
     f.set_defaults(func=_fit)
     o = sub.add_parser("rollout", help="roll out a saved model to CSV")
     o.add_argument("model", help="model file (JSON) written by qdmp fit or dmp.save")

@@ -74,6 +74,20 @@ def test_fit_takes_several_demo_files(tmp_path, small_demo, capsys):
     assert main(["fit", str(paths[0]), str(tmp_path / "c.csv"), "--out", str(model), "--orientation-only"]) == 0
 
 
+def test_fit_refuses_a_demo_ude_would_leave_unless_told_not_to_check(tmp_path, capsys):
+    t = np.linspace(0.0, 1.5, 751)
+    u = t / 1.5
+    e = np.radians(300) * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))
+    q = qdmp.quat.exp(np.outer(-0.5 * e, [0.0, 0.6, 0.8]))
+    path, model = tmp_path / "screw.csv", tmp_path / "m.json"
+    save_demo(qdmp.data.Demo(t=t, q=q, y=None), path)
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude"]) == 2
+    assert "would amplify a deviation across its path" in capsys.readouterr().err
+    assert not model.exists()
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude", "--ude-max-amplification", "inf"]) == 0
+    assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
+
+
 @pytest.mark.parametrize("content", ["", "t,a\n1,2\n", "not,a,demo\n"])
 def test_fit_reports_a_bad_file(tmp_path, capsys, content):
     path = tmp_path / "bad.csv"
