@@ -34,9 +34,6 @@ PAPER = {
 }
 CASE1 = dict(n_kernels=60, alpha_z=60.0, beta_z=15.0, alpha_x=DEFAULT_ALPHA_X)
 CASE2 = dict(n_kernels=60, alpha_z=15.0, beta_z=3.75, alpha_x=DEFAULT_ALPHA_X)
-# The study shows how each formulation behaves, (8) where it is unstable too:
-# its fits skip the check that refuses such a demo for use (OrientationDMP.fit).
-UDE_UNCHECKED = float("inf")
 FORMULATIONS = ("error", "ude")
 # The disturbance of the phase-stopping scenario (the paper does not give its
 # amplitude): 20 N m per axis held for 0.5 s, against K = 50.
@@ -100,11 +97,18 @@ def _omega_of(error_trajectory: np.ndarray, dt: float) -> np.ndarray:
     return quat.omega_from_edot(error_trajectory, np.gradient(error_trajectory, dt, axis=0))
 
 
+def _study_dmp(formulation: str, gains: Dict[str, Any], t: np.ndarray, q: np.ndarray) -> OrientationDMP:
+    """A DMP of the study fitted on (t, q). The study shows how each formulation
+    behaves, (8) where it is unstable too: the fit skips the check that refuses
+    such a demo for use (OrientationDMP.fit's ude_max_amplification)."""
+    return OrientationDMP(formulation=formulation, **gains).fit(t, q, ude_max_amplification=float("inf"))
+
+
 def case1(ctx: Context) -> Outcome:
     """Paper figs. 1, 3, 4: alpha_z = 60, both formulations to the trained goal."""
     records, e_curves, w_curves = [], [], []
     for f in FORMULATIONS:
-        dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE1, ctx.demo.t, ctx.demo.q)
         tr = dmp.rollout(dt=ctx.dt)
         e = tr.error(dmp.model.goal)
         records.append(_record("case1", f, CASE1, dmp.model.tau, e, ctx.e_demo, tr.q[-1], dmp.model.goal, tr.omega,
@@ -132,7 +136,7 @@ def start_velocity(ctx: Context) -> Outcome:
                             dict(color="black", linewidth=6.0, alpha=0.2, solid_capstyle="butt"))]
     on_top = []
     for f in ("ude", "error"):
-        dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE1, ctx.demo.t, ctx.demo.q)
         for start, from_demo in (("at rest", False), ("demo velocity", True)):
             tr = dmp.rollout(dt=ctx.dt, demo_velocity=from_demo)
             e = tr.error(dmp.model.goal)
@@ -159,7 +163,7 @@ def case2(ctx: Context) -> Outcome:
     records, curves = [], [("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"])]
     goal2 = PAPER["case2_goal"] / np.linalg.norm(PAPER["case2_goal"])
     for f in FORMULATIONS:
-        dmp = OrientationDMP(formulation=f, **CASE2).fit(ctx.demo.t, ctx.demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE2, ctx.demo.t, ctx.demo.q)
         for name, goal in (("original goal", dmp.model.goal), ("new goal", goal2)):
             g = quat.same_hemisphere(goal, dmp.model.goal)
             tr = dmp.rollout(dt=ctx.dt, goal=g)
@@ -185,7 +189,7 @@ def tau2(ctx: Context) -> Outcome:
     records, curves = [], [("demonstration (tau = 1)", ctx.demo.t, ctx.e_demo, STYLE["demo"])]
     notes = []
     for f in FORMULATIONS:
-        dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE1, ctx.demo.t, ctx.demo.q)
         fast = dmp.rollout(dt=ctx.dt)
         slow = dmp.rollout(dt=2 * ctx.dt, tau=2 * dmp.model.tau)
         e_slow = slow.error(dmp.model.goal)
@@ -214,7 +218,7 @@ def newgoal(ctx: Context) -> Outcome:
     band = dict(linewidth=5.0, alpha=0.25, solid_capstyle="butt")
     records, curves = [], [("demonstration (band)", ctx.demo.t, ctx.e_demo, dict(band, color="black"))]
     for f in FORMULATIONS:
-        dmp = OrientationDMP(formulation=f, **CASE1).fit(ctx.demo.t, ctx.demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE1, ctx.demo.t, ctx.demo.q)
         base = dmp.rollout(dt=ctx.dt)
         tr = dmp.rollout(dt=ctx.dt, goal=goal6)
         e = tr.error(goal6)
@@ -275,7 +279,7 @@ def lwr4p(ctx: Context) -> Outcome:
     arm = LWR4p()
     records, e_curves, w_curves, notes = [], [], [], []
     for f in FORMULATIONS:
-        dmp = OrientationDMP(formulation=f, **CASE1).fit(demo.t, demo.q, ude_max_amplification=UDE_UNCHECKED)
+        dmp = _study_dmp(f, CASE1, demo.t, demo.q)
         q0 = experiment_start(arm, dmp.model.q0)
         r = run_loop(dmp, arm, q0)
         e_robot = quat.error(goal, r.orientation)
@@ -318,7 +322,7 @@ def lasa(ctx: Context) -> Outcome:
             e_d = quat.error(goal_d, q)
             for gains in (CASE1, CASE2):
                 for f in FORMULATIONS:
-                    dmp = OrientationDMP(formulation=f, **gains).fit(t, q, ude_max_amplification=UDE_UNCHECKED)
+                    dmp = _study_dmp(f, gains, t, q)
                     for goal_name, goal in (("original", goal_d), ("rotated", quat.mul(rotated, goal_d))):
                         g = quat.same_hemisphere(goal, dmp.model.goal)
                         tr = dmp.rollout(dt=float(t[1] - t[0]), duration=float(t[-1] - t[0]), goal=g)

@@ -333,23 +333,12 @@ class OrientationSystem
   void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
                           const OrientationInput& in) {
     const StagePhases phases(x_start, x_end);
-    double gate[3];
     Vec3 push[3];
     memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, push);
-    for (int i = 0; i < 3; ++i) {
-      push[i] = pushed(push[i], in);
-      gate[i] = gate_value(model_.gate, phases.x[i]);
-    }
+    for (Vec3& p : push) p = pushed(p, in);
     const double inv_tau = 1.0 / tau;
     const StepConstants c = step_constants(m, in);
-    if (model_.formulation == Formulation::Ude) {
-      Vec3 phi = Vec3::Zero();
-      const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
-        ude_stage(c, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
-      };
-      runge_kutta4(phi, eta_, dt, stages_, stage);
-      end_ude_step(c, phi);
-    } else if (model_.gate == LinearGate::None) {
+    if (model_.formulation == Formulation::Error && model_.gate == LinearGate::None) {
       // (14), (28) are linear in (e_Q, z) with the gains held: the same
       // Runge-Kutta step as error_stage's four stages, in closed form.
       const double coupling_gain = c.spatial ? c.coupling_gain : 0.0;
@@ -357,6 +346,17 @@ class OrientationSystem
       linear_step_.prepare(transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling_gain), dt);
       const Vec3 held = (c.e_c + coupling_gain * c.e_robot) * inv_tau;
       linear_step_.step(e_, z_, held, Vec3(push[0] * inv_tau), Vec3(push[1] * inv_tau), Vec3(push[2] * inv_tau));
+      return;
+    }
+    double gate[3];
+    for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
+    if (model_.formulation == Formulation::Ude) {
+      Vec3 phi = Vec3::Zero();
+      const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
+        ude_stage(c, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
+      };
+      runge_kutta4(phi, eta_, dt, stages_, stage);
+      end_ude_step(c, phi);
     } else {
       const auto stage = [&](const Vec3& e, const Vec3& z, int k, Vec3& de, Vec3& dz) QDMP_INLINE_STAGE {
         error_stage(c, e, z, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, de, dz);
@@ -494,12 +494,12 @@ class OrientationSystem
   // Refuses a demo along which (8) would amplify a deviation across its path
   // more than `limit`-fold (ude_stability.hpp): its rollout would leave the
   // demo, by up to half a turn, where the error formulation follows it.
-  void check_ude_follows(const Eigen::VectorXd& s, const Vec3Stack& e, double tau, double limit) const {
+  // norm: |e_Q| at each sample s.
+  void check_ude_follows(const Eigen::VectorXd& s, const Eigen::VectorXd& norm, double tau, double limit) const {
     if (!std::isfinite(limit)) return;
     const Gains& g = model_.gains;
     Eigen::VectorXd gate(s.size());
     for (Eigen::Index k = 0; k < s.size(); ++k) gate[k] = gate_value(model_.gate, phase_at(s[k], tau, g.alpha_x));
-    const Eigen::VectorXd norm = e.rowwise().norm();
     const double growth = ude_cross_amplification_log(s, norm, gate, tau, g.alpha_z, g.beta_z);
     if (growth <= std::log(limit)) return;
     char text[400];
@@ -538,12 +538,13 @@ class OrientationSystem
     const Gains& g = model_.gains;
     const Vec3Stack e = unwrapped_errors(goal, q);
     if (model_.formulation == Formulation::Ude) {
-      const double turn = e.rowwise().norm().maxCoeff();
+      const Eigen::VectorXd norm = e.rowwise().norm();
+      const double turn = norm.maxCoeff();
       if (!(turn < 2.0 * kPi - kFullTurnTolerance))
         fail("q", "turns " + std::to_string(turn) +
                       " rad relative to its goal: the classic formulation (8) follows less than a full turn, "
                       "|e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows several turns");
-      check_ude_follows(s, e, tau, options.ude_max_amplification);
+      check_ude_follows(s, norm, tau, options.ude_max_amplification);
     }
     // Near a shell |e_Q| = 2 pi k the rates of e_Q come from its samples.
     Vec3Stack de_sampled, dde_sampled;
