@@ -84,6 +84,35 @@ TEST(Basis, TruncatedForcingEqualsTheFullSum) {
   }
 }
 
+// Few kernels far apart (a large alpha_x): the kernel nearest to x is not
+// the most active one (3 kernels, alpha_x = 15, x = 0.3: c_1 = 5.5e-4 is
+// nearer than c_0 = 1, its activation e^-3e5 of c_0's). The activations are
+// taken relative to the most active kernel, so none overflows; relative to
+// the nearest, the step's walk from the previous kernel gave NaN. Every x
+// of a run (decreasing, with the step's hint) and each alone, against the
+// full sum.
+TEST(Basis, ForcingWhereTheNearestKernelIsNotTheMostActive) {
+  std::mt19937 rng(16);
+  for (double alpha_x : {kDefaultAlphaX, 10.0, 15.0, 25.0}) {
+    for (int n : {2, 3, 4, 5, 8}) {
+      const GaussianBasis basis(n, alpha_x);
+      const Eigen::MatrixXd w = test::random_weights(rng, n);
+      int hint = 0;
+      for (int k = 0; k <= 400; ++k) {
+        const double x = std::exp(-alpha_x * 1.5 * k / 400.0);
+        Vec3 walked, alone, slope, full;
+        basis.forcing(x, w, walked, &hint);
+        basis.forcing_and_slope(x, w, alone, slope);
+        test::forcing_all_kernels(basis, x, w, full);
+        ASSERT_TRUE(walked.allFinite() && slope.allFinite())
+            << "alpha_x = " << alpha_x << ", n = " << n << ", x = " << x;
+        EXPECT_MATRIX_NEAR(walked, full, 1e-9 * 100.0 * x + 1e-300) << "alpha_x = " << alpha_x << ", n = " << n;
+        EXPECT_MATRIX_NEAR(alone, full, 1e-9 * 100.0 * x + 1e-300) << "alpha_x = " << alpha_x << ", n = " << n;
+      }
+    }
+  }
+}
+
 TEST(Basis, ForcingWhereEveryActivationUnderflows) {
   // 2000 kernels and x far below the last centre: every Psi_i(x) underflows
   // to 0, but the forcing term takes the activations relative to the nearest

@@ -59,6 +59,32 @@ TEST(Robustness, TinyAndHugeTauAndCoarseSteps) {
   }
 }
 
+// Few kernels and a large alpha_x put the kernels far apart in x: between
+// two centres the nearest is then not the most active. Each kind still runs
+// finite to its goal (it ran NaN from t = 0.05 s with 3 or 4 kernels at
+// alpha_x = 15).
+TEST(Robustness, FewKernelsFarApartRunFiniteToTheGoal) {
+  const Demo demo = kinesthetic_demo();
+  for (double alpha_x : {10.0, 15.0, 25.0}) {
+    for (int n : {2, 3, 4, 5}) {
+      Gains gains;
+      gains.alpha_x = alpha_x;
+      for (Formulation f : kBoth) {
+        OrientationDMP dmp(n, gains, f);
+        dmp.fit(demo.t, demo.q);
+        const OrientationTrajectory tr = dmp.rollout(1e-3, 2.0);
+        EXPECT_TRUE(finite(tr)) << formulation_name(f) << ", alpha_x = " << alpha_x << ", n = " << n;
+        EXPECT_LT(final_error(tr, dmp.model().goal), 1e-2) << formulation_name(f) << ", n = " << n;
+      }
+      PositionDMP p(n, gains);
+      p.fit(demo.t, demo.y);
+      const PositionTrajectory tr = p.rollout(1e-3, 2.0);
+      EXPECT_TRUE(tr.y.allFinite() && tr.yd.allFinite() && tr.ydd.allFinite()) << "alpha_x = " << alpha_x << ", n = " << n;
+      EXPECT_LT((tr.y.row(tr.y.rows() - 1) - p.model().goal.transpose()).norm(), 1e-3) << "n = " << n;
+    }
+  }
+}
+
 TEST(Robustness, RotationsNear2PiAndAntipodalGoals) {
   // A demo whose error starts at |e| = 6 rad (a 344 degree turn the long way).
   DemoSpec spec;

@@ -33,6 +33,31 @@ def _fitted(kind, demo, **kw):
     return dmp.fit(demo.t, demo.y, demo.q)
 
 
+@pytest.mark.parametrize("kind", ["error", "ude", "position", "cartesian"])
+@pytest.mark.parametrize("n_kernels, alpha_x", [(3, 10.0), (3, 15.0), (4, 15.0), (5, 25.0)])
+def test_few_kernels_far_apart_run_finite_to_the_goal(small_demo, kind, n_kernels, alpha_x):
+    # Between two centres far apart in x the nearest kernel is not the most
+    # active: taken relative to the nearest, the activations overflowed and
+    # the run went NaN from t = 0.05 s.
+    d = small_demo
+    if kind == "position":
+        dmp = qdmp.PositionDMP(n_kernels, alpha_x=alpha_x).fit(d.t, d.y)
+    elif kind == "cartesian":
+        dmp = qdmp.CartesianDMP(n_kernels, alpha_x=alpha_x).fit(d.t, d.y, d.q)
+    else:
+        dmp = qdmp.OrientationDMP(n_kernels, alpha_x=alpha_x, formulation=kind).fit(d.t, d.q)
+    tr = dmp.rollout(dt=1e-3, duration=2.0)
+    for name in ("y", "q"):
+        values = getattr(tr, name, None)
+        if values is None:
+            continue
+        assert np.all(np.isfinite(values)), name
+    if kind in ("position", "cartesian"):
+        assert np.linalg.norm(tr.y[-1] - d.y[-1]) < 1e-3
+    if kind != "position":
+        assert np.linalg.norm(quat.error(d.q[-1], tr.q[-1])) < 1e-2
+
+
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("call", [
     lambda d: d.step(1e-3), lambda d: d.rollout(), lambda d: d.reset(), lambda d: d.sample, lambda d: d.tau,

@@ -23,7 +23,7 @@ enum class Regression { LocallyWeighted, RidgeLeastSquares };
 class GaussianBasis {
  public:
   // A kernel is skipped when its activation is below this fraction of the
-  // activation of the kernel nearest to x; the forcing term changes by less
+  // activation of the most active kernel at x; the forcing term changes by less
   // than about 1e-10 of max |w| (tests compare against all kernels).
   static constexpr double kRelativeTruncation = 1e-10;
 
@@ -53,9 +53,10 @@ class GaussianBasis {
   const Eigen::VectorXd& widths() const { return widths_; }
 
   // Psi_i(x) = exp(-h_i (x - c_i)^2) (3).
-  double activation(int i, double x) const {
+  double activation(int i, double x) const { return std::exp(-exponent(i, x)); }
+  double exponent(int i, double x) const {
     const double d = x - centres_[i];
-    return std::exp(-widths_[i] * d * d);
+    return widths_[i] * d * d;
   }
 
   // The kernel whose centre is nearest to x in time.
@@ -67,28 +68,45 @@ class GaussianBasis {
     return std::min(n - 1, static_cast<int>(std::lround(i)));
   }
 
-  // The kernel nearest to x, walking from `hint` (the previous answer): O(1)
-  // when x moves a little, as it does from one step to the next.
-  int nearest_from(double x, int hint) const {
+  // The kernel of the largest activation at x (the smallest exponent
+  // h_i (x - c_i)^2), walking from kernel i: O(1) from the previous step's
+  // answer. The exponent ((x / c_i - 1) / (1 - r))^2 falls, then rises over
+  // the kernels, so the walk ends at its minimum. That is not the kernel
+  // nearest to x when the kernels are far apart (3 kernels, alpha_x = 15:
+  // at x = 0.3 the nearest is c_1 = 5.5e-4, whose activation is e^-3e5 of
+  // c_0's), and the activations are taken relative to this one's.
+  int most_active_from(double x, int i) const {
     const int n = size();
-    int i = std::min(std::max(hint, 0), n - 1);
-    while (i + 1 < n && std::abs(x - centres_[i + 1]) < std::abs(x - centres_[i])) ++i;
-    while (i > 0 && std::abs(x - centres_[i - 1]) < std::abs(x - centres_[i])) --i;
+    i = std::min(std::max(i, 0), n - 1);
+    double e = exponent(i, x);
+    while (i + 1 < n) {
+      const double next = exponent(i + 1, x);
+      if (!(next < e)) break;
+      ++i;
+      e = next;
+    }
+    while (i > 0) {
+      const double next = exponent(i - 1, x);
+      if (!(next < e)) break;
+      --i;
+      e = next;
+    }
     return i;
   }
 
-  // Calls visit(i, psi_i) for the kernels that matter at x: the nearest one,
-  // then outwards on each side while Psi_i >= kRelativeTruncation * Psi_nearest,
-  // tested on the exponents so that no left-out kernel is evaluated (past x
-  // the exponent grows monotonically on either side). `hint`, when given, is
-  // the nearest kernel of the previous call and is updated. relative: psi_i
-  // is Psi_i / Psi_nearest instead (1 for the nearest, which needs no exp).
+  // Calls visit(i, psi_i) for the kernels that matter at x: the most active
+  // one (most_active_from), then outwards on each side while
+  // Psi_i >= kRelativeTruncation * Psi_most, tested on the exponents so that
+  // no left-out kernel is evaluated (past x the exponent grows monotonically
+  // on either side). `hint`, when given, is the most active kernel of the
+  // previous call and is updated. relative: psi_i is Psi_i / Psi_most instead
+  // (1 for the most active, which needs no exp; none is above 1).
   template <class Visit>
   void for_active(double x, Visit&& visit, int* hint = nullptr, bool relative = false) const {
     const int n = size();
-    const int i0 = hint ? (*hint = nearest_from(x, *hint)) : nearest(x);
-    const double d0 = x - centres_[i0];
-    const double e0 = widths_[i0] * d0 * d0;
+    const int i0 = most_active_from(x, hint ? *hint : nearest(x));
+    if (hint) *hint = i0;
+    const double e0 = exponent(i0, x);
     const double limit = e0 + kLogTruncation;
     const double shift = relative ? e0 : 0.0;
     visit(i0, relative ? 1.0 : inline_exp(-e0));
@@ -106,7 +124,7 @@ class GaussianBasis {
 
   // f(x) = sum_i w_i Psi_i(x) / sum_i Psi_i(x) * x (2), for every column of the
   // weights (one kernel a row) at once. `out` must have weights.cols() rows.
-  // The activations are taken relative to the nearest kernel's: the ratio is
+  // The activations are taken relative to the most active kernel's: the ratio is
   // the same, an exp is saved, and far from every centre none underflows.
   template <class Weights, class Out>
   void forcing(double x, const Weights& weights, Out& out, int* hint = nullptr) const {
@@ -164,7 +182,7 @@ class GaussianBasis {
   }
 
   // The normal equations are summed over the kernels that matter at each
-  // sample (for_active; a left-out activation is below 1e-10 of the nearest
+  // sample (for_active; a left-out activation is below 1e-10 of the most active
   // one), so a fit costs O(samples) and no dense N x K matrix is formed. A
   // kernel that no sample reached (a demo with fewer samples than kernels)
   // takes its column from every sample, untruncated.
@@ -265,7 +283,7 @@ class GaussianBasis {
           }
         },
         hint, true);
-    const double inv_sum = 1.0 / sum;  // sum >= 1: the nearest kernel counts 1
+    const double inv_sum = 1.0 / sum;  // sum >= 1: the most active kernel counts 1
     out *= inv_sum;                    // m = A / S
     if (kSlope) slope = (slope - sum_rate * out) * (x * inv_sum) + out;  // m + x dm/dx
     out *= x;
