@@ -125,6 +125,7 @@ if(QDMP_BUILD_TESTS)
   set(qdmp_test_sources
     tests/cpp/test_quaternion.cpp
     tests/cpp/test_basis.cpp
+    tests/cpp/test_forcing_table.cpp
     tests/cpp/test_dmp.cpp
     tests/cpp/test_cartesian.cpp
     tests/cpp/test_model_json.cpp

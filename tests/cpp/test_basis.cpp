@@ -10,7 +10,6 @@
 #include "qdmp/basis.hpp"
 #include "qdmp/finite_difference.hpp"
 #include "qdmp/inline_exp.hpp"
-#include "qdmp/integrator.hpp"
 #include "qdmp/phase.hpp"
 
 using namespace qdmp;
@@ -150,69 +149,6 @@ TEST(Basis, ForcingSlopeMatchesFiniteDifferences) {
       EXPECT_MATRIX_NEAR(slope, fd, 1e-6 * (1.0 + fd.cwiseAbs().maxCoeff())) << "n = " << n << ", x = " << x;
     }
   }
-}
-
-TEST(Basis, HermiteInterpolationIsExactForCubics) {
-  const auto cubic = [](double x) { return Vec3(1.0 - 2.0 * x + 3.0 * x * x * x, 4.0 * x * x, -x + 0.5 * x * x * x); };
-  const auto slope = [](double x) { return Vec3(-2.0 + 9.0 * x * x, 8.0 * x, -1.0 + 1.5 * x * x); };
-  for (double x : {0.2, 0.31, 0.5, 0.7}) {
-    Vec3 out;
-    hermite_between(0.2, cubic(0.2), slope(0.2), 0.7, cubic(0.7), slope(0.7), x, out);
-    EXPECT_MATRIX_NEAR(out, cubic(x), 1e-14) << "x = " << x;
-  }
-  Vec3 same;
-  hermite_between(0.4, cubic(0.4), slope(0.4), 0.4, cubic(0.4), slope(0.4), 0.4, same);
-  EXPECT_EQ(same, cubic(0.4)) << "x0 == x1 gives f0";
-}
-
-TEST(Basis, StageForcingInterpolatesTheMiddleToFourthOrder) {
-  // ForcingMemo::at_stages evaluates the ends of a step and interpolates its
-  // middle: the ends are forcing() itself, and the middle's error falls about
-  // 16-fold when the step halves (order 4), far below the weights at 1 ms.
-  // Random weights make a rougher forcing term than any demo's.
-  std::mt19937 rng(14);
-  const int n = 60;
-  const GaussianBasis basis(n, kDefaultAlphaX);
-  const auto w = test::random_weights<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(rng, n);
-  const double largest = w.cwiseAbs().maxCoeff();
-  const auto middle_error = [&](double x0, double dt) {
-    ForcingMemo<Vec3> memo;
-    int hint = 0, hint_start = 0, hint_middle = 0, hint_end = 0;
-    const StagePhases phases(x0, x0 * std::exp(-kDefaultAlphaX * dt));
-    Vec3 out[3];
-    memo.at_stages(basis, w, phases.x, &hint, out);
-    Vec3 start, middle, end;
-    basis.forcing(phases.x[0], w, start, &hint_start);
-    basis.forcing(phases.x[1], w, middle, &hint_middle);
-    basis.forcing(phases.x[2], w, end, &hint_end);
-    EXPECT_EQ(out[0], start);
-    EXPECT_EQ(out[2], end);
-    return (out[1] - middle).cwiseAbs().maxCoeff();
-  };
-  for (double x0 : {0.9, 0.5, 0.1, 0.02}) {
-    const double coarse = middle_error(x0, 1e-3), fine = middle_error(x0, 5e-4);
-    std::printf("x0 = %.2f: middle off by %.2e (1 ms), %.2e (0.5 ms), ratio %.1f\n", x0, coarse, fine,
-                coarse / fine);
-    EXPECT_GT(coarse / fine, 10.0) << "x0 = " << x0;
-    EXPECT_LT(coarse, 1e-6 * largest) << "x0 = " << x0;
-  }
-}
-
-TEST(Basis, StageForcingAddsTheSlopeToAValueOnlyEntry) {
-  // evaluate() of the first-order scheme stores the value alone; a Runge-Kutta
-  // step from that phase then needs the slope there too.
-  std::mt19937 rng(15);
-  const GaussianBasis basis(30, kDefaultAlphaX);
-  const auto w = test::random_weights<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(rng, 30);
-  const StagePhases phases(0.4, 0.399);
-  ForcingMemo<Vec3> warm, cold;
-  int hint_warm = 0, hint_cold = 0;
-  warm.at(basis, w, phases.x[0], &hint_warm);
-  warm.at(basis, w, phases.x[2], &hint_warm);
-  Vec3 a[3], b[3];
-  warm.at_stages(basis, w, phases.x, &hint_warm, a);
-  cold.at_stages(basis, w, phases.x, &hint_cold, b);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(a[i], b[i]) << "stage phase " << i;
 }
 
 // A sample's weight in fit() counts it that many times: weights of 1, 2 and

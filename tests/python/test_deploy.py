@@ -160,6 +160,10 @@ def test_qdmp_rt_runs_a_urdf_chain(tmp_path):
 
 @pytest.mark.parametrize("kind", ["orientation", "position", "cartesian"])
 def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
+    """The step now takes the forcing term from its table (docs/conventions.md,
+    The forcing term in the step), within 5e-12 of max |w| of the full kernel
+    sum where qdmp 0.1 summed the kernels to 1e-10: that moves these rollouts
+    by up to 9e-12, so they are compared with 0.1's to 1e-10."""
     dmp = qdmp.load(os.path.join(DATA, "format_v1", f"{kind}.json"))
     expected = np.load(os.path.join(DATA, "format_v1", "rollouts.npz"))
     assert dmp.integrator == "rk4"
@@ -167,15 +171,15 @@ def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
     tr = dmp.rollout(dt=0.01)
     if kind == "orientation":
         assert dmp.formulation == "ude" and dmp.gate == "phase" and dmp.stop == "tau"
-        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-12
+        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-10
         assert np.abs(tr.omega - expected["o_omega"]).max() <= 1e-9
     elif kind == "position":
         assert dmp.coupling == "spatial" and dmp.coupling_gain == 3.0
-        assert np.abs(tr.y - expected["p_y"]).max() <= 1e-12
+        assert np.abs(tr.y - expected["p_y"]).max() <= 1e-10
     else:
         assert dmp.stop == "phase" and dmp.rotation_weight == 1.0
-        assert np.abs(tr.y - expected["c_y"]).max() <= 1e-12
-        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-12
+        assert np.abs(tr.y - expected["c_y"]).max() <= 1e-10
+        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-10
     assert qdmp.io.to_dict(dmp)["version"] == qdmp.FORMAT_VERSION
 
 

@@ -17,6 +17,7 @@
 
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
+#include "qdmp/forcing_table.hpp"
 #include "qdmp/dmp.hpp"
 #include "qdmp/integrator.hpp"
 #include "qdmp/learning.hpp"
@@ -184,7 +185,7 @@ class OrientationSystem
     m.e0 = first.e0;
     m.omega0 = first.omega0;
     model_ = m;
-    weights_ = model_.weights;
+    forcing_.build(basis_, model_.weights);
     memo_.clear();
     error_at_q_ = false;
   }
@@ -204,7 +205,7 @@ class OrientationSystem
       fail("e0", "is a full turn or more, which the classic formulation (8) cannot follow");
     basis_ = basis;
     model_ = checked;
-    weights_ = model_.weights;
+    forcing_.build(basis_, model_.weights);
     memo_.clear();
     error_at_q_ = false;
   }
@@ -240,7 +241,7 @@ class OrientationSystem
     tau_ = tau;
     q_ = q0;
     q0_ = q0;
-    kernel_hint_ = 0;
+    memo_.rewind();
     goal_ = goal;
     goal_target_ = goal;
     filter_gain_ = 0.0;
@@ -334,7 +335,7 @@ class OrientationSystem
                           const OrientationInput& in) {
     const StagePhases phases(x_start, x_end);
     Vec3 push[3];
-    memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, push);
+    memo_.at_stages(forcing_, phases.x, push);
     for (Vec3& p : push) p = pushed(p, in);
     const double inv_tau = 1.0 / tau;
     const StepConstants c = step_constants(m, in);
@@ -386,7 +387,7 @@ class OrientationSystem
                         in);
   }
   void take_stage(int k, double x, double tau, const Modulation&, const OrientationInput& in) {
-    const Vec3 push = pushed(memo_.at(basis_, weights_, x, &kernel_hint_), in);
+    const Vec3 push = pushed(memo_.at(forcing_, x), in);
     const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
     const StepConstants& c = stage_constants_;
     if (model_.formulation == Formulation::Ude)
@@ -445,7 +446,7 @@ class OrientationSystem
   void evaluate(double x, double tau, const Modulation& m, const OrientationInput& in) {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
-    const Vec3& f = memo_.at(basis_, weights_, x, &kernel_hint_);
+    const Vec3& f = memo_.at(forcing_, x);
     const Vec3 push = pushed(f, in);
     const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
@@ -736,8 +737,7 @@ class OrientationSystem
 
   OrientationModel model_;
   GaussianBasis basis_;
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> weights_;  // model_.weights, laid out for the step
-  int kernel_hint_ = 0;
+  ForcingTable<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> forcing_;  // model_.weights, for the step
   bool align_goal_ = true;
   double tau_ = 1.0;  // the tau of the last evaluate()
   Quat q_ = quat::identity(), q0_ = quat::identity();

@@ -9,6 +9,7 @@
 
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
+#include "qdmp/forcing_table.hpp"
 #include "qdmp/dmp.hpp"
 #include "qdmp/integrator.hpp"
 #include "qdmp/learning.hpp"
@@ -189,7 +190,7 @@ class PositionSystem
     goal_ = start.goal ? *start.goal : model_.goal;
     goal_target_ = goal_;
     filter_gain_ = 0.0;
-    kernel_hint_ = 0;
+    memo_.rewind();
     update_scale();
     if (start.yd0) {
       yd_ = *start.yd0;
@@ -232,7 +233,7 @@ class PositionSystem
   void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
                           const PositionInput& in) {
     const StagePhases phases(x_start, x_end);
-    memo_.at_stages(basis_, weights_, phases.x, &kernel_hint_, stage_f_);
+    memo_.at_stages(forcing_, phases.x, stage_f_);
     for (Eigen::VectorXd& f : stage_f_) make_push(f, in);
     const double inv_tau = 1.0 / tau;
     if (model_.gate == LinearGate::None) {
@@ -276,7 +277,7 @@ class PositionSystem
     return in.y_robot ? (*in.y_robot - (k == 0 ? y_ : stages_.p)).squaredNorm() : 0.0;
   }
   void take_stage(int k, double x, double tau, const Modulation& m, const PositionInput& in) {
-    stage_f_[0] = memo_.at(basis_, weights_, x, &kernel_hint_);  // scratch: this stage's push
+    stage_f_[0] = memo_.at(forcing_, x);  // scratch: this stage's push
     make_push(stage_f_[0], in);
     derivative(k == 0 ? y_ : stages_.p, k == 0 ? z_ : stages_.v, gate_value(model_.gate, x), stage_f_[0], 1.0 / tau,
                m, in, stages_.kp[k], stages_.kv[k]);
@@ -308,7 +309,7 @@ class PositionSystem
   void evaluate(double x, double tau, const Modulation& m, const PositionInput& in) {
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x);
-    const Eigen::VectorXd& f = memo_.at(basis_, weights_, x, &kernel_hint_);
+    const Eigen::VectorXd& f = memo_.at(forcing_, x);
     rate_ = gate * g.alpha_z * (g.beta_z * (goal_ - y_) - z_) + scale_.cwiseProduct(f);  // (1)
     if (in.z_c) rate_ += *in.z_c;
     rate_ /= tau;
@@ -372,7 +373,7 @@ class PositionSystem
       v->setZero(d);
     stages_.resize(d);
     memo_.resize(d);
-    weights_ = model_.weights;
+    forcing_.build(basis_, model_.weights);
   }
   // The forcing term f at a stage made the push of (1): spatially scaled,
   // with z_c added (in place).
@@ -400,9 +401,8 @@ class PositionSystem
   PositionModel model_;
   GaussianBasis basis_;
   double filter_gain_ = 0.0;
-  int kernel_hint_ = 0;
   Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_;
-  RowMatrix weights_;  // model_.weights laid out one kernel a row, for the step
+  ForcingTable<RowMatrix> forcing_;  // model_.weights, for the step
   ForcingMemo<Eigen::VectorXd> memo_;
   Eigen::VectorXd stage_f_[3];  // scaled forcing (and z_c) at the Runge-Kutta stage times
   RungeKuttaStages<Eigen::VectorXd> stages_;

@@ -1,0 +1,413 @@
+// The trained forcing term (2) as piecewise polynomials in the phase's time
+// s = -ln x, built once per model for the step: a step then evaluates one
+// polynomial instead of about ten kernels, each with an exp.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "qdmp/basis.hpp"
+#include "qdmp/types.hpp"
+
+namespace qdmp {
+
+// Where the last evaluation was: the kernel a kernel sum started from and
+// the table's piece. A walk from there finds the next one in O(1) steps, as
+// the phase moves a little from one step to the next; the results do not
+// depend on it.
+struct ForcingHint {
+  int kernel = 0;
+  int piece = 0;
+};
+
+// m(x) = sum_i w_i phi_i(x), phi_i = Psi_i / sum_j Psi_j (f = x m), is smooth
+// in s = -ln x, in which the kernel centres are equally spaced
+// (delta = alpha_x / (N - 1)). Each spacing from s = 0 to kExtraSpacings past
+// the last centre is cut into `pieces` equal pieces in s, and on each piece
+// every phi_i that matters there is interpolated at the Chebyshev nodes in x
+// by a polynomial of degree kDegree (a piece is short enough in s that x and
+// s are alike there, and x needs no log in the step). These polynomials
+// depend on the basis alone (KernelTable, shared by the tables on an equal
+// basis); a fit only sums them with its weights, piece by piece, into m's
+// polynomials (ForcingTable). pieces starts at 2 and doubles until, at check
+// points between the nodes of every piece, sum_i |error of phi_i| is within
+// kRelativeTolerance, so that m is within kRelativeTolerance of max |w| (per
+// column) there for any weights. A basis that needs more than kMaxPieces (a
+// few kernels with a large alpha_x) or more than kMaxCoefficients numbers is
+// not tabulated, and the step sums the kernels as GaussianBasis::forcing()
+// does. Outside the table (x > 1, or past its end) the kernels are summed too.
+//
+// The kernel sum of forcing() leaves out kernels below 1e-10 of the most
+// active one, which changes m by up to about 1e-10 of max |w|; the table's
+// phi_i take every kernel down to exp(-kNodeLogTruncation) of the most active
+// one at any point of a piece, so the table is the closer of the two to the
+// full sum (tests/cpp/test_forcing_table.cpp).
+class KernelTable {
+ public:
+  static constexpr int kDegree = 11;
+  static constexpr int kCoefficients = kDegree + 1;
+  static constexpr double kRelativeTolerance = 5e-12;
+  static constexpr int kFirstPieces = 2;
+  static constexpr int kMaxPieces = 64;
+  static constexpr int kExtraSpacings = 8;
+  static constexpr size_t kMaxCoefficients = size_t(1) << 22;  // 32 MiB
+  static constexpr double kNodeLogTruncation = 36.0;
+  static constexpr size_t kShared = 8;  // tables kept for the next equal basis
+
+  // The table of `basis`: one of the last kShared tabulated where the basis
+  // is equal (a Cartesian DMP's two parts, a DMP fitted again, models loaded
+  // one after another), tabulated otherwise. Thread-safe; the step never
+  // calls it.
+  static std::shared_ptr<const KernelTable> of(const GaussianBasis& basis) {
+    static std::mutex mutex;
+    static std::vector<std::shared_ptr<const KernelTable>> recent;  // the most recent last
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (size_t i = 0; i < recent.size(); ++i)
+      if (recent[i]->n_kernels_ == basis.size() && recent[i]->alpha_x_ == basis.alpha_x()) {
+        std::shared_ptr<const KernelTable> found = recent[i];
+        recent.erase(recent.begin() + static_cast<std::ptrdiff_t>(i));
+        recent.push_back(found);
+        return found;
+      }
+    std::shared_ptr<const KernelTable> made = std::make_shared<const KernelTable>(basis);
+    recent.push_back(made);
+    if (recent.size() > kShared) recent.erase(recent.begin());
+    return made;
+  }
+
+  explicit KernelTable(const GaussianBasis& basis) : n_kernels_(basis.size()), alpha_x_(basis.alpha_x()) {
+    const int n = basis.size();
+    if (n >= 2) {
+      const double spacing = basis.alpha_x() / (n - 1);
+      const int spacings = n - 1 + kExtraSpacings;
+      for (int pieces = kFirstPieces; pieces <= kMaxPieces; pieces *= 2)
+        if (try_tabulate(basis, spacing / pieces, spacings * pieces)) {
+          pieces_ = pieces;
+          return;
+        }
+    }
+    // One kernel (f = w x, no sum to save) or a basis the table cannot hold.
+    *this = KernelTable(n, basis.alpha_x());
+  }
+
+  bool tabulated() const { return pieces_ > 0; }
+  int pieces_per_spacing() const { return pieces_; }
+  int piece_count() const { return static_cast<int>(half_widths_.size()); }
+  size_t size() const { return cardinal_.size(); }
+  // Piece j: x in [bound(j + 1), bound(j)], t = (x - centre(j)) / half_width(j).
+  const double* bounds() const { return bounds_.data(); }
+  double centre(int j) const { return centres_[j]; }
+  double half_width(int j) const { return half_widths_[j]; }
+  // Piece j's phi_i polynomials, kernels first(j) .. first(j) + count(j) - 1,
+  // column-major (degree, kernel).
+  int first(int j) const { return first_[j]; }
+  int count(int j) const { return count_[j]; }
+  const double* cardinal(int j) const { return cardinal_.data() + offset_[j]; }
+
+ private:
+  KernelTable(int n_kernels, double alpha_x) : n_kernels_(n_kernels), alpha_x_(alpha_x) {}
+
+  // The Chebyshev nodes on [-1, 1], then the check points between them, and
+  // the monomial coefficients from the values at the nodes.
+  static constexpr int kChecks = 5;
+  static constexpr int kPoints = kCoefficients + kChecks;
+  struct Nodes {
+    double t[kPoints];
+    Eigen::Matrix<double, kCoefficients, kCoefficients> from_values;
+    Eigen::Matrix<double, kChecks, kCoefficients> powers;  // t^k at the check points
+  };
+  static const Nodes& nodes() {
+    static const Nodes n = [] {
+      Nodes r;
+      const double checks[kChecks] = {-0.995, -0.6, 0.07, 0.55, 0.993};
+      Eigen::Matrix<double, kCoefficients, kCoefficients> vandermonde;
+      for (int i = 0; i < kCoefficients; ++i) {
+        r.t[i] = std::cos(kPi * (2 * i + 1) / (2.0 * kCoefficients));
+        for (int k = 0; k < kCoefficients; ++k) vandermonde(i, k) = std::pow(r.t[i], k);
+      }
+      for (int i = 0; i < kChecks; ++i) {
+        r.t[kCoefficients + i] = checks[i];
+        for (int k = 0; k < kCoefficients; ++k) r.powers(i, k) = std::pow(checks[i], k);
+      }
+      r.from_values = vandermonde.fullPivLu().inverse();
+      return r;
+    }();
+    return n;
+  }
+
+  // Pieces of `length` in s; false where a check fails or the table would
+  // hold more than kMaxCoefficients numbers.
+  bool try_tabulate(const GaussianBasis& basis, double length, int piece_count) {
+    const Nodes& nd = nodes();
+    bounds_.resize(piece_count + 1);
+    centres_.resize(piece_count);
+    half_widths_.resize(piece_count);
+    first_.resize(piece_count);
+    count_.resize(piece_count);
+    offset_.resize(piece_count);
+    cardinal_.clear();
+    for (int j = 0; j <= piece_count; ++j) bounds_[j] = std::exp(-length * j);
+    int hint = 0;
+    Eigen::ArrayXXd phi;
+    for (int j = 0; j < piece_count; ++j) {
+      centres_[j] = 0.5 * (bounds_[j] + bounds_[j + 1]);
+      half_widths_[j] = 0.5 * (bounds_[j] - bounds_[j + 1]);
+      cardinal_values(basis, j, nd, hint, phi);
+      const int count = static_cast<int>(phi.cols());
+      if (cardinal_.size() + size_t(kCoefficients) * count > kMaxCoefficients) return false;
+      offset_[j] = cardinal_.size();
+      count_[j] = count;
+      cardinal_.resize(cardinal_.size() + size_t(kCoefficients) * count);
+      Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>> a(cardinal_.data() + offset_[j], kCoefficients,
+                                                                         count);
+      a.noalias() = nd.from_values.lazyProduct(phi.matrix().topRows(kCoefficients));  // small: no blocking
+      const auto missed = (nd.powers.lazyProduct(a) - phi.matrix().bottomRows(kChecks)).cwiseAbs();
+      if (!(missed.rowwise().sum().array() <= kRelativeTolerance).all()) return false;
+    }
+    return true;
+  }
+
+  // phi_i at piece j's points (its nodes, then its check points), one point
+  // a row, for the kernels within exp(-kNodeLogTruncation) of the most active
+  // one at any of them (first_[j] on); `hint`: the most active kernel.
+  void cardinal_values(const GaussianBasis& basis, int j, const Nodes& nd, int& hint, Eigen::ArrayXXd& phi) {
+    double x[kPoints], least[kPoints];
+    int first = basis.size(), last = -1;
+    for (int i = 0; i < kPoints; ++i) {
+      x[i] = centres_[j] + half_widths_[j] * nd.t[i];
+      hint = basis.most_active_from(x[i], hint);
+      least[i] = basis.exponent(hint, x[i]);
+      const double limit = least[i] + kNodeLogTruncation;
+      int lo = hint, hi = hint;
+      while (lo > 0 && !(basis.exponent(lo - 1, x[i]) > limit && basis.centres()[lo - 1] >= x[i])) --lo;
+      while (hi + 1 < basis.size() && !(basis.exponent(hi + 1, x[i]) > limit && basis.centres()[hi + 1] <= x[i]))
+        ++hi;
+      first = std::min(first, lo);
+      last = std::max(last, hi);
+    }
+    first_[j] = first;
+    phi.resize(kPoints, last - first + 1);
+    for (Eigen::Index k = 0; k < phi.cols(); ++k)
+      for (int i = 0; i < kPoints; ++i) phi(i, k) = least[i] - basis.exponent(first + int(k), x[i]);
+    phi = phi.exp();  // relative to the most active kernel's: at most 1, one is 1
+    phi.colwise() /= phi.rowwise().sum();
+  }
+
+  int n_kernels_;
+  double alpha_x_;
+  std::vector<double> bounds_, centres_, half_widths_, cardinal_;
+  std::vector<int> first_, count_;
+  std::vector<size_t> offset_;
+  int pieces_ = 0;  // per kernel spacing; 0: not tabulated
+};
+
+// The trained forcing term for the step: m's polynomials on the pieces of
+// the basis's KernelTable, or the kernel sum where that has none.
+template <class Weights>
+class ForcingTable {
+ public:
+  static constexpr int kCoefficients = KernelTable::kCoefficients;
+  static constexpr int kDegree = KernelTable::kDegree;
+
+  // Tabulates the forcing term of `weights` (one kernel a row) on `basis`.
+  void build(const GaussianBasis& basis, const Weights& weights) {
+    basis_ = basis;
+    weights_ = weights;
+    dims_ = weights.cols();
+    kernels_ = KernelTable::of(basis);
+    coefficients_.clear();
+    pieces_ = 0;
+    const KernelTable& k = *kernels_;
+    const size_t size = size_t(k.piece_count()) * kCoefficients * size_t(dims_);
+    if (!k.tabulated() || size > KernelTable::kMaxCoefficients) return;
+    coefficients_.assign(size, 0.0);
+    for (int j = 0; j < k.piece_count(); ++j) {
+      const Eigen::Map<const Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>> phi(k.cardinal(j), kCoefficients,
+                                                                                        k.count(j));
+      Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic, Eigen::RowMajor>> out(
+          coefficients_.data() + size_t(j) * kCoefficients * dims_, kCoefficients, dims_);
+      out.noalias() = phi.lazyProduct(weights_.middleRows(k.first(j), k.count(j)));  // small: no blocking
+    }
+    pieces_ = k.pieces_per_spacing();
+    bounds_ = k.bounds();
+    last_piece_ = k.piece_count() - 1;
+    x_end_ = bounds_[k.piece_count()];
+  }
+
+  bool tabulated() const { return pieces_ > 0; }
+  int pieces_per_spacing() const { return pieces_; }
+  // x where the table holds: (x_end, 1].
+  double x_end() const { return tabulated() ? x_end_ : 1.0; }
+  const GaussianBasis& basis() const { return basis_; }
+  const Weights& weights() const { return weights_; }
+
+  // f(x) (2).
+  template <class Out>
+  void forcing(double x, Out& out, ForcingHint& hint) const {
+    if (!in_table(x)) return basis_.forcing(x, weights_, out, &hint.kernel);
+    const double t = locate(x, hint.piece);
+    evaluate<false>(hint.piece, t, out, out);
+    out *= x;
+  }
+
+  // f(x) and its slope df/dx = m + x dm/dx.
+  template <class Out>
+  void forcing_and_slope(double x, Out& out, Out& slope, ForcingHint& hint) const {
+    if (!in_table(x)) return basis_.forcing_and_slope(x, weights_, out, slope, &hint.kernel);
+    const double t = locate(x, hint.piece);
+    evaluate<true>(hint.piece, t, out, slope);
+    slope = out + x * slope;
+    out *= x;
+  }
+
+ private:
+  bool in_table(double x) const { return pieces_ > 0 && x <= 1.0 && x > x_end_; }
+
+  // The piece holding x, walking from `piece`, and x's place on it in [-1, 1].
+  double locate(double x, int& piece) const {
+    int j = std::min(std::max(piece, 0), last_piece_);
+    while (j < last_piece_ && x <= bounds_[j + 1]) ++j;
+    while (j > 0 && x > bounds_[j]) --j;
+    piece = j;
+    return (x - kernels_->centre(j)) / kernels_->half_width(j);
+  }
+
+  // m into out and, with kSlope, dm/dx into rate: Horner's scheme on the
+  // piece's polynomial, its derivative alongside.
+  template <bool kSlope, class Out>
+  void evaluate(int piece, double t, Out& out, Out& rate) const {
+    const double* a = coefficients_.data() + Eigen::Index(piece) * kCoefficients * dims_;
+    const double half_width = kernels_->half_width(piece);
+    if constexpr (Out::SizeAtCompileTime != Eigen::Dynamic) {
+      typename Out::PlainObject p, d;
+      horner<kSlope>(a, t, p, d);
+      out = p;
+      if (kSlope) rate = d / half_width;
+    } else if (dims_ == 3) {
+      Eigen::Vector3d p, d;
+      horner<kSlope>(a, t, p, d);
+      out = p;
+      if (kSlope) rate = d / half_width;
+    } else {
+      horner<kSlope>(a, t, out, rate);
+      if (kSlope) rate /= half_width;
+    }
+  }
+
+  // p(t) and, with kSlope, dp/dt; coefficient k of column c at a[k * dims_ + c].
+  template <bool kSlope, class V>
+  void horner(const double* a, double t, V& p, V& d) const {
+    using Row = Eigen::Map<const typename V::PlainObject>;
+    const auto row = [&](int k) {
+      if constexpr (V::SizeAtCompileTime != Eigen::Dynamic)
+        return Row(a + k * dims_);
+      else
+        return Row(a + k * dims_, dims_);
+    };
+    p = row(kDegree);
+    if (kSlope) d.setZero();
+    for (int k = kDegree - 1; k >= 0; --k) {
+      if (kSlope) d = d * t + p;
+      p = p * t + row(k);
+    }
+  }
+
+  GaussianBasis basis_;
+  Weights weights_;
+  Eigen::Index dims_ = 0;
+  std::shared_ptr<const KernelTable> kernels_;
+  std::vector<double> coefficients_;  // piece, then degree, then column
+  const double* bounds_ = nullptr;    // kernels_'s
+  int pieces_ = 0;                    // per kernel spacing; 0: not tabulated
+  int last_piece_ = 0;
+  double x_end_ = 1.0;
+};
+
+// The cubic Hermite interpolant at x of a function known with its slope at
+// x0 and x1 (f0, d0 and f1, d1). Its error is at most h^4 / 384 times the
+// largest 4th derivative (h = x1 - x0), of the order of a Runge-Kutta
+// (order 4) step's own: the middle stage of such a step takes the forcing
+// term from the ends of the step this way instead of from a third
+// evaluation. x0 == x1 gives f0.
+template <class Out, class V>
+void hermite_between(double x0, const V& f0, const V& d0, double x1, const V& f1, const V& d1, double x, Out& out) {
+  const double h = x1 - x0;
+  if (h == 0.0) {
+    out = f0;
+    return;
+  }
+  const double s = (x - x0) / h, s2 = s * s, s3 = s2 * s;
+  out = (2.0 * s3 - 3.0 * s2 + 1.0) * f0 + ((s3 - 2.0 * s2 + s) * h) * d0 + (3.0 * s2 - 2.0 * s3) * f1 +
+        ((s3 - s2) * h) * d1;
+}
+
+// The forcing term at the last two phases asked for, with its slope where
+// that was asked for too. A Runge-Kutta step asks for it at the start and the
+// end of the step (the middle stage is interpolated between them,
+// hermite_between), and its start is the previous step's end: one evaluation
+// a step. A model change must clear() it.
+template <class Vector>
+class ForcingMemo {
+ public:
+  void clear() { x_[0] = x_[1] = -1.0; }
+  // The next evaluation walks from the start of the phase (a reset).
+  void rewind() { hint_ = ForcingHint{}; }
+  void resize(Eigen::Index n) {
+    for (int i = 0; i < 2; ++i) {
+      f_[i].setZero(n);
+      slope_[i].setZero(n);
+    }
+    clear();
+  }
+
+  // f(x).
+  template <class Weights>
+  const Vector& at(const ForcingTable<Weights>& forcing, double x) {
+    return f_[slot(forcing, x, false)];
+  }
+
+  // The forcing term at the three phases x of a Runge-Kutta step
+  // (StagePhases): evaluated at the start and the end, interpolated between
+  // them for the middle. Each out[i] must have the weights' column count.
+  template <class Weights, class Out>
+  void at_stages(const ForcingTable<Weights>& forcing, const double (&x)[3], Out (&out)[3]) {
+    const int start = slot(forcing, x[0], true);
+    const int end = slot(forcing, x[2], true, start);
+    hermite_between(x[0], f_[start], slope_[start], x[2], f_[end], slope_[end], x[1], out[1]);
+    out[0] = f_[start];
+    out[2] = f_[end];
+  }
+
+ private:
+  // The slot holding x (with its slope, if asked for), filled first where
+  // need be, never over `keep`.
+  template <class Weights>
+  int slot(const ForcingTable<Weights>& forcing, double x, bool with_slope, int keep = -1) {
+    for (int i = 0; i < 2; ++i)
+      if (x_[i] == x && (has_slope_[i] || !with_slope)) return i;
+    int s = x_[0] == x ? 0 : x_[1] == x ? 1 : next_;
+    if (s == keep) s = 1 - s;
+    next_ = 1 - s;
+    if (with_slope)
+      forcing.forcing_and_slope(x, f_[s], slope_[s], hint_);
+    else
+      forcing.forcing(x, f_[s], hint_);
+    x_[s] = x;
+    has_slope_[s] = with_slope;
+    return s;
+  }
+
+  double x_[2] = {-1.0, -1.0};  // phases are > 0: -1 is no entry
+  bool has_slope_[2] = {false, false};
+  Vector f_[2], slope_[2];
+  int next_ = 0;
+  ForcingHint hint_;
+};
+
+}  // namespace qdmp
