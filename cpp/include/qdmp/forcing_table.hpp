@@ -1,6 +1,7 @@
-// The trained forcing term (2) as piecewise polynomials in the phase's time
-// s = -ln x, built once per model for the step: a step then evaluates one
-// polynomial instead of about ten kernels, each with an exp.
+// The trained forcing term (2) as piecewise polynomials of the phase x, on
+// pieces of equal length in the phase's time s = -ln x, built once per model
+// for the step: a step then evaluates one polynomial instead of about ten
+// kernels, each with an exp.
 #pragma once
 
 #include <Eigen/Core>
