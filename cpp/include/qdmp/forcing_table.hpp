@@ -101,10 +101,11 @@ class KernelTable {
   int pieces_per_spacing() const { return pieces_; }
   int piece_count() const { return static_cast<int>(half_widths_.size()); }
   size_t size() const { return cardinal_.size(); }
-  // Piece j: x in [bound(j + 1), bound(j)], t = (x - centre(j)) / half_width(j).
+  // Piece j: x in [bound(j + 1), bound(j)], t = (x - centre(j)) * inverse_half_width(j)
+  // (a product: the step takes it twice, for t and for dt/dx).
   const double* bounds() const { return bounds_.data(); }
   double centre(int j) const { return centres_[j]; }
-  double half_width(int j) const { return half_widths_[j]; }
+  double inverse_half_width(int j) const { return inverse_half_widths_[j]; }
   // Piece j's phi_i polynomials, kernels first(j) .. first(j) + count(j) - 1,
   // column-major (degree, kernel).
   int first(int j) const { return first_[j]; }
@@ -149,6 +150,7 @@ class KernelTable {
     bounds_.resize(piece_count + 1);
     centres_.resize(piece_count);
     half_widths_.resize(piece_count);
+    inverse_half_widths_.resize(piece_count);
     first_.resize(piece_count);
     count_.resize(piece_count);
     offset_.resize(piece_count);
@@ -159,6 +161,7 @@ class KernelTable {
     for (int j = 0; j < piece_count; ++j) {
       centres_[j] = 0.5 * (bounds_[j] + bounds_[j + 1]);
       half_widths_[j] = 0.5 * (bounds_[j] - bounds_[j + 1]);
+      inverse_half_widths_[j] = 1.0 / half_widths_[j];
       cardinal_values(basis, j, nd, hint, phi);
       const int count = static_cast<int>(phi.cols());
       if (cardinal_.size() + size_t(kCoefficients) * count > kMaxCoefficients) return false;
@@ -202,7 +205,7 @@ class KernelTable {
 
   int n_kernels_;
   double alpha_x_;
-  std::vector<double> bounds_, centres_, half_widths_, cardinal_;
+  std::vector<double> bounds_, centres_, half_widths_, inverse_half_widths_, cardinal_;
   std::vector<int> first_, count_;
   std::vector<size_t> offset_;
   int pieces_ = 0;  // per kernel spacing; 0: not tabulated
@@ -276,7 +279,7 @@ class ForcingTable {
     while (j < last_piece_ && x <= bounds_[j + 1]) ++j;
     while (j > 0 && x > bounds_[j]) --j;
     piece = j;
-    return (x - kernels_->centre(j)) / kernels_->half_width(j);
+    return (x - kernels_->centre(j)) * kernels_->inverse_half_width(j);
   }
 
   // m into out and, with kSlope, dm/dx into rate: Horner's scheme on the
@@ -284,20 +287,20 @@ class ForcingTable {
   template <bool kSlope, class Out>
   void evaluate(int piece, double t, Out& out, Out& rate) const {
     const double* a = coefficients_.data() + Eigen::Index(piece) * kCoefficients * dims_;
-    const double half_width = kernels_->half_width(piece);
+    const double dt_dx = kernels_->inverse_half_width(piece);
     if constexpr (Out::SizeAtCompileTime != Eigen::Dynamic) {
       typename Out::PlainObject p, d;
       horner<kSlope>(a, t, p, d);
       out = p;
-      if (kSlope) rate = d / half_width;
+      if (kSlope) rate = d * dt_dx;
     } else if (dims_ == 3) {
       Eigen::Vector3d p, d;
       horner<kSlope>(a, t, p, d);
       out = p;
-      if (kSlope) rate = d / half_width;
+      if (kSlope) rate = d * dt_dx;
     } else {
       horner<kSlope>(a, t, out, rate);
-      if (kSlope) rate /= half_width;
+      if (kSlope) rate *= dt_dx;
     }
   }
 
