@@ -94,13 +94,33 @@ TEST(Quaternion, AngleNearAReferenceEqualsItsAtan2) {
   for (const auto& [name, ref] : fixtures()) {
     SCOPED_TRACE(name);
     const quat::Angled a_ref = quat::angled(ref);
-    for (double step : {0.0, 1e-12, 1e-6, 1e-3, 9e-3}) {
+    for (double step : {0.0, 1e-12, 1e-6, 1e-3, 9e-3, 0.0199, 0.0201, 0.3, 2.0}) {
       for (int k = 0; k < 4; ++k) {
         const Quat q = quat::mul(ref, quat::exp(step * test::random_vector(rng).normalized()));
         const quat::Angled near = quat::angled_near(q, a_ref), exact = quat::angled(q);
         EXPECT_NEAR(near.angle, exact.angle, 1e-15) << "step " << step;
         EXPECT_DOUBLE_EQ(near.sine, exact.sine);
         EXPECT_MATRIX_NEAR(quat::log(near), quat::log(q), 2e-15);
+      }
+    }
+  }
+}
+
+TEST(Quaternion, AngleNearAReferenceDoesNotDependOnTheNorms) {
+  // A product of unit quaternions is unit to rounding, not exactly; within
+  // 1e-8 of unit the series scales sin(delta) by 1 / (|Q| |Q_ref|), farther
+  // away atan2 takes over: theta and log (which depend on Q's direction only)
+  // agree with atan2's to rounding either way.
+  std::mt19937 rng(8);
+  for (double q_scale : {1.0, 1.0 + 2e-16, 1.0 - 3e-9, 1.0 + 4.9e-9, 1.01, 0.3}) {
+    for (double ref_scale : {1.0, 1.0 - 2e-16, 1.0 + 4e-9, 0.98}) {
+      for (const auto& [name, ref] : fixtures()) {
+        const quat::Angled a_ref = quat::angled(ref_scale * ref);
+        const Quat q = q_scale * quat::mul(ref, quat::exp(5e-3 * test::random_vector(rng).normalized()));
+        const quat::Angled near = quat::angled_near(q, a_ref), exact = quat::angled(q);
+        EXPECT_NEAR(near.angle, exact.angle, 1e-15) << name << ", |q| " << q_scale << ", |ref| " << ref_scale;
+        EXPECT_DOUBLE_EQ(near.norm2, q.squaredNorm());
+        EXPECT_MATRIX_NEAR(quat::log(near), quat::log(q), 2e-15) << name;
       }
     }
   }

@@ -641,6 +641,7 @@ class OrientationSystem
     Quat q_start = quat::identity(), to_robot = quat::identity();
     quat::Angled to_goal;
     Vec3 e_start = Vec3::Zero(), e_robot = Vec3::Zero();
+    Vec3 e_robot_start = Vec3::Zero();  // Ude, spatial coupling: 2 log(to_robot), the robot's error at Q_start
   };
 
   StepConstants step_constants(const Modulation& m, const OrientationInput& in) const {
@@ -654,6 +655,7 @@ class OrientationSystem
       c.e_start = error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(c.to_goal));
       c.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
                              : c.to_goal.q;
+      if (c.spatial) c.e_robot_start = 2.0 * quat::log(c.to_robot);
     } else if (c.spatial) {
       c.e_robot = quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_);
     }
@@ -661,25 +663,38 @@ class OrientationSystem
   }
 
   // Ude's (8) at stage k, on the group: dphi/dt = dexp^-1_phi(omega) (omega
-  // itself at phi = 0, stage 0, which is at Q_start).
+  // itself at phi = 0, stage 0, which is at Q_start). Written so that little
+  // waits on the stage's log, which waits on the previous stage: (8) as
+  // pull beta_z e_Q - (pull eta - push / tau) with pull = gate alpha_z / tau,
+  // e_Q = 2 ratio vec(Qg conj(Q)) folded into one product, and
+  // phi x (phi x omega) = phi (phi . omega) - |phi|^2 omega.
   EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const Vec3& p, const Vec3& eta, int k, double gate,
                                      const Vec3& push, double inv_tau, Vec3& dphi, Vec3& deta) const {
     const Gains& g = model_.gains;
-    const Quat back = k == 0 ? quat::identity() : quat::exp(-0.5 * p);
-    const Vec3 e =
-        k == 0 ? c.e_start : Vec3(2.0 * quat::log(quat::angled_near(quat::mul(c.to_goal.q, back), c.to_goal)));
-    deta = (gate * g.alpha_z * (g.beta_z * e - eta) + push) * inv_tau;  // (8)
+    const double pull = gate * g.alpha_z * inv_tau;
+    const Vec3 held = pull * eta - inv_tau * push;
     Vec3 coupling = c.e_c;
+    if (k == 0) {
+      deta = (pull * g.beta_z) * c.e_start - held;  // (8)
+      if (c.spatial) coupling += c.coupling_gain * c.e_robot_start;
+      dphi = (eta + coupling) * inv_tau;
+      return;
+    }
+    const Quat back = quat::exp(-0.5 * p);
+    const quat::Angled to_goal = quat::angled_near(quat::mul(c.to_goal.q, back), c.to_goal);
+    deta = (2.0 * pull * g.beta_z * to_goal.ratio) * to_goal.q.tail<3>() - held;  // (8)
     if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(c.to_robot, back));
     const Vec3 omega = (eta + coupling) * inv_tau;
-    dphi = omega;
-    if (k > 0) dphi += (1.0 / 12.0) * p.cross(p.cross(omega)) - 0.5 * p.cross(omega);
+    dphi = (1.0 - p.squaredNorm() * (1.0 / 12.0)) * omega - 0.5 * p.cross(omega) + (p.dot(omega) * (1.0 / 12.0)) * p;
   }
 
-  // The new Q of Ude's step, and the error at it for the next evaluate() and step.
+  // The new Q of Ude's step, and the error at it for the next evaluate() and
+  // step, taken from the product before it is renormalised (the log does not
+  // depend on the norm), so that the next step need not wait for that.
   void end_ude_step(const StepConstants& c, const Vec3& phi) {
-    q_ = quat::renormalized(quat::mul(quat::exp(0.5 * phi), c.q_start));
-    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(q_)), c.to_goal));
+    const Quat moved = quat::mul(quat::exp(0.5 * phi), c.q_start);
+    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), c.to_goal));
+    q_ = quat::renormalized(moved);
   }
 
   // (14), (28) of the error formulation at a stage (e_Q, z).

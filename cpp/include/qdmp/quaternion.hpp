@@ -40,12 +40,15 @@ constexpr double kTinySine = 1e-300;
 
 // The series of sin(r) / r and cos(r) in r2 = r^2, for r < kSeriesAngle (the
 // exponential map of a 1 ms step), multiplied by the constants' reciprocals:
-// divisions would be most of their cost.
+// divisions would be most of their cost. Grouped in powers of r2^2 (Estrin's
+// scheme) rather than nested (Horner's): fewer operations wait on each other,
+// and Ude's Runge-Kutta step waits on four of these exps in a row.
 inline double sinc_series(double r2) {
-  return 1.0 - r2 * (1.0 / 6.0) * (1.0 - r2 * (1.0 / 20.0) * (1.0 - r2 * (1.0 / 42.0)));
+  return (1.0 - r2 * (1.0 / 6.0)) + (r2 * r2) * (1.0 / 120.0 - r2 * (1.0 / 5040.0));
 }
 inline double cosine_series(double r2) {
-  return 1.0 - r2 * 0.5 * (1.0 - r2 * (1.0 / 12.0) * (1.0 - r2 * (1.0 / 30.0) * (1.0 - r2 * (1.0 / 56.0))));
+  const double r4 = r2 * r2;
+  return (1.0 - 0.5 * r2) + r4 * ((1.0 / 24.0 - r2 * (1.0 / 720.0)) + r4 * (1.0 / 40320.0));
 }
 // sin(r) / r
 inline double sinc(double r) { return r < kSeriesAngle ? sinc_series(r * r) : std::sin(r) / r; }
@@ -90,6 +93,7 @@ struct Angled {
   double sine = 0.0;   // |vec(Q)| (sin theta for a unit Q)
   double angle = 0.0;  // theta in [0, pi]
   double ratio = 0.0;  // theta / |vec(Q)|, so that log(Q) = ratio vec(Q); 0 where vec(Q) = 0
+  double norm2 = 1.0;  // |Q|^2
 };
 
 namespace detail {
@@ -112,26 +116,40 @@ inline double vec_norm(const Quat& q) {
 inline Angled angled(const Quat& q) {
   const double s = vec_norm(q);
   const double angle = std::atan2(s, q[0]);
-  if (s < detail::kTinySine) return Angled{q, 0.0, angle, 0.0};
-  return Angled{q, s, angle, angle / s};
+  if (s < detail::kTinySine) return Angled{q, 0.0, angle, 0.0, q.squaredNorm()};
+  return Angled{q, s, angle, angle / s, q.squaredNorm()};
 }
+
+namespace detail {
+// angled(q), out of line: angled_near's rare path stays out of the inlined common one.
+EIGEN_DONT_INLINE inline Angled angled_far(const Quat& q) { return angled(q); }
+}  // namespace detail
 
 // The angle of Q taken from that of a quaternion near it: theta_Q =
 // theta_ref + delta, delta the argument of z_Q conj(z_ref) with z = w + i |vec|,
-// by the series of atan where |delta| < kSeriesAngle, which spares the stages
-// of a Runge-Kutta step on the group an atan2 each; angled(q) farther away.
-// One division gives both delta's quotient and theta / |vec(Q)|.
-inline Angled angled_near(const Quat& q, const Angled& ref) {
-  const double s = q.tail<3>().norm();
-  const double num = s * ref.q[0] - q[0] * ref.sine;
-  const double den = q[0] * ref.q[0] + s * ref.sine;
+// whose imaginary part is |Q| |Q_ref| sin(delta). Where |sin(delta)| <
+// kSeriesAngle, cos(delta) > 0 and both are unit to 1e-8 (the quaternions of
+// a Runge-Kutta step on the group), delta is asin's series of sin(delta)
+// scaled by 1 / (|Q| |Q_ref|) (one Newton step of 1 / sqrt, exact to rounding
+// there); angled(q) elsewhere. Unlike atan's series of tan(delta), this one
+// needs no division before it: 1 / |vec(Q)|, for theta / |vec(Q)|, is
+// computed beside it, so the stages of Ude's step, which wait on their logs
+// one after another, wait for a square root and the series only.
+EIGEN_ALWAYS_INLINE Angled angled_near(const Quat& q, const Angled& ref) {
+  const double s2 = q.tail<3>().squaredNorm();
+  const double s = std::sqrt(s2);
+  const double q2 = s2 + q[0] * q[0], n2 = q2 * ref.norm2;
+  const double num = s * ref.q[0] - q[0] * ref.sine;  // |Q| |Q_ref| sin(delta)
+  const double den = q[0] * ref.q[0] + s * ref.sine;  // |Q| |Q_ref| cos(delta)
+  const double inv_s = 1.0 / s;
   // Below 1e-150, |vec(Q)|^2 may be subnormal: angled(q) takes |vec(Q)| to rounding.
-  if (!(s > 1e-150 && std::abs(num) < detail::kSeriesAngle * den)) return angled(q);
-  const double inv = 1.0 / (den * s);
-  const double u = num * s * inv, u2 = u * u;
-  const double delta = u * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0)))));
+  if (!(s > 1e-150 && den > 0.0 && std::abs(num) < detail::kSeriesAngle && std::abs(n2 - 1.0) < 1e-8))
+    return detail::angled_far(q);
+  const double y = num * (1.5 - 0.5 * n2), y2 = y * y, y4 = y2 * y2;  // sin(delta)
+  const double delta =
+      y * ((1.0 + y2 * (1.0 / 6.0)) + y4 * ((3.0 / 40.0 + y2 * (5.0 / 112.0)) + y4 * (35.0 / 1152.0)));
   const double angle = ref.angle + delta;
-  return Angled{q, s, angle, angle * den * inv};
+  return Angled{q, s, angle, angle * inv_s, q2};
 }
 
 // log(Q) = theta n (32) of a quaternion whose angle is known.
