@@ -248,6 +248,7 @@ class ForcingTable {
   int pieces_per_spacing() const { return pieces_; }
   // x where the table holds: (x_end, 1].
   double x_end() const { return tabulated() ? x_end_ : 1.0; }
+  bool covers(double x) const { return in_table(x); }
   const GaussianBasis& basis() const { return basis_; }
   const Weights& weights() const { return weights_; }
 
@@ -282,43 +283,56 @@ class ForcingTable {
     return (x - kernels_->centre(j)) * kernels_->inverse_half_width(j);
   }
 
-  // m into out and, with kSlope, dm/dx into rate: Horner's scheme on the
-  // piece's polynomial, its derivative alongside.
+  // m into out and, with kSlope, dm/dx into rate, from the piece's polynomial.
   template <bool kSlope, class Out>
   void evaluate(int piece, double t, Out& out, Out& rate) const {
     const double* a = coefficients_.data() + Eigen::Index(piece) * kCoefficients * dims_;
     const double dt_dx = kernels_->inverse_half_width(piece);
     if constexpr (Out::SizeAtCompileTime != Eigen::Dynamic) {
       typename Out::PlainObject p, d;
-      horner<kSlope>(a, t, p, d);
+      polynomial<kSlope>(a, t, p, d);
       out = p;
       if (kSlope) rate = d * dt_dx;
     } else if (dims_ == 3) {
       Eigen::Vector3d p, d;
-      horner<kSlope>(a, t, p, d);
+      polynomial<kSlope>(a, t, p, d);
       out = p;
       if (kSlope) rate = d * dt_dx;
     } else {
-      horner<kSlope>(a, t, out, rate);
+      polynomial<kSlope>(a, t, out, rate);
       if (kSlope) rate *= dt_dx;
     }
   }
 
   // p(t) and, with kSlope, dp/dt; coefficient k of column c at a[k * dims_ + c].
+  // p of a fixed-size column set is grouped in powers t^2, t^4, t^8 (Estrin's
+  // scheme), whose operations wait on each other 4 deep instead of 11; a
+  // dynamic one (whose groups would be temporaries) by Horner's scheme, and
+  // dp/dt by Horner's scheme apart, so that p is the same bit for bit with
+  // the slope or without.
   template <bool kSlope, class V>
-  void horner(const double* a, double t, V& p, V& d) const {
+  void polynomial(const double* a, double t, V& p, V& d) const {
     using Row = Eigen::Map<const typename V::PlainObject>;
+    // A fixed-size V is the whole row (evaluate()): its size is the stride, a constant.
+    eigen_assert(V::SizeAtCompileTime == Eigen::Dynamic || V::SizeAtCompileTime == dims_);
     const auto row = [&](int k) {
       if constexpr (V::SizeAtCompileTime != Eigen::Dynamic)
-        return Row(a + k * dims_);
+        return Row(a + k * V::SizeAtCompileTime);
       else
         return Row(a + k * dims_, dims_);
     };
-    p = row(kDegree);
-    if (kSlope) d.setZero();
-    for (int k = kDegree - 1; k >= 0; --k) {
-      if (kSlope) d = d * t + p;
-      p = p * t + row(k);
+    if constexpr (V::SizeAtCompileTime != Eigen::Dynamic && kDegree == 11) {
+      const double t2 = t * t, t4 = t2 * t2, t8 = t4 * t4;
+      const auto pair = [&](int k) { return (row(k) + t * row(k + 1)).eval(); };
+      const auto quad = [&](int k) { return (pair(k) + t2 * pair(k + 2)).eval(); };
+      p = (quad(0) + t4 * quad(4)) + t8 * quad(8);
+    } else {
+      p = row(kDegree);
+      for (int k = kDegree - 1; k >= 0; --k) p = p * t + row(k);
+    }
+    if constexpr (kSlope) {
+      d = double(kDegree) * row(kDegree);
+      for (int k = kDegree - 1; k >= 1; --k) d = d * t + double(k) * row(k);
     }
   }
 
@@ -352,10 +366,12 @@ void hermite_between(double x0, const V& f0, const V& d0, double x1, const V& f1
 }
 
 // The forcing term at the last two phases asked for, with its slope where
-// that was asked for too. A Runge-Kutta step asks for it at the start and the
-// end of the step (the middle stage is interpolated between them,
-// hermite_between), and its start is the previous step's end: one evaluation
-// a step. A model change must clear() it.
+// that was asked for too. A Runge-Kutta step asks for it at the start, the
+// middle and the end of the step, and its start is the previous step's end.
+// Where the table covers the step, the middle is evaluated from the table
+// too (no slopes); elsewhere the kernel sums are evaluated at the ends only,
+// with their slopes, and the middle is interpolated between them
+// (hermite_between). A model change must clear() it.
 template <class Vector>
 class ForcingMemo {
  public:
@@ -377,10 +393,17 @@ class ForcingMemo {
   }
 
   // The forcing term at the three phases x of a Runge-Kutta step
-  // (StagePhases): evaluated at the start and the end, interpolated between
-  // them for the middle. Each out[i] must have the weights' column count.
+  // (StagePhases). Each out[i] must have the weights' column count.
   template <class Weights, class Out>
   void at_stages(const ForcingTable<Weights>& forcing, const double (&x)[3], Out (&out)[3]) {
+    if (forcing.covers(x[0]) && forcing.covers(x[2])) {
+      const int start = slot(forcing, x[0], false);
+      const int end = slot(forcing, x[2], false, start);
+      forcing.forcing(x[1], out[1], hint_);
+      out[0] = f_[start];
+      out[2] = f_[end];
+      return;
+    }
     const int start = slot(forcing, x[0], true);
     const int end = slot(forcing, x[2], true, start);
     hermite_between(x[0], f_[start], slope_[start], x[2], f_[end], slope_[end], x[1], out[1]);

@@ -322,9 +322,8 @@ class OrientationSystem
   }
 
   // One Runge-Kutta step (order 4) over dt, inputs held over the step, the
-  // phase exact at every stage (x_start to x_end), the forcing term
-  // evaluated at the ends and interpolated between them for the middle
-  // stages (ForcingMemo::at_stages). The error formulation
+  // phase exact at every stage (x_start to x_end), the forcing term at the
+  // stage phases (ForcingMemo::at_stages). The error formulation
   // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
   // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
   // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order

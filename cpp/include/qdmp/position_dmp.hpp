@@ -227,7 +227,7 @@ class PositionSystem
 
   // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
   // step, the phase exact at every stage (x_start to x_end), the forcing term
-  // interpolated for the middle stages (ForcingMemo::at_stages), the goal
+  // at the stage phases (ForcingMemo::at_stages), the goal
   // held; integrate_rk4 (GoalMotionSplit) composes it with the goal's motion
   // while the goal filter moves the goal.
   void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
