@@ -118,6 +118,10 @@ install: venv
 	$(PIP) install -q --no-build-isolation ".[test,plot,lasa]"
 
 # C++ benchmarks (Google Benchmark from Debian), then qdmp against its peers
+# The C++ repetitions are interleaved at random across the benchmarks, so that
+# each median spans the whole run: this shared machine's speed changes within
+# seconds, and back-to-back repetitions put a benchmark's median wholly in a
+# fast or a slow spell.
 # in Python: speed (bench/compare.py) and accuracy at equal kernel count
 # (bench/accuracy.py). OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, where the machine sets
 # them, slow a current numpy: they are unset for the peer comparison only.
@@ -127,8 +131,9 @@ bench: install
 	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DQDMP_BUILD_BENCH=ON \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench qdmp_step_instructions qdmp_step_instructions_cartesian
-	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
-	  --benchmark_min_time=0.2 --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
+	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true \
+	  --benchmark_report_aggregates_only=true --benchmark_min_time=0.1 \
+	  --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
 	$(PY) bench/summarize_cpp.py build/bench_cpp.json | tee bench/latest_cpp.txt
 	@command -v valgrind > /dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq valgrind)
 	$(PY) bench/count_instructions.py $(CPP_BUILD)/qdmp_step_instructions $(CPP_BUILD)/qdmp_step_instructions_cartesian \
