@@ -665,7 +665,7 @@ class OrientationSystem
   // itself at phi = 0, stage 0, which is at Q_start). Written so that little
   // waits on the stage's log, which waits on the previous stage: (8) as
   // pull beta_z e_Q - (pull eta - push / tau) with pull = gate alpha_z / tau,
-  // e_Q = 2 ratio vec(Qg conj(Q)) folded into one product, and
+  // e_Q's factor 2 folded into pull beta_z, and
   // phi x (phi x omega) = phi (phi . omega) - |phi|^2 omega.
   EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const Vec3& p, const Vec3& eta, int k, double gate,
                                      const Vec3& push, double inv_tau, Vec3& dphi, Vec3& deta) const {
@@ -681,7 +681,7 @@ class OrientationSystem
     }
     const Quat back = quat::exp(-0.5 * p);
     const quat::Angled to_goal = quat::angled_near(quat::mul(c.to_goal.q, back), c.to_goal);
-    deta = (2.0 * pull * g.beta_z * to_goal.ratio) * to_goal.q.tail<3>() - held;  // (8)
+    deta = (2.0 * pull * g.beta_z) * quat::log(to_goal) - held;  // (8)
     if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(c.to_robot, back));
     const Vec3 omega = (eta + coupling) * inv_tau;
     dphi = (1.0 - p.squaredNorm() * (1.0 / 12.0)) * omega - 0.5 * p.cross(omega) + (p.dot(omega) * (1.0 / 12.0)) * p;
