@@ -16,27 +16,13 @@ TARGETS_NS = {  # the targets of bench/README.md
 }
 
 
-FAMILIES = ("BM_quat_log", "BM_quat_exp", "BM_quat_error", "BM_quat_dq_dlog", "BM_quat_dlog_dq",
-            "BM_step_orientation", "BM_step_goal_filter", "BM_step_after", "BM_step_position", "BM_step_cartesian",
-            "BM_rollout_1000", "BM_fit", "BM_loop_cycle")
-
-
-def listed_order(name: str) -> tuple:
-    """bench_core.cpp's order (the JSON's follows the interleaved runs): by family, then by arguments
-    (BM_step_orientation by its integrator, robot inputs and formulation, as registered)."""
-    family, _, args = name.partition("/")
-    rank = FAMILIES.index(family) if family in FAMILIES else len(FAMILIES)
-    parts = [int(a) if a.isdigit() else 0 for a in args.split("/")] if args else []
-    if family == "BM_step_orientation" and len(parts) == 4:
-        parts = [parts[3], parts[2], parts[0]]
-    return (rank, parts, name)
-
-
 def main(path: str) -> int:
     data = json.load(open(path))
     medians = {}
     labels = {}
-    for b in data["benchmarks"]:
+    # bench_core.cpp's order (the JSON follows the interleaved runs)
+    ordered = sorted(data["benchmarks"], key=lambda b: (b["family_index"], b["per_family_instance_index"]))
+    for b in ordered:
         if b.get("aggregate_name") == "median":
             name = b["run_name"]
             scale = {"ns": 1.0, "us": 1e3, "ms": 1e6}[b["time_unit"]]
@@ -46,7 +32,7 @@ def main(path: str) -> int:
     print(f"C++ benchmarks: {ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, median of "
           f"{data['benchmarks'][0].get('repetitions', '?')} repetitions")
     print(f"{'benchmark':44} {'median':>12}  {'target':>10}  note")
-    for name, ns in sorted(medians.items(), key=lambda item: listed_order(item[0])):
+    for name, ns in medians.items():
         if name.startswith("sweep_"):
             continue
         target = TARGETS_NS.get(name)

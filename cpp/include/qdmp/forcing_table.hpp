@@ -248,14 +248,14 @@ class ForcingTable {
   int pieces_per_spacing() const { return pieces_; }
   // x where the table holds: (x_end, 1].
   double x_end() const { return tabulated() ? x_end_ : 1.0; }
-  bool covers(double x) const { return in_table(x); }
+  bool covers(double x) const { return pieces_ > 0 && x <= 1.0 && x > x_end_; }
   const GaussianBasis& basis() const { return basis_; }
   const Weights& weights() const { return weights_; }
 
   // f(x) (2).
   template <class Out>
   void forcing(double x, Out& out, ForcingHint& hint) const {
-    if (!in_table(x)) return basis_.forcing(x, weights_, out, &hint.kernel);
+    if (!covers(x)) return basis_.forcing(x, weights_, out, &hint.kernel);
     const double t = locate(x, hint.piece);
     evaluate<false>(hint.piece, t, out, out);
     out *= x;
@@ -264,7 +264,7 @@ class ForcingTable {
   // f(x) and its slope df/dx = m + x dm/dx.
   template <class Out>
   void forcing_and_slope(double x, Out& out, Out& slope, ForcingHint& hint) const {
-    if (!in_table(x)) return basis_.forcing_and_slope(x, weights_, out, slope, &hint.kernel);
+    if (!covers(x)) return basis_.forcing_and_slope(x, weights_, out, slope, &hint.kernel);
     const double t = locate(x, hint.piece);
     evaluate<true>(hint.piece, t, out, slope);
     slope = out + x * slope;
@@ -272,8 +272,6 @@ class ForcingTable {
   }
 
  private:
-  bool in_table(double x) const { return pieces_ > 0 && x <= 1.0 && x > x_end_; }
-
   // The piece holding x, walking from `piece`, and x's place on it in [-1, 1].
   double locate(double x, int& piece) const {
     int j = std::min(std::max(piece, 0), last_piece_);

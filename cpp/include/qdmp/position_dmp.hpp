@@ -9,8 +9,8 @@
 
 #include "qdmp/basis.hpp"
 #include "qdmp/demo_samples.hpp"
-#include "qdmp/forcing_table.hpp"
 #include "qdmp/dmp.hpp"
+#include "qdmp/forcing_table.hpp"
 #include "qdmp/integrator.hpp"
 #include "qdmp/learning.hpp"
 #include "qdmp/limits.hpp"
