@@ -76,13 +76,69 @@ TEST(Quaternion, LogIsAccurateNearIdentity) {
 }
 
 TEST(Quaternion, ExpSeriesInTheSquaredNormMeetsTheClosedForm) {
-  // exp switches from its series in |v|^2 to cos/sin at |v| = kSeriesAngle:
-  // both sides of the switch agree with the closed form to rounding.
-  for (double r : {1e-300, 1e-9, 1e-4, 0.019999, 0.02, 0.020001}) {
+  // exp takes its 4-term series in |v|^2 below |v| = kSeriesAngle, its
+  // 14-term series below 2.5, cos/sin beyond: every side of both switches
+  // agrees with the closed form to rounding (two units of 1 in the last
+  // place on the wide series).
+  for (double r : {1e-300, 1e-9, 1e-4, 0.019999, 0.02, 0.020001, 0.3, 1.0, 1.5707963, 2.0, 2.4999999, 2.5,
+                   2.5000001, 3.0, kPi}) {
     const Vec3 v = r * Vec3(2, -1, 2).normalized();
     const Quat closed(std::cos(r), 0, 0, 0);
     const Quat expected = closed + quat::pure(std::sin(r) / r * v);
-    EXPECT_MATRIX_NEAR(quat::exp(v), expected, 2e-16) << "r = " << r;
+    EXPECT_MATRIX_NEAR(quat::exp(v), expected, r < 0.02 ? 2e-16 : 5e-16) << "r = " << r;
+  }
+}
+
+// omega_map_gain, the k of J_r^-1 = I + 1/2 [e]x + k [e]x^2, against k =
+// 1/u - cot(t/2) / (2 t) in 40-digit arithmetic at hand-picked u = t^2: 0,
+// near 0, both sides of a segment boundary of its table, the table's end
+// (24), and the closed form beyond, up to near the pole at 4 pi^2.
+TEST(Quaternion, OmegaMapGainIsKToRounding) {
+  const struct {
+    double u, k;
+  } cases[] = {
+      {0, 0.083333333333333333333},
+      {1e-12, 0.083333333333334722222},
+      {1e-3, 0.083334722255291832031},
+      {0.5, 0.084036149635014253708},
+      {0.9999999999999999, 0.084756139143774040204},
+      {1, 0.084756139143774040366},
+      {3.75, 0.089054854414064621258},
+      {11.5, 0.10545133627673317832},
+      {17.2, 0.12444864489814531813},
+      {22.2, 0.15108973083093771404},
+      {23.999999999999996, 0.1647995262757198904},
+      {24, 0.16479952627571992056},
+      {24.000000000000004, 0.16479952627571995071},
+      {30, 0.24746636412344409045},
+      {39, 4.2183610486362354567},
+  };
+  for (const auto& c : cases) {
+    // Two units in the last place on the table; the closed form loses digits toward the pole.
+    const double tolerance = c.u < 24.0 ? 5e-16 : c.u < 35.0 ? 1e-15 : 5e-15;
+    EXPECT_NEAR(quat::omega_map_gain(c.u), c.k, tolerance * c.k) << "u = " << c.u;
+  }
+}
+
+// The table against the closed form in long double on a fine grid of u (from
+// 1 on, where its cancellation costs few digits), each segment's polynomial
+// from a neighbouring segment's start (OmegaMapGainNear, within its reach of
+// 0.7), and the fallback beyond the reach.
+TEST(Quaternion, OmegaMapGainAgreesWithItsClosedFormAndNearItself) {
+  const auto closed = [](double u) {
+    const long double t = std::sqrt(static_cast<long double>(u));
+    return static_cast<double>(1.0L / u - std::cos(t / 2) / (2 * t * std::sin(t / 2)));
+  };
+  for (double u = 1.0; u < 30.0; u += 0.01237) {
+    const double k = quat::omega_map_gain(u);
+    EXPECT_NEAR(k, closed(u), (u < 24.0 ? 5e-16 : 1e-15) * k) << "u = " << u;  // the table; the closed form
+  }
+  for (double u0 : {0.0, 0.3, 0.99, 4.5, 12.0, 23.9, 25.0}) {
+    const quat::OmegaMapGainNear near(u0);
+    for (double du = -0.9; du <= 0.9; du += 0.05) {
+      const double u = std::max(0.0, u0 + du), k = quat::omega_map_gain(u);
+      EXPECT_NEAR(near(u), k, 5e-16 * k) << "u0 = " << u0 << ", u = " << u;
+    }
   }
 }
 
@@ -304,11 +360,13 @@ TEST(Quaternion, RelationsBetweenErrorRateAndMotion) {
 }
 
 // omega_map_solve (closed form of J_r^-1) inverts omega_map at every angle:
-// t -> 0, both sides of its series switch (0.1), pi, and past one and two
-// turns up to a hair from the shells 2 pi k, where omega_map is singular.
+// t -> 0, within its gain's table and both sides of its end (t^2 = 24), pi,
+// and past one and two turns up to a hair from the shells 2 pi k, where
+// omega_map is singular.
 TEST(Quaternion, OmegaMapSolveInvertsOmegaMap) {
   std::mt19937 rng(11);
-  for (double t : {0.0, 1e-9, 1e-4, 0.0999, 0.1, 0.1001, 1.0, kPi - 1e-6, kPi, kPi + 0.5, 2 * kPi - 0.3,
+  for (double t : {0.0, 1e-9, 1e-4, 0.0999, 0.1, 0.1001, 1.0, 2.0, std::sqrt(24.0) - 1e-9, std::sqrt(24.0) + 1e-9,
+                   kPi - 1e-6, kPi, kPi + 0.5, 2 * kPi - 0.3,
                    2 * kPi - 1e-3, 2 * kPi + 1e-3, 2 * kPi + 0.3, 4 * kPi - 0.5, 4 * kPi + 1.0, 6 * kPi + 0.2}) {
     for (int trial = 0; trial < 4; ++trial) {
       const Vec3 e = t * test::random_vector(rng).normalized(), v = test::random_vector(rng);

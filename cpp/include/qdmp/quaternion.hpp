@@ -19,6 +19,7 @@
 #include <string>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/omega_map_gain_table.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {
@@ -49,6 +50,31 @@ inline double sinc_series(double r2) {
 inline double cosine_series(double r2) {
   const double r4 = r2 * r2;
   return (1.0 - 0.5 * r2) + r4 * ((1.0 / 24.0 - r2 * (1.0 / 720.0)) + r4 * (1.0 / 40320.0));
+}
+// The same series to 14 terms, for r^2 < kWideSeriesAngle2 (r < 2.5, the
+// half error of Ude's chart step, quat::from_error): there they are sin(r) / r
+// and cos(r) to two units in the last place (checked against 40-digit
+// arithmetic), without the square root, sine, cosine and division of the
+// closed form.
+constexpr double kWideSeriesAngle2 = 6.25;
+constexpr int kWideSeriesTerms = 14;
+// (-1)^n / (2n + 1)! and (-1)^n / (2n)!, n < kWideSeriesTerms
+constexpr double kSincSeries[kWideSeriesTerms] = {
+    1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0, 1.0 / 6227020800.0,
+    -1.0 / 1307674368000.0, 1.0 / 355687428096000.0, -1.0 / 121645100408832000.0, 1.0 / 51090942171709440000.0,
+    -1.0 / 25852016738884976640000.0, 1.0 / 15511210043330985984000000.0,
+    -1.0 / 10888869450418352160768000000.0};
+constexpr double kCosineSeries[kWideSeriesTerms] = {
+    1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0, 1.0 / 479001600.0,
+    -1.0 / 87178291200.0, 1.0 / 20922789888000.0, -1.0 / 6402373705728000.0, 1.0 / 2432902008176640000.0,
+    -1.0 / 1124000727777607680000.0, 1.0 / 620448401733239439360000.0,
+    -1.0 / 403291461126605635584000000.0};
+// sum c[n] x^n, n < 14, in Estrin's form.
+inline double wide_series(const double (&c)[kWideSeriesTerms], double x) {
+  const double x2 = x * x, x4 = x2 * x2;
+  const auto pair = [&](int n) { return c[n] + x * c[n + 1]; };
+  const auto quad = [&](int n) { return pair(n) + x2 * pair(n + 2); };
+  return (quad(0) + x4 * quad(4)) + (x4 * x4) * (quad(8) + x4 * pair(12));
 }
 // sin(r) / r
 inline double sinc(double r) { return r < kSeriesAngle ? sinc_series(r * r) : std::sin(r) / r; }
@@ -172,14 +198,20 @@ inline Quat renormalized(const Quat& q) {
 // undefined) it returns [pi, 0, 0], so that exp(log Q) = Q still holds.
 inline Vec3 log(const Quat& q) { return log(angled(q)); }
 
-// exp(v) = [cos|v|, sin|v| v/|v|] (34). A short v (the step of a control
-// loop) takes the series in |v|^2, which needs no square root.
+// exp(v) = [cos|v|, sin|v| v/|v|] (34). Below |v| = 2.5 it takes the series
+// in |v|^2, which need no square root: 4 terms for a short v (the step of a
+// control loop), 14 below 2.5.
 EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
   const double r2 = v.squaredNorm();
   Quat q;
   if (r2 < detail::kSeriesAngle * detail::kSeriesAngle) {
     q[0] = detail::cosine_series(r2);
     q.tail<3>() = detail::sinc_series(r2) * v;
+    return q;
+  }
+  if (r2 < detail::kWideSeriesAngle2) {
+    q[0] = detail::wide_series(detail::kCosineSeries, r2);
+    q.tail<3>() = detail::wide_series(detail::kSincSeries, r2) * v;
     return q;
   }
   const double r = std::sqrt(r2);
@@ -395,21 +427,71 @@ inline Mat3 omega_map(const Vec3& e) {
   return M;
 }
 
+namespace detail {
+// sum c[j] d^j over a row of kGainTable, in Estrin's form.
+inline double gain_polynomial(const double (&c)[kGainTerms], double d) {
+  static_assert(kGainTerms == 12, "the form below sums 12 terms");
+  const double d2 = d * d, d4 = d2 * d2;
+  const auto pair = [&](int j) { return c[j] + d * c[j + 1]; };
+  const auto quad = [&](int j) { return pair(j) + d2 * pair(j + 2); };
+  return (quad(0) + d4 * quad(4)) + (d4 * d4) * quad(8);
+}
+}  // namespace detail
+
+// The gain k = 1/t^2 - cot(t/2) / (2 t) of J_r^-1 below, t = |e|, as a
+// function of u = t^2: below u = 24 (t < 4.9) the Taylor polynomial of its
+// unit segment of kGainTable, to 5e-16 of k (two units in the last place;
+// checked against 40-digit arithmetic), with no square root or tangent
+// (the Runge-Kutta stages of Ude's formulation call it); its closed form
+// beyond. Not finite on a shell t = 2 pi k, k >= 1.
+EIGEN_ALWAYS_INLINE double omega_map_gain(double u) {
+  if (u >= 0.0 && u < detail::kGainSegments) {
+    const int segment = static_cast<int>(u);
+    return detail::gain_polynomial(detail::kGainTable[segment], u - (segment + 0.5));
+  }
+  const double t = std::sqrt(u);
+  return 1.0 / u - 0.5 / (t * std::tan(0.5 * t));
+}
+
+namespace detail {
+EIGEN_DONT_INLINE inline double omega_map_gain_far(double u) { return omega_map_gain(u); }
+}  // namespace detail
+
+// omega_map_gain for the u of one Runge-Kutta step's stages, which differ by
+// little: the segment of kGainTable is the one that holds the step's start
+// u0, chosen once, and serves every u within kReach of its middle (its
+// truncation there is below 5e-17 of k, against 1e-18 within the segment,
+// both under the rounding of the sum); omega_map_gain elsewhere.
+// The stages then need not wait for the choice of a segment.
+class OmegaMapGainNear {
+ public:
+  static constexpr double kReach = 0.7;
+  explicit OmegaMapGainNear(double u0) {
+    const int segment = u0 >= 0.0 && u0 < detail::kGainSegments ? static_cast<int>(u0) : 0;
+    row_ = &detail::kGainTable[segment];
+    middle_ = segment + 0.5;
+  }
+  EIGEN_ALWAYS_INLINE double operator()(double u) const {
+    const double d = u - middle_;
+    return std::abs(d) < kReach ? detail::gain_polynomial(*row_, d) : detail::omega_map_gain_far(u);
+  }
+
+ private:
+  const double (*row_)[detail::kGainTerms];
+  double middle_;
+};
+
 // x with omega_map(e) x = v, in closed form. omega_map(e) = -J_r(e), the right
 // Jacobian of SO(3) at the rotation vector e, whose inverse is
-// J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = 1/t^2 - cot(t/2) / (2 t), t = |e|
-// (series below t = 0.1). Not finite on a shell |e| = 2 pi k, k >= 1.
-inline Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
-  const double t = e.norm();
-  double k;
-  if (t < detail::kSeriesAngleC3) {
-    const double t2 = t * t;
-    k = 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1209600.0)));
-  } else {
-    k = 1.0 / (t * t) - 0.5 / (t * std::tan(0.5 * t));
-  }
-  const Vec3 ev = e.cross(v);
-  return -(v + 0.5 * ev + k * e.cross(ev));
+// J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
+// [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
+template <class Gain>
+EIGEN_ALWAYS_INLINE Vec3 omega_map_solve(const Vec3& e, const Vec3& v, const Gain& gain) {
+  const double u = e.squaredNorm(), k = gain(u);
+  return -((1.0 - k * u) * v + 0.5 * e.cross(v) + (k * e.dot(v)) * e);
+}
+EIGEN_ALWAYS_INLINE Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
+  return omega_map_solve(e, v, omega_map_gain);
 }
 
 // de_Q/dt from base-frame omega at the error e (unwrapped or not): (22) while
