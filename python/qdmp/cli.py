@@ -48,8 +48,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     note = ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
             "turns along the way, filtered recording noise, a recording that starts while already moving; "
             f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s. Every run is integrated with qdmp's default "
-            "scheme, the classical Runge-Kutta method of order 4 (on the group for Ude's formulation), at the "
-            "demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution (6e-7 rad for "
+            "scheme, the classical Runge-Kutta method of order 4 (for Ude's formulation in the chart of its own "
+            "e_Q below |e_Q| = 3 pi / 2, on the group beyond), at the "
+            "demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution (7e-7 rad for "
             "the classic formulation to the fig. 6 goal; tests/cpp/test_integrator.cpp). Every fit uses qdmp's default regression, least squares over all "
             "kernels (ridge 1e-9); the paper's locally weighted regression is regression='lwr' (its accuracy at "
             "equal kernel count: bench/README.md).")

@@ -265,7 +265,8 @@ class _DMP:
     @property
     def integrator(self) -> str:
         """The scheme of ``step`` and ``rollout``: ``"rk4"`` (Runge-Kutta order 4,
-        the default; on the group for Ude's formulation) or ``"euler"``
+        the default; for Ude's formulation in the chart of its own e_Q below
+        ``|e_Q| = 3 pi / 2``, on the group beyond) or ``"euler"``
         (semi-implicit Euler, order 1)."""
         return name_of(self._core.integrator, INTEGRATORS)
 

@@ -289,3 +289,42 @@ TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
     }
   }
 }
+
+// Ude's step takes the chart of e_Q (Q = exp(-e_Q / 2) * Qg) while |e_Q| <
+// kUdeChartLimit, and the step on the group about Q_start beyond it and under
+// spatial coupling. Both integrate (8) to order 4: a run on each (the group's
+// forced by spatial coupling whose gain, 1e-300, leaves no coupling to
+// speak of) differs from the other by less than either's error.
+TEST(Integrator, UdesChartStepAndGroupStepAgree) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
+  chart.fit(demo.t, demo.q);
+  group.fit(demo.t, demo.q);
+  Modulation spatial;
+  spatial.coupling = Coupling::Spatial;
+  spatial.coupling_gain = 1e-300;
+  group.set_modulation(spatial);
+  const Quat robot = chart.model().q0;
+  OrientationInput in;
+  in.q_robot = &robot;
+  double gap = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    const Quat a = chart.step(1e-3).q, b = group.step(1e-3, in).q;
+    gap = std::max(gap, quat::error(a, b).norm());
+  }
+  std::printf("chart against group, 1.5 s at 1 ms: %.2e rad\n", gap);
+  EXPECT_GT(gap, 0.0);  // two schemes ran
+  EXPECT_LT(gap, 2e-8);
+}
+
+// From the start toward the fig. 6 goal |e_Q| = 5.3 rad, beyond the chart's
+// limit: the run begins on the group and enters the chart as e_Q shrinks,
+// and keeps order 4 across the change.
+TEST(Integrator, UdesRunAcrossTheChartLimitKeepsTheOrder) {
+  const OrientationModel& model = fitted(Formulation::Ude).model().orientation;
+  ASSERT_GT(quat::error(quat::same_hemisphere(kFig6Goal, model.goal), model.q0).norm(), kUdeChartLimit);
+  const double rk_4 = gap(Integrator::RungeKutta4, Formulation::Ude, 1.6e-3, kFig6Goal).rad;
+  const double rk_2 = gap(Integrator::RungeKutta4, Formulation::Ude, 8e-4, kFig6Goal).rad;
+  std::printf("ude, fig. 6 goal: rk4 %.2e -> %.2e (ratio %.1f)\n", rk_4, rk_2, rk_4 / rk_2);
+  EXPECT_GT(rk_4 / rk_2, 10.0);
+}

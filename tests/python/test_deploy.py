@@ -187,12 +187,16 @@ def test_files_of_format_version_1_still_load_and_roll_out_as_before(kind):
 def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
     """Written by qdmp 0.2.0; rolled out there with Runge-Kutta 4 at 10 ms.
 
-    0.2.0's step evaluated the forcing term at its middle stages; qdmp now
-    interpolates it there from the step's ends (docs/conventions.md,
-    Integration). That moves these 10 ms rollouts by up to 2e-9, less than
-    the scheme's own error at that step, which stays what it was: each
-    rollout is compared with 0.2.0's to 1e-8 (a misread field would move it
-    by far more), and its error against a 0.1 ms rollout with 0.2.0's."""
+    Since 0.2.0 the step takes the forcing term at its middle stages from
+    the forcing term's table, and Ude's step integrates in the chart of its
+    own e_Q below |e_Q| = 3 pi / 2 instead of on the group
+    (docs/conventions.md, Integration): a scheme of the same order whose
+    10 ms error differs from 0.2.0's. That moves these 10 ms rollouts by up
+    to 2.3e-8 (the Cartesian file's Ude orientation; its error against the
+    0.1 ms rollout falls from 2.8e-8 to 1.7e-8), less than the scheme's own
+    error at that step: each rollout is compared with 0.2.0's to 5e-8 (a
+    misread field would move it by far more), and its error against a
+    0.1 ms rollout with 0.2.0's."""
     dmp = qdmp.load(os.path.join(DATA, "format_v2", f"{kind}.json"))
     expected = np.load(os.path.join(DATA, "format_v2", "rollouts.npz"))
     start = {"demo_velocity": True} if kind != "cartesian" else {}
@@ -210,7 +214,7 @@ def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
     for field, key in compared:
         now, then, reference = getattr(coarse, field), expected[key], getattr(fine, field)[::100]
         assert now.shape == then.shape
-        assert np.abs(now - then).max() <= 1e-8, field
+        assert np.abs(now - then).max() <= 5e-8, field
         assert np.abs(now - reference).max() <= 2.0 * np.abs(then - reference).max(), field
 
 

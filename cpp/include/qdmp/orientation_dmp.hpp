@@ -41,6 +41,10 @@ constexpr double kTurnShellBand = 0.1;
 // A demo whose |e_Q| comes within this of 2 pi has made a full turn, which
 // Ude's formulation cannot follow (rad).
 constexpr double kFullTurnTolerance = 1e-6;
+// Ude's Runge-Kutta step takes the chart of e_Q while |e_Q| stays below this
+// (rad): there J_r^-1(e_Q) grows at most about 3-fold; the chart is singular
+// at 2 pi.
+constexpr double kUdeChartLimit = 1.5 * kPi;
 // How far exp(-e0 / 2) * goal of a restored model may lie from its q0.
 constexpr double kStartErrorTolerance = 1e-6;
 
@@ -325,9 +329,11 @@ class OrientationSystem
   // phase exact at every stage (x_start to x_end), the forcing term at the
   // stage phases (ForcingMemo::at_stages). The error formulation
   // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
-  // integrated on the group (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the
-  // base-frame rotation vector phi, dphi/dt = dexp^-1_phi(omega) to the order
-  // the method needs, so |Q| = 1 by construction. The goal is held;
+  // integrated in the chart of its own e_Q while |e_Q| < kUdeChartLimit and
+  // without spatial coupling (ude_chart_step), and otherwise on the group
+  // (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the base-frame rotation
+  // vector phi, dphi/dt = dexp^-1_phi(omega) to the order the method needs.
+  // Either way |Q| = 1 by construction. The goal is held;
   // integrate_rk4 (GoalMotionSplit) composes the step with the goal's motion
   // while the goal filter moves the goal.
   void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
@@ -337,7 +343,7 @@ class OrientationSystem
     memo_.at_stages(forcing_, phases.x, push);
     for (Vec3& p : push) p = pushed(p, in);
     const double inv_tau = 1.0 / tau;
-    const StepConstants c = step_constants(m, in);
+    StepConstants c = step_constants(m, in);
     if (model_.formulation == Formulation::Error && model_.gate == LinearGate::None) {
       // (14), (28) are linear in (e_Q, z) with the gains held: the same
       // Runge-Kutta step as error_stage's four stages, in closed form.
@@ -351,6 +357,8 @@ class OrientationSystem
     double gate[3];
     for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
     if (model_.formulation == Formulation::Ude) {
+      if (!c.spatial && ude_chart_step(dt, c, gate, push, inv_tau)) return;
+      add_group_constants(c, in);
       Vec3 phi = Vec3::Zero();
       const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
         ude_stage(c, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
@@ -371,6 +379,7 @@ class OrientationSystem
   // (k >= 1), stage_distance2(k), take_stage(k, x, tau); then end_stages.
   void begin_stages(const Modulation& m, const OrientationInput& in) {
     stage_constants_ = step_constants(m, in);
+    if (model_.formulation == Formulation::Ude) add_group_constants(stage_constants_, in);
     stage_phi_.setZero();
   }
   void form_stage(int k, double h) {
@@ -628,7 +637,8 @@ class OrientationSystem
     return scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
   }
 
-  // What a Runge-Kutta step holds fixed. Ude: with Q = exp(phi / 2) * Q_start,
+  // What a Runge-Kutta step holds fixed. Ude: e_Q at Q_start; for the step on
+  // the group (add_group_constants), with Q = exp(phi / 2) * Q_start,
   // 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)): the constant
   // products are formed once, a stage needs one exp, and the angle of each
   // stage's log is found from the start's (quat::angled_near), which the last
@@ -650,15 +660,20 @@ class OrientationSystem
     c.coupling_gain = m.coupling_gain;
     if (model_.formulation == Formulation::Ude) {
       c.q_start = q_;
-      c.to_goal = error_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
-      c.e_start = error_at_q_ ? ude_error_ : Vec3(2.0 * quat::log(c.to_goal));
-      c.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
-                             : c.to_goal.q;
-      if (c.spatial) c.e_robot_start = 2.0 * quat::log(c.to_robot);
+      c.e_start = error_at_q_ ? ude_error_ : quat::error(goal_, q_);
     } else if (c.spatial) {
       c.e_robot = quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_);
     }
     return c;
+  }
+
+  // What Ude's step on the group holds fixed besides: Qg conj(Q_start) with
+  // its angle, and the robot's turn from Q_start with its error.
+  void add_group_constants(StepConstants& c, const OrientationInput& in) const {
+    c.to_goal = error_at_q_ && angled_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
+    c.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
+                           : c.to_goal.q;
+    if (c.spatial) c.e_robot_start = 2.0 * quat::log(c.to_robot);
   }
 
   // Ude's (8) at stage k, on the group: dphi/dt = dexp^-1_phi(omega) (omega
@@ -685,6 +700,46 @@ class OrientationSystem
     if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(c.to_robot, back));
     const Vec3 omega = (eta + coupling) * inv_tau;
     dphi = (1.0 - p.squaredNorm() * (1.0 / 12.0)) * omega - 0.5 * p.cross(omega) + (p.dot(omega) * (1.0 / 12.0)) * p;
+  }
+
+  // Ude's step in the chart of e_Q itself, Q = exp(-e_Q / 2) * Qg (the
+  // corrected (15)), where (8) reads tau d eta/dt = alpha_z (beta_z e_Q - eta)
+  // + f and de_Q/dt = -J_r^-1(e_Q) omega (the inverse of (16)): both smooth
+  // in e_Q while |e_Q| < 2 pi, so a stage needs no exp or log, and |Q| = 1 by
+  // construction. The chart is singular on the shell |e_Q| = 2 pi, where (8)'s
+  // principal log jumps: a step that starts or ends beyond kUdeChartLimit
+  // (3 pi / 2), or that is not finite, is not taken (false), and the step on
+  // the group about Q_start takes it instead. The chart has no cheap form of
+  // the robot's error at a stage, so spatial coupling takes the group step too.
+  bool ude_chart_step(double dt, const StepConstants& c, const double (&gate)[3], const Vec3 (&push)[3],
+                      double inv_tau) {
+    constexpr double kLimit2 = kUdeChartLimit * kUdeChartLimit;
+    Vec3 e = c.e_start, eta = eta_;
+    if (!(e.squaredNorm() < kLimit2)) return false;
+    // (8) at the stage times as pull (beta_z e_Q - eta) + drive, in locals
+    // that the stages' stores cannot alias, so they stay in registers.
+    double pull[3], pull_beta[3];
+    Vec3 drive[3];
+    for (int i = 0; i < 3; ++i) {
+      pull[i] = gate[i] * model_.gains.alpha_z * inv_tau;
+      pull_beta[i] = pull[i] * model_.gains.beta_z;
+      drive[i] = inv_tau * push[i];
+    }
+    const Vec3 e_c = c.e_c;
+    const quat::OmegaMapGainNear gain(e.squaredNorm());
+    const auto stage = [&](const Vec3& e_k, const Vec3& eta_k, int k, Vec3& de, Vec3& deta) QDMP_INLINE_STAGE {
+      const int i = kStageTime[k];
+      deta = pull_beta[i] * e_k - pull[i] * eta_k + drive[i];  // (8)
+      de = quat::omega_map_solve(e_k, (eta_k + e_c) * inv_tau, gain);
+    };
+    runge_kutta4(e, eta, dt, stages_, stage);
+    if (!(e.squaredNorm() < kLimit2 && eta.allFinite())) return false;
+    eta_ = eta;
+    q_ = quat::from_error(goal_, e);
+    ude_error_ = e;
+    error_at_q_ = true;
+    angled_at_q_ = false;
+    return true;
   }
 
   // The new Q of Ude's step, and the error at it for the next evaluate() and
@@ -720,6 +775,7 @@ class OrientationSystem
     goal_angled_ = to_goal;
     ude_error_ = 2.0 * quat::log(to_goal);
     error_at_q_ = true;
+    angled_at_q_ = true;
   }
 
   // Moves the current goal; the error formulation re-expresses its state in
@@ -759,10 +815,12 @@ class OrientationSystem
   double filter_gain_ = 0.0;
   Vec3 scale_ = Vec3::Ones();
   Vec3 e0_ = Vec3::Zero();  // the run's start error toward the current goal
-  // Ude, valid while error_at_q_: Qg conj(Q) with its angle, and e_Q = 2 log of it.
+  // Ude: e_Q = 2 log(Qg conj(Q)) at the current Q, valid while error_at_q_,
+  // and Qg conj(Q) with its angle, valid while angled_at_q_ (the chart's
+  // step leaves the error only).
   quat::Angled goal_angled_;
   Vec3 ude_error_ = Vec3::Zero();
-  bool error_at_q_ = false;
+  bool error_at_q_ = false, angled_at_q_ = false;
   Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
   Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
   Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
