@@ -70,7 +70,7 @@ constexpr double kCosineSeries[kWideSeriesTerms] = {
     -1.0 / 1124000727777607680000.0, 1.0 / 620448401733239439360000.0,
     -1.0 / 403291461126605635584000000.0};
 // sum c[n] x^n, n < 14, in Estrin's form.
-inline double wide_series(const double (&c)[kWideSeriesTerms], double x) {
+EIGEN_ALWAYS_INLINE double wide_series(const double (&c)[kWideSeriesTerms], double x) {
   const double x2 = x * x, x4 = x2 * x2;
   const auto pair = [&](int n) { return c[n] + x * c[n + 1]; };
   const auto quad = [&](int n) { return pair(n) + x2 * pair(n + 2); };
@@ -429,7 +429,7 @@ inline Mat3 omega_map(const Vec3& e) {
 
 namespace detail {
 // sum c[j] d^j over a row of kGainTable, in Estrin's form.
-inline double gain_polynomial(const double (&c)[kGainTerms], double d) {
+EIGEN_ALWAYS_INLINE double gain_polynomial(const double (&c)[kGainTerms], double d) {
   static_assert(kGainTerms == 12, "the form below sums 12 terms");
   const double d2 = d * d, d4 = d2 * d2;
   const auto pair = [&](int j) { return c[j] + d * c[j + 1]; };
