@@ -294,27 +294,35 @@ TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
 // kUdeChartLimit, and the step on the group about Q_start beyond it and under
 // spatial coupling. Both integrate (8) to order 4: a run on each (the group's
 // forced by spatial coupling whose gain, 1e-300, leaves no coupling to
-// speak of) differs from the other by less than either's error.
+// speak of) differs from the other by less than either's error, with and
+// without the coupling slots e_c and z_c.
 TEST(Integrator, UdesChartStepAndGroupStepAgree) {
   const Demo demo = kinesthetic_demo();
-  OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
-  chart.fit(demo.t, demo.q);
-  group.fit(demo.t, demo.q);
-  Modulation spatial;
-  spatial.coupling = Coupling::Spatial;
-  spatial.coupling_gain = 1e-300;
-  group.set_modulation(spatial);
-  const Quat robot = chart.model().q0;
-  OrientationInput in;
-  in.q_robot = &robot;
-  double gap = 0.0;
-  for (int k = 0; k < 1500; ++k) {
-    const Quat a = chart.step(1e-3).q, b = group.step(1e-3, in).q;
-    gap = std::max(gap, quat::error(a, b).norm());
+  for (bool slots : {false, true}) {
+    OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
+    chart.fit(demo.t, demo.q);
+    group.fit(demo.t, demo.q);
+    Modulation spatial;
+    spatial.coupling = Coupling::Spatial;
+    spatial.coupling_gain = 1e-300;
+    group.set_modulation(spatial);
+    const Quat robot = chart.model().q0;
+    const Vec3 e_c(0.3, 0.0, -0.1), z_c(0.0, 1.0, 0.5);
+    OrientationInput plain, measured;
+    measured.q_robot = &robot;
+    if (slots) {
+      plain.e_c = measured.e_c = &e_c;
+      plain.z_c = measured.z_c = &z_c;
+    }
+    double gap = 0.0;
+    for (int k = 0; k < 1500; ++k) {
+      const Quat a = chart.step(1e-3, plain).q, b = group.step(1e-3, measured).q;
+      gap = std::max(gap, quat::error(a, b).norm());
+    }
+    std::printf("chart against group, 1.5 s at 1 ms%s: %.2e rad\n", slots ? ", e_c and z_c" : "", gap);
+    EXPECT_GT(gap, 0.0);  // two schemes ran
+    EXPECT_LT(gap, 2e-8);
   }
-  std::printf("chart against group, 1.5 s at 1 ms: %.2e rad\n", gap);
-  EXPECT_GT(gap, 0.0);  // two schemes ran
-  EXPECT_LT(gap, 2e-8);
 }
 
 // From the start toward the fig. 6 goal |e_Q| = 5.3 rad, beyond the chart's
