@@ -329,7 +329,8 @@ TEST(Integrator, UdesChartStepAndGroupStepAgree) {
 // limit: the run begins on the group and enters the chart as e_Q shrinks,
 // and keeps order 4 across the change.
 TEST(Integrator, UdesRunAcrossTheChartLimitKeepsTheOrder) {
-  const OrientationModel& model = fitted(Formulation::Ude).model().orientation;
+  const CartesianDMP dmp = fitted(Formulation::Ude);
+  const OrientationModel& model = dmp.model().orientation;
   ASSERT_GT(quat::error(quat::same_hemisphere(kFig6Goal, model.goal), model.q0).norm(), kUdeChartLimit);
   const double rk_4 = gap(Integrator::RungeKutta4, Formulation::Ude, 1.6e-3, kFig6Goal).rad;
   const double rk_2 = gap(Integrator::RungeKutta4, Formulation::Ude, 8e-4, kFig6Goal).rad;
