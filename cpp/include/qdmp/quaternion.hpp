@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -436,6 +437,14 @@ EIGEN_ALWAYS_INLINE double gain_polynomial(const double (&c)[kGainTerms], double
   const auto quad = [&](int j) { return pair(j) + d2 * pair(j + 2); };
   return (quad(0) + d4 * quad(4)) + (d4 * d4) * quad(8);
 }
+
+// The unit segment of kGainTable that holds u, or -1 for a u outside the
+// table (beyond it, negative or NaN); its Taylor polynomial is about
+// gain_segment_middle.
+EIGEN_ALWAYS_INLINE int gain_segment(double u) {
+  return u >= 0.0 && u < kGainSegments ? static_cast<int>(u) : -1;
+}
+EIGEN_ALWAYS_INLINE double gain_segment_middle(int segment) { return segment + 0.5; }
 }  // namespace detail
 
 // The gain k = 1/t^2 - cot(t/2) / (2 t) of J_r^-1 below, t = |e|, as a
@@ -445,9 +454,9 @@ EIGEN_ALWAYS_INLINE double gain_polynomial(const double (&c)[kGainTerms], double
 // (the Runge-Kutta stages of Ude's formulation call it); its closed form
 // beyond. Not finite on a shell t = 2 pi k, k >= 1.
 EIGEN_ALWAYS_INLINE double omega_map_gain(double u) {
-  if (u >= 0.0 && u < detail::kGainSegments) {
-    const int segment = static_cast<int>(u);
-    return detail::gain_polynomial(detail::kGainTable[segment], u - (segment + 0.5));
+  const int segment = detail::gain_segment(u);
+  if (segment >= 0) {
+    return detail::gain_polynomial(detail::kGainTable[segment], u - detail::gain_segment_middle(segment));
   }
   const double t = std::sqrt(u);
   return 1.0 / u - 0.5 / (t * std::tan(0.5 * t));
@@ -467,9 +476,9 @@ class OmegaMapGainNear {
  public:
   static constexpr double kReach = 0.7;
   explicit OmegaMapGainNear(double u0) {
-    const int segment = u0 >= 0.0 && u0 < detail::kGainSegments ? static_cast<int>(u0) : 0;
+    const int segment = std::max(detail::gain_segment(u0), 0);  // outside: every u falls back
     row_ = &detail::kGainTable[segment];
-    middle_ = segment + 0.5;
+    middle_ = detail::gain_segment_middle(segment);
   }
   EIGEN_ALWAYS_INLINE double operator()(double u) const {
     const double d = u - middle_;
