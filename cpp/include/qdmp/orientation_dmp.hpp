@@ -358,13 +358,13 @@ class OrientationSystem
     for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
     if (model_.formulation == Formulation::Ude) {
       if (!c.spatial && ude_chart_step(dt, c, gate, push, inv_tau)) return;
-      add_group_constants(c, in);
+      const GroupConstants group = group_constants(c, in);
       Vec3 phi = Vec3::Zero();
       const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
-        ude_stage(c, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
+        ude_stage(c, group, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
       };
       runge_kutta4(phi, eta_, dt, stages_, stage);
-      end_ude_step(c, phi);
+      end_ude_step(c, group, phi);
     } else {
       const auto stage = [&](const Vec3& e, const Vec3& z, int k, Vec3& de, Vec3& dz) QDMP_INLINE_STAGE {
         error_stage(c, e, z, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, de, dz);
@@ -379,7 +379,7 @@ class OrientationSystem
   // (k >= 1), stage_distance2(k), take_stage(k, x, tau); then end_stages.
   void begin_stages(const Modulation& m, const OrientationInput& in) {
     stage_constants_ = step_constants(m, in);
-    if (model_.formulation == Formulation::Ude) add_group_constants(stage_constants_, in);
+    if (model_.formulation == Formulation::Ude) stage_group_ = group_constants(stage_constants_, in);
     stage_phi_.setZero();
   }
   void form_stage(int k, double h) {
@@ -399,7 +399,7 @@ class OrientationSystem
     const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
     const StepConstants& c = stage_constants_;
     if (model_.formulation == Formulation::Ude)
-      ude_stage(c, k == 0 ? stage_phi_ : stages_.p, k == 0 ? eta_ : stages_.v, k, gate, push, inv_tau,
+      ude_stage(c, stage_group_, k == 0 ? stage_phi_ : stages_.p, k == 0 ? eta_ : stages_.v, k, gate, push, inv_tau,
                 stages_.kp[k], stages_.kv[k]);
     else
       error_stage(c, k == 0 ? e_ : stages_.p, k == 0 ? z_ : stages_.v, gate, push, inv_tau, stages_.kp[k],
@@ -408,7 +408,7 @@ class OrientationSystem
   void end_stages(double h) {
     if (model_.formulation == Formulation::Ude) {
       stages_.finish(stage_phi_, eta_, h);
-      end_ude_step(stage_constants_, stage_phi_);
+      end_ude_step(stage_constants_, stage_group_, stage_phi_);
     } else {
       stages_.finish(e_, z_, h);
     }
@@ -458,7 +458,7 @@ class OrientationSystem
     const Vec3 push = pushed(f, in);
     const double inv_tau = 1.0 / tau;
     if (model_.formulation == Formulation::Ude) {
-      if (!error_at_q_) keep_ude_error(quat::angled(quat::mul(goal_, quat::conj(q_))));
+      know_ude_error();
       const Vec3& e = ude_error_;
       coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
       if (m.coupling == Coupling::Spatial && in.q_robot)
@@ -637,43 +637,50 @@ class OrientationSystem
     return scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
   }
 
-  // What a Runge-Kutta step holds fixed. Ude: e_Q at Q_start; for the step on
-  // the group (add_group_constants), with Q = exp(phi / 2) * Q_start,
-  // 2 log(Qg conj(Q)) = 2 log(Qg conj(Q_start) exp(-phi / 2)): the constant
-  // products are formed once, a stage needs one exp, and the angle of each
-  // stage's log is found from the start's (quat::angled_near), which the last
-  // step left. The error formulation: the robot's e_Q for spatial coupling.
+  // What a Runge-Kutta step holds fixed. Ude: Q_start and e_Q at it. The
+  // error formulation: the robot's e_Q for spatial coupling.
   struct StepConstants {
     Vec3 e_c = Vec3::Zero();
     bool spatial = false;
     double coupling_gain = 0.0;
-    Quat q_start = quat::identity(), to_robot = quat::identity();
-    quat::Angled to_goal;
+    Quat q_start = quat::identity();
     Vec3 e_start = Vec3::Zero(), e_robot = Vec3::Zero();
-    Vec3 e_robot_start = Vec3::Zero();  // Ude, spatial coupling: 2 log(to_robot), the robot's error at Q_start
   };
 
-  StepConstants step_constants(const Modulation& m, const OrientationInput& in) const {
+  // What Ude's step on the group holds fixed besides, with
+  // Q = exp(phi / 2) * Q_start and 2 log(Qg conj(Q)) =
+  // 2 log(Qg conj(Q_start) exp(-phi / 2)): the constant products are formed
+  // once, a stage needs one exp, and the angle of each stage's log is found
+  // from the start's (quat::angled_near), which the last step left. The chart
+  // step needs none of it.
+  struct GroupConstants {
+    quat::Angled to_goal;  // Qg conj(Q_start) with its angle
+    Quat to_robot = quat::identity();
+    Vec3 e_robot_start = Vec3::Zero();  // spatial coupling: 2 log(to_robot), the robot's error at Q_start
+  };
+
+  StepConstants step_constants(const Modulation& m, const OrientationInput& in) {
     StepConstants c;
     c.e_c = in.e_c ? *in.e_c : Vec3::Zero();
     c.spatial = m.coupling == Coupling::Spatial && in.q_robot;
     c.coupling_gain = m.coupling_gain;
     if (model_.formulation == Formulation::Ude) {
       c.q_start = q_;
-      c.e_start = error_at_q_ ? ude_error_ : quat::error(goal_, q_);
+      know_ude_error();
+      c.e_start = ude_error_;
     } else if (c.spatial) {
       c.e_robot = quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_);
     }
     return c;
   }
 
-  // What Ude's step on the group holds fixed besides: Qg conj(Q_start) with
-  // its angle, and the robot's turn from Q_start with its error.
-  void add_group_constants(StepConstants& c, const OrientationInput& in) const {
-    c.to_goal = error_at_q_ && angled_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
-    c.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
-                           : c.to_goal.q;
-    if (c.spatial) c.e_robot_start = 2.0 * quat::log(c.to_robot);
+  GroupConstants group_constants(const StepConstants& c, const OrientationInput& in) const {
+    GroupConstants group;
+    group.to_goal = error_at_q_ && angled_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
+    group.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
+                               : group.to_goal.q;
+    if (c.spatial) group.e_robot_start = 2.0 * quat::log(group.to_robot);
+    return group;
   }
 
   // Ude's (8) at stage k, on the group: dphi/dt = dexp^-1_phi(omega) (omega
@@ -682,22 +689,23 @@ class OrientationSystem
   // pull beta_z e_Q - (pull eta - push / tau) with pull = gate alpha_z / tau,
   // e_Q's factor 2 folded into pull beta_z, and
   // phi x (phi x omega) = phi (phi . omega) - |phi|^2 omega.
-  EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const Vec3& p, const Vec3& eta, int k, double gate,
-                                     const Vec3& push, double inv_tau, Vec3& dphi, Vec3& deta) const {
+  EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const GroupConstants& group, const Vec3& p,
+                                     const Vec3& eta, int k, double gate, const Vec3& push, double inv_tau,
+                                     Vec3& dphi, Vec3& deta) const {
     const Gains& g = model_.gains;
     const double pull = gate * g.alpha_z * inv_tau;
     const Vec3 held = pull * eta - inv_tau * push;
     Vec3 coupling = c.e_c;
     if (k == 0) {
       deta = (pull * g.beta_z) * c.e_start - held;  // (8)
-      if (c.spatial) coupling += c.coupling_gain * c.e_robot_start;
+      if (c.spatial) coupling += c.coupling_gain * group.e_robot_start;
       dphi = (eta + coupling) * inv_tau;
       return;
     }
     const Quat back = quat::exp(-0.5 * p);
-    const quat::Angled to_goal = quat::angled_near(quat::mul(c.to_goal.q, back), c.to_goal);
+    const quat::Angled to_goal = quat::angled_near(quat::mul(group.to_goal.q, back), group.to_goal);
     deta = (2.0 * pull * g.beta_z) * quat::log(to_goal) - held;  // (8)
-    if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(c.to_robot, back));
+    if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(group.to_robot, back));
     const Vec3 omega = (eta + coupling) * inv_tau;
     dphi = (1.0 - p.squaredNorm() * (1.0 / 12.0)) * omega - 0.5 * p.cross(omega) + (p.dot(omega) * (1.0 / 12.0)) * p;
   }
@@ -745,9 +753,9 @@ class OrientationSystem
   // The new Q of Ude's step, and the error at it for the next evaluate() and
   // step, taken from the product before it is renormalised (the log does not
   // depend on the norm), so that the next step need not wait for that.
-  void end_ude_step(const StepConstants& c, const Vec3& phi) {
+  void end_ude_step(const StepConstants& c, const GroupConstants& group, const Vec3& phi) {
     const Quat moved = quat::mul(quat::exp(0.5 * phi), c.q_start);
-    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), c.to_goal));
+    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), group.to_goal));
     q_ = quat::renormalized(moved);
   }
 
@@ -776,6 +784,11 @@ class OrientationSystem
     ude_error_ = 2.0 * quat::log(to_goal);
     error_at_q_ = true;
     angled_at_q_ = true;
+  }
+  // Ude: e_Q at the current Q in ude_error_, taken once after a reset, a
+  // goal switch or an Euler step and kept with its angle for the group step.
+  void know_ude_error() {
+    if (!error_at_q_) keep_ude_error(quat::angled(quat::mul(goal_, quat::conj(q_))));
   }
 
   // Moves the current goal; the error formulation re-expresses its state in
@@ -829,6 +842,7 @@ class OrientationSystem
   RungeKuttaStages<Vec3> stages_;
   LinearRungeKutta4 linear_step_;  // the error formulation's step, gate off
   StepConstants stage_constants_;  // of the step that begin_stages began
+  GroupConstants stage_group_;     // of that step, Ude
   Vec3 stage_phi_ = Vec3::Zero();  // Ude's phi of that step
   ForcingMemo<Vec3> memo_;
 };
