@@ -132,7 +132,7 @@ bench: install
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench qdmp_step_instructions qdmp_step_instructions_cartesian
 	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true \
-	  --benchmark_report_aggregates_only=true --benchmark_min_time=0.1 \
+	  --benchmark_display_aggregates_only=true --benchmark_min_time=0.1 \
 	  --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
 	$(PY) bench/summarize_cpp.py build/bench_cpp.json | tee bench/latest_cpp.txt
 	@command -v valgrind > /dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq valgrind)

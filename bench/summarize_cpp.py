@@ -1,5 +1,7 @@
 """Prints the C++ benchmark medians (Google Benchmark JSON) against the
-targets of bench/README.md, and the growth of the kernel-count and demo-length sweeps as the
+targets of bench/README.md, with each benchmark's fastest repetition beside
+its median (on a shared machine the gap between the two shows how much of a
+median is other tenants' load; the targets are checked on the median), and the growth of the kernel-count and demo-length sweeps as the
 slope of log(time) against log(size) (1 = linear, 0 = constant)."""
 
 import json
@@ -16,31 +18,38 @@ TARGETS_NS = {  # the targets of bench/README.md
 }
 
 
+def shown(ns: float) -> str:
+    return f"{ns / 1e3:9.2f} us" if ns >= 1e4 else f"{ns:9.1f} ns"
+
+
 def main(path: str) -> int:
     data = json.load(open(path))
     medians = {}
+    fastest = {}
     labels = {}
     # bench_core.cpp's order (the JSON follows the interleaved runs)
     ordered = sorted(data["benchmarks"], key=lambda b: (b["family_index"], b["per_family_instance_index"]))
     for b in ordered:
+        name = b["run_name"]
+        ns = b["real_time"] * {"ns": 1.0, "us": 1e3, "ms": 1e6}[b["time_unit"]]
         if b.get("aggregate_name") == "median":
-            name = b["run_name"]
-            scale = {"ns": 1.0, "us": 1e3, "ms": 1e6}[b["time_unit"]]
-            medians[name] = b["real_time"] * scale
+            medians[name] = ns
             labels[name] = b.get("label", "")
+        elif b.get("run_type") == "iteration":
+            fastest[name] = min(ns, fastest.get(name, ns))
     ctx = data["context"]
     print(f"C++ benchmarks: {ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, median of "
           f"{data['benchmarks'][0].get('repetitions', '?')} repetitions")
-    print(f"{'benchmark':44} {'median':>12}  {'target':>10}  note")
+    print(f"{'benchmark':44} {'median':>12} {'fastest':>12}  {'target':>10}  note")
     for name, ns in medians.items():
         if name.startswith("sweep_"):
             continue
         target = TARGETS_NS.get(name)
-        shown = f"{ns / 1e3:9.2f} us" if ns >= 1e4 else f"{ns:9.1f} ns"
         verdict = ""
         if target:
             verdict = f"{'met' if ns <= target[0] else 'MISSED'} (<= {target[0]} ns)"
-        print(f"{name:44} {shown:>12}  {verdict:>10}  {labels[name]}")
+        least = shown(fastest[name]) if name in fastest else "-"
+        print(f"{name:44} {shown(ns):>12} {least:>12}  {verdict:>10}  {labels[name]}")
     print()
     for prefix, what in (("sweep_kernels_step", "step vs kernels"), ("sweep_kernels_fit", "fit vs kernels"),
                          ("sweep_samples_fit", "fit vs demo samples")):
