@@ -89,6 +89,31 @@ TEST(Quaternion, ExpSeriesInTheSquaredNormMeetsTheClosedForm) {
   }
 }
 
+// The 14-term series in r^2 that motion_from_error takes below r = 2.5 for
+// sin r / r, c2 = (cos r - sin r / r) / r^2 and c3 = -(sin r / r + 3 c2) / r^2,
+// against 40-digit values at hand-picked r: 0, near 0, both sides of the old
+// switches of motion_from_error (0.02, 0.1), and up to the series' end.
+TEST(Quaternion, ExpDerivativeSeriesAreTheirCoefficientsToRounding) {
+  const struct {
+    double r, sinc, c2, c3;
+  } cases[] = {
+      {0, 1.0, -0.33333333333333333333, 0.066666666666666666667},
+      {1e-4, 0.99999999833333333417, -0.33333333300000000012, 0.066666666619047619061},
+      {0.02, 0.99993333466665396832, -0.33332000019047477955, 0.066664761925925797660},
+      {0.1, 0.99833416646828152307, -0.33300011902557569726, 0.066619060844556870586},
+      {0.5, 0.95885107720840600055, -0.32507406127213313772, 0.065484426431973650468},
+      {1, 0.84147098480789650665, -0.30116867893975678925, 0.062035052011373861102},
+      {2, 0.45464871341284084770, -0.21769888748999580867, 0.049611987264286644581},
+      {2.4999999, 0.23938889926288199307, -0.16648520611283178934, 0.041610678380952343890},
+  };
+  for (const auto& c : cases) {
+    const double r2 = c.r * c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kSincSeries, r2), c.sinc, 5e-16 * c.sinc) << "r = " << c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC2Series, r2), c.c2, 5e-16 * -c.c2) << "r = " << c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC3Series, r2), c.c3, 5e-16 * c.c3) << "r = " << c.r;
+  }
+}
+
 // omega_map_gain, the k of J_r^-1 = I + 1/2 [e]x + k [e]x^2, against k =
 // 1/u - cot(t/2) / (2 t) in 40-digit arithmetic at hand-picked u = t^2: 0,
 // near 0, both sides of a segment boundary of its table, the table's end
@@ -427,7 +452,8 @@ TEST(Quaternion, RotationMatrixRoundTrip) {
 
 TEST(Quaternion, MotionFromErrorEqualsTheSeparateRelations) {
   std::mt19937 rng(9);
-  for (double r : {0.0, 1e-9, 0.01, 0.05, 0.15, 1.0, 3.0, 5.5}) {
+  // |e| = 5 is where its series switch to the closed forms.
+  for (double r : {0.0, 1e-9, 0.01, 0.05, 0.15, 1.0, 3.0, 4.9999999, 5.0, 5.0000001, 5.5, 9.0}) {
     const Vec3 e = r * test::random_vector(rng).normalized();
     const Vec3 de = test::random_vector(rng), dde = test::random_vector(rng);
     quat::ErrorMotion m;

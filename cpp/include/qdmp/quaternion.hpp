@@ -70,6 +70,30 @@ constexpr double kCosineSeries[kWideSeriesTerms] = {
     -1.0 / 87178291200.0, 1.0 / 20922789888000.0, -1.0 / 6402373705728000.0, 1.0 / 2432902008176640000.0,
     -1.0 / 1124000727777607680000.0, 1.0 / 620448401733239439360000.0,
     -1.0 / 403291461126605635584000000.0};
+// The series of c2(r) = (cos r - sin r / r) / r^2 and c3(r) = -(sin r / r +
+// 3 c2) / r^2 (below) in r^2, to 14 terms: (-1)^(n+1) / ((2n + 3) (2n + 1)!)
+// and (-1)^n / ((2n + 5) (2n + 3) (2n + 1)!). For r^2 < kWideSeriesAngle2
+// they meet 40-digit values to a few units in the last place, where the
+// closed forms lose digits to cancellation (c3 by 1 / r^2 below r = 1).
+constexpr double factorial(int n) {
+  double f = 1.0;
+  for (int i = 2; i <= n; ++i) f *= i;
+  return f;
+}
+constexpr double c2_series_term(int n) {
+  return (n % 2 == 1 ? 1.0 : -1.0) / (double(2 * n + 3) * factorial(2 * n + 1));
+}
+constexpr double c3_series_term(int n) {
+  return (n % 2 == 1 ? -1.0 : 1.0) / (double(2 * n + 5) * double(2 * n + 3) * factorial(2 * n + 1));
+}
+constexpr double kC2Series[kWideSeriesTerms] = {
+    c2_series_term(0), c2_series_term(1), c2_series_term(2),  c2_series_term(3),  c2_series_term(4),
+    c2_series_term(5), c2_series_term(6), c2_series_term(7),  c2_series_term(8),  c2_series_term(9),
+    c2_series_term(10), c2_series_term(11), c2_series_term(12), c2_series_term(13)};
+constexpr double kC3Series[kWideSeriesTerms] = {
+    c3_series_term(0), c3_series_term(1), c3_series_term(2),  c3_series_term(3),  c3_series_term(4),
+    c3_series_term(5), c3_series_term(6), c3_series_term(7),  c3_series_term(8),  c3_series_term(9),
+    c3_series_term(10), c3_series_term(11), c3_series_term(12), c3_series_term(13)};
 // sum c[n] x^n, n < 14, in Estrin's form.
 EIGEN_ALWAYS_INLINE double wide_series(const double (&c)[kWideSeriesTerms], double x) {
   const double x2 = x * x, x4 = x2 * x2;
@@ -370,19 +394,21 @@ struct ErrorMotion {
 
 inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, ErrorMotion& out) {
   const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
-  const double r = u.norm();
-  const double sn = std::sin(r), cs = std::cos(r);
-  // Constant divisors are written as reciprocals and 1 / r^2 is taken once:
-  // divisions are the slow part of this function.
-  double s, k2, k3;
-  const double r2 = r * r;
-  if (r < detail::kSeriesAngleC3) {
-    s = r < detail::kSeriesAngle ? 1.0 - r2 * (1.0 / 6.0) + r2 * r2 * (1.0 / 120.0) : sn / r;
-    k2 = r < detail::kSeriesAngle ? -1.0 / 3.0 + r2 * (1.0 / 30.0) - r2 * r2 * (1.0 / 840.0) : (cs - s) / r2;
-    k3 = 1.0 / 15.0 - r2 * (1.0 / 210.0) + r2 * r2 * (1.0 / 7560.0);
+  // The coefficients of exp and its derivatives at r = |u|, u = e_Q / 2: below
+  // r = 2.5 (|e_Q| < 5) their series in r^2, with no square root, sine,
+  // cosine or division (this runs at every step of the error formulation);
+  // their closed forms beyond, 1 / r^2 taken once.
+  const double r2 = u.squaredNorm();
+  double cs, s, k2, k3;
+  if (r2 < detail::kWideSeriesAngle2) {
+    cs = detail::wide_series(detail::kCosineSeries, r2);
+    s = detail::wide_series(detail::kSincSeries, r2);
+    k2 = detail::wide_series(detail::kC2Series, r2);
+    k3 = detail::wide_series(detail::kC3Series, r2);
   } else {
-    const double inv_r2 = 1.0 / r2;
-    s = sn / r;
+    const double r = std::sqrt(r2), inv_r2 = 1.0 / r2;
+    cs = std::cos(r);
+    s = std::sin(r) / r;
     k2 = (cs - s) * inv_r2;
     k3 = -(s + 3.0 * k2) * inv_r2;
   }
