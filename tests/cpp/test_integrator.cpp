@@ -325,6 +325,31 @@ TEST(Integrator, UdesChartStepAndGroupStepAgree) {
   }
 }
 
+// Ude's Euler step takes the error at its new Q from the last Q's angle
+// (quat::angled_near), step after step; setting the same goal before each
+// step makes the other run take that angle afresh with atan2 every step. No
+// drift builds up between the two.
+TEST(Integrator, UdesEulerStepCarriesItsAngleWithoutDrift) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP carried(60, Gains{}, Formulation::Ude), fresh(60, Gains{}, Formulation::Ude);
+  for (OrientationDMP* dmp : {&carried, &fresh}) {
+    dmp->fit(demo.t, demo.q);
+    dmp->set_integrator(Integrator::SemiImplicitEuler);
+    dmp->reset();
+  }
+  const Quat goal = carried.model().goal;
+  double gap = 0.0, domega_gap = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    fresh.set_goal(goal);
+    const OrientationSample a = carried.step(1e-3), b = fresh.step(1e-3);
+    gap = std::max(gap, quat::error(a.q, b.q).norm());
+    domega_gap = std::max(domega_gap, (a.domega - b.domega).norm());
+  }
+  std::printf("ude euler, carried angle against atan2, 1.5 s at 1 ms: %.2e rad, %.2e rad/s^2\n", gap, domega_gap);
+  EXPECT_LT(gap, 1e-13);
+  EXPECT_LT(domega_gap, 1e-10);
+}
+
 // From the start toward the fig. 6 goal |e_Q| = 5.3 rad, beyond the chart's
 // limit: the run begins on the group and enters the chart as e_Q shrinks,
 // and keeps order 4 across the change.

@@ -312,13 +312,19 @@ class OrientationSystem
   }
 
   // One explicit step of the transformation system with the rate of the last
-  // evaluate(): semi-implicit Euler (velocity first), exponential map for Q.
+  // evaluate(): semi-implicit Euler (velocity first), exponential map for Q
+  // (33). Ude's error at the new Q is found from the old one's angle
+  // (move_ude_to) where that is known, as at the end of a Runge-Kutta step.
   void integrate(double dt, double tau) {
     if (model_.formulation == Formulation::Ude) {
       eta_ += dt * rate_;
-      q_ = quat::integrate(q_, (eta_ + coupling_e_) / tau, dt);
-      q_.normalize();
-      error_at_q_ = false;
+      const Quat moved = quat::integrate(q_, (eta_ + coupling_e_) / tau, dt);
+      if (error_at_q_ && angled_at_q_) {
+        move_ude_to(moved, goal_angled_);
+      } else {
+        q_ = quat::renormalized(moved);
+        error_at_q_ = false;
+      }
     } else {
       z_ += dt * rate_;
       e_ += (dt / tau) * (z_ + coupling_e_);
@@ -750,12 +756,17 @@ class OrientationSystem
     return true;
   }
 
-  // The new Q of Ude's step, and the error at it for the next evaluate() and
-  // step, taken from the product before it is renormalised (the log does not
-  // depend on the norm), so that the next step need not wait for that.
   void end_ude_step(const StepConstants& c, const GroupConstants& group, const Vec3& phi) {
-    const Quat moved = quat::mul(quat::exp(0.5 * phi), c.q_start);
-    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), group.to_goal));
+    move_ude_to(quat::mul(quat::exp(0.5 * phi), c.q_start), group.to_goal);
+  }
+
+  // Ude: the new Q of a step from the start's Q (a product of unit
+  // quaternions), and the error at it for the next evaluate() and step, its
+  // angle found from the start's (quat::angled_near) and taken from the
+  // product before it is renormalised (the log does not depend on the norm),
+  // so that the next step need not wait for that.
+  void move_ude_to(const Quat& moved, const quat::Angled& to_goal_at_start) {
+    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), to_goal_at_start));
     q_ = quat::renormalized(moved);
   }
 
