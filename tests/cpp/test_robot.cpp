@@ -120,6 +120,43 @@ TEST(Robot, DampedPseudoInverseReproducesTheTwistAndStaysBoundedNearSingularity)
   EXPECT_GT(manipulability(J), 1e-3);
 }
 
+// LimitAvoidance's null-space step against (I - J^+ J) s formed explicitly,
+// J^+ = J^T (J J^T + lambda^2 I)^-1 by LU, at random configurations, and the
+// task it leaves: J (I - J^+ J) s = lambda^2 (J J^T + lambda^2 I)^-1 J s, the
+// damping's share only. Without a gain or redundancy it adds nothing.
+TEST(Robot, LimitAvoidanceAddsTheProjectedLimitStep) {
+  KinematicChain arm = lwr4p();
+  const JointLimits& limits = arm.limits();
+  std::mt19937 rng(5);
+  LimitAvoidance avoidance;
+  avoidance.allocate(7);
+  DampingOptions options;
+  options.damping = 0.05;
+  const double gain = 2.0, lambda2 = options.damping * options.damping + DampingOptions::kFloor;
+  for (int trial = 0; trial < 20; ++trial) {
+    const JointVector q = random_joints(rng);
+    const Jacobian6 J = arm.jacobian(q);
+    const JointVector before = JointVector::LinSpaced(7, -0.3, 0.4);
+    JointVector qdot = before;
+    avoidance.add(J, options, q, limits, gain, qdot);
+    const JointVector mid = 0.5 * (limits.upper + limits.lower), half = 0.5 * (limits.upper - limits.lower);
+    const JointVector s = (-gain * (q - mid).array() / half.array().square()).matrix();
+    const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(7, 7) - J.transpose() * A.inverse() * J;
+    const JointVector added = qdot - before;
+    EXPECT_MATRIX_NEAR(added, JointVector(projector * s), 1e-12) << "trial " << trial;
+    EXPECT_MATRIX_NEAR(Vec6(J * added), Vec6(lambda2 * A.inverse() * J * s), 1e-12) << "trial " << trial;
+  }
+  const JointVector q = random_joints(rng), before = JointVector::Constant(7, 0.2);
+  JointVector qdot = before;
+  avoidance.add(arm.jacobian(q), options, q, limits, 0.0, qdot);
+  EXPECT_MATRIX_NEAR(qdot, before, 0.0);
+  const Jacobian6 J6 = arm.jacobian(q).leftCols(6);  // six joints: no self-motion
+  JointVector qdot6 = before.head(6);
+  avoidance.add(J6, options, q.head(6), limits, gain, qdot6);
+  EXPECT_MATRIX_NEAR(qdot6, JointVector(before.head(6)), 0.0);
+}
+
 // manipulability (the LDL^T pivots' product) against sqrt(det(J J^T)) by LU,
 // at random configurations and at the singular straight arm.
 TEST(Robot, ManipulabilityIsTheRootOfTheDeterminant) {

@@ -60,42 +60,38 @@ inline void damped_pinv_solve(const Jacobian6& J, const Vec6& twist, const Dampi
 }
 
 // Redundancy resolution for joint-limit avoidance (Liegeois' gradient
-// projection): the joint step -gain (q - mid) / half_range^2, the descent of
-// H(q) = sum ((q_i - mid_i) / half_range_i)^2 / 2, projected into the null
+// projection): the joint step s = -gain (q - mid) / half_range^2, the descent
+// of H(q) = sum ((q_i - mid_i) / half_range_i)^2 / 2, projected into the null
 // space of J by (I - J^+ J) with the damped J^+ = J^T (J J^T + lambda^2 I)^-1,
 // is added to qdot: the task (the twist) is unchanged, and the self-motion of
-// a redundant arm keeps its joints away from their limits. Allocates nothing
-// once allocate(dof) has run.
+// a redundant arm keeps its joints away from their limits. The projection is
+// applied as s - J^T (J J^T + lambda^2 I)^-1 (J s): two products with J and
+// one 6x6 solve of a vector, rather than forming J^+ and the dof x dof
+// projector. Allocates nothing once allocate(dof) has run.
 class LimitAvoidance {
  public:
-  void allocate(int dof) {
-    pinv_t_.setZero(6, dof);
-    projector_.setZero(dof, dof);
-    step_.setZero(dof);
-  }
+  void allocate(int dof) { step_.setZero(dof); }
 
   void add(const Jacobian6& J, const DampingOptions& options, const JointVector& q, const JointLimits& limits,
            double gain, JointVector& qdot) {
     if (!(gain > 0.0) || J.cols() <= 6) return;  // no redundancy to use
-    Eigen::Matrix<double, 6, 6> A;
-    A.noalias() = J * J.transpose();
-    A.diagonal().array() += options.damping * options.damping + DampingOptions::kFloor;
-    ldlt_.compute(A);
-    pinv_t_ = J;
-    ldlt_.solveInPlace(pinv_t_);  // (J J^T + lambda^2 I)^-1 J = (J^+)^T
-    projector_.noalias() = -pinv_t_.transpose() * J;
-    projector_.diagonal().array() += 1.0;
     for (Eigen::Index i = 0; i < q.size(); ++i) {
       const double mid = 0.5 * (limits.upper[i] + limits.lower[i]), half = 0.5 * (limits.upper[i] - limits.lower[i]);
       step_[i] = -gain * (q[i] - mid) / (half * half);
     }
-    qdot.noalias() += projector_ * step_;
+    Eigen::Matrix<double, 6, 6> A;
+    A.noalias() = J * J.transpose();
+    A.diagonal().array() += options.damping * options.damping + DampingOptions::kFloor;
+    Vec6 task;
+    task.noalias() = J * step_;
+    ldlt_.compute(A);
+    const Vec6 y = ldlt_.solve(task);
+    qdot += step_;
+    qdot.noalias() -= J.transpose() * y;
   }
 
  private:
   Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt_;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> pinv_t_;
-  Eigen::MatrixXd projector_;
   JointVector step_;
 };
 
