@@ -3,6 +3,8 @@
 // targets of bench/README.md and the slopes of the sweeps.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/orientation_dmp.hpp"
@@ -75,7 +77,9 @@ static void BM_quat_dlog_dq(benchmark::State& s) {
 BENCHMARK(BM_quat_dlog_dq);
 
 // One online step; the run is reset every 1000 steps (outside the timing) so
-// the phase covers the whole motion.
+// the phase covers the whole motion. Pausing the timing costs about 6 us, 6 ns
+// a step here; a benchmark that must start again more often times its steps
+// itself (steps_after_each).
 template <class Dmp, class Step>
 void step_loop(benchmark::State& s, Dmp& dmp, Step&& step) {
   int k = 0;
@@ -87,6 +91,20 @@ void step_loop(benchmark::State& s, Dmp& dmp, Step&& step) {
       s.ResumeTiming();
     }
     benchmark::DoNotOptimize(step());
+  }
+}
+
+// `steps` online steps after each restart(), timed by the clock and reported
+// per step (UseManualTime), so that the restart, which a benchmark needs every
+// 100 steps here, costs nothing and no pause of the timing does either.
+template <class Restart, class Step>
+void steps_after_each(benchmark::State& s, int steps, Restart&& restart, Step&& step) {
+  using Clock = std::chrono::steady_clock;
+  for (auto _ : s) {
+    restart();
+    const Clock::time_point start = Clock::now();
+    for (int k = 0; k < steps; ++k) benchmark::DoNotOptimize(step());
+    s.SetIterationTime(std::chrono::duration<double>(Clock::now() - start).count() / steps);
   }
 }
 
@@ -114,6 +132,20 @@ static void BM_step_orientation(benchmark::State& s) {
 }
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
+
+// Ude's Runge-Kutta step where |e_Q| > 3 pi / 2 (kUdeChartLimit), beyond the
+// chart of its error: the step on the group. The first 0.1 s of a run toward
+// the fig. 6 goal (|e_Q0| = 5.3 rad; the run stays beyond the limit for 129
+// steps), from a reset every 100 steps.
+static void BM_step_ude_beyond_chart(benchmark::State& s) {
+  OrientationDMP dmp(60, Gains{}, Formulation::Ude);
+  dmp.fit(demo().t, demo().q);
+  OrientationStart start;
+  start.goal = kQ;  // the fig. 6 goal
+  steps_after_each(s, 100, [&] { dmp.reset(start); }, [&] { return dmp.step(1e-3).q[0]; });
+  s.SetLabel("ude, rk4, |e_Q| > 3 pi / 2 (fig. 6 goal's start): the step on the group");
+}
+BENCHMARK(BM_step_ude_beyond_chart)->UseManualTime();
 
 // A step while the goal filter (25) moves the goal (gain 20; the goal is set
 // anew after each reset, every 1000 steps, and the filter runs longer than
@@ -144,8 +176,8 @@ BENCHMARK(BM_step_goal_filter)->Arg(0)->Arg(1);
 // A step at t = 0.5 tau and at t = 1000 tau (long after the motion, where the
 // phase would otherwise be subnormal): the cost must not depend on how long
 // the DMP has run. The run goes back to the state reached there (a copy,
-// outside the timing) every 100 steps, so the steps timed lie within 0.1 tau
-// after it (the demo's tau is 1 s).
+// untimed) every 100 steps, so the steps timed lie within 0.1 tau after it
+// (the demo's tau is 1 s).
 static void BM_step_after(benchmark::State& s) {
   const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
   OrientationDMP dmp(60, Gains{}, f);
@@ -154,19 +186,10 @@ static void BM_step_after(benchmark::State& s) {
   const long steps = s.range(1) == 0 ? 500 : 1000000;  // 0.5 tau or 1000 tau at 1 ms
   for (long k = 0; k < steps; ++k) dmp.step(1e-3);
   const OrientationDMP reached = dmp;
-  int k = 0;
-  for (auto _ : s) {
-    if (++k == 100) {
-      s.PauseTiming();
-      dmp = reached;
-      k = 0;
-      s.ResumeTiming();
-    }
-    benchmark::DoNotOptimize(dmp.step(1e-3).q[0]);
-  }
+  steps_after_each(s, 100, [&] { dmp = reached; }, [&] { return dmp.step(1e-3).q[0]; });
   s.SetLabel(std::string(formulation_name(f)) + (s.range(1) == 0 ? " at t = 0.5 tau" : " at t = 1000 tau"));
 }
-BENCHMARK(BM_step_after)->ArgsProduct({{0, 1}, {0, 1}});
+BENCHMARK(BM_step_after)->ArgsProduct({{0, 1}, {0, 1}})->UseManualTime();
 
 static void BM_step_position(benchmark::State& s) {
   PositionDMP dmp(60);

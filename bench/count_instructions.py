@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler")]
+CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler"), ("ude-beyond", "rk4")]
 CARTESIAN_CASES = [("position", "rk4"), ("cartesian", "rk4")]
 SHORT, LONG = 1000, 11000
 
@@ -51,10 +51,11 @@ def main() -> int:
         print("valgrind not found: instruction counts skipped")
         return 0
     print(f"Instructions of one step (callgrind, ({LONG} - {SHORT}) steps / {LONG - SHORT}; "
-          "embedded demo, 60 kernels, 1 ms; error and ude: orientation):")
+          "embedded demo, 60 kernels, 1 ms; error and ude: orientation; ude-beyond: toward the "
+          "fig. 6 goal, |e_Q| > 3 pi / 2):")
     for program, cases in programs:
         for kind, integrator in cases:
-            print(f"  {kind:<9} {integrator:<6} {per_step(program, kind, integrator):7.0f}")
+            print(f"  {kind:<10} {integrator:<6} {per_step(program, kind, integrator):7.0f}")
     return 0
 
 

@@ -30,7 +30,7 @@ def main(path: str) -> int:
     # bench_core.cpp's order (the JSON follows the interleaved runs)
     ordered = sorted(data["benchmarks"], key=lambda b: (b["family_index"], b["per_family_instance_index"]))
     for b in ordered:
-        name = b["run_name"]
+        name = b["run_name"].removesuffix("/manual_time")  # benchmarks that time their steps themselves
         ns = b["real_time"] * {"ns": 1.0, "us": 1e3, "ms": 1e6}[b["time_unit"]]
         if b.get("aggregate_name") == "median":
             medians[name] = ns
