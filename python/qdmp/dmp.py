@@ -266,7 +266,8 @@ class _DMP:
     def integrator(self) -> str:
         """The scheme of ``step`` and ``rollout``: ``"rk4"`` (Runge-Kutta order 4,
         the default; for Ude's formulation in the chart of its own e_Q below
-        ``|e_Q| = 3 pi / 2``, on the group beyond) or ``"euler"``
+        ``|e_Q| = 3 pi / 2``, in the chart of its error from ``-Qg`` beyond, on
+        the group under spatial coupling) or ``"euler"``
         (semi-implicit Euler, order 1)."""
         return name_of(self._core.integrator, INTEGRATORS)
 

@@ -291,37 +291,48 @@ TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
 }
 
 // Ude's step takes the chart of e_Q (Q = exp(-e_Q / 2) * Qg) while |e_Q| <
-// kUdeChartLimit, and the step on the group about Q_start beyond it and under
-// spatial coupling. Both integrate (8) to order 4: a run on each (the group's
-// forced by spatial coupling whose gain, 1e-300, leaves no coupling to
-// speak of) differs from the other by less than either's error, with and
-// without the coupling slots e_c and z_c.
-TEST(Integrator, UdesChartStepAndGroupStepAgree) {
+// kUdeChartLimit, the chart of the error from -Qg beyond it, and the step on
+// the group about Q_start under spatial coupling. All integrate (8) to order
+// 4: a run on the charts and one on the group (forced by spatial coupling
+// whose gain, 1e-300, leaves no coupling to speak of) differ by less than
+// either's error, with and without the coupling slots e_c and z_c, to the
+// trained goal and to the fig. 6 goal, whose run starts at |e_Q| = 5.3 rad
+// in the chart from -Qg and crosses into the chart of e_Q.
+TEST(Integrator, UdesChartStepsAndGroupStepAgree) {
   const Demo demo = kinesthetic_demo();
-  for (bool slots : {false, true}) {
-    OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
-    chart.fit(demo.t, demo.q);
-    group.fit(demo.t, demo.q);
-    Modulation spatial;
-    spatial.coupling = Coupling::Spatial;
-    spatial.coupling_gain = 1e-300;
-    group.set_modulation(spatial);
-    const Quat robot = chart.model().q0;
-    const Vec3 e_c(0.3, 0.0, -0.1), z_c(0.0, 1.0, 0.5);
-    OrientationInput plain, measured;
-    measured.q_robot = &robot;
-    if (slots) {
-      plain.e_c = measured.e_c = &e_c;
-      plain.z_c = measured.z_c = &z_c;
+  for (bool fig6 : {false, true}) {
+    for (bool slots : {false, true}) {
+      OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
+      chart.fit(demo.t, demo.q);
+      group.fit(demo.t, demo.q);
+      Modulation spatial;
+      spatial.coupling = Coupling::Spatial;
+      spatial.coupling_gain = 1e-300;
+      group.set_modulation(spatial);
+      OrientationStart start;
+      if (fig6) start.goal = kFig6Goal;
+      chart.reset(start);
+      group.reset(start);
+      const Quat robot = chart.model().q0;
+      const Vec3 e_c(0.3, 0.0, -0.1), z_c(0.0, 1.0, 0.5);
+      OrientationInput plain, measured;
+      measured.q_robot = &robot;
+      if (slots) {
+        plain.e_c = measured.e_c = &e_c;
+        plain.z_c = measured.z_c = &z_c;
+      }
+      double gap = 0.0, largest = 0.0;
+      for (int k = 0; k < 1500; ++k) {
+        const Quat a = chart.step(1e-3, plain).q, b = group.step(1e-3, measured).q;
+        gap = std::max(gap, quat::error(a, b).norm());
+        largest = std::max(largest, quat::error(chart.goal(), a).norm());
+      }
+      std::printf("charts against group, 1.5 s at 1 ms, %s goal%s: %.2e rad (largest |e_Q| %.2f rad)\n",
+                  fig6 ? "fig. 6" : "trained", slots ? ", e_c and z_c" : "", gap, largest);
+      if (fig6) EXPECT_GT(largest, kUdeChartLimit);  // the run begins in the chart from -Qg
+      EXPECT_GT(gap, 0.0);                            // two schemes ran
+      EXPECT_LT(gap, fig6 ? 2e-6 : 2e-8);
     }
-    double gap = 0.0;
-    for (int k = 0; k < 1500; ++k) {
-      const Quat a = chart.step(1e-3, plain).q, b = group.step(1e-3, measured).q;
-      gap = std::max(gap, quat::error(a, b).norm());
-    }
-    std::printf("chart against group, 1.5 s at 1 ms%s: %.2e rad\n", slots ? ", e_c and z_c" : "", gap);
-    EXPECT_GT(gap, 0.0);  // two schemes ran
-    EXPECT_LT(gap, 2e-8);
   }
 }
 
@@ -351,8 +362,9 @@ TEST(Integrator, UdesEulerStepCarriesItsAngleWithoutDrift) {
 }
 
 // From the start toward the fig. 6 goal |e_Q| = 5.3 rad, beyond the chart's
-// limit: the run begins on the group and enters the chart as e_Q shrinks,
-// and keeps order 4 across the change.
+// limit: the run begins in the chart of the error from -Qg and enters the
+// chart of e_Q as e_Q shrinks (the step crossing the limit on the group), and
+// keeps order 4 across the changes.
 TEST(Integrator, UdesRunAcrossTheChartLimitKeepsTheOrder) {
   const CartesianDMP dmp = fitted(Formulation::Ude);
   const OrientationModel& model = dmp.model().orientation;

@@ -45,6 +45,11 @@ constexpr double kFullTurnTolerance = 1e-6;
 // (rad): there J_r^-1(e_Q) grows at most about 3-fold; the chart is singular
 // at 2 pi.
 constexpr double kUdeChartLimit = 1.5 * kPi;
+// Beyond kUdeChartLimit it takes the chart of the error from -Qg instead,
+// a = e_Q (1 - 2 pi / |e_Q|), while |a| stays above this (rad): there
+// e_Q = a (1 - 2 pi / |a|), whose derivatives grow like 2 pi / |a| toward
+// the shell |e_Q| = 2 pi.
+constexpr double kUdeAntipodalMargin = 0.25;
 // How far exp(-e0 / 2) * goal of a restored model may lie from its q0.
 constexpr double kStartErrorTolerance = 1e-6;
 
@@ -721,15 +726,35 @@ class OrientationSystem
   // + f and de_Q/dt = -J_r^-1(e_Q) omega (the inverse of (16)): both smooth
   // in e_Q while |e_Q| < 2 pi, so a stage needs no exp or log, and |Q| = 1 by
   // construction. The chart is singular on the shell |e_Q| = 2 pi, where (8)'s
-  // principal log jumps: a step that starts or ends beyond kUdeChartLimit
-  // (3 pi / 2), or that is not finite, is not taken (false), and the step on
-  // the group about Q_start takes it instead. The chart has no cheap form of
-  // the robot's error at a stage, so spatial coupling takes the group step too.
+  // principal log jumps, so beyond kUdeChartLimit (3 pi / 2) the step takes
+  // the chart of the error from -Qg: Q = exp(-a / 2) * (-Qg) with
+  // a = e_Q (1 - 2 pi / |e_Q|), |a| = 2 pi - |e_Q| (the same Q, as
+  // -exp(v) = exp(v - pi v / |v|)), where da/dt = -J_r^-1(a) omega and
+  // e_Q = a (1 - 2 pi / |a|) at each stage. A step that starts or ends
+  // outside its chart's region (|e_Q| < 3 pi / 2, or 3 pi / 2 < |e_Q| <
+  // 2 pi - kUdeAntipodalMargin), or that is not finite, is not taken (false),
+  // and the step on the group about Q_start takes it instead. The charts have
+  // no cheap form of the robot's error at a stage, so spatial coupling takes
+  // the group step too.
   bool ude_chart_step(double dt, const StepConstants& c, const double (&gate)[3], const Vec3 (&push)[3],
                       double inv_tau) {
     constexpr double kLimit2 = kUdeChartLimit * kUdeChartLimit;
-    Vec3 e = c.e_start, eta = eta_;
-    if (!(e.squaredNorm() < kLimit2)) return false;
+    const double u = c.e_start.squaredNorm();
+    if (u < kLimit2) return ude_step_in_chart<false>(dt, c.e_start, u, c.e_c, gate, push, inv_tau);
+    constexpr double kFar = 2.0 * kPi - kUdeAntipodalMargin;
+    if (!(u < kFar * kFar)) return false;
+    const Vec3 a = (1.0 - 2.0 * kPi / std::sqrt(u)) * c.e_start;
+    return ude_step_in_chart<true>(dt, a, a.squaredNorm(), c.e_c, gate, push, inv_tau);
+  }
+
+  // ude_chart_step in the chart of e_Q (kAntipodal false) or of a
+  // (kAntipodal true), from that chart's coordinates at Q_start and their
+  // squared norm.
+  template <bool kAntipodal>
+  bool ude_step_in_chart(double dt, const Vec3& start, double start_u, const Vec3& e_c, const double (&gate)[3],
+                         const Vec3 (&push)[3], double inv_tau) {
+    constexpr double kTwoPi = 2.0 * kPi;
+    Vec3 p = start, eta = eta_;
     // (8) at the stage times as pull (beta_z e_Q - eta) + drive, in locals
     // that the stages' stores cannot alias, so they stay in registers.
     double pull[3], pull_beta[3];
@@ -739,18 +764,29 @@ class OrientationSystem
       pull_beta[i] = pull[i] * model_.gains.beta_z;
       drive[i] = inv_tau * push[i];
     }
-    const Vec3 e_c = c.e_c;
-    const quat::OmegaMapGainNear gain(e.squaredNorm());
-    const auto stage = [&](const Vec3& e_k, const Vec3& eta_k, int k, Vec3& de, Vec3& deta) QDMP_INLINE_STAGE {
+    const quat::OmegaMapGainNear gain(start_u);
+    const auto stage = [&](const Vec3& p_k, const Vec3& eta_k, int k, Vec3& dp, Vec3& deta) QDMP_INLINE_STAGE {
       const int i = kStageTime[k];
-      deta = pull_beta[i] * e_k - pull[i] * eta_k + drive[i];  // (8)
-      de = quat::omega_map_solve(e_k, (eta_k + e_c) * inv_tau, gain);
+      double to_error = 1.0;  // e_Q = to_error p
+      if constexpr (kAntipodal) to_error -= kTwoPi / std::sqrt(p_k.squaredNorm());
+      deta = (pull_beta[i] * to_error) * p_k - pull[i] * eta_k + drive[i];  // (8)
+      dp = quat::omega_map_solve(p_k, (eta_k + e_c) * inv_tau, gain);
     };
-    runge_kutta4(e, eta, dt, stages_, stage);
-    if (!(e.squaredNorm() < kLimit2 && eta.allFinite())) return false;
+    runge_kutta4(p, eta, dt, stages_, stage);
+    const double u = p.squaredNorm();
+    constexpr double kLimit2 = kUdeChartLimit * kUdeChartLimit;
+    constexpr double kNear = kTwoPi - kUdeChartLimit;  // |a| at |e_Q| = kUdeChartLimit
+    const bool inside = kAntipodal ? u > kUdeAntipodalMargin * kUdeAntipodalMargin && u < kNear * kNear
+                                   : u < kLimit2;
+    if (!(inside && eta.allFinite())) return false;
     eta_ = eta;
-    q_ = quat::from_error(goal_, e);
-    ude_error_ = e;
+    if constexpr (kAntipodal) {
+      q_ = -quat::from_error(goal_, p);
+      ude_error_ = (1.0 - kTwoPi / std::sqrt(u)) * p;
+    } else {
+      q_ = quat::from_error(goal_, p);
+      ude_error_ = p;
+    }
     error_at_q_ = true;
     angled_at_q_ = false;
     return true;
