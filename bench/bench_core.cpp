@@ -134,16 +134,16 @@ BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
 // Ude's Runge-Kutta step where |e_Q| > 3 pi / 2 (kUdeChartLimit), beyond the
-// chart of its error: the step on the group. The first 0.1 s of a run toward
-// the fig. 6 goal (|e_Q0| = 5.3 rad; the run stays beyond the limit for 129
-// steps), from a reset every 100 steps.
+// chart of its error: the step in the chart of the error from -Qg. The first
+// 0.1 s of a run toward the fig. 6 goal (|e_Q0| = 5.3 rad; the run stays
+// beyond the limit for 129 steps), from a reset every 100 steps.
 static void BM_step_ude_beyond_chart(benchmark::State& s) {
   OrientationDMP dmp(60, Gains{}, Formulation::Ude);
   dmp.fit(demo().t, demo().q);
   OrientationStart start;
   start.goal = kQ;  // the fig. 6 goal
   steps_after_each(s, 100, [&] { dmp.reset(start); }, [&] { return dmp.step(1e-3).q[0]; });
-  s.SetLabel("ude, rk4, |e_Q| > 3 pi / 2 (fig. 6 goal's start): the step on the group");
+  s.SetLabel("ude, rk4, |e_Q| > 3 pi / 2 (fig. 6 goal's start): chart from -Qg");
 }
 BENCHMARK(BM_step_ude_beyond_chart)->UseManualTime();
 

@@ -3,7 +3,7 @@
 // runs under callgrind, whose instruction count, unlike a time, does not
 // change with the load of a shared machine. `ude-beyond` is Ude's formulation
 // toward the fig. 6 goal, reset every 100 steps, so that every step starts
-// at |e_Q| > 3 pi / 2, beyond the chart of its error (the step on the group).
+// at |e_Q| > 3 pi / 2, beyond the chart of its error (the chart from -Qg).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
