@@ -743,9 +743,13 @@ class OrientationSystem
     if (u < kLimit2) return ude_step_in_chart<false>(dt, c.e_start, u, c.e_c, gate, push, inv_tau);
     constexpr double kFar = 2.0 * kPi - kUdeAntipodalMargin;
     if (!(u < kFar * kFar)) return false;
-    const Vec3 a = (1.0 - 2.0 * kPi / std::sqrt(u)) * c.e_start;
+    const Vec3 a = antipodal_scale(u) * c.e_start;
     return ude_step_in_chart<true>(dt, a, a.squaredNorm(), c.e_c, gate, push, inv_tau);
   }
+
+  // The factor 1 - 2 pi / |x| (u = |x|^2) that takes e_Q to a and a back to
+  // e_Q (the map is its own inverse where |x| < 2 pi).
+  static double antipodal_scale(double u) { return 1.0 - 2.0 * kPi / std::sqrt(u); }
 
   // ude_chart_step in the chart of e_Q (kAntipodal false) or of a
   // (kAntipodal true), from that chart's coordinates at Q_start and their
@@ -768,7 +772,7 @@ class OrientationSystem
     const auto stage = [&](const Vec3& p_k, const Vec3& eta_k, int k, Vec3& dp, Vec3& deta) QDMP_INLINE_STAGE {
       const int i = kStageTime[k];
       double to_error = 1.0;  // e_Q = to_error p
-      if constexpr (kAntipodal) to_error -= kTwoPi / std::sqrt(p_k.squaredNorm());
+      if constexpr (kAntipodal) to_error = antipodal_scale(p_k.squaredNorm());
       deta = (pull_beta[i] * to_error) * p_k - pull[i] * eta_k + drive[i];  // (8)
       dp = quat::omega_map_solve(p_k, (eta_k + e_c) * inv_tau, gain);
     };
@@ -782,7 +786,7 @@ class OrientationSystem
     eta_ = eta;
     if constexpr (kAntipodal) {
       q_ = -quat::from_error(goal_, p);
-      ude_error_ = (1.0 - kTwoPi / std::sqrt(u)) * p;
+      ude_error_ = antipodal_scale(u) * p;
     } else {
       q_ = quat::from_error(goal_, p);
       ude_error_ = p;
