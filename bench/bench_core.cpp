@@ -133,24 +133,10 @@ static void BM_step_orientation(benchmark::State& s) {
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
-// Ude's Runge-Kutta step where |e_Q| > 3 pi / 2 (kUdeChartLimit), beyond the
-// chart of its error: the step in the chart of the error from -Qg. The first
-// 0.1 s of a run toward the fig. 6 goal (|e_Q0| = 5.3 rad; the run stays
-// beyond the limit for 129 steps), from a reset every 100 steps.
-static void BM_step_ude_beyond_chart(benchmark::State& s) {
-  OrientationDMP dmp(60, Gains{}, Formulation::Ude);
-  dmp.fit(demo().t, demo().q);
-  OrientationStart start;
-  start.goal = kQ;  // the fig. 6 goal
-  steps_after_each(s, 100, [&] { dmp.reset(start); }, [&] { return dmp.step(1e-3).q[0]; });
-  s.SetLabel("ude, rk4, |e_Q| > 3 pi / 2 (fig. 6 goal's start): chart from -Qg");
-}
-BENCHMARK(BM_step_ude_beyond_chart)->UseManualTime();
-
 // A step while the goal filter (25) moves the goal (gain 20; the goal is set
 // anew after each reset, every 1000 steps, and the filter runs longer than
-// that): the Runge-Kutta step is then composed with the goal's exact motion,
-// three steps' work (split_goal_motion).
+// that): the goal is then part of the integrated state, turning with (25)
+// at every stage.
 static void BM_step_goal_filter(benchmark::State& s) {
   const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
   OrientationDMP dmp(60, Gains{}, f);

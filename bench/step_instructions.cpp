@@ -3,7 +3,7 @@
 // runs under callgrind, whose instruction count, unlike a time, does not
 // change with the load of a shared machine. `ude-beyond` is Ude's formulation
 // toward the fig. 6 goal, reset every 100 steps, so that every step starts
-// at |e_Q| > 3 pi / 2, beyond the chart of its error (the chart from -Qg).
+// at |e_Q| > 3 pi / 2, near the shell 2 pi where its principal log is steepest.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>

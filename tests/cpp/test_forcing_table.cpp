@@ -1,5 +1,5 @@
 // The step's forcing term: the table against the full kernel sum, its slope,
-// where it falls back to the sum, and the stage memo built on it.
+// where it falls back to the sum, and the step's memo built on it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -161,104 +161,23 @@ TEST(ForcingTable, ColumnsAreTabulatedAlike) {
   }
 }
 
-TEST(ForcingTable, HermiteInterpolationIsExactForCubics) {
-  const auto cubic = [](double x) { return Vec3(1.0 - 2.0 * x + 3.0 * x * x * x, 4.0 * x * x, -x + 0.5 * x * x * x); };
-  const auto slope = [](double x) { return Vec3(-2.0 + 9.0 * x * x, 8.0 * x, -1.0 + 1.5 * x * x); };
-  for (double x : {0.2, 0.31, 0.5, 0.7}) {
-    Vec3 out;
-    hermite_between(0.2, cubic(0.2), slope(0.2), 0.7, cubic(0.7), slope(0.7), x, out);
-    EXPECT_MATRIX_NEAR(out, cubic(x), 1e-14) << "x = " << x;
-  }
-  Vec3 same;
-  hermite_between(0.4, cubic(0.4), slope(0.4), 0.4, cubic(0.4), slope(0.4), 0.4, same);
-  EXPECT_EQ(same, cubic(0.4)) << "x0 == x1 gives f0";
-}
-
-TEST(ForcingTable, StageForcingIsTheTablesAtEveryStageItCovers) {
-  // Where the table covers a step, ForcingMemo::at_stages takes all three
-  // stage phases from it: the table's forcing() itself, bit for bit, whether
-  // the memo holds the start already (a run) or not.
-  std::mt19937 rng(14);
+// The step's memo gives the table's value at every phase asked for, also
+// when it holds it from an earlier call (two phases at a time).
+TEST(ForcingTable, TheMemoGivesTheTablesValue) {
   const GaussianBasis basis(60, kDefaultAlphaX);
-  const ForcingTable<Weights3> table = table_of(basis, test::random_weights<Weights3>(rng, 60));
-  ForcingMemo<Vec3> run;
-  for (double x0 : {1.0, 0.9, 0.5, 0.1, 0.02, 0.006}) {
-    ASSERT_GT(x0 * std::exp(-kDefaultAlphaX * 1e-3), table.x_end());
-    const StagePhases phases(x0, x0 * std::exp(-kDefaultAlphaX * 1e-3));
-    const StagePhases next(phases.x[2], phases.x[2] * std::exp(-kDefaultAlphaX * 1e-3));
-    ForcingMemo<Vec3> fresh;
-    Vec3 out[3], after[3];
-    fresh.at_stages(table, phases.x, out);
-    run.at_stages(table, phases.x, out);
-    run.at_stages(table, next.x, after);
-    for (int i = 0; i < 3; ++i) {
-      Vec3 f, g;
-      ForcingHint hint;
-      table.forcing(phases.x[i], f, hint);
-      table.forcing(next.x[i], g, hint);
-      EXPECT_EQ(out[i], f) << "x0 = " << x0 << ", stage phase " << i;
-      EXPECT_EQ(after[i], g) << "x0 = " << x0 << ", next step, stage phase " << i;
+  std::mt19937 rng(5);
+  const ForcingTable<Weights3> table = table_of(basis, test::random_weights<Weights3>(rng, 60, 1.0));
+  ForcingMemo<Vec3> memo;
+  memo.resize(3);
+  ForcingHint hint;
+  for (double x0 = 1.0; x0 > 1e-3; x0 *= std::exp(-kDefaultAlphaX * 1e-3)) {
+    const double xs[] = {x0, x0 * 0.999, x0 * 0.999, x0 * 0.998, x0 * 0.998};
+    for (double x : xs) {
+      Vec3 expected;
+      table.forcing(x, expected, hint);
+      EXPECT_EQ(memo.at(table, x), expected) << "x = " << x;
     }
   }
-}
-
-namespace {
-// A basis and weights whose table ends at x = exp(-3) (5 kernels, alpha_x =
-// 1: 8 spacings of 0.25 past the last centre): the kernels are summed below.
-struct PastTheTable {
-  GaussianBasis basis{5, 1.0};
-  ForcingTable<Weights3> table;
-  explicit PastTheTable(std::mt19937& rng) { table.build(basis, test::random_weights<Weights3>(rng, 5)); }
-};
-}  // namespace
-
-TEST(ForcingTable, StageForcingInterpolatesTheMiddleToFourthOrderWhereTheKernelsAreSummed) {
-  // Past the table the memo sums the kernels at the ends of a step only, with
-  // their slopes, and interpolates the middle: the ends are forcing()
-  // itself, and the middle's error falls about 16-fold when the step halves
-  // (order 4). The forcing term is smooth there, so the steps are long
-  // (20 ms and 10 ms at a phase rate of 10/s), to stand above rounding.
-  std::mt19937 rng(14);
-  const PastTheTable past(rng);
-  ASSERT_TRUE(past.table.tabulated());
-  const double largest = past.table.weights().cwiseAbs().maxCoeff();
-  const auto middle_error = [&](double x0, double dt) {
-    ForcingMemo<Vec3> memo;
-    ForcingHint hint;
-    const StagePhases phases(x0, x0 * std::exp(-10.0 * dt));
-    EXPECT_LT(phases.x[0], past.table.x_end());
-    Vec3 out[3];
-    memo.at_stages(past.table, phases.x, out);
-    Vec3 start, middle, end;
-    past.table.forcing(phases.x[0], start, hint);
-    past.table.forcing(phases.x[1], middle, hint);
-    past.table.forcing(phases.x[2], end, hint);
-    EXPECT_EQ(out[0], start);
-    EXPECT_EQ(out[2], end);
-    return (out[1] - middle).cwiseAbs().maxCoeff();
-  };
-  for (double x0 : {0.045, 0.02, 0.01, 0.004}) {
-    const double coarse = middle_error(x0, 2e-2), fine = middle_error(x0, 1e-2);
-    std::printf("x0 = %.3f: middle off by %.2e (20 ms), %.2e (10 ms), ratio %.1f\n", x0, coarse, fine,
-                coarse / fine);
-    EXPECT_GT(coarse / fine, 10.0) << "x0 = " << x0;
-    EXPECT_LT(coarse, 1e-6 * largest) << "x0 = " << x0;
-  }
-}
-
-TEST(ForcingTable, StageForcingAddsTheSlopeToAValueOnlyEntry) {
-  // evaluate() stores the value alone; a Runge-Kutta step from that phase
-  // past the table then needs the slope there too.
-  std::mt19937 rng(15);
-  const PastTheTable past(rng);
-  const StagePhases phases(0.04, 0.0399);
-  ForcingMemo<Vec3> warm, cold;
-  warm.at(past.table, phases.x[0]);
-  warm.at(past.table, phases.x[2]);
-  Vec3 a[3], b[3];
-  warm.at_stages(past.table, phases.x, a);
-  cold.at_stages(past.table, phases.x, b);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(a[i], b[i]) << "stage phase " << i;
 }
 
 // A fit keeps the basis's part of the table and sums new weights into it:

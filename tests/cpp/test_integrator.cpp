@@ -158,47 +158,6 @@ TEST(Integrator, ErrorsFallWithDtAsTheOrderSays) {
   }
 }
 
-// LinearRungeKutta4 is runge_kutta4's four stages in closed form: on random
-// linear systems (a coupling term in p's row, negative steps as the triple
-// jump takes, fixed and dynamic states), both give the same step to
-// rounding (relative to the state's size), and prepare() forms the matrices
-// anew when A or h changes.
-TEST(Integrator, ALinearSystemsStepIsItsFourStagesInClosedForm) {
-  std::mt19937 rng(3);
-  std::normal_distribution<double> normal;
-  LinearRungeKutta4 linear;
-  const auto check = [&](auto p, auto v, const Eigen::Matrix2d& a, double h) {
-    using V = decltype(p);
-    V bp = p, bv[3] = {p, p, p};
-    for (Eigen::Index i = 0; i < p.size(); ++i) {
-      bp[i] = normal(rng);
-      for (V& b : bv) b[i] = normal(rng);
-    }
-    V p_stages = p, v_stages = v;
-    RungeKuttaStages<V> stages;
-    stages.resize(p.size());
-    runge_kutta4(p_stages, v_stages, h, stages, [&](const V& sp, const V& sv, int k, V& dp, V& dv) {
-      dp = a(0, 0) * sp + a(0, 1) * sv + bp;
-      dv = a(1, 0) * sp + a(1, 1) * sv + bv[kStageTime[k]];
-    });
-    linear.prepare(a, h);
-    linear.step(p, v, bp, bv[0], bv[1], bv[2]);
-    const double scale = 1.0 + std::max(p_stages.cwiseAbs().maxCoeff(), v_stages.cwiseAbs().maxCoeff());
-    EXPECT_MATRIX_NEAR(p, p_stages, 1e-14 * scale);
-    EXPECT_MATRIX_NEAR(v, v_stages, 1e-14 * scale);
-  };
-  for (int trial = 0; trial < 50; ++trial) {
-    const Gains g;
-    const double inv_tau = 0.2 + std::abs(normal(rng)), coupling = trial % 2 ? std::abs(normal(rng)) : 0.0;
-    const Eigen::Matrix2d dmp = transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling);
-    const Eigen::Matrix2d any = Eigen::Matrix2d::Random();
-    for (double h : {1e-3, 0.05, -0.0017, 1.3e-3}) {
-      check(Vec3(Vec3::Random()), Vec3(Vec3::Random()), dmp, h);
-      check(Eigen::VectorXd(Eigen::VectorXd::Random(5)), Eigen::VectorXd(Eigen::VectorXd::Random(5)), any, h);
-    }
-  }
-}
-
 TEST(Integrator, UnitNormByConstruction) {
   const Demo demo = kinesthetic_demo();
   OrientationDMP dmp(60, Gains{}, Formulation::Ude);
@@ -290,85 +249,12 @@ TEST(Integrator, ARolloutsGoalSwitchActsAtItsTimeWhateverDt) {
   }
 }
 
-// Ude's step takes the chart of e_Q (Q = exp(-e_Q / 2) * Qg) while |e_Q| <
-// kUdeChartLimit, the chart of the error from -Qg beyond it, and the step on
-// the group about Q_start under spatial coupling. All integrate (8) to order
-// 4: a run on the charts and one on the group (forced by spatial coupling
-// whose gain, 1e-300, leaves no coupling to speak of) differ by less than
-// either's error, with and without the coupling slots e_c and z_c, to the
-// trained goal and to the fig. 6 goal, whose run starts at |e_Q| = 5.3 rad
-// in the chart from -Qg and crosses into the chart of e_Q.
-TEST(Integrator, UdesChartStepsAndGroupStepAgree) {
-  const Demo demo = kinesthetic_demo();
-  for (bool fig6 : {false, true}) {
-    for (bool slots : {false, true}) {
-      OrientationDMP chart(60, Gains{}, Formulation::Ude), group(60, Gains{}, Formulation::Ude);
-      chart.fit(demo.t, demo.q);
-      group.fit(demo.t, demo.q);
-      Modulation spatial;
-      spatial.coupling = Coupling::Spatial;
-      spatial.coupling_gain = 1e-300;
-      group.set_modulation(spatial);
-      OrientationStart start;
-      if (fig6) start.goal = kFig6Goal;
-      chart.reset(start);
-      group.reset(start);
-      const Quat robot = chart.model().q0;
-      const Vec3 e_c(0.3, 0.0, -0.1), z_c(0.0, 1.0, 0.5);
-      OrientationInput plain, measured;
-      measured.q_robot = &robot;
-      if (slots) {
-        plain.e_c = measured.e_c = &e_c;
-        plain.z_c = measured.z_c = &z_c;
-      }
-      double gap = 0.0, largest = 0.0;
-      for (int k = 0; k < 1500; ++k) {
-        const Quat a = chart.step(1e-3, plain).q, b = group.step(1e-3, measured).q;
-        gap = std::max(gap, quat::error(a, b).norm());
-        largest = std::max(largest, quat::error(chart.goal(), a).norm());
-      }
-      std::printf("charts against group, 1.5 s at 1 ms, %s goal%s: %.2e rad (largest |e_Q| %.2f rad)\n",
-                  fig6 ? "fig. 6" : "trained", slots ? ", e_c and z_c" : "", gap, largest);
-      if (fig6) EXPECT_GT(largest, kUdeChartLimit);  // the run begins in the chart from -Qg
-      EXPECT_GT(gap, 0.0);                            // two schemes ran
-      EXPECT_LT(gap, fig6 ? 2e-6 : 2e-8);
-    }
-  }
-}
-
-// Ude's Euler step takes the error at its new Q from the last Q's angle
-// (quat::angled_near), step after step; setting the same goal before each
-// step makes the other run take that angle afresh with atan2 every step. No
-// drift builds up between the two.
-TEST(Integrator, UdesEulerStepCarriesItsAngleWithoutDrift) {
-  const Demo demo = kinesthetic_demo();
-  OrientationDMP carried(60, Gains{}, Formulation::Ude), fresh(60, Gains{}, Formulation::Ude);
-  for (OrientationDMP* dmp : {&carried, &fresh}) {
-    dmp->fit(demo.t, demo.q);
-    dmp->set_integrator(Integrator::SemiImplicitEuler);
-    dmp->reset();
-  }
-  const Quat goal = carried.model().goal;
-  double gap = 0.0, domega_gap = 0.0;
-  for (int k = 0; k < 1500; ++k) {
-    fresh.set_goal(goal);
-    const OrientationSample a = carried.step(1e-3), b = fresh.step(1e-3);
-    gap = std::max(gap, quat::error(a.q, b.q).norm());
-    domega_gap = std::max(domega_gap, (a.domega - b.domega).norm());
-  }
-  std::printf("ude euler, carried angle against atan2, 1.5 s at 1 ms: %.2e rad, %.2e rad/s^2\n", gap, domega_gap);
-  EXPECT_LT(gap, 1e-13);
-  EXPECT_LT(domega_gap, 1e-10);
-}
-
-// From the start toward the fig. 6 goal |e_Q| = 5.3 rad, beyond the chart's
-// limit: the run begins in the chart of the error from -Qg and enters the
-// chart of e_Q as e_Q shrinks (the step crossing the limit on the group), and
-// keeps order 4 across the changes.
-TEST(Integrator, UdesRunAcrossTheChartLimitKeepsTheOrder) {
+// From the start toward the fig. 6 goal, |e_Q| = 5.3 rad, near the shell
+// 2 pi where Ude's principal log is steepest: the run keeps order 4.
+TEST(Integrator, UdesRunFromFarFromItsGoalKeepsTheOrder) {
   const CartesianDMP dmp = fitted(Formulation::Ude);
   const OrientationModel& model = dmp.model().orientation;
-  ASSERT_GT(quat::error(quat::same_hemisphere(kFig6Goal, model.goal), model.q0).norm(), kUdeChartLimit);
+  ASSERT_GT(quat::error(quat::same_hemisphere(kFig6Goal, model.goal), model.q0).norm(), 1.5 * kPi);
   const double rk_4 = gap(Integrator::RungeKutta4, Formulation::Ude, 1.6e-3, kFig6Goal).rad;
   const double rk_2 = gap(Integrator::RungeKutta4, Formulation::Ude, 8e-4, kFig6Goal).rad;
   std::printf("ude, fig. 6 goal: rk4 %.2e -> %.2e (ratio %.1f)\n", rk_4, rk_2, rk_4 / rk_2);

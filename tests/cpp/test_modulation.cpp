@@ -191,14 +191,14 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
       d->set_integrator(integrator);
     }
     const Vec3 e_c(0.3, 0.0, 0.0);
-    const Vec3 e_before = dmp.system().error();
+    const Vec3 e_before = dmp.system().error(dmp.state());
     OrientationInput in;
     in.e_c = &e_c;
     dmp.step(1e-3, in);
     dmp.step(1e-3, in);
     plain.step(1e-3);
     plain.step(1e-3);
-    const double moved = (dmp.system().error() - plain.system().error()).x();
+    const double moved = (dmp.system().error(dmp.state()) - plain.system().error(plain.state())).x();
     if (euler) EXPECT_NEAR(moved, 1e-3 * 0.3, 1e-9);
     else EXPECT_NEAR(moved, 2e-3 * 0.3, 2e-3 * 0.3 * 0.15);
     EXPECT_MATRIX_NEAR(e_before, quat::error(dmp.model().goal, dmp.model().q0), 1e-12);
@@ -209,7 +209,7 @@ TEST(Modulation, CouplingSlotsEnterTheTransformationSystem) {
       zin.z_c = &z_c;
       dmp.step(1e-3, zin);
       dmp.step(1e-3, zin);
-      const double dy = dmp.system().error().y() - plain.system().error().y();
+      const double dy = dmp.system().error(dmp.state()).y() - plain.system().error(plain.state()).y();
       if (euler) EXPECT_NEAR(dy, 1e-6 * zy, 1e-9) << "z_c.y = " << zy;
       else EXPECT_NEAR(dy, 2e-6 * zy, 0.15 * 2e-6 * std::abs(zy) + 1e-15) << "z_c.y = " << zy;
     }

@@ -116,8 +116,8 @@ TEST(Quaternion, ExpDerivativeSeriesAreTheirCoefficientsToRounding) {
 
 // omega_map_gain, the k of J_r^-1 = I + 1/2 [e]x + k [e]x^2, against k =
 // 1/u - cot(t/2) / (2 t) in 40-digit arithmetic at hand-picked u = t^2: 0,
-// near 0, both sides of a segment boundary of its table, the table's end
-// (24), and the closed form beyond, up to near the pole at 4 pi^2.
+// near 0, both sides of the switch from its series to its closed form (1),
+// and the closed form beyond, up to near the pole at 4 pi^2.
 TEST(Quaternion, OmegaMapGainIsKToRounding) {
   const struct {
     double u, k;
@@ -139,83 +139,51 @@ TEST(Quaternion, OmegaMapGainIsKToRounding) {
       {39, 4.2183610486362354567},
   };
   for (const auto& c : cases) {
-    // Two units in the last place on the table; the closed form loses digits toward the pole.
-    const double tolerance = c.u < 24.0 ? 5e-16 : c.u < 35.0 ? 1e-15 : 5e-15;
+    // Two units in the last place on the series; the closed form loses digits toward the pole.
+    const double tolerance = c.u < 1.0 ? 5e-16 : c.u < 35.0 ? 2e-15 : 5e-15;
     EXPECT_NEAR(quat::omega_map_gain(c.u), c.k, tolerance * c.k) << "u = " << c.u;
   }
 }
 
-// The table against the closed form in long double on a fine grid of u (from
-// 1 on, where its cancellation costs few digits), each segment's polynomial
-// from a neighbouring segment's start (OmegaMapGainNear, within its reach of
-// 0.7), and the fallback beyond the reach.
-TEST(Quaternion, OmegaMapGainAgreesWithItsClosedFormAndNearItself) {
+// The series and the closed form against the closed form in long double on
+// a fine grid of u (from 0.05 on, where long double's cancellation still
+// leaves more digits than double's).
+TEST(Quaternion, OmegaMapGainAgreesWithItsClosedFormInLongDouble) {
   const auto closed = [](double u) {
     const long double t = std::sqrt(static_cast<long double>(u));
     return static_cast<double>(1.0L / u - std::cos(t / 2) / (2 * t * std::sin(t / 2)));
   };
-  for (double u = 1.0; u < 30.0; u += 0.01237) {
+  for (double u = 0.05; u < 30.0; u += 0.01237) {
     const double k = quat::omega_map_gain(u);
-    EXPECT_NEAR(k, closed(u), (u < 24.0 ? 5e-16 : 1e-15) * k) << "u = " << u;  // the table; the closed form
-  }
-  for (double u0 : {0.0, 0.3, 0.99, 4.5, 12.0, 23.9, 25.0}) {
-    const quat::OmegaMapGainNear near(u0);
-    for (double du = -0.9; du <= 0.9; du += 0.05) {
-      const double u = std::max(0.0, u0 + du), k = quat::omega_map_gain(u);
-      EXPECT_NEAR(near(u), k, 5e-16 * k) << "u0 = " << u0 << ", u = " << u;
-    }
+    EXPECT_NEAR(k, closed(u), (u < 1.0 ? 1e-15 : 3e-15) * k) << "u = " << u;
   }
 }
 
-TEST(Quaternion, AngleNearAReferenceEqualsItsAtan2) {
-  // angled_near finds theta from a nearby quaternion's without atan2: at
-  // every fixture (theta -> 0, theta -> pi, w ~ 0 among them), moved by small
-  // rotations on either side, theta and log agree with atan2's to rounding.
-  std::mt19937 rng(7);
-  for (const auto& [name, ref] : fixtures()) {
-    SCOPED_TRACE(name);
-    const quat::Angled a_ref = quat::angled(ref);
-    for (double step : {0.0, 1e-12, 1e-6, 1e-3, 9e-3, 0.0199, 0.0201, 0.3, 2.0}) {
-      for (int k = 0; k < 4; ++k) {
-        const Quat q = quat::mul(ref, quat::exp(step * test::random_vector(rng).normalized()));
-        const quat::Angled near = quat::angled_near(q, a_ref), exact = quat::angled(q);
-        EXPECT_NEAR(near.angle, exact.angle, 1e-15) << "step " << step;
-        EXPECT_DOUBLE_EQ(near.sine, exact.sine);
-        EXPECT_MATRIX_NEAR(quat::log(near), quat::log(q), 2e-15);
-      }
+// The chart's rate: for Q(t) = exp(u(t) / 2) * Q0 turning with base-frame
+// omega, du/dt = J_l^-1(u) omega; checked against finite differences of
+// exp(u / 2) * Q0 moved by omega, at u from 0 to near pi and at every fixture.
+TEST(Quaternion, ChartRateIsTheLeftJacobianInverse) {
+  std::mt19937 rng(11);
+  for (double size : {0.0, 1e-9, 1e-3, 0.3, 1.5, 3.0}) {
+    for (int trial = 0; trial < 6; ++trial) {
+      const Vec3 u = size * test::random_vector(rng).normalized(), omega = test::random_vector(rng);
+      const Quat base = test::axis_angle(0.7 * trial, test::random_vector(rng));
+      const Vec3 du = quat::left_jacobian_inverse(u, omega);
+      // d/dt [exp((u + t du) / 2) base] must equal 1/2 [0, omega] * Q.
+      const double h = 1e-6;
+      const Quat q_plus = quat::mul(quat::exp(0.5 * (u + h * du)), base);
+      const Quat q_minus = quat::mul(quat::exp(0.5 * (u - h * du)), base);
+      const Quat q = quat::mul(quat::exp(0.5 * u), base);
+      EXPECT_MATRIX_NEAR((q_plus - q_minus) / (2 * h), Quat(0.5 * quat::mul(quat::pure(omega), q)), 1e-8)
+          << "|u| = " << size;
+      const quat::Chart chart{base, u};
+      EXPECT_MATRIX_NEAR(chart.point(), q, 1e-15);
+      quat::Chart moved = chart;
+      moved.recentre();
+      EXPECT_TRUE(moved.u.isZero(0.0));
+      EXPECT_MATRIX_NEAR(moved.base, q, 1e-15);
     }
   }
-}
-
-TEST(Quaternion, AngleNearAReferenceDoesNotDependOnTheNorms) {
-  // A product of unit quaternions is unit to rounding, not exactly; within
-  // 1e-8 of unit the series scales sin(delta) by 1 / (|Q| |Q_ref|), farther
-  // away atan2 takes over: theta and log (which depend on Q's direction only)
-  // agree with atan2's to rounding either way.
-  std::mt19937 rng(8);
-  for (double q_scale : {1.0, 1.0 + 2e-16, 1.0 - 3e-9, 1.0 + 4.9e-9, 1.01, 0.3}) {
-    for (double ref_scale : {1.0, 1.0 - 2e-16, 1.0 + 4e-9, 0.98}) {
-      for (const auto& [name, ref] : fixtures()) {
-        const quat::Angled a_ref = quat::angled(ref_scale * ref);
-        const Quat q = q_scale * quat::mul(ref, quat::exp(5e-3 * test::random_vector(rng).normalized()));
-        const quat::Angled near = quat::angled_near(q, a_ref), exact = quat::angled(q);
-        EXPECT_NEAR(near.angle, exact.angle, 1e-15) << name << ", |q| " << q_scale << ", |ref| " << ref_scale;
-        EXPECT_DOUBLE_EQ(near.norm2, q.squaredNorm());
-        EXPECT_MATRIX_NEAR(quat::log(near), quat::log(q), 2e-15) << name;
-      }
-    }
-  }
-}
-
-TEST(Quaternion, AngleFarFromTheReferenceFallsBackToAtan2) {
-  const Quat ref = test::axis_angle(0.3, Vec3(1, 0, 0));
-  const Quat q = test::axis_angle(0.5, Vec3(0, 1, 0));  // 0.2 rad or more apart in angle
-  const quat::Angled near = quat::angled_near(q, quat::angled(ref)), exact = quat::angled(q);
-  EXPECT_EQ(near.angle, exact.angle);
-  // w < 0 and theta = pi: the same fallback, and exp(log) still holds.
-  const quat::Angled flip = quat::angled_near(Quat(-1, 0, 0, 0), quat::angled(ref));
-  EXPECT_DOUBLE_EQ(flip.angle, kPi);
-  EXPECT_MATRIX_NEAR(quat::exp(quat::log(flip)), Quat(-1, 0, 0, 0), 1e-15);
 }
 
 TEST(Quaternion, RenormalizedEqualsTheNormalisedQuaternion) {

@@ -285,7 +285,7 @@ TEST_P(Turns, ANewGoalKeepsTheDemosNumberOfTurns) {
   OrientationStart start;
   start.goal = goal;
   dmp.reset(start);
-  EXPECT_NEAR(dmp.system().error().norm(), turn, 0.1 + 1e-9);
+  EXPECT_NEAR(dmp.system().error(dmp.state()).norm(), turn, 0.1 + 1e-9);
   const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
   EXPECT_GT(angle_turned(tr), turn - 0.1);
   const Quat end = tr.q.row(tr.t.size() - 1).transpose();

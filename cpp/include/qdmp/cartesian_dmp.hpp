@@ -50,6 +50,12 @@ struct CartesianGoal {
 
 struct CartesianSample : SampleTime, PositionState, OrientationState {};
 
+// The integrated state of a Cartesian run: its two parts'.
+struct CartesianVariables {
+  PositionVariables position;
+  OrientationVariables orientation;
+};
+
 class CartesianSystem;
 
 struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
@@ -65,6 +71,10 @@ struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
 class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, CartesianGoal, CartesianInput,
                                            CartesianSample, CartesianTrajectory> {
  public:
+  using State = CartesianVariables;
+  // The tangent of State: the position part's (3 D), then the orientation part's (9).
+  static constexpr int kTangentSize = Eigen::Dynamic;
+  Eigen::Index tangent_size() const { return position_.tangent_size() + OrientationSystem::kTangentSize; }
   explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
                            Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
       : position_(n_kernels, gains, gate), orientation_(n_kernels, gains, formulation, gate) {
@@ -128,90 +138,66 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.check(in.orientation);
   }
 
-  void start(const CartesianStart& s, double tau) {
+  void start(const CartesianStart& s, double tau, State& state) {
     require_trained();
     // Every field is checked before either part changes.
     const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt, s.demo_velocity};
     position_.check_start(position);
-    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau);
-    position_.start(position, tau);
+    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau,
+                       state.orientation);
+    position_.start(position, tau, state.position);
   }
 
-  void set_goal(const CartesianGoal& goal, double filter_gain) {
+  void set_goal(const CartesianGoal& goal, double filter_gain, State& s) {
     require(goal.y.has_value() || goal.q.has_value(), "goal", "needs a position goal, an orientation goal or both");
     if (goal.y) position_.check_vector(*goal.y, "y_goal");
     if (goal.q) quat::checked_unit(*goal.q, "q_goal");
-    if (goal.y) position_.set_goal(*goal.y, filter_gain);
-    if (goal.q) orientation_.set_goal(*goal.q, filter_gain);
+    if (goal.y) position_.set_goal(*goal.y, filter_gain, s.position);
+    if (goal.q) orientation_.set_goal(*goal.q, filter_gain, s.orientation);
   }
 
-  void integrate(double dt, double tau) {
-    position_.integrate(dt, tau);
-    orientation_.integrate(dt, tau);
+  // The parts' flows side by side on one phase and one tau.
+  template <class Out>
+  void derivative(const State& s, double x, double tau, const Modulation& m, const CartesianInput& in, Out&& out) {
+    position_.derivative(s.position, x, tau, m, in.position, out.head(position_.tangent_size()));
+    orientation_.derivative(s.orientation, x, tau, m, in.orientation,
+                            out.template tail<OrientationSystem::kTangentSize>());
   }
-
-  // Each part by itself: a goal filter of one part does not touch the other's step.
-  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m,
-                     const CartesianInput& in) {
-    position_.integrate_rk4(dt, tau, x_start, x_end, m, in.position);
-    orientation_.integrate_rk4(dt, tau, x_start, x_end, m, in.orientation);
+  template <class Tangent>
+  void plus(const State& s, const Tangent& v, double h, State& out) const {
+    position_.plus(s.position, v.head(position_.tangent_size()), h, out.position);
+    orientation_.plus(s.orientation, v.template tail<OrientationSystem::kTangentSize>(), h, out.orientation);
   }
-
-  // integrate_rk4 stage by stage (OrientationSystem's begin_stages), both
-  // parts at each stage, for the pose distance of their stage states.
-  void begin_stages(const Modulation& m, const CartesianInput& in) {
-    position_.begin_stages(m, in.position);
-    orientation_.begin_stages(m, in.orientation);
+  void project(State& s) {
+    position_.project(s.position);
+    orientation_.project(s.orientation);
   }
-  void form_stage(int k, double h) {
-    position_.form_stage(k, h);
-    orientation_.form_stage(k, h);
+  template <class Tangent>
+  void kick(Tangent&& v, double h, double tau) const {
+    position_.kick(v.head(position_.tangent_size()), h, tau);
+    OrientationSystem::kick(v.template tail<OrientationSystem::kTangentSize>(), h, tau);
   }
-  double stage_distance2(int k, const CartesianInput& in, const Modulation& m) const {
-    return position_.stage_distance2(k, in.position, m) +
-           m.rotation_weight * m.rotation_weight * orientation_.stage_distance2(k, in.orientation, m);
-  }
-  void take_stage(int k, double x, double tau, const Modulation& m, const CartesianInput& in) {
-    position_.take_stage(k, x, tau, m, in.position);
-    orientation_.take_stage(k, x, tau, m, in.orientation);
-  }
-  void end_stages(double h) {
-    position_.end_stages(h);
-    orientation_.end_stages(h);
-  }
-
-  static bool measured(const CartesianInput& in) {
-    return PositionSystem::measured(in.position) || OrientationSystem::measured(in.orientation);
+  template <class Tangent>
+  void write(const State& s, const Tangent& k, CartesianSample& out) {
+    position_.write(s.position, k.head(position_.tangent_size()), out);
+    orientation_.write(s.orientation, k.template tail<OrientationSystem::kTangentSize>(), out);
   }
 
   bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }
 
-  void move_goal(double s, const Modulation& m, const CartesianInput& in) {
-    position_.move_goal(s, m, in.position);
-    orientation_.move_goal(s, m, in.orientation);
-  }
-
-  double fastest_rate(double tau) const {
-    return std::max(position_.fastest_rate(tau), orientation_.fastest_rate(tau));
+  double fastest_rate(double tau, const Modulation& m, const CartesianInput& in) const {
+    return std::max(position_.fastest_rate(tau, m, in.position), orientation_.fastest_rate(tau, m, in.orientation));
   }
 
   // The pose distance of modulation.hpp: |dy|^2 + (rotation_weight |d theta|)^2.
-  double distance2(const CartesianInput& in, const Modulation& m) const {
-    return position_.distance2(in.position, m) +
-           m.rotation_weight * m.rotation_weight * orientation_.distance2(in.orientation, m);
+  double distance2(const State& s, const CartesianInput& in, const Modulation& m) const {
+    return position_.distance2(s.position, in.position, m) +
+           m.rotation_weight * m.rotation_weight * orientation_.distance2(s.orientation, in.orientation, m);
   }
 
-  void evaluate(double x, double tau, const Modulation& m, const CartesianInput& in) {
-    position_.evaluate(x, tau, m, in.position);
-    orientation_.evaluate(x, tau, m, in.orientation);
+  CartesianGoal goal(const State& s) const {
+    return CartesianGoal{position_.goal(s.position), orientation_.goal(s.orientation)};
   }
-
-  void write(CartesianSample& s) const {
-    position_.write(s);
-    orientation_.write(s);
-  }
-
-  CartesianGoal goal() const { return CartesianGoal{position_.goal(), orientation_.goal()}; }
 
  private:
   void sync_model() { model_ = CartesianModel{position_.model(), orientation_.model()}; }

@@ -2,25 +2,25 @@
 // switching, reset/step/rollout and the sample, over any transformation system.
 //
 // A transformation system (PositionSystem, OrientationSystem, CartesianSystem)
-// provides the types Model, Start, Goal, Input, Sample, Trajectory and:
-//   model(), set_model(m), require_trained(), trained_tau(), alpha_x()
-//   start(start, tau)             begin a run (all checks before any change)
-//   set_goal(goal, filter_gain)   at once (0) or through the goal filter (25)
+// provides the types Model, Start, Goal, Input, Sample, Trajectory, its
+// integrated State and kTangentSize (Eigen::Dynamic where it depends on the
+// model), and:
+//   model(), set_model(m), fit(...), require_trained(), trained_tau(), alpha_x()
+//   tangent_size()                the tangent's length
+//   kick(v, h, tau)               semi-implicit Euler: tau dp/dt = v + c, p moves
+//                                 with the v reached after h
+//   start(start, tau, s)          begin a run in s (all checks before any change)
+//   set_goal(goal, filter_gain, s)   at once (0) or through the goal filter (25)
 //   check(input)                  throws InvalidArgument on a bad input
-//   distance2(input, modulation)  squared robot-to-DMP distance for (26)/(27)
-//   fastest_rate(tau)             1/s, for the substep rule (integrator.hpp)
-//   integrate(h, tau)             one semi-implicit Euler substep with the last evaluation
-//   integrate_rk4(h, tau, x0, x1, modulation, input)   one Runge-Kutta (order 4) substep, composed
-//                                 with the goal's motion while the goal filter moves it
-//   begin_stages, form_stage, stage_distance2, take_stage, end_stages   the same stage by stage,
-//                                 each stage at a phase and tau the runner gives (phase stopping)
-//   measured(input)               whether the input carries a robot state (a distance to measure)
-//   goal_moves()                  whether the goal filter is moving the goal
-//   move_goal(s, modulation, input)   the goal filter's exact motion over s (s < 0 too), the
-//                                 state held; it ends the filter once the goal is at its target
-//   evaluate(x, tau, modulation, input)   derivatives at the current state
-//   write(sample)                 the current state into a sample
-//   goal()                        the current goal
+//   derivative(s, x, tau, modulation, input, out)   ds/dt at phase x
+//   plus(s, v, h, out), project(s)   the integrator's moves (integrator.hpp)
+//   distance2(s, input, modulation)  squared robot-to-DMP distance for (26)/(27)
+//   fastest_rate(tau, modulation, input)   1/s, for the substep rule
+//   write(s, tangent, sample)     the sample at s from its last derivative
+//   goal(s), goal_moves()
+// The runner integrates the system's state together with log x, the phase,
+// whose rate -alpha_x / tau (1 + ...) may depend on the state (phase
+// stopping): one flow, one integrator, order 4 with every modulation.
 // One thread at a time (ownership.hpp): a call from a second thread while
 // one is in progress throws ConcurrentUse. The names are the same in Python: `model` is the trained model (its tau,
 // start, goal, weights); tau, goal, phase and sample belong to the current run.
@@ -95,32 +95,6 @@ struct SampleFit {
   }
 };
 
-// integrate_rk4 of a transformation system (the runner's interface) from
-// its integrate_rk4_held, the step with the goal held: while the goal filter
-// moves the goal (goal_moves()), composed with the goal's exact motion
-// (move_goal) by split_goal_motion, which keeps the order 4.
-template <class System, class Input>
-struct GoalMotionSplit {
-  void integrate_rk4(double dt, double tau, double x_start, double x_end, const Modulation& m, const Input& in) {
-    System& system = static_cast<System&>(*this);
-    if (system.goal_moves())
-      integrate_rk4_moving_goal(dt, tau, x_start, x_end, m, in);
-    else
-      system.integrate_rk4_held(dt, tau, x_start, x_end, m, in);
-  }
-
-  // Out of line, so that the common step stays small enough to inline.
-  EIGEN_DONT_INLINE void integrate_rk4_moving_goal(double dt, double tau, double x_start, double x_end,
-                                                   const Modulation& m, const Input& in) {
-    System& system = static_cast<System&>(*this);
-    const auto move = [&](double s) { system.move_goal(s, m, in); };
-    split_goal_motion(dt, x_start, x_end, move, [&](double s, double x0, double x1) {
-      system.integrate_rk4_held(s, tau, x0, x1, m, in);
-      return x1;
-    });
-  }
-};
-
 // Number of samples of a rollout of `duration` at step dt, both ends included.
 inline Eigen::Index rollout_samples(double dt, double duration) {
   require_positive(dt, "dt");
@@ -159,6 +133,17 @@ class DMP {
   using Sample = typename System::Sample;
   using Trajectory = typename System::Trajectory;
   using Switch = GoalSwitch<Goal>;
+  using SystemState = typename System::State;
+
+  // The state the runner integrates: the system's and log x.
+  struct State {
+    SystemState system;
+    double log_x = 0.0;
+  };
+  // Its tangent: the system's, then d log x / dt.
+  static constexpr int kTangentSize =
+      System::kTangentSize == Eigen::Dynamic ? Eigen::Dynamic : System::kTangentSize + 1;
+  using Tangent = Eigen::Matrix<double, kTangentSize, 1>;
 
   // The arguments of the transformation system's constructor (n_kernels,
   // gains, ... in the order of the Python constructors).
@@ -189,6 +174,8 @@ class DMP {
   const Model& model() const { return system_.model(); }
   bool trained() const { return system_.model().trained(); }
   const System& system() const { return system_; }
+  // The integrated state of the current run.
+  const SystemState& state() const { return state_.system; }
 
   // The scheme of step() and rollout(): Runge-Kutta order 4 (the default) or
   // semi-implicit Euler (order 1).
@@ -215,10 +202,13 @@ class DMP {
       require_positive(*start.tau, "tau");
       tau = *start.tau;
     }
-    system_.start(start, tau);
+    system_.start(start, tau, state_.system);
     tau_ = tau;
-    x_ = 1.0;
+    state_.log_x = 0.0;
     clock_.reset();
+    const Eigen::Index n = system_.tangent_size() + 1;
+    rate_.setZero(n);
+    work_.resize(n, state_);
     evaluate(Input{});
   }
 
@@ -229,17 +219,14 @@ class DMP {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
     check_filter_gain(filter_gain);
-    system_.set_goal(goal, filter_gain);
-    if (filter_gain == 0.0) evaluate(Input{});
+    system_.set_goal(goal, filter_gain, state_.system);
+    evaluate(Input{});
   }
 
   // Advances the run by dt and returns the new sample. Allocates nothing. The
-  // step integrates with the derivatives evaluated at the previous sample and
-  // then evaluates them at the new one with this step's inputs. While the
-  // goal filter moves the goal, the Runge-Kutta step composes the system's
-  // motion and the goal's to order 4 (split_goal_motion; the system does so
-  // itself unless its stages are measured); semi-implicit Euler moves the
-  // goal after the step (order 1 either way).
+  // step integrates the run's flow (the system with its phase and goal) by
+  // the chosen scheme, with this step's inputs held over it, and then
+  // evaluates the derivatives at the new state for the sample.
   const Sample& step(double dt, const Input& in = Input{}) {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
@@ -298,10 +285,56 @@ class DMP {
   Owner& owner() { return owner_; }
 
   double tau() const { return tau_; }  // the run's nominal tau (reset's, or the trained one)
-  double phase() const { return x_; }
-  Goal goal() const { return system_.goal(); }  // the current goal (it moves under the goal filter)
+  double phase() const { return sample_.x; }
+  Goal goal() const { return system_.goal(state_.system); }  // the current goal (it moves under the goal filter)
 
  private:
+  // The flow of a run with one step's inputs, for the integrators.
+  struct Flow {
+    DMP& dmp;
+    const Input& in;
+
+    void derivative(const State& s, Tangent& out) { dmp.derivative(s, in, out); }
+    void plus(const State& s, const Tangent& v, double h, State& out) const {
+      dmp.system_.plus(s.system, system_part(v), h, out.system);
+      out.log_x = s.log_x + h * v[v.size() - 1];
+    }
+    void project(State& s) const {
+      dmp.system_.project(s.system);
+      s.log_x = std::max(s.log_x, kLogPhaseFloor);
+    }
+    void kick(Tangent& v, double h) const { dmp.system_.kick(system_part(v), h, dmp.timing_.tau); }
+  };
+
+  // The system's part of a tangent (fixed-size where the system's is).
+  template <class V>
+  static auto system_part(V& v) {
+    if constexpr (System::kTangentSize == Eigen::Dynamic)
+      return v.head(v.size() - 1);
+    else
+      return v.template head<System::kTangentSize>();
+  }
+
+  // The flow's derivative at s with the inputs `in`: the stage's timing from
+  // the robot-to-DMP distance at s under phase stopping or tau adaptation,
+  // then the system's derivative at the stage's phase and d log x / dt.
+  void derivative(const State& s, const Input& in, Tangent& out) {
+    const double d2 = modulation_.stop == Stop::None ? 0.0 : system_.distance2(s.system, in, modulation_);
+    timing_ = modulated_timing(modulation_, system_.alpha_x(), tau_, d2);
+    system_.derivative(s.system, phase_of(s.log_x), timing_.tau, modulation_, in, system_part(out));
+    out[out.size() - 1] = -timing_.phase_rate;
+  }
+
+  // exp(log x), kept for the next call: the stages of a step ask for the
+  // same phase twice, and the step's end is the next step's start.
+  double phase_of(double log_x) {
+    if (log_x != phase_log_) {
+      phase_log_ = log_x;
+      phase_ = std::exp(log_x);
+    }
+    return phase_;
+  }
+
   // The step of a rollout (no robot inputs) in which its goal switch acts:
   // up to the switch's time, the switch, the rest of dt; one sample at the end.
   void step_across_switch(double dt, const Switch& goal_switch) {
@@ -318,76 +351,43 @@ class DMP {
     evaluate(Input{});
   }
 
-  // Integrates the run over dt from the current state and the derivatives
+  // Integrates the run over dt from the current state in substeps(dt,
+  // fastest rate) equal substeps; semi-implicit Euler starts from the rate
   // of the last evaluate() (the clock and the sample are the caller's).
   void integrate_over(double dt, const Input& in) {
-    advance_in_substeps(
-        dt, system_.fastest_rate(timing_.tau), stepper_, x_, timing_,
-        [&](double h, double x_start, double x_end) {
-          const auto move_goal = [&](double s) { system_.move_goal(s, modulation_, in); };
-          if (integrator_ == Integrator::SemiImplicitEuler) {
-            system_.integrate(h, timing_.tau);
-            if (system_.goal_moves()) move_goal(h);
-            return x_end;
-          }
-          if (modulation_.stop != Stop::None && system_.measured(in)) {
-            const auto stages = [&](double s, double x0, double) { return integrate_measured_stages(s, x0, in); };
-            return system_.goal_moves() ? split_goal_motion(h, x_start, x_end, move_goal, stages)
-                                        : stages(h, x_start, x_end);
-          }
-          system_.integrate_rk4(h, timing_.tau, x_start, x_end, modulation_, in);
-          return x_end;
-        },
-        [&] { evaluate(in); });
+    const int n = substeps(dt, system_.fastest_rate(timing_.tau, modulation_, in));
+    const double h = dt / n;
+    Flow flow{*this, in};
+    for (int i = 0; i < n; ++i) {
+      if (integrator_ == Integrator::SemiImplicitEuler) {
+        if (i > 0) derivative(state_, in, rate_);
+        semi_implicit_euler(flow, state_, h, rate_, work_);
+      } else {
+        runge_kutta4(flow, state_, h, work_);
+      }
+    }
   }
 
   void evaluate(const Input& in) {
-    timing_ = modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(in, modulation_));
-    system_.evaluate(x_, timing_.tau, modulation_, in);
-    system_.write(sample_);
+    derivative(state_, in, rate_);
+    system_.write(state_.system, system_part(rate_), sample_);
     sample_.t = clock_.now();
-    sample_.x = x_;
+    sample_.x = phase_of(state_.log_x);
     sample_.tau = timing_.tau;
-  }
-
-  // A Runge-Kutta step (order 4) over h from phase x0 under phase stopping
-  // (26) or tau adaptation (27) with a measured robot: each stage takes its
-  // tau and phase rate from the robot-to-DMP distance at its own state, and
-  // the phase is integrated with the system, in log x (d log x / dt = -r(d^2)),
-  // so that it stays > 0 and a rate that does not change over the step gives
-  // x0 exp(-r h) exactly, as PhaseStepper does (the robot's measurement held
-  // over the step). Returns the phase reached.
-  // Out of line: the common step stays small enough to inline.
-  EIGEN_DONT_INLINE double integrate_measured_stages(double h, double x0, const Input& in) {
-    system_.begin_stages(modulation_, in);
-    double rate[4];
-    double x = x0;
-    for (int k = 0; k < 4; ++k) {
-      if (k > 0) {
-        system_.form_stage(k, h);
-        x = x0 * std::exp(-(k == 3 ? h : 0.5 * h) * rate[k - 1]);
-      }
-      const Timing t =
-          modulated_timing(modulation_, system_.alpha_x(), tau_, system_.stage_distance2(k, in, modulation_));
-      rate[k] = t.phase_rate;
-      system_.take_stage(k, x, t.tau, modulation_, in);
-    }
-    system_.end_stages(h);
-    const bool constant = rate[0] == rate[1] && rate[1] == rate[2] && rate[2] == rate[3];
-    const double mean = constant ? rate[0] : (rate[0] + 2.0 * rate[1] + 2.0 * rate[2] + rate[3]) / 6.0;
-    return std::max(x0 * std::exp(-mean * h), kPhaseFloor);
   }
 
   System system_;
   Owner owner_;
   Integrator integrator_ = Integrator::RungeKutta4;
   Modulation modulation_;
-  Timing timing_;
-  PhaseStepper stepper_;
+  Timing timing_;  // of the last derivative
   RunClock clock_;
   Sample sample_;
   double tau_ = 1.0;
-  double x_ = 1.0;
+  State state_;
+  Tangent rate_;  // the flow's derivative at state_, from the last evaluate()
+  StepWorkspace<State, Tangent> work_;
+  double phase_log_ = 0.0, phase_ = 1.0;
 };
 
 }  // namespace qdmp

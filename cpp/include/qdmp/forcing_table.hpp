@@ -345,92 +345,34 @@ class ForcingTable {
   double x_end_ = 1.0;
 };
 
-// The cubic Hermite interpolant at x of a function known with its slope at
-// x0 and x1 (f0, d0 and f1, d1). Its error is at most h^4 / 384 times the
-// largest 4th derivative (h = x1 - x0), of the order of a Runge-Kutta
-// (order 4) step's own: the middle stage of such a step takes the forcing
-// term from the ends of the step this way instead of from a third
-// evaluation. x0 == x1 gives f0.
-template <class Out, class V>
-void hermite_between(double x0, const V& f0, const V& d0, double x1, const V& f1, const V& d1, double x, Out& out) {
-  const double h = x1 - x0;
-  if (h == 0.0) {
-    out = f0;
-    return;
-  }
-  const double s = (x - x0) / h, s2 = s * s, s3 = s2 * s;
-  out = (2.0 * s3 - 3.0 * s2 + 1.0) * f0 + ((s3 - 2.0 * s2 + s) * h) * d0 + (3.0 * s2 - 2.0 * s3) * f1 +
-        ((s3 - s2) * h) * d1;
-}
-
-// The forcing term at the last two phases asked for, with its slope where
-// that was asked for too. A Runge-Kutta step asks for it at the start, the
-// middle and the end of the step, and its start is the previous step's end.
-// Where the table covers the step, the middle is evaluated from the table
-// too (no slopes); elsewhere the kernel sums are evaluated at the ends only,
-// with their slopes, and the middle is interpolated between them
-// (hermite_between). A model change must clear() it.
+// The forcing term at the last two phases asked for: the stages of a
+// Runge-Kutta step ask for it at its start, twice at its middle and at its
+// end, which is the next step's start. A model change must resize() it.
 template <class Vector>
 class ForcingMemo {
  public:
-  void clear() { x_[0] = x_[1] = -1.0; }
   // The next evaluation walks from the start of the phase (a reset).
   void rewind() { hint_ = ForcingHint{}; }
   void resize(Eigen::Index n) {
-    for (int i = 0; i < 2; ++i) {
-      f_[i].setZero(n);
-      slope_[i].setZero(n);
-    }
-    clear();
+    for (Vector& f : f_) f.setZero(n);
+    x_[0] = x_[1] = -1.0;
   }
 
   // f(x).
   template <class Weights>
   const Vector& at(const ForcingTable<Weights>& forcing, double x) {
-    return f_[slot(forcing, x, false)];
-  }
-
-  // The forcing term at the three phases x of a Runge-Kutta step
-  // (StagePhases). Each out[i] must have the weights' column count.
-  template <class Weights, class Out>
-  void at_stages(const ForcingTable<Weights>& forcing, const double (&x)[3], Out (&out)[3]) {
-    if (forcing.covers(x[0]) && forcing.covers(x[2])) {
-      const int start = slot(forcing, x[0], false);
-      const int end = slot(forcing, x[2], false, start);
-      forcing.forcing(x[1], out[1], hint_);
-      out[0] = f_[start];
-      out[2] = f_[end];
-      return;
-    }
-    const int start = slot(forcing, x[0], true);
-    const int end = slot(forcing, x[2], true, start);
-    hermite_between(x[0], f_[start], slope_[start], x[2], f_[end], slope_[end], x[1], out[1]);
-    out[0] = f_[start];
-    out[2] = f_[end];
+    for (int i = 0; i < 2; ++i)
+      if (x_[i] == x) return f_[i];
+    const int s = next_;
+    next_ = 1 - s;
+    forcing.forcing(x, f_[s], hint_);
+    x_[s] = x;
+    return f_[s];
   }
 
  private:
-  // The slot holding x (with its slope, if asked for), filled first where
-  // need be, never over `keep`.
-  template <class Weights>
-  int slot(const ForcingTable<Weights>& forcing, double x, bool with_slope, int keep = -1) {
-    for (int i = 0; i < 2; ++i)
-      if (x_[i] == x && (has_slope_[i] || !with_slope)) return i;
-    int s = x_[0] == x ? 0 : x_[1] == x ? 1 : next_;
-    if (s == keep) s = 1 - s;
-    next_ = 1 - s;
-    if (with_slope)
-      forcing.forcing_and_slope(x, f_[s], slope_[s], hint_);
-    else
-      forcing.forcing(x, f_[s], hint_);
-    x_[s] = x;
-    has_slope_[s] = with_slope;
-    return s;
-  }
-
   double x_[2] = {-1.0, -1.0};  // phases are > 0: -1 is no entry
-  bool has_slope_[2] = {false, false};
-  Vector f_[2], slope_[2];
+  Vector f_[2];
   int next_ = 0;
   ForcingHint hint_;
 };

@@ -2,16 +2,18 @@
 // versioned JSON, read strictly and written atomically. One format for C++
 // and Python (qdmp.save / qdmp.load call these functions).
 //
-// Version 3 (this qdmp writes it):
-//   {"format": "qdmp-model", "version": 3, "kind": "position"|"orientation"|"cartesian",
+// Version 4 (this qdmp writes it):
+//   {"format": "qdmp-model", "version": 4, "kind": "position"|"orientation"|"cartesian",
 //    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
+//    "integrator": "rk4"|"euler",
 //    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
 //    "rotation_weight" (cartesian), "formulation": "error"|"ude" (orientation, cartesian),
 //    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
 // and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
 // and the orientation's unwrapped start error "e0" (with its whole turns).
-// Version 2 (qdmp 0.2) is the same without "e0" (then 2 log(goal conj(q0)));
+// Version 3 is the same without "integrator" (then "rk4", the scheme its
+// writers defaulted to); version 2 (qdmp 0.2) also without "e0" (then 2 log(goal conj(q0)));
 // version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
 // (a demo velocity of zero). Both still load.
 #pragma once
@@ -44,7 +46,7 @@
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
-constexpr int kModelFormatVersion = 3;
+constexpr int kModelFormatVersion = 4;
 
 // A file could not be read or written (missing, permissions, disk full):
 // not a bad argument but a failure of the file system. Python: OSError.
@@ -95,7 +97,7 @@ inline Json scaled_json(const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
 }
 
 inline void write_settings(Json& out, const char* kind, const Gains& gains, LinearGate gate, int n_kernels,
-                           const Modulation& m) {
+                           const Modulation& m, Integrator integrator) {
   out["format"] = kModelFormat;
   out["version"] = kModelFormatVersion;
   out["kind"] = kind;
@@ -104,6 +106,7 @@ inline void write_settings(Json& out, const char* kind, const Gains& gains, Line
   out["beta_z"] = gains.beta_z;
   out["alpha_x"] = gains.alpha_x;
   out["gate"] = gate_name(gate);
+  out["integrator"] = integrator_name(integrator);
   out["stop"] = stop_name(m.stop);
   out["stop_gain"] = m.stop_gain;
   out["coupling"] = coupling_name(m.coupling);
@@ -253,7 +256,7 @@ inline std::vector<std::string> keys(std::initializer_list<std::initializer_list
 }
 const std::initializer_list<const char*> kSettingKeys = {"format", "version", "kind", "n_kernels", "alpha_z",
                                                          "beta_z", "alpha_x", "gate", "stop", "stop_gain",
-                                                         "coupling", "coupling_gain"};
+                                                         "coupling", "coupling_gain", "integrator"};
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
 const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "e0", "goal", "scaled", "weights"};
 
@@ -264,6 +267,7 @@ struct Settings {
   int n_kernels = 0;
   Modulation modulation;
   Formulation formulation = Formulation::Error;
+  Integrator integrator = Integrator::RungeKutta4;
 };
 
 inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight) {
@@ -279,6 +283,8 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
   s.modulation.coupling_gain = r.nonnegative("coupling_gain");
   if (with_rotation_weight) s.modulation.rotation_weight = r.nonnegative("rotation_weight");
   if (with_formulation) s.formulation = r.choice("formulation", {"error", "ude"}) == 1 ? Formulation::Ude : Formulation::Error;
+  if (s.version >= 4)
+    s.integrator = r.choice("integrator", {"rk4", "euler"}) == 1 ? Integrator::SemiImplicitEuler : Integrator::RungeKutta4;
   try {
     s.modulation.validate();
   } catch (const InvalidArgument& e) {
@@ -356,10 +362,11 @@ inline int nesting_depth(const std::string& text) {
 
 // A model restored into a DMP; a model the DMP rejects names the file.
 template <class Dmp, class Model>
-Dmp restored(Dmp dmp, const Model& model, const Modulation& modulation, const std::string& where) {
+Dmp restored(Dmp dmp, const Model& model, const Settings& settings, const std::string& where) {
   try {
     dmp.set_model(model);
-    dmp.set_modulation(modulation);
+    dmp.set_modulation(settings.modulation);
+    dmp.set_integrator(settings.integrator);
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(where, e.what());
   }
@@ -376,14 +383,16 @@ std::string to_json(const DMP<System>& dmp) {
   const auto& m = dmp.model();
   Json out;
   if constexpr (std::is_same_v<System, CartesianSystem>) {
-    write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation());
+    write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation(),
+                   dmp.integrator());
     out["rotation_weight"] = dmp.modulation().rotation_weight;
     out["formulation"] = formulation_name(m.orientation.formulation);
     out["position"] = part_json(m.position);
     out["orientation"] = part_json(m.orientation);
   } else {
     constexpr bool orientation = std::is_same_v<System, OrientationSystem>;
-    write_settings(out, orientation ? "orientation" : "position", m.gains, m.gate, m.n_kernels, dmp.modulation());
+    write_settings(out, orientation ? "orientation" : "position", m.gains, m.gate, m.n_kernels, dmp.modulation(),
+                   dmp.integrator());
     if constexpr (orientation) out["formulation"] = formulation_name(m.formulation);
     out.update(part_json(m));
   }
@@ -420,18 +429,18 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
   if (kind == 0) {
     r.only(keys({kSettingKeys, kPositionKeys}));
     const Settings s = read_settings(r, false, false);
-    return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s.modulation, where);
+    return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s, where);
   }
   if (kind == 1) {
     r.only(keys({kSettingKeys, {"formulation"}, kOrientationKeys}));
     const Settings s = read_settings(r, true, false);
-    return restored(OrientationDMP(s.n_kernels, s.gains, s.formulation, s.gate), read_orientation(r, s, false),
-                    s.modulation, where);
+    return restored(OrientationDMP(s.n_kernels, s.gains, s.formulation, s.gate), read_orientation(r, s, false), s,
+                    where);
   }
   r.only(keys({kSettingKeys, {"rotation_weight", "formulation", "position", "orientation"}}));
   const Settings s = read_settings(r, true, version >= 2);
   CartesianModel m{read_position(r.object("position"), s, true), read_orientation(r.object("orientation"), s, true)};
-  return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s.modulation, where);
+  return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s, where);
 }
 
 // ---- Files ----

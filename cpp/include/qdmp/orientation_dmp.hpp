@@ -4,8 +4,9 @@
 //    the demo (22) with the corrected (23), output through the corrected (15)
 //    and omega through (16)/(21).
 // OrientationSystem is the transformation system alone (it takes the phase
-// from outside, so a CartesianDMP can share one); OrientationDMP is it under
-// the runner of dmp.hpp.
+// from the runner, so a CartesianDMP can share one): the shared part (model,
+// fit, start, goal) over two small types that write the equations, UdeEquations
+// and ErrorEquations. OrientationDMP is it under the runner of dmp.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,12 +20,10 @@
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/forcing_table.hpp"
 #include "qdmp/dmp.hpp"
-#include "qdmp/integrator.hpp"
 #include "qdmp/learning.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
 #include "qdmp/options.hpp"
-#include "qdmp/phase.hpp"
 #include "qdmp/quaternion.hpp"
 #include "qdmp/types.hpp"
 #include "qdmp/ude_stability.hpp"
@@ -41,15 +40,6 @@ constexpr double kTurnShellBand = 0.1;
 // A demo whose |e_Q| comes within this of 2 pi has made a full turn, which
 // Ude's formulation cannot follow (rad).
 constexpr double kFullTurnTolerance = 1e-6;
-// Ude's Runge-Kutta step takes the chart of e_Q while |e_Q| stays below this
-// (rad): there J_r^-1(e_Q) grows at most about 3-fold; the chart is singular
-// at 2 pi.
-constexpr double kUdeChartLimit = 1.5 * kPi;
-// Beyond kUdeChartLimit it takes the chart of the error from -Qg instead,
-// a = e_Q (1 - 2 pi / |e_Q|), while |a| stays above this (rad): there
-// e_Q = a (1 - 2 pi / |a|), whose derivatives grow like 2 pi / |a| toward
-// the shell |e_Q| = 2 pi.
-constexpr double kUdeAntipodalMargin = 0.25;
 // How far exp(-e0 / 2) * goal of a restored model may lie from its q0.
 constexpr double kStartErrorTolerance = 1e-6;
 
@@ -142,13 +132,82 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
   }
 };
 
+// The integrated state of an orientation run: the transformation system's
+// (p, v) and the goal. The error formulation: p = e_Q, v = z. Ude's: p = u,
+// the chart of Q about `base` (Q = exp(u / 2) * base, re-centred after each
+// step), v = eta = tau omega. The goal moves under the goal filter (25).
+struct OrientationVariables {
+  Vec3 p = Vec3::Zero(), v = Vec3::Zero();
+  Quat base = quat::identity();
+  quat::Chart goal;
+};
+
+// What the equations of a formulation see at one evaluation: the system's
+// constants of the run and the per-step inputs, the goal and the scaled
+// forcing term at the stage already formed.
+struct OrientationTerms {
+  explicit OrientationTerms(const Gains& g) : gains(g) {}
+  const Gains& gains;
+  double gate = 1.0;   // gate_value of the stage's phase
+  double inv_tau = 1.0;
+  Quat goal = quat::identity();  // the stage's goal
+  Vec3 push = Vec3::Zero();      // S_g f(x) + z_c, the forcing of (8) and (14)
+  Vec3 e_c = Vec3::Zero();       // the input e_c of (28), zero when absent
+  const Quat* q_robot = nullptr;  // with spatial coupling only
+  double coupling_gain = 0.0;
+};
+
+// Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
+// omega = (eta + e_c) / tau, Q in the chart of the step's start.
+struct UdeEquations {
+  static Quat orientation(const OrientationVariables& s) {
+    return s.p.isZero(0.0) ? s.base : Quat(quat::mul(quat::exp(0.5 * s.p), s.base));
+  }
+  // Writes dp/dt, dv/dt; returns omega.
+  template <class Out>
+  static Vec3 derivative(const OrientationVariables& s, const OrientationTerms& t, Out& out) {
+    const Quat q = orientation(s);
+    const Gains& g = t.gains;
+    out.template segment<3>(3) = (t.gate * g.alpha_z * (g.beta_z * quat::error(t.goal, q) - s.v) + t.push) * t.inv_tau;  // (8)
+    Vec3 coupling = t.e_c;
+    if (t.q_robot) coupling += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
+    const Vec3 omega = (s.v + coupling) * t.inv_tau;
+    out.template head<3>() = s.p.isZero(0.0) ? omega : quat::left_jacobian_inverse(s.p, omega);
+    return omega;
+  }
+};
+
+// The error formulation (14), (28): tau dz/dt = -alpha_z (beta_z e_Q + z) + push,
+// tau de_Q/dt = z + e_C, e_C = e_c (+ k (e_Q,robot - e_Q) under spatial coupling).
+struct ErrorEquations {
+  static Quat orientation(const OrientationVariables& s) { return quat::from_error(s.goal.point(), s.p); }
+  // Writes dz/dt and tau^-1 (z + e_C); returns the latter, de_Q/dt with the goal held.
+  template <class Out>
+  static Vec3 derivative(const OrientationVariables& s, const OrientationTerms& t, Out& out) {
+    const Gains& g = t.gains;
+    out.template segment<3>(3) = (-t.gate * g.alpha_z * (g.beta_z * s.p + s.v) + t.push) * t.inv_tau;  // (14), (28)
+    Vec3 coupling = t.e_c;
+    if (t.q_robot) {
+      const Vec3 e_robot =
+          quat::error_near(t.goal, quat::same_hemisphere(*t.q_robot, quat::from_error(t.goal, s.p)), s.p);
+      coupling += t.coupling_gain * (e_robot - s.p);
+    }
+    const Vec3 edot = (s.v + coupling) * t.inv_tau;
+    out.template head<3>() = edot;
+    return edot;
+  }
+};
+
 class OrientationSystem
     : public SystemTypes<OrientationModel, OrientationStart, Quat, OrientationInput, OrientationSample,
                          OrientationTrajectory>,
-      public GoalMotionSplit<OrientationSystem, OrientationInput>,
       public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack> {
  public:
   using SampleFit::fit;
+  using State = OrientationVariables;
+  // The tangent of State: [dp/dt, dv/dt, the goal's base-frame rate].
+  static constexpr int kTangentSize = 9;
+  static Eigen::Index tangent_size() { return kTangentSize; }
 
   explicit OrientationSystem(int n_kernels = 60, const Gains& gains = Gains{},
                              Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None) {
@@ -193,10 +252,7 @@ class OrientationSystem
     m.goal = first.goal;
     m.e0 = first.e0;
     m.omega0 = first.omega0;
-    model_ = m;
-    forcing_.build(basis_, model_.weights);
-    memo_.clear();
-    error_at_q_ = false;
+    commit(m);
   }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
@@ -213,25 +269,23 @@ class OrientationSystem
     if (m.formulation == Formulation::Ude && !(m.e0.norm() < 2.0 * kPi - kFullTurnTolerance))
       fail("e0", "is a full turn or more, which the classic formulation (8) cannot follow");
     basis_ = basis;
-    model_ = checked;
-    forcing_.build(basis_, model_.weights);
-    memo_.clear();
-    error_at_q_ = false;
+    commit(checked);
   }
 
   const OrientationModel& model() const { return model_; }
   const GaussianBasis& basis() const { return basis_; }
   double trained_tau() const { return model_.tau; }
   double alpha_x() const { return model_.gains.alpha_x; }
+  bool ude() const { return model_.formulation == Formulation::Ude; }
 
   void require_trained() const {
     require(model_.trained(), "dmp", "is not trained: call fit() first");
   }
 
-  // Starts a run: unset fields take the trained values, a given q0 is moved to
-  // the trained start's hemisphere, a given goal to the trained goal's one
-  // (unless align_goal is false). Every check comes before any change.
-  void start(const OrientationStart& start, double tau) {
+  // Starts a run in `s`: unset fields take the trained values, a given q0 is
+  // moved to the trained start's hemisphere, a given goal to the trained
+  // goal's one (unless align_goal is false). Every check comes before any change.
+  void start(const OrientationStart& start, double tau, State& s) {
     require_trained();
     const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
     Quat goal = model_.goal;
@@ -246,30 +300,31 @@ class OrientationSystem
       omega0 = *start.omega0;
     }
     if (start.demo_velocity) omega0 = scaled_demo_velocity(q0, goal, tau);
+    const Vec3 e0 = start_error(goal, q0);
+    Vec3 z = Vec3::Zero();
+    if (!ude() && !omega0.isZero(0.0)) {
+      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
+      z = tau * quat::edot_at(e0, goal, q0, omega0);
+      require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
+    }
     align_goal_ = start.align_goal;
-    tau_ = tau;
-    q_ = q0;
     q0_ = q0;
-    memo_.rewind();
-    goal_ = goal;
     goal_target_ = goal;
     filter_gain_ = 0.0;
-    e0_ = start_error(goal_, q0_);
-    update_scale();
-    error_at_q_ = false;
-    if (model_.formulation == Formulation::Ude) {
-      eta_ = tau * omega0;
+    e0_ = e0;
+    scale_ = scale_toward(e0_);
+    memo_.rewind();
+    coupling_.setZero();
+    velocity_ = ude() ? omega0 : Vec3(z / tau);
+    s = State{};
+    s.goal.base = goal;
+    if (ude()) {
+      s.base = q0;
+      s.v = tau * omega0;
     } else {
-      e_ = e0_;
-      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
-      const Vec3 z = omega0.isZero(0.0) ? Vec3::Zero() : Vec3(tau * quat::edot_at(e_, goal_, q_, omega0));
-      require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
-      z_ = z;
+      s.p = e0;
+      s.v = z;
     }
-    omega_ = omega0;
-    domega_.setZero();
-    rate_.setZero();
-    coupling_e_.setZero();
   }
 
   // S_g of section 2 for a run from the trained start to `goal` (moved to the
@@ -308,202 +363,171 @@ class OrientationSystem
 
   // A new goal: at once (filter_gain == 0), or through the goal filter (25);
   // moved to the trained goal's hemisphere unless the run's align_goal is off.
-  void set_goal(const Quat& goal_in, double filter_gain) {
+  // At once, Q and omega stay as they are: the error formulation re-expresses
+  // e_Q and z = tau de_Q/dt - e_C in the new goal (Ude's eta = tau omega is
+  // kept as it is).
+  void set_goal(const Quat& goal_in, double filter_gain, State& s) {
     Quat goal = quat::checked_unit(goal_in, "goal");
     if (align_goal_) goal = quat::same_hemisphere(goal, model_.goal);
     goal_target_ = goal;
     filter_gain_ = filter_gain;
-    if (filter_gain == 0.0) move_goal_to(goal);
+    if (filter_gain == 0.0) move_goal_to(goal, s);
   }
 
-  // One explicit step of the transformation system with the rate of the last
-  // evaluate(): semi-implicit Euler (velocity first), exponential map for Q
-  // (33). Ude's error at the new Q is found from the old one's angle
-  // (move_ude_to) where that is known, as at the end of a Runge-Kutta step.
-  void integrate(double dt, double tau) {
-    if (model_.formulation == Formulation::Ude) {
-      eta_ += dt * rate_;
-      const Quat moved = quat::integrate(q_, (eta_ + coupling_e_) / tau, dt);
-      if (error_at_q_ && angled_at_q_) {
-        move_ude_to(moved, goal_angled_);
-      } else {
-        q_ = quat::renormalized(moved);
-        error_at_q_ = false;
-      }
-    } else {
-      z_ += dt * rate_;
-      e_ += (dt / tau) * (z_ + coupling_e_);
+  // ds/dt at s, phase x, this stage's tau: [dp/dt, dv/dt, goal rate]. While
+  // the goal filter moves the goal, the goal turns with (25), omega_g =
+  // alpha_g 2 log(Qg_new conj(Qg)) (about a fixed axis: the goal's chart
+  // rate is omega_g itself), S_g follows it, and the error formulation's e_Q
+  // follows the goal at the held Q (left_jacobian_inverse), so that omega
+  // stays continuous.
+  template <class Out>
+  void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
+    const bool moving = goal_moves();
+    OrientationTerms t{model_.gains};
+    t.gate = gate_value(model_.gate, x);
+    t.inv_tau = 1.0 / tau;
+    t.goal = moving ? s.goal.point() : s.goal.base;
+    const Vec3 scale = moving ? scale_toward(start_error_near(t.goal)) : scale_;
+    t.push = scale.cwiseProduct(memo_.at(forcing_, x));
+    if (in.z_c) t.push += *in.z_c;
+    t.e_c = in.e_c ? *in.e_c : Vec3::Zero();
+    if (m.coupling == Coupling::Spatial && in.q_robot) {
+      t.q_robot = in.q_robot;
+      t.coupling_gain = m.coupling_gain;
     }
-  }
-
-  // One Runge-Kutta step (order 4) over dt, inputs held over the step, the
-  // phase exact at every stage (x_start to x_end), the forcing term at the
-  // stage phases (ForcingMemo::at_stages). The error formulation
-  // integrates (14)/(28) in e_Q, whose space is Euclidean; Ude's (8) is
-  // integrated in the chart of its own e_Q while |e_Q| < kUdeChartLimit and
-  // without spatial coupling (ude_chart_step), and otherwise on the group
-  // (Munthe-Kaas): Q = exp(phi / 2) * Q_start with the base-frame rotation
-  // vector phi, dphi/dt = dexp^-1_phi(omega) to the order the method needs.
-  // Either way |Q| = 1 by construction. The goal is held;
-  // integrate_rk4 (GoalMotionSplit) composes the step with the goal's motion
-  // while the goal filter moves the goal.
-  void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
-                          const OrientationInput& in) {
-    const StagePhases phases(x_start, x_end);
-    Vec3 push[3];
-    memo_.at_stages(forcing_, phases.x, push);
-    for (Vec3& p : push) p = pushed(p, in);
-    const double inv_tau = 1.0 / tau;
-    StepConstants c = step_constants(m, in);
-    if (model_.formulation == Formulation::Error && model_.gate == LinearGate::None) {
-      // (14), (28) are linear in (e_Q, z) with the gains held: the same
-      // Runge-Kutta step as error_stage's four stages, in closed form.
-      const double coupling_gain = c.spatial ? c.coupling_gain : 0.0;
-      const Gains& g = model_.gains;
-      linear_step_.prepare(transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling_gain), dt);
-      const Vec3 held = (c.e_c + coupling_gain * c.e_robot) * inv_tau;
-      linear_step_.step(e_, z_, held, Vec3(push[0] * inv_tau), Vec3(push[1] * inv_tau), Vec3(push[2] * inv_tau));
+    velocity_ = ude() ? UdeEquations::derivative(s, t, out) : ErrorEquations::derivative(s, t, out);
+    coupling_ = tau * velocity_ - s.v;
+    tau_ = tau;
+    if (!moving) {
+      out.template tail<3>().setZero();
       return;
     }
-    double gate[3];
-    for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
-    if (model_.formulation == Formulation::Ude) {
-      if (!c.spatial && ude_chart_step(dt, c, gate, push, inv_tau)) return;
-      const GroupConstants group = group_constants(c, in);
-      Vec3 phi = Vec3::Zero();
-      const auto stage = [&](const Vec3& p, const Vec3& eta, int k, Vec3& dphi, Vec3& deta) QDMP_INLINE_STAGE {
-        ude_stage(c, group, p, eta, k, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, dphi, deta);
-      };
-      runge_kutta4(phi, eta_, dt, stages_, stage);
-      end_ude_step(c, group, phi);
-    } else {
-      const auto stage = [&](const Vec3& e, const Vec3& z, int k, Vec3& de, Vec3& dz) QDMP_INLINE_STAGE {
-        error_stage(c, e, z, gate[kStageTime[k]], push[kStageTime[k]], inv_tau, de, dz);
-      };
-      runge_kutta4(e_, z_, dt, stages_, stage);
-    }
+    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, t.goal);  // (25)
+    out.template tail<3>() = goal_rate;
+    if (!ude()) out.template head<3>() += quat::left_jacobian_inverse(s.p, goal_rate);
   }
 
-  // integrate_rk4 stage by stage, for a step whose stages take their phase
-  // and tau from the distance at each stage's state (phase stopping (26),
-  // tau adaptation (27)): begin_stages, then for k = 0..3 form_stage(k)
-  // (k >= 1), stage_distance2(k), take_stage(k, x, tau); then end_stages.
-  void begin_stages(const Modulation& m, const OrientationInput& in) {
-    stage_constants_ = step_constants(m, in);
-    if (model_.formulation == Formulation::Ude) stage_group_ = group_constants(stage_constants_, in);
-    stage_phi_.setZero();
-  }
-  void form_stage(int k, double h) {
-    stages_.form(k, model_.formulation == Formulation::Ude ? stage_phi_ : e_,
-                 model_.formulation == Formulation::Ude ? eta_ : z_, h);
-  }
-  double stage_distance2(int k, const OrientationInput& in, const Modulation&) const {
-    if (!in.q_robot) return 0.0;
-    if (k == 0) return distance2_to(current_q(), in);
-    return distance2_to(model_.formulation == Formulation::Ude
-                            ? quat::mul(quat::exp(0.5 * stages_.p), stage_constants_.q_start)
-                            : quat::from_error(goal_, stages_.p),
-                        in);
-  }
-  void take_stage(int k, double x, double tau, const Modulation&, const OrientationInput& in) {
-    const Vec3 push = pushed(memo_.at(forcing_, x), in);
-    const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
-    const StepConstants& c = stage_constants_;
-    if (model_.formulation == Formulation::Ude)
-      ude_stage(c, stage_group_, k == 0 ? stage_phi_ : stages_.p, k == 0 ? eta_ : stages_.v, k, gate, push, inv_tau,
-                stages_.kp[k], stages_.kv[k]);
-    else
-      error_stage(c, k == 0 ? e_ : stages_.p, k == 0 ? z_ : stages_.v, gate, push, inv_tau, stages_.kp[k],
-                  stages_.kv[k]);
-  }
-  void end_stages(double h) {
-    if (model_.formulation == Formulation::Ude) {
-      stages_.finish(stage_phi_, eta_, h);
-      end_ude_step(stage_constants_, stage_group_, stage_phi_);
-    } else {
-      stages_.finish(e_, z_, h);
-    }
+  // s moved along the tangent v for h: p, v and the goal's chart by vector addition.
+  template <class Tangent>
+  void plus(const State& s, const Tangent& v, double h, State& out) const {
+    out.p = s.p + h * v.template head<3>();
+    out.v = s.v + h * v.template segment<3>(3);
+    out.base = s.base;
+    out.goal.base = s.goal.base;
+    out.goal.u = s.goal.u + h * v.template tail<3>();
   }
 
-  static bool measured(const OrientationInput& in) { return in.q_robot != nullptr; }
+  // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
+  // moves with the v reached after h.
+  template <class Tangent>
+  static void kick(Tangent&& v, double h, double tau) {
+    v.template head<3>() += (h / tau) * v.template segment<3>(3);
+  }
+
+  // After a step: the charts re-centred; the goal filter's S_g and start
+  // error follow the goal, and within 1e-12 rad of its target the goal is
+  // set to it and the filter ends.
+  void project(State& s) {
+    if (ude()) {
+      s.base = quat::renormalized(UdeEquations::orientation(s));
+      s.p.setZero();
+    }
+    if (!goal_moves()) return;
+    s.goal.recentre();
+    if (quat::error(goal_target_, s.goal.base).squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      move_goal_to(goal_target_, s);
+      return;
+    }
+    e0_ = start_error_near(s.goal.base);
+    scale_ = scale_toward(e0_);
+  }
+
+  // The sample at s from the tangent `k` of its last derivative().
+  template <class Tangent>
+  void write(const State& s, const Tangent& k, OrientationState& out) {
+    const Vec3 rate = k.template segment<3>(3) / tau_;
+    if (ude()) {
+      out.q = UdeEquations::orientation(s);
+      out.omega = velocity_;
+      out.domega = rate;
+    } else {
+      quat::motion_from_error(s.goal.point(), s.p, velocity_, rate, motion_);
+      out.q = motion_.q;
+      out.omega = motion_.omega;
+      out.domega = motion_.domega;
+    }
+  }
 
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
-  // (25), omega_g = alpha_g 2 log(Qg_new conj(Qg)), solved exactly over s: for
-  // a fixed Qg_new the goal turns about the fixed axis of r = 2 log(Qg_new
-  // conj(Qg)), Qg(t + s) = exp(1/2 (1 - e^(-alpha_g s)) r) * Qg(t). Q and omega
-  // are held: the error formulation re-expresses e_Q and z in the moved goal
-  // (move_goal_to) with the coupling term at the current state. Within 1e-12
-  // rad of its target the goal is set to it and the filter ends.
-  void move_goal(double s, const Modulation& m, const OrientationInput& in) {
-    if (!(filter_gain_ > 0.0)) return;
-    if (model_.formulation == Formulation::Error) coupling_e_ = error_coupling(m, in);
-    const Vec3 to_target = quat::error(goal_target_, goal_);
-    if (to_target.squaredNorm() < 1e-24) {
-      filter_gain_ = 0.0;
-      move_goal_to(goal_target_);
-    } else {
-      const double turned = -std::expm1(-filter_gain_ * s);
-      move_goal_to(quat::renormalized(quat::mul(quat::exp((0.5 * turned) * to_target), goal_)));
-    }
-    if (model_.formulation != Formulation::Error) return;
-    // z + e_C keeps omega: where e_C moved with the goal (spatial coupling), z takes the difference.
-    const Vec3 coupling = error_coupling(m, in);
-    z_ += coupling_e_ - coupling;
-    coupling_e_ = coupling;
+  // The fastest rate of the system (1/s), for the substep rule.
+  double fastest_rate(double tau, const Modulation& m, const OrientationInput& in) const {
+    const double coupling = m.coupling == Coupling::Spatial && in.q_robot ? m.coupling_gain : 0.0;
+    return std::max(std::max(model_.gains.alpha_z, coupling) / tau, filter_gain_);
   }
 
-  // The fastest rate of the system (1/s): alpha_z / tau or the goal filter's gain.
-  double fastest_rate(double tau) const { return std::max(model_.gains.alpha_z / tau, filter_gain_); }
-
-  // |2 log(Q_robot conj(Q))|^2, 0 without a robot orientation.
-  double distance2(const OrientationInput& in, const Modulation&) const {
-    return in.q_robot ? distance2_to(current_q(), in) : 0.0;
+  // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation.
+  double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
+    if (!in.q_robot) return 0.0;
+    const Quat q = orientation(s);
+    return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
   }
 
-  // The derivatives at the current state, for phase x and this step's tau.
-  void evaluate(double x, double tau, const Modulation& m, const OrientationInput& in) {
-    const Gains& g = model_.gains;
-    const double gate = gate_value(model_.gate, x);
-    const Vec3& f = memo_.at(forcing_, x);
-    const Vec3 push = pushed(f, in);
-    const double inv_tau = 1.0 / tau;
-    if (model_.formulation == Formulation::Ude) {
-      know_ude_error();
-      const Vec3& e = ude_error_;
-      coupling_e_ = in.e_c ? *in.e_c : Vec3::Zero();
-      if (m.coupling == Coupling::Spatial && in.q_robot)
-        coupling_e_ += m.coupling_gain * quat::error(quat::same_hemisphere(*in.q_robot, q_), q_);
-      rate_ = (gate * g.alpha_z * (g.beta_z * e - eta_) + push) * inv_tau;  // (8)
-      omega_ = (eta_ + coupling_e_) * inv_tau;
-      domega_ = rate_ * inv_tau;
-    } else {
-      coupling_e_ = error_coupling(m, in);
-      tau_ = tau;
-      rate_ = (-gate * g.alpha_z * (g.beta_z * e_ + z_) + push) * inv_tau;  // (14), (28)
-      quat::motion_from_error(goal_, e_, (z_ + coupling_e_) * inv_tau, rate_ * inv_tau, motion_);
-      q_ = motion_.q;
-      omega_ = motion_.omega;
-      domega_ = motion_.domega;
-    }
+  Quat orientation(const State& s) const {
+    return ude() ? UdeEquations::orientation(s) : ErrorEquations::orientation(s);
   }
-
-  void write(OrientationState& s) const {
-    s.q = q_;
-    s.omega = omega_;
-    s.domega = domega_;
-  }
-
-  const Quat& q() const { return q_; }
-  const Vec3& omega() const { return omega_; }
-  const Vec3& domega() const { return domega_; }
-  const Quat& goal() const { return goal_; }
+  Quat goal(const State& s) const { return s.goal.point(); }
   const Quat& goal_target() const { return goal_target_; }
   const Quat& q0() const { return q0_; }
-  // e_Q = 2 log(Qg conj(Q)) of the current state, for either formulation.
-  Vec3 error() const { return model_.formulation == Formulation::Error ? e_ : quat::error(goal_, q_); }
+  // e_Q = 2 log(Qg conj(Q)) at s, for either formulation (unwrapped in the error formulation's).
+  Vec3 error(const State& s) const { return ude() ? quat::error(goal(s), orientation(s)) : s.p; }
 
  private:
+
+  // Moves the goal at once, Q and omega held (set_goal).
+  void move_goal_to(const Quat& goal, State& s) {
+    if (ude()) {
+      s.goal = quat::Chart{goal, Vec3::Zero()};
+      e0_ = quat::error(goal, q0_);
+      scale_ = scale_toward(e0_);
+      return;
+    }
+    const Quat q = ErrorEquations::orientation(s);
+    const Vec3 omega = quat::omega_from_edot(s.p, velocity_);
+    s.goal = quat::Chart{goal, Vec3::Zero()};
+    // The lifts nearest the old ones: whole turns are kept across the switch.
+    e0_ = quat::error_near(goal, q0_, e0_);
+    scale_ = scale_toward(e0_);
+    s.p = quat::error_near(goal, q, s.p);
+    if (omega.isZero(0.0)) return;
+    const Vec3 z = tau_ * quat::edot_at(s.p, goal, q, omega) - coupling_;
+    if (z.allFinite()) s.v = z;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
+    velocity_ = (s.v + coupling_) / tau_;
+  }
+
+  // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
+  // error formulation; principal for Ude.
+  Vec3 start_error(const Quat& goal, const Quat& q0) const {
+    return ude() ? quat::error(goal, q0) : quat::error_with_turns(goal, q0, model_.e0);
+  }
+  // The run's start error toward a goal that moved a little (the goal filter).
+  Vec3 start_error_near(const Quat& goal) const {
+    return ude() ? quat::error(goal, q0_) : quat::error_near(goal, q0_, e0_);
+  }
+
+  Vec3 scale_toward(const Vec3& e0) const {
+    Vec3 scale;
+    scaling_factors(e0, model_.scaled, scale);
+    return scale;
+  }
+
+  void commit(const OrientationModel& m) {
+    model_ = m;
+    forcing_.build(basis_, model_.weights);
+    memo_.resize(3);
+  }
+
   // Where a demo starts and ends (the model of a single-demo fit).
   struct DemoStart {
     double tau = 1.0;
@@ -621,281 +645,21 @@ class OrientationSystem
     return e;
   }
 
-  // The orientation of the current state: the error formulation's q_ is only
-  // refreshed in evaluate(), so between integrate() and evaluate() it is
-  // recomputed from e_Q.
-  Quat current_q() const { return model_.formulation == Formulation::Error ? quat::from_error(goal_, e_) : q_; }
-
-  // The error formulation's e_C of (28) at the current state: e_c plus, with
-  // spatial coupling and a robot orientation, k (e_robot - e_Q), e_robot the
-  // robot's error lift nearest to e_Q.
-  EIGEN_ALWAYS_INLINE Vec3 error_coupling(const Modulation& m, const OrientationInput& in) const {
-    Vec3 coupling = in.e_c ? *in.e_c : Vec3::Zero();
-    if (m.coupling == Coupling::Spatial && in.q_robot) {
-      const Vec3 e_robot = quat::error_near(goal_, quat::same_hemisphere(*in.q_robot, current_q()), e_);
-      coupling += m.coupling_gain * (e_robot - e_);
-    }
-    return coupling;
-  }
-
-  // |2 log(Q_robot conj(q))|^2 for the robot orientation of `in`.
-  static double distance2_to(const Quat& q, const OrientationInput& in) {
-    return quat::error(quat::same_hemisphere(in.q_robot->normalized(), q), q).squaredNorm();
-  }
-
-  // The forcing term f at a stage, spatially scaled, with z_c added: the push of (8) and (14).
-  Vec3 pushed(const Vec3& f, const OrientationInput& in) const {
-    return scale_.cwiseProduct(f) + (in.z_c ? *in.z_c : Vec3::Zero());
-  }
-
-  // What a Runge-Kutta step holds fixed. Ude: Q_start and e_Q at it. The
-  // error formulation: the robot's e_Q for spatial coupling.
-  struct StepConstants {
-    Vec3 e_c = Vec3::Zero();
-    bool spatial = false;
-    double coupling_gain = 0.0;
-    Quat q_start = quat::identity();
-    Vec3 e_start = Vec3::Zero(), e_robot = Vec3::Zero();
-  };
-
-  // What Ude's step on the group holds fixed besides, with
-  // Q = exp(phi / 2) * Q_start and 2 log(Qg conj(Q)) =
-  // 2 log(Qg conj(Q_start) exp(-phi / 2)): the constant products are formed
-  // once, a stage needs one exp, and the angle of each stage's log is found
-  // from the start's (quat::angled_near), which the last step left. The chart
-  // step needs none of it.
-  struct GroupConstants {
-    quat::Angled to_goal;  // Qg conj(Q_start) with its angle
-    Quat to_robot = quat::identity();
-    Vec3 e_robot_start = Vec3::Zero();  // spatial coupling: 2 log(to_robot), the robot's error at Q_start
-  };
-
-  StepConstants step_constants(const Modulation& m, const OrientationInput& in) {
-    StepConstants c;
-    c.e_c = in.e_c ? *in.e_c : Vec3::Zero();
-    c.spatial = m.coupling == Coupling::Spatial && in.q_robot;
-    c.coupling_gain = m.coupling_gain;
-    if (model_.formulation == Formulation::Ude) {
-      c.q_start = q_;
-      know_ude_error();
-      c.e_start = ude_error_;
-    } else if (c.spatial) {
-      c.e_robot = quat::error_near(goal_, quat::same_hemisphere(in.q_robot->normalized(), current_q()), e_);
-    }
-    return c;
-  }
-
-  GroupConstants group_constants(const StepConstants& c, const OrientationInput& in) const {
-    GroupConstants group;
-    group.to_goal = error_at_q_ && angled_at_q_ ? goal_angled_ : quat::angled(quat::mul(goal_, quat::conj(q_)));
-    group.to_robot = c.spatial ? quat::mul(quat::same_hemisphere(in.q_robot->normalized(), q_), quat::conj(q_))
-                               : group.to_goal.q;
-    if (c.spatial) group.e_robot_start = 2.0 * quat::log(group.to_robot);
-    return group;
-  }
-
-  // Ude's (8) at stage k, on the group: dphi/dt = dexp^-1_phi(omega) (omega
-  // itself at phi = 0, stage 0, which is at Q_start). Written so that little
-  // waits on the stage's log, which waits on the previous stage: (8) as
-  // pull beta_z e_Q - (pull eta - push / tau) with pull = gate alpha_z / tau,
-  // e_Q's factor 2 folded into pull beta_z, and
-  // phi x (phi x omega) = phi (phi . omega) - |phi|^2 omega.
-  EIGEN_ALWAYS_INLINE void ude_stage(const StepConstants& c, const GroupConstants& group, const Vec3& p,
-                                     const Vec3& eta, int k, double gate, const Vec3& push, double inv_tau,
-                                     Vec3& dphi, Vec3& deta) const {
-    const Gains& g = model_.gains;
-    const double pull = gate * g.alpha_z * inv_tau;
-    const Vec3 held = pull * eta - inv_tau * push;
-    Vec3 coupling = c.e_c;
-    if (k == 0) {
-      deta = (pull * g.beta_z) * c.e_start - held;  // (8)
-      if (c.spatial) coupling += c.coupling_gain * group.e_robot_start;
-      dphi = (eta + coupling) * inv_tau;
-      return;
-    }
-    const Quat back = quat::exp(-0.5 * p);
-    const quat::Angled to_goal = quat::angled_near(quat::mul(group.to_goal.q, back), group.to_goal);
-    deta = (2.0 * pull * g.beta_z) * quat::log(to_goal) - held;  // (8)
-    if (c.spatial) coupling += c.coupling_gain * 2.0 * quat::log(quat::mul(group.to_robot, back));
-    const Vec3 omega = (eta + coupling) * inv_tau;
-    dphi = (1.0 - p.squaredNorm() * (1.0 / 12.0)) * omega - 0.5 * p.cross(omega) + (p.dot(omega) * (1.0 / 12.0)) * p;
-  }
-
-  // Ude's step in the chart of e_Q itself, Q = exp(-e_Q / 2) * Qg (the
-  // corrected (15)), where (8) reads tau d eta/dt = alpha_z (beta_z e_Q - eta)
-  // + f and de_Q/dt = -J_r^-1(e_Q) omega (the inverse of (16)): both smooth
-  // in e_Q while |e_Q| < 2 pi, so a stage needs no exp or log, and |Q| = 1 by
-  // construction. The chart is singular on the shell |e_Q| = 2 pi, where (8)'s
-  // principal log jumps, so beyond kUdeChartLimit (3 pi / 2) the step takes
-  // the chart of the error from -Qg: Q = exp(-a / 2) * (-Qg) with
-  // a = e_Q (1 - 2 pi / |e_Q|), |a| = 2 pi - |e_Q| (the same Q, as
-  // -exp(v) = exp(v - pi v / |v|)), where da/dt = -J_r^-1(a) omega and
-  // e_Q = a (1 - 2 pi / |a|) at each stage. A step that starts or ends
-  // outside its chart's region (|e_Q| < 3 pi / 2, or 3 pi / 2 < |e_Q| <
-  // 2 pi - kUdeAntipodalMargin), or that is not finite, is not taken (false),
-  // and the step on the group about Q_start takes it instead. The charts have
-  // no cheap form of the robot's error at a stage, so spatial coupling takes
-  // the group step too.
-  bool ude_chart_step(double dt, const StepConstants& c, const double (&gate)[3], const Vec3 (&push)[3],
-                      double inv_tau) {
-    constexpr double kLimit2 = kUdeChartLimit * kUdeChartLimit;
-    const double u = c.e_start.squaredNorm();
-    if (u < kLimit2) return ude_step_in_chart<false>(dt, c.e_start, u, c.e_c, gate, push, inv_tau);
-    constexpr double kFar = 2.0 * kPi - kUdeAntipodalMargin;
-    if (!(u < kFar * kFar)) return false;
-    const Vec3 a = antipodal_scale(u) * c.e_start;
-    return ude_step_in_chart<true>(dt, a, a.squaredNorm(), c.e_c, gate, push, inv_tau);
-  }
-
-  // The factor 1 - 2 pi / |x| (u = |x|^2) that takes e_Q to a and a back to
-  // e_Q (the map is its own inverse where |x| < 2 pi).
-  static double antipodal_scale(double u) { return 1.0 - 2.0 * kPi / std::sqrt(u); }
-
-  // ude_chart_step in the chart of e_Q (kAntipodal false) or of a
-  // (kAntipodal true), from that chart's coordinates at Q_start and their
-  // squared norm.
-  template <bool kAntipodal>
-  bool ude_step_in_chart(double dt, const Vec3& start, double start_u, const Vec3& e_c, const double (&gate)[3],
-                         const Vec3 (&push)[3], double inv_tau) {
-    constexpr double kTwoPi = 2.0 * kPi;
-    Vec3 p = start, eta = eta_;
-    // (8) at the stage times as pull (beta_z e_Q - eta) + drive, in locals
-    // that the stages' stores cannot alias, so they stay in registers.
-    double pull[3], pull_beta[3];
-    Vec3 drive[3];
-    for (int i = 0; i < 3; ++i) {
-      pull[i] = gate[i] * model_.gains.alpha_z * inv_tau;
-      pull_beta[i] = pull[i] * model_.gains.beta_z;
-      drive[i] = inv_tau * push[i];
-    }
-    const quat::OmegaMapGainNear gain(start_u);
-    const auto stage = [&](const Vec3& p_k, const Vec3& eta_k, int k, Vec3& dp, Vec3& deta) QDMP_INLINE_STAGE {
-      const int i = kStageTime[k];
-      double to_error = 1.0;  // e_Q = to_error p
-      if constexpr (kAntipodal) to_error = antipodal_scale(p_k.squaredNorm());
-      deta = (pull_beta[i] * to_error) * p_k - pull[i] * eta_k + drive[i];  // (8)
-      dp = quat::omega_map_solve(p_k, (eta_k + e_c) * inv_tau, gain);
-    };
-    runge_kutta4(p, eta, dt, stages_, stage);
-    const double u = p.squaredNorm();
-    constexpr double kLimit2 = kUdeChartLimit * kUdeChartLimit;
-    constexpr double kNear = kTwoPi - kUdeChartLimit;  // |a| at |e_Q| = kUdeChartLimit
-    const bool inside = kAntipodal ? u > kUdeAntipodalMargin * kUdeAntipodalMargin && u < kNear * kNear
-                                   : u < kLimit2;
-    if (!(inside && eta.allFinite())) return false;
-    eta_ = eta;
-    if constexpr (kAntipodal) {
-      q_ = -quat::from_error(goal_, p);
-      ude_error_ = antipodal_scale(u) * p;
-    } else {
-      q_ = quat::from_error(goal_, p);
-      ude_error_ = p;
-    }
-    error_at_q_ = true;
-    angled_at_q_ = false;
-    return true;
-  }
-
-  void end_ude_step(const StepConstants& c, const GroupConstants& group, const Vec3& phi) {
-    move_ude_to(quat::mul(quat::exp(0.5 * phi), c.q_start), group.to_goal);
-  }
-
-  // Ude: the new Q of a step from the start's Q (a product of unit
-  // quaternions), and the error at it for the next evaluate() and step, its
-  // angle found from the start's (quat::angled_near) and taken from the
-  // product before it is renormalised (the log does not depend on the norm),
-  // so that the next step need not wait for that.
-  void move_ude_to(const Quat& moved, const quat::Angled& to_goal_at_start) {
-    keep_ude_error(quat::angled_near(quat::mul(goal_, quat::conj(moved)), to_goal_at_start));
-    q_ = quat::renormalized(moved);
-  }
-
-  // (14), (28) of the error formulation at a stage (e_Q, z).
-  EIGEN_ALWAYS_INLINE void error_stage(const StepConstants& c, const Vec3& e, const Vec3& z, double gate,
-                                       const Vec3& push, double inv_tau, Vec3& de, Vec3& dz) const {
-    const Gains& g = model_.gains;
-    dz = (-gate * g.alpha_z * (g.beta_z * e + z) + push) * inv_tau;  // (14), (28)
-    de = z + c.e_c;
-    if (c.spatial) de += c.coupling_gain * (c.e_robot - e);
-    de *= inv_tau;
-  }
-
-  // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
-  // error formulation; principal for Ude.
-  Vec3 start_error(const Quat& goal, const Quat& q0) const {
-    return model_.formulation == Formulation::Error ? quat::error_with_turns(goal, q0, model_.e0)
-                                                    : quat::error(goal, q0);
-  }
-
-  void update_scale() { scaling_factors(e0_, model_.scaled, scale_); }
-
-  // Ude: keeps Qg conj(Q) of the current Q, with its angle, and e_Q = 2 log of it.
-  void keep_ude_error(const quat::Angled& to_goal) {
-    goal_angled_ = to_goal;
-    ude_error_ = 2.0 * quat::log(to_goal);
-    error_at_q_ = true;
-    angled_at_q_ = true;
-  }
-  // Ude: e_Q at the current Q in ude_error_, taken once after a reset, a
-  // goal switch or an Euler step and kept with its angle for the group step.
-  void know_ude_error() {
-    if (!error_at_q_) keep_ude_error(quat::angled(quat::mul(goal_, quat::conj(q_))));
-  }
-
-  // Moves the current goal; the error formulation re-expresses its state in
-  // the new goal so that Q stays continuous.
-  // The error formulation's state (e_Q, z) is in the goal's coordinates: Q is
-  // kept (e_Q re-expressed) and so is omega, by re-expressing z = tau de_Q/dt
-  // too, so that an immediate switch moves neither Q nor omega, only the
-  // acceleration (Ude's state eta = tau omega is kept as it is).
-  void move_goal_to(const Quat& goal) {
-    if (model_.formulation != Formulation::Error) {
-      goal_ = goal;
-      error_at_q_ = false;
-      e0_ = quat::error(goal_, q0_);
-      update_scale();
-      return;
-    }
-    const Quat q = quat::from_error(goal_, e_);
-    const Vec3 omega = quat::omega_from_edot(e_, (z_ + coupling_e_) / tau_);
-    goal_ = goal;
-    // The lifts nearest the old ones: whole turns are kept across the switch.
-    e0_ = quat::error_near(goal_, q0_, e0_);
-    update_scale();
-    e_ = quat::error_near(goal_, q, e_);
-    if (omega.isZero(0.0)) return;
-    const Vec3 z = tau_ * quat::edot_at(e_, goal_, q, omega) - coupling_e_;
-    if (z.allFinite()) z_ = z;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
-  }
-
-
   OrientationModel model_;
   GaussianBasis basis_;
   ForcingTable<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> forcing_;  // model_.weights, for the step
-  bool align_goal_ = true;
-  double tau_ = 1.0;  // the tau of the last evaluate()
-  Quat q_ = quat::identity(), q0_ = quat::identity();
-  Quat goal_ = quat::identity(), goal_target_ = quat::identity();
-  double filter_gain_ = 0.0;
-  Vec3 scale_ = Vec3::Ones();
-  Vec3 e0_ = Vec3::Zero();  // the run's start error toward the current goal
-  // Ude: e_Q = 2 log(Qg conj(Q)) at the current Q, valid while error_at_q_,
-  // and Qg conj(Q) with its angle, valid while angled_at_q_ (the chart's
-  // step leaves the error only).
-  quat::Angled goal_angled_;
-  Vec3 ude_error_ = Vec3::Zero();
-  bool error_at_q_ = false, angled_at_q_ = false;
-  Vec3 e_ = Vec3::Zero(), z_ = Vec3::Zero(), eta_ = Vec3::Zero();
-  Vec3 rate_ = Vec3::Zero();        // dz/dt (error) or d eta/dt (Ude)
-  Vec3 coupling_e_ = Vec3::Zero();  // the e_C of the last evaluate()
-  Vec3 omega_ = Vec3::Zero(), domega_ = Vec3::Zero();
-  quat::ErrorMotion motion_;
-  RungeKuttaStages<Vec3> stages_;
-  LinearRungeKutta4 linear_step_;  // the error formulation's step, gate off
-  StepConstants stage_constants_;  // of the step that begin_stages began
-  GroupConstants stage_group_;     // of that step, Ude
-  Vec3 stage_phi_ = Vec3::Zero();  // Ude's phi of that step
   ForcingMemo<Vec3> memo_;
+  // The run's constants: its start, the goal filter's target and gain, the
+  // start error toward the current goal and its S_g.
+  bool align_goal_ = true;
+  Quat q0_ = quat::identity(), goal_target_ = quat::identity();
+  double filter_gain_ = 0.0;
+  Vec3 e0_ = Vec3::Zero(), scale_ = Vec3::Ones();
+  // Of the last derivative(): its tau, omega (Ude) or de_Q/dt with the goal
+  // held (error formulation), and its e_C, for write() and a goal switch.
+  double tau_ = 1.0;
+  Vec3 velocity_ = Vec3::Zero(), coupling_ = Vec3::Zero();
+  quat::ErrorMotion motion_;
 };
 
 using OrientationDMP = DMP<OrientationSystem>;

@@ -21,26 +21,9 @@ inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
 // The phase never falls below this: long after the motion x would otherwise
 // decay into subnormal numbers, which make every step many times slower. At
 // this floor the forcing term is 1e-200 of its weights, i.e. exactly nothing
-// next to the spring term.
+// next to the spring term. The runner integrates log x and floors it at
+// kLogPhaseFloor, ln(kPhaseFloor) rounded up.
 constexpr double kPhaseFloor = 1e-200;
-
-// x(t + dt) = x exp(-rate dt) for a rate held constant over the step (exact,
-// x stays > 0), floored at kPhaseFloor, with the factor kept while rate and
-// dt repeat, as they do in a fixed-period loop without phase stopping.
-class PhaseStepper {
- public:
-  double advance(double x, double rate, double dt) {
-    if (rate != rate_ || dt != dt_) {
-      rate_ = rate;
-      dt_ = dt;
-      factor_ = std::exp(-rate * dt);
-    }
-    const double next = x * factor_;
-    return next > kPhaseFloor ? next : kPhaseFloor;
-  }
-
- private:
-  double rate_ = -1.0, dt_ = -1.0, factor_ = 1.0;
-};
+constexpr double kLogPhaseFloor = -460.5170185988091;  // exp of it is >= kPhaseFloor
 
 }  // namespace qdmp

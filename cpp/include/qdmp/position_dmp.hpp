@@ -11,7 +11,6 @@
 #include "qdmp/demo_samples.hpp"
 #include "qdmp/dmp.hpp"
 #include "qdmp/forcing_table.hpp"
-#include "qdmp/integrator.hpp"
 #include "qdmp/learning.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/modulation.hpp"
@@ -93,13 +92,22 @@ struct PositionTrajectory : TimeRows, PositionRows {
   }
 };
 
+// The integrated state of a position run: y, z = tau dy/dt, and the goal,
+// which moves under the goal filter.
+struct PositionVariables {
+  Eigen::VectorXd y, z, goal;
+};
+
 class PositionSystem
     : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
                          PositionTrajectory>,
-      public GoalMotionSplit<PositionSystem, PositionInput>,
       public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix> {
  public:
   using SampleFit::fit;
+  using State = PositionVariables;
+  // The tangent of State: [dy/dt, dz/dt, dg/dt], D each.
+  static constexpr int kTangentSize = Eigen::Dynamic;
+  Eigen::Index tangent_size() const { return 3 * dims(); }
 
   explicit PositionSystem(int n_kernels = 60, const Gains& gains = Gains{}, LinearGate gate = LinearGate::None) {
     gains.validate();
@@ -183,152 +191,101 @@ class PositionSystem
     require(!(start.yd0 && start.demo_velocity), "yd0", "cannot be given with demo_velocity");
   }
 
-  void start(const PositionStart& start, double tau) {
+  void start(const PositionStart& start, double tau, State& s) {
     check_start(start);
-    y_ = start.y0 ? *start.y0 : model_.y0;
-    y0_ = y_;
-    goal_ = start.goal ? *start.goal : model_.goal;
-    goal_target_ = goal_;
+    y0_ = start.y0 ? *start.y0 : model_.y0;
+    goal_target_ = start.goal ? *start.goal : model_.goal;
     filter_gain_ = 0.0;
     memo_.rewind();
-    update_scale();
+    Eigen::VectorXd yd = Eigen::VectorXd::Zero(dims());
     if (start.yd0) {
-      yd_ = *start.yd0;
+      yd = *start.yd0;
     } else if (start.demo_velocity && model_.yd0.size() == dims()) {
       // S_g per component (1 where unscaled), and tau_trained / tau in time.
       for (Eigen::Index k = 0; k < dims(); ++k) {
         const double trained = model_.scaled[k] ? model_.goal[k] - model_.y0[k] : 1.0;
-        yd_[k] = model_.yd0[k] * (scale_[k] / trained) * (model_.tau / tau);
+        yd[k] = model_.yd0[k] * (scale(goal_target_, k) / trained) * (model_.tau / tau);
       }
-    } else {
-      yd_.setZero();
     }
-    z_ = tau * yd_;
-    ydd_.setZero();
-    rate_.setZero();
-    coupling_y_.setZero();
+    s.y = y0_;
+    s.z = tau * yd;
+    s.goal = goal_target_;
   }
 
-  void set_goal(const Eigen::VectorXd& goal, double filter_gain) {
+  void set_goal(const Eigen::VectorXd& goal, double filter_gain, State& s) {
     check_vector(goal, "goal");
     goal_target_ = goal;
     filter_gain_ = filter_gain;
-    if (filter_gain == 0.0) {
-      goal_ = goal;
-      update_scale();
-    }
+    if (filter_gain == 0.0) s.goal = goal;
   }
 
-  // Semi-implicit Euler (velocity first) with the rate of the last evaluate().
-  void integrate(double dt, double tau) {
-    z_ += dt * rate_;
-    y_ += (dt / tau) * (z_ + coupling_y_);
-  }
-
-  // One Runge-Kutta step (order 4) of (1), (28) over dt, inputs held over the
-  // step, the phase exact at every stage (x_start to x_end), the forcing term
-  // at the stage phases (ForcingMemo::at_stages), the goal
-  // held; integrate_rk4 (GoalMotionSplit) composes it with the goal's motion
-  // while the goal filter moves the goal.
-  void integrate_rk4_held(double dt, double tau, double x_start, double x_end, const Modulation& m,
-                          const PositionInput& in) {
-    const StagePhases phases(x_start, x_end);
-    memo_.at_stages(forcing_, phases.x, stage_f_);
-    for (Eigen::VectorXd& f : stage_f_) make_push(f, in);
-    const double inv_tau = 1.0 / tau;
-    if (model_.gate == LinearGate::None) {
-      linear_rk4_held(dt, inv_tau, m, in);
-      return;
-    }
-    double gate[3];
-    for (int i = 0; i < 3; ++i) gate[i] = gate_value(model_.gate, phases.x[i]);
-    runge_kutta4(y_, z_, dt, stages_,
-                 [&](const Eigen::VectorXd& y, const Eigen::VectorXd& z, int k, Eigen::VectorXd& dy,
-                     Eigen::VectorXd& dz) QDMP_INLINE_STAGE {
-                   derivative(y, z, gate[kStageTime[k]], stage_f_[kStageTime[k]], inv_tau, m, in, dy, dz);
-                 });
-  }
-
-  // (1), (28) are linear in (y, z) with the gains held: the same Runge-Kutta
-  // step as derivative()'s four stages, in closed form. stage_f_ holds the
-  // pushes at the stage times; they become the inputs of z's equation, and
-  // the goal's alpha_z beta_z g / tau is added to them in place.
-  void linear_rk4_held(double dt, double inv_tau, const Modulation& m, const PositionInput& in) {
+  // ds/dt at s, phase x, this stage's tau: (1) with the coupling terms of
+  // (28) and S_g = g - y0 of the stage's goal; the goal filter's
+  // dg/dt = alpha_g (g_new - g). Coefficient-wise: allocates nothing.
+  template <class Out>
+  void derivative(const State& s, double x, double tau, const Modulation& m, const PositionInput& in, Out&& out) {
+    const Eigen::Index d = dims();
     const Gains& g = model_.gains;
+    const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
-    const double coupling_gain = spatial ? m.coupling_gain : 0.0;
-    linear_step_.prepare(transformation_matrix(g.alpha_z, g.beta_z, inv_tau, coupling_gain), dt);
-    for (Eigen::VectorXd& f : stage_f_) f = (f + (g.alpha_z * g.beta_z) * goal_) * inv_tau;
-    Eigen::VectorXd& held = stages_.p;  // scratch: the input of y's equation
-    if (in.y_c)
-      held = *in.y_c * inv_tau;
-    else
-      held.setZero();
-    if (spatial) held += (coupling_gain * inv_tau) * *in.y_robot;
-    linear_step_.step(y_, z_, held, stage_f_[0], stage_f_[1], stage_f_[2]);
+    const Eigen::VectorXd& f = memo_.at(forcing_, x);
+    for (Eigen::Index k = 0; k < d; ++k) {
+      double push = scale(s.goal, k) * f[k];
+      if (in.z_c) push += (*in.z_c)[k];
+      out[d + k] = (gate * g.alpha_z * (g.beta_z * (s.goal[k] - s.y[k]) - s.z[k]) + push) * inv_tau;  // (1)
+      double coupling = in.y_c ? (*in.y_c)[k] : 0.0;
+      if (spatial) coupling += m.coupling_gain * ((*in.y_robot)[k] - s.y[k]);
+      out[k] = (s.z[k] + coupling) * inv_tau;
+      out[2 * d + k] = filter_gain_ * (goal_target_[k] - s.goal[k]);
+    }
+    tau_ = tau;
   }
 
-  // integrate_rk4 stage by stage, for a step whose stages take their phase
-  // and tau from the distance at each stage's state (OrientationSystem's
-  // begin_stages).
-  void begin_stages(const Modulation&, const PositionInput&) {}
-  void form_stage(int k, double h) { stages_.form(k, y_, z_, h); }
-  double stage_distance2(int k, const PositionInput& in, const Modulation&) const {
-    return in.y_robot ? (*in.y_robot - (k == 0 ? y_ : stages_.p)).squaredNorm() : 0.0;
+  template <class Tangent>
+  void plus(const State& s, const Tangent& v, double h, State& out) const {
+    const Eigen::Index d = dims();
+    out.y = s.y + h * v.head(d);
+    out.z = s.z + h * v.segment(d, d);
+    out.goal = s.goal + h * v.tail(d);
   }
-  void take_stage(int k, double x, double tau, const Modulation& m, const PositionInput& in) {
-    stage_f_[0] = memo_.at(forcing_, x);  // scratch: this stage's push
-    make_push(stage_f_[0], in);
-    derivative(k == 0 ? y_ : stages_.p, k == 0 ? z_ : stages_.v, gate_value(model_.gate, x), stage_f_[0], 1.0 / tau,
-               m, in, stages_.kp[k], stages_.kv[k]);
-  }
-  void end_stages(double h) { stages_.finish(y_, z_, h); }
 
-  static bool measured(const PositionInput& in) { return in.y_robot != nullptr; }
+  // Semi-implicit Euler's kick (integrator.hpp): tau dy/dt = z + c, so y
+  // moves with the z reached after h.
+  template <class Tangent>
+  void kick(Tangent&& v, double h, double tau) const {
+    v.head(dims()) += (h / tau) * v.segment(dims(), dims());
+  }
+
+  // Within 1e-12 of its target the goal is set to it and the filter ends.
+  void project(State& s) {
+    if (goal_moves() && (s.goal - goal_target_).squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      s.goal = goal_target_;
+    }
+  }
+
+  template <class Tangent>
+  void write(const State& s, const Tangent& k, PositionState& out) const {
+    const Eigen::Index d = dims();
+    out.y = s.y;
+    out.yd = k.head(d);
+    out.ydd = k.segment(d, d) / tau_;
+  }
 
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
-  // dg/dt = alpha_g (g_new - g), solved exactly over s, y and z held. Within
-  // 1e-12 of its target the goal is set to it and the filter ends.
-  void move_goal(double s, const Modulation&, const PositionInput&) {
-    if (!(filter_gain_ > 0.0)) return;
-    if ((goal_ - goal_target_).squaredNorm() < 1e-24) {
-      filter_gain_ = 0.0;
-      goal_ = goal_target_;
-    } else {
-      goal_ = goal_target_ + std::exp(-filter_gain_ * s) * (goal_ - goal_target_);
-    }
-    update_scale();
+  // The fastest rate of the system (1/s), for the substep rule.
+  double fastest_rate(double tau, const Modulation& m, const PositionInput& in) const {
+    const double coupling = m.coupling == Coupling::Spatial && in.y_robot ? m.coupling_gain : 0.0;
+    return std::max(std::max(model_.gains.alpha_z, coupling) / tau, filter_gain_);
   }
 
-  // The fastest rate of the system (1/s); the goal filter is solved exactly.
-  double fastest_rate(double tau) const { return model_.gains.alpha_z / tau; }
-
-  double distance2(const PositionInput& in, const Modulation&) const { return in.y_robot ? (*in.y_robot - y_).squaredNorm() : 0.0; }
-
-  void evaluate(double x, double tau, const Modulation& m, const PositionInput& in) {
-    const Gains& g = model_.gains;
-    const double gate = gate_value(model_.gate, x);
-    const Eigen::VectorXd& f = memo_.at(forcing_, x);
-    rate_ = gate * g.alpha_z * (g.beta_z * (goal_ - y_) - z_) + scale_.cwiseProduct(f);  // (1)
-    if (in.z_c) rate_ += *in.z_c;
-    rate_ /= tau;
-    if (in.y_c) coupling_y_ = *in.y_c; else coupling_y_.setZero();
-    if (m.coupling == Coupling::Spatial && in.y_robot) coupling_y_ += m.coupling_gain * (*in.y_robot - y_);
-    yd_ = (z_ + coupling_y_) / tau;
-    ydd_ = rate_ / tau;
+  double distance2(const State& s, const PositionInput& in, const Modulation&) const {
+    return in.y_robot ? (*in.y_robot - s.y).squaredNorm() : 0.0;
   }
 
-  void write(PositionState& s) const {
-    s.y = y_;
-    s.yd = yd_;
-    s.ydd = ydd_;
-  }
-
-  const Eigen::VectorXd& goal() const { return goal_; }
-  const Eigen::VectorXd& y() const { return y_; }
-  const Eigen::VectorXd& yd() const { return yd_; }
-  const Eigen::VectorXd& ydd() const { return ydd_; }
+  const Eigen::VectorXd& goal(const State& s) const { return s.goal; }
+  const Eigen::VectorXd& goal_target() const { return goal_target_; }
 
  private:
   // The forcing term (5) one demo asks for at each of its samples; its first
@@ -367,46 +324,25 @@ class PositionSystem
 
   void commit(const PositionModel& m) {
     model_ = m;
-    const Eigen::Index d = dims();
-    for (Eigen::VectorXd* v : {&y_, &y0_, &goal_, &goal_target_, &scale_, &z_, &rate_, &coupling_y_, &yd_, &ydd_,
-                               &stage_f_[0], &stage_f_[1], &stage_f_[2]})
-      v->setZero(d);
-    stages_.resize(d);
-    memo_.resize(d);
+    y0_.setZero(dims());
+    goal_target_.setZero(dims());
+    memo_.resize(dims());
     forcing_.build(basis_, model_.weights);
   }
-  // The forcing term f at a stage made the push of (1): spatially scaled,
-  // with z_c added (in place).
-  void make_push(Eigen::VectorXd& f, const PositionInput& in) const {
-    f = scale_.cwiseProduct(f);
-    if (in.z_c) f += *in.z_c;
-  }
 
-  // (1), (28) at a stage (y, z), pushed by `push` (make_push).
-  EIGEN_ALWAYS_INLINE void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, double gate,
-                                      const Eigen::VectorXd& push, double inv_tau, const Modulation& m,
-                                      const PositionInput& in, Eigen::VectorXd& dy, Eigen::VectorXd& dz) const {
-    const Gains& g = model_.gains;
-    dz = (gate * g.alpha_z * (g.beta_z * (goal_ - y) - z) + push) * inv_tau;  // (1)
-    dy = z;
-    if (in.y_c) dy += *in.y_c;
-    if (m.coupling == Coupling::Spatial && in.y_robot) dy += m.coupling_gain * (*in.y_robot - y);
-    dy *= inv_tau;
-  }
-
-  void update_scale() {
-    for (Eigen::Index k = 0; k < dims(); ++k) scale_[k] = model_.scaled[k] ? goal_[k] - y0_[k] : 1.0;
+  // S_g of component k toward `goal`: g - y0 where the component is scaled, 1 where not.
+  double scale(const Eigen::VectorXd& goal, Eigen::Index k) const {
+    return model_.scaled[k] ? goal[k] - y0_[k] : 1.0;
   }
 
   PositionModel model_;
   GaussianBasis basis_;
-  double filter_gain_ = 0.0;
-  Eigen::VectorXd y_, y0_, goal_, goal_target_, scale_, z_, rate_, coupling_y_, yd_, ydd_;
   ForcingTable<RowMatrix> forcing_;  // model_.weights, for the step
   ForcingMemo<Eigen::VectorXd> memo_;
-  Eigen::VectorXd stage_f_[3];  // scaled forcing (and z_c) at the Runge-Kutta stage times
-  RungeKuttaStages<Eigen::VectorXd> stages_;
-  LinearRungeKutta4 linear_step_;  // the step with the gate off
+  // The run's constants: its start, the goal filter's target and gain.
+  Eigen::VectorXd y0_, goal_target_;
+  double filter_gain_ = 0.0;
+  double tau_ = 1.0;  // of the last derivative()
 };
 
 inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {

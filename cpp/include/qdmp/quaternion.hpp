@@ -20,7 +20,6 @@
 #include <string>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/omega_map_gain_table.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {
@@ -169,38 +168,6 @@ inline Angled angled(const Quat& q) {
   const double angle = std::atan2(s, q[0]);
   if (s < detail::kTinySine) return Angled{q, 0.0, angle, 0.0, q.squaredNorm()};
   return Angled{q, s, angle, angle / s, q.squaredNorm()};
-}
-
-namespace detail {
-// angled(q), out of line: angled_near's rare path stays out of the inlined common one.
-EIGEN_DONT_INLINE inline Angled angled_far(const Quat& q) { return angled(q); }
-}  // namespace detail
-
-// The angle of Q taken from that of a quaternion near it: theta_Q =
-// theta_ref + delta, delta the argument of z_Q conj(z_ref) with z = w + i |vec|,
-// whose imaginary part is |Q| |Q_ref| sin(delta). Where |sin(delta)| <
-// kSeriesAngle, cos(delta) > 0 and both are unit to 1e-8 (the quaternions of
-// a Runge-Kutta step on the group), delta is asin's series of sin(delta)
-// scaled by 1 / (|Q| |Q_ref|) (one Newton step of 1 / sqrt, exact to rounding
-// there); angled(q) elsewhere. Unlike atan's series of tan(delta), this one
-// needs no division before it: 1 / |vec(Q)|, for theta / |vec(Q)|, is
-// computed beside it, so the stages of Ude's step, which wait on their logs
-// one after another, wait for a square root and the series only.
-EIGEN_ALWAYS_INLINE Angled angled_near(const Quat& q, const Angled& ref) {
-  const double s2 = q.tail<3>().squaredNorm();
-  const double s = std::sqrt(s2);
-  const double q2 = s2 + q[0] * q[0], n2 = q2 * ref.norm2;
-  const double num = s * ref.q[0] - q[0] * ref.sine;  // |Q| |Q_ref| sin(delta)
-  const double den = q[0] * ref.q[0] + s * ref.sine;  // |Q| |Q_ref| cos(delta)
-  const double inv_s = 1.0 / s;
-  // Below 1e-150, |vec(Q)|^2 may be subnormal: angled(q) takes |vec(Q)| to rounding.
-  if (!(s > 1e-150 && den > 0.0 && std::abs(num) < detail::kSeriesAngle && std::abs(n2 - 1.0) < 1e-8))
-    return detail::angled_far(q);
-  const double y = num * (1.5 - 0.5 * n2), y2 = y * y, y4 = y2 * y2;  // sin(delta)
-  const double delta =
-      y * ((1.0 + y2 * (1.0 / 6.0)) + y4 * ((3.0 / 40.0 + y2 * (5.0 / 112.0)) + y4 * (35.0 / 1152.0)));
-  const double angle = ref.angle + delta;
-  return Angled{q, s, angle, angle * inv_s, q2};
 }
 
 // log(Q) = theta n (32) of a quaternion whose angle is known.
@@ -455,79 +422,64 @@ inline Mat3 omega_map(const Vec3& e) {
 }
 
 namespace detail {
-// sum c[j] d^j over a row of kGainTable, in Estrin's form.
-EIGEN_ALWAYS_INLINE double gain_polynomial(const double (&c)[kGainTerms], double d) {
-  static_assert(kGainTerms == 12, "the form below sums 12 terms");
-  const double d2 = d * d, d4 = d2 * d2;
-  const auto pair = [&](int j) { return c[j] + d * c[j + 1]; };
-  const auto quad = [&](int j) { return pair(j) + d2 * pair(j + 2); };
-  return (quad(0) + d4 * quad(4)) + (d4 * d4) * quad(8);
-}
-
-// The unit segment of kGainTable that holds u, or -1 for a u outside the
-// table (beyond it, negative or NaN); its Taylor polynomial is about
-// gain_segment_middle.
-EIGEN_ALWAYS_INLINE int gain_segment(double u) {
-  return u >= 0.0 && u < kGainSegments ? static_cast<int>(u) : -1;
-}
-EIGEN_ALWAYS_INLINE double gain_segment_middle(int segment) { return segment + 0.5; }
+// |B_(2n+2)| / (2n+2)!, n < 10: the series of omega_map_gain in u = t^2.
+constexpr double kGainSeries[10] = {1.0 / 12.0,
+                                    1.0 / 720.0,
+                                    1.0 / 30240.0,
+                                    1.0 / 1209600.0,
+                                    1.0 / 47900160.0,
+                                    691.0 / 1307674368000.0,
+                                    1.0 / 74724249600.0,
+                                    3617.0 / 10670622842880000.0,
+                                    43867.0 / 5109094217170944000.0,
+                                    174611.0 / 802857662698291200000.0};
 }  // namespace detail
 
 // The gain k = 1/t^2 - cot(t/2) / (2 t) of J_r^-1 below, t = |e|, as a
-// function of u = t^2: below u = 24 (t < 4.9) the Taylor polynomial of its
-// unit segment of kGainTable, to 5e-16 of k (two units in the last place;
-// checked against 40-digit arithmetic), with no square root or tangent
-// (the Runge-Kutta stages of Ude's formulation call it); its closed form
+// function of u = t^2: its series below u = 1 (the closed form cancels
+// there; the series' truncation is below 1e-16 of k), the closed form
 // beyond. Not finite on a shell t = 2 pi k, k >= 1.
-EIGEN_ALWAYS_INLINE double omega_map_gain(double u) {
-  const int segment = detail::gain_segment(u);
-  if (segment >= 0) {
-    return detail::gain_polynomial(detail::kGainTable[segment], u - detail::gain_segment_middle(segment));
+inline double omega_map_gain(double u) {
+  if (u < 1.0) {
+    double k = detail::kGainSeries[9];
+    for (int n = 8; n >= 0; --n) k = k * u + detail::kGainSeries[n];
+    return k;
   }
   const double t = std::sqrt(u);
   return 1.0 / u - 0.5 / (t * std::tan(0.5 * t));
 }
 
-namespace detail {
-EIGEN_DONT_INLINE inline double omega_map_gain_far(double u) { return omega_map_gain(u); }
-}  // namespace detail
-
-// omega_map_gain for the u of one Runge-Kutta step's stages, which differ by
-// little: the segment of kGainTable is the one that holds the step's start
-// u0, chosen once, and serves every u within kReach of its middle (its
-// truncation there is below 5e-17 of k, against 1e-18 within the segment,
-// both under the rounding of the sum); omega_map_gain elsewhere.
-// The stages then need not wait for the choice of a segment.
-class OmegaMapGainNear {
- public:
-  static constexpr double kReach = 0.7;
-  explicit OmegaMapGainNear(double u0) {
-    const int segment = std::max(detail::gain_segment(u0), 0);  // outside: every u falls back
-    row_ = &detail::kGainTable[segment];
-    middle_ = detail::gain_segment_middle(segment);
-  }
-  EIGEN_ALWAYS_INLINE double operator()(double u) const {
-    const double d = u - middle_;
-    return std::abs(d) < kReach ? detail::gain_polynomial(*row_, d) : detail::omega_map_gain_far(u);
-  }
-
- private:
-  const double (*row_)[detail::kGainTerms];
-  double middle_;
-};
-
 // x with omega_map(e) x = v, in closed form. omega_map(e) = -J_r(e), the right
 // Jacobian of SO(3) at the rotation vector e, whose inverse is
 // J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
 // [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
-template <class Gain>
-EIGEN_ALWAYS_INLINE Vec3 omega_map_solve(const Vec3& e, const Vec3& v, const Gain& gain) {
-  const double u = e.squaredNorm(), k = gain(u);
+inline Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
+  const double u = e.squaredNorm(), k = omega_map_gain(u);
   return -((1.0 - k * u) * v + 0.5 * e.cross(v) + (k * e.dot(v)) * e);
 }
-EIGEN_ALWAYS_INLINE Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
-  return omega_map_solve(e, v, omega_map_gain);
-}
+
+// J_l^-1(e) v = J_r^-1(-e) v = I - 1/2 [e]x + k [e]x^2, the left Jacobian's
+// inverse of SO(3) at the rotation vector e: the rate of e for
+// exp(e / 2) * Q0 turning with base-frame omega = v (Q0 fixed), and of
+// e_Q = 2 log(Qg conj(Q)) for a goal turning with v (Q fixed).
+inline Vec3 left_jacobian_inverse(const Vec3& e, const Vec3& v) { return -omega_map_solve(-e, v); }
+
+// A unit quaternion in the chart of a base: Q = exp(u / 2) * base, u a
+// base-frame rotation vector. The integrator moves u by vector addition
+// (du/dt = left_jacobian_inverse(u, omega)) and re-centres the chart after
+// each step: Runge-Kutta in the chart of the step's start (Munthe-Kaas),
+// which keeps |Q| = 1 and the method's order.
+struct Chart {
+  Quat base = identity();
+  Vec3 u = Vec3::Zero();
+
+  Quat point() const { return u.isZero(0.0) ? base : Quat(mul(exp(0.5 * u), base)); }
+  void recentre() {
+    if (u.isZero(0.0)) return;
+    base = renormalized(point());
+    u.setZero();
+  }
+};
 
 // de_Q/dt from base-frame omega at the error e (unwrapped or not): (22) while
 // |e_Q| < 2 pi, where it equals the principal error's rate; beyond, the
