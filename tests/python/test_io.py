@@ -105,3 +105,22 @@ def test_bad_demo_files(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(ValueError, match=message):
         qdmp.load_demo(path)
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_a_model_reloads_with_the_integrator_it_was_saved_with(tmp_path, kind, integrator):
+    d = qdmp.default_demo(samples=201)
+    if kind == "position":
+        dmp = qdmp.PositionDMP(20, integrator=integrator).fit(d.t, d.y)
+    elif kind == "orientation":
+        dmp = qdmp.OrientationDMP(20, integrator=integrator).fit(d.t, d.q)
+    else:
+        dmp = qdmp.CartesianDMP(20, integrator=integrator).fit(d.t, d.y, d.q)
+    path = tmp_path / "model.json"
+    dmp.save(path)
+    assert qdmp.io.to_dict(dmp)["integrator"] == integrator
+    back = qdmp.load(path)
+    assert back.integrator == integrator
+    field = "y" if kind == "position" else "q"
+    assert np.array_equal(getattr(back.rollout(dt=0.01), field), getattr(dmp.rollout(dt=0.01), field))

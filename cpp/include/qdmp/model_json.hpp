@@ -285,6 +285,8 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
   if (with_formulation) s.formulation = r.choice("formulation", {"error", "ude"}) == 1 ? Formulation::Ude : Formulation::Error;
   if (s.version >= 4)
     s.integrator = r.choice("integrator", {"rk4", "euler"}) == 1 ? Integrator::SemiImplicitEuler : Integrator::RungeKutta4;
+  else if (r.has("integrator"))
+    r.fail_field("integrator", "is not a field of format version " + std::to_string(s.version));
   try {
     s.modulation.validate();
   } catch (const InvalidArgument& e) {
