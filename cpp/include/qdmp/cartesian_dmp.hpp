@@ -30,6 +30,8 @@ struct CartesianModel {
 struct CartesianInput {
   PositionInput position;
   OrientationInput orientation;
+
+  bool empty() const { return position.empty() && orientation.empty(); }
 };
 
 // Where a run starts and goes; unset fields take the trained values.
@@ -50,11 +52,6 @@ struct CartesianGoal {
 
 struct CartesianSample : SampleTime, PositionState, OrientationState {};
 
-// The integrated state of a Cartesian run: its two parts'.
-struct CartesianVariables {
-  PositionVariables position;
-  OrientationVariables orientation;
-};
 
 class CartesianSystem;
 
@@ -71,10 +68,9 @@ struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
 class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, CartesianGoal, CartesianInput,
                                            CartesianSample, CartesianTrajectory> {
  public:
-  using State = CartesianVariables;
-  // The tangent of State: the position part's (3 D), then the orientation part's (9).
-  static constexpr int kTangentSize = Eigen::Dynamic;
-  Eigen::Index tangent_size() const { return position_.tangent_size() + OrientationSystem::kTangentSize; }
+  // The integrated state: the position part's (3 D), then the orientation part's (9).
+  static constexpr int kStateSize = Eigen::Dynamic;
+  Eigen::Index state_size() const { return position_.state_size() + OrientationSystem::kStateSize; }
   explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
                            Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
       : position_(n_kernels, gains, gate), orientation_(n_kernels, gains, formulation, gate) {
@@ -138,49 +134,46 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.check(in.orientation);
   }
 
-  void start(const CartesianStart& s, double tau, State& state) {
+  template <class State>
+  void start(const CartesianStart& s, double tau, State&& state) {
     require_trained();
     // Every field is checked before either part changes.
     const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt, s.demo_velocity};
     position_.check_start(position);
     orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau,
-                       state.orientation);
-    position_.start(position, tau, state.position);
+                       orientation_part(state));
+    position_.start(position, tau, position_part(state));
   }
 
-  void set_goal(const CartesianGoal& goal, double filter_gain, State& s) {
+  template <class State>
+  void set_goal(const CartesianGoal& goal, double filter_gain, State&& s) {
     require(goal.y.has_value() || goal.q.has_value(), "goal", "needs a position goal, an orientation goal or both");
     if (goal.y) position_.check_vector(*goal.y, "y_goal");
     if (goal.q) quat::checked_unit(*goal.q, "q_goal");
-    if (goal.y) position_.set_goal(*goal.y, filter_gain, s.position);
-    if (goal.q) orientation_.set_goal(*goal.q, filter_gain, s.orientation);
+    if (goal.y) position_.set_goal(*goal.y, filter_gain, position_part(s));
+    if (goal.q) orientation_.set_goal(*goal.q, filter_gain, orientation_part(s));
   }
 
   // The parts' flows side by side on one phase and one tau.
-  template <class Out>
+  template <class State, class Out>
   void derivative(const State& s, double x, double tau, const Modulation& m, const CartesianInput& in, Out&& out) {
-    position_.derivative(s.position, x, tau, m, in.position, out.head(position_.tangent_size()));
-    orientation_.derivative(s.orientation, x, tau, m, in.orientation,
-                            out.template tail<OrientationSystem::kTangentSize>());
+    position_.derivative(position_part(s), x, tau, m, in.position, position_part(out));
+    orientation_.derivative(orientation_part(s), x, tau, m, in.orientation, orientation_part(out));
   }
-  template <class Tangent>
-  void plus(const State& s, const Tangent& v, double h, State& out) const {
-    position_.plus(s.position, v.head(position_.tangent_size()), h, out.position);
-    orientation_.plus(s.orientation, v.template tail<OrientationSystem::kTangentSize>(), h, out.orientation);
-  }
-  void project(State& s) {
-    position_.project(s.position);
-    orientation_.project(s.orientation);
+  template <class State>
+  void project(State&& s) {
+    position_.project(position_part(s));
+    orientation_.project(orientation_part(s));
   }
   template <class Tangent>
   void kick(Tangent&& v, double h, double tau) const {
-    position_.kick(v.head(position_.tangent_size()), h, tau);
-    OrientationSystem::kick(v.template tail<OrientationSystem::kTangentSize>(), h, tau);
+    position_.kick(position_part(v), h, tau);
+    OrientationSystem::kick(orientation_part(v), h, tau);
   }
-  template <class Tangent>
+  template <class State, class Tangent>
   void write(const State& s, const Tangent& k, CartesianSample& out) {
-    position_.write(s.position, k.head(position_.tangent_size()), out);
-    orientation_.write(s.orientation, k.template tail<OrientationSystem::kTangentSize>(), out);
+    position_.write(position_part(s), position_part(k), out);
+    orientation_.write(orientation_part(s), orientation_part(k), out);
   }
 
   bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }
@@ -190,16 +183,28 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
   }
 
   // The pose distance of modulation.hpp: |dy|^2 + (rotation_weight |d theta|)^2.
+  template <class State>
   double distance2(const State& s, const CartesianInput& in, const Modulation& m) const {
-    return position_.distance2(s.position, in.position, m) +
-           m.rotation_weight * m.rotation_weight * orientation_.distance2(s.orientation, in.orientation, m);
+    return position_.distance2(position_part(s), in.position, m) +
+           m.rotation_weight * m.rotation_weight * orientation_.distance2(orientation_part(s), in.orientation, m);
   }
 
+  template <class State>
   CartesianGoal goal(const State& s) const {
-    return CartesianGoal{position_.goal(s.position), orientation_.goal(s.orientation)};
+    return CartesianGoal{position_.goal(position_part(s)), orientation_.goal(orientation_part(s))};
   }
 
  private:
+  // The parts of a state or tangent: the position's first, the orientation's last.
+  template <class V>
+  auto position_part(V&& v) const {
+    return v.head(position_.state_size());
+  }
+  template <class V>
+  static auto orientation_part(V&& v) {
+    return v.template tail<OrientationSystem::kStateSize>();
+  }
+
   void sync_model() { model_ = CartesianModel{position_.model(), orientation_.model()}; }
 
   PositionSystem position_;

@@ -2,18 +2,17 @@
 // switching, reset/step/rollout and the sample, over any transformation system.
 //
 // A transformation system (PositionSystem, OrientationSystem, CartesianSystem)
-// provides the types Model, Start, Goal, Input, Sample, Trajectory, its
-// integrated State and kTangentSize (Eigen::Dynamic where it depends on the
-// model), and:
+// provides the types Model, Start, Goal, Input, Sample, Trajectory, the size
+// of its integrated state, a vector (kStateSize, Eigen::Dynamic where it
+// depends on the model; state_size()), and:
 //   model(), set_model(m), fit(...), require_trained(), trained_tau(), alpha_x()
-//   tangent_size()                the tangent's length
 //   kick(v, h, tau)               semi-implicit Euler: tau dp/dt = v + c, p moves
 //                                 with the v reached after h
 //   start(start, tau, s)          begin a run in s (all checks before any change)
 //   set_goal(goal, filter_gain, s)   at once (0) or through the goal filter (25)
 //   check(input)                  throws InvalidArgument on a bad input
 //   derivative(s, x, tau, modulation, input, out)   ds/dt at phase x
-//   plus(s, v, h, out), project(s)   the integrator's moves (integrator.hpp)
+//   project(s)                    after each step (integrator.hpp)
 //   distance2(s, input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   fastest_rate(tau, modulation, input)   1/s, for the substep rule
 //   write(s, tangent, sample)     the sample at s from its last derivative
@@ -133,17 +132,11 @@ class DMP {
   using Sample = typename System::Sample;
   using Trajectory = typename System::Trajectory;
   using Switch = GoalSwitch<Goal>;
-  using SystemState = typename System::State;
 
-  // The state the runner integrates: the system's and log x.
-  struct State {
-    SystemState system;
-    double log_x = 0.0;
-  };
-  // Its tangent: the system's, then d log x / dt.
-  static constexpr int kTangentSize =
-      System::kTangentSize == Eigen::Dynamic ? Eigen::Dynamic : System::kTangentSize + 1;
-  using Tangent = Eigen::Matrix<double, kTangentSize, 1>;
+  // The state the runner integrates, and its tangent: the system's, then log x.
+  static constexpr int kStateSize =
+      System::kStateSize == Eigen::Dynamic ? Eigen::Dynamic : System::kStateSize + 1;
+  using State = Eigen::Matrix<double, kStateSize, 1>;
 
   // The arguments of the transformation system's constructor (n_kernels,
   // gains, ... in the order of the Python constructors).
@@ -174,8 +167,8 @@ class DMP {
   const Model& model() const { return system_.model(); }
   bool trained() const { return system_.model().trained(); }
   const System& system() const { return system_; }
-  // The integrated state of the current run.
-  const SystemState& state() const { return state_.system; }
+  // The system's integrated state of the current run.
+  auto state() const { return system_part(state_); }
 
   // The scheme of step() and rollout(): Runge-Kutta order 4 (the default) or
   // semi-implicit Euler (order 1).
@@ -189,6 +182,7 @@ class DMP {
     const Hold hold(owner_, "dmp");
     m.validate();
     modulation_ = m;
+    rate_held_ = false;
   }
   const Modulation& modulation() const { return modulation_; }
 
@@ -202,13 +196,14 @@ class DMP {
       require_positive(*start.tau, "tau");
       tau = *start.tau;
     }
-    system_.start(start, tau, state_.system);
+    const Eigen::Index n = system_.state_size() + 1;
+    state_.setZero(n);
+    system_.start(start, tau, system_part(state_));
     tau_ = tau;
-    state_.log_x = 0.0;
+    plain_timing_ = modulated_timing(Modulation{}, system_.alpha_x(), tau_, 0.0);
     clock_.reset();
-    const Eigen::Index n = system_.tangent_size() + 1;
     rate_.setZero(n);
-    work_.resize(n, state_);
+    work_.resize(n);
     evaluate(Input{});
   }
 
@@ -219,7 +214,7 @@ class DMP {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
     check_filter_gain(filter_gain);
-    system_.set_goal(goal, filter_gain, state_.system);
+    system_.set_goal(goal, filter_gain, system_part(state_));
     evaluate(Input{});
   }
 
@@ -286,7 +281,7 @@ class DMP {
 
   double tau() const { return tau_; }  // the run's nominal tau (reset's, or the trained one)
   double phase() const { return sample_.x; }
-  Goal goal() const { return system_.goal(state_.system); }  // the current goal (it moves under the goal filter)
+  Goal goal() const { return system_.goal(system_part(state_)); }  // the current goal (it moves under the goal filter)
 
  private:
   // The flow of a run with one step's inputs, for the integrators.
@@ -294,34 +289,31 @@ class DMP {
     DMP& dmp;
     const Input& in;
 
-    void derivative(const State& s, Tangent& out) { dmp.derivative(s, in, out); }
-    void plus(const State& s, const Tangent& v, double h, State& out) const {
-      dmp.system_.plus(s.system, system_part(v), h, out.system);
-      out.log_x = s.log_x + h * v[v.size() - 1];
-    }
+    void derivative(const State& s, State& out) { dmp.derivative(s, in, out); }
     void project(State& s) const {
-      dmp.system_.project(s.system);
-      s.log_x = std::max(s.log_x, kLogPhaseFloor);
+      dmp.system_.project(system_part(s));
+      s[s.size() - 1] = std::max(s[s.size() - 1], kLogPhaseFloor);
     }
-    void kick(Tangent& v, double h) const { dmp.system_.kick(system_part(v), h, dmp.timing_.tau); }
+    void kick(State& v, double h) const { dmp.system_.kick(system_part(v), h, dmp.timing_.tau); }
   };
 
-  // The system's part of a tangent (fixed-size where the system's is).
+  // The system's part of a state or tangent (fixed-size where the system's is).
   template <class V>
   static auto system_part(V& v) {
-    if constexpr (System::kTangentSize == Eigen::Dynamic)
+    if constexpr (System::kStateSize == Eigen::Dynamic)
       return v.head(v.size() - 1);
     else
-      return v.template head<System::kTangentSize>();
+      return v.template head<System::kStateSize>();
   }
 
   // The flow's derivative at s with the inputs `in`: the stage's timing from
   // the robot-to-DMP distance at s under phase stopping or tau adaptation,
   // then the system's derivative at the stage's phase and d log x / dt.
-  void derivative(const State& s, const Input& in, Tangent& out) {
-    const double d2 = modulation_.stop == Stop::None ? 0.0 : system_.distance2(s.system, in, modulation_);
-    timing_ = modulated_timing(modulation_, system_.alpha_x(), tau_, d2);
-    system_.derivative(s.system, phase_of(s.log_x), timing_.tau, modulation_, in, system_part(out));
+  void derivative(const State& s, const Input& in, State& out) {
+    timing_ = modulation_.stop == Stop::None
+                  ? plain_timing_
+                  : modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(system_part(s), in, modulation_));
+    system_.derivative(system_part(s), phase_of(s[s.size() - 1]), timing_.tau, modulation_, in, system_part(out));
     out[out.size() - 1] = -timing_.phase_rate;
   }
 
@@ -353,7 +345,9 @@ class DMP {
 
   // Integrates the run over dt from the current state in substeps(dt,
   // fastest rate) equal substeps; semi-implicit Euler starts from the rate
-  // of the last evaluate() (the clock and the sample are the caller's).
+  // of the last evaluate(), and so does Runge-Kutta where that rate is the
+  // one this step's inputs give (neither has inputs) (the clock and the
+  // sample are the caller's).
   void integrate_over(double dt, const Input& in) {
     const int n = substeps(dt, system_.fastest_rate(timing_.tau, modulation_, in));
     const double h = dt / n;
@@ -363,16 +357,17 @@ class DMP {
         if (i > 0) derivative(state_, in, rate_);
         semi_implicit_euler(flow, state_, h, rate_, work_);
       } else {
-        runge_kutta4(flow, state_, h, work_);
+        runge_kutta4(flow, state_, h, work_, i == 0 && rate_held_ && in.empty() ? &rate_ : nullptr);
       }
     }
   }
 
   void evaluate(const Input& in) {
     derivative(state_, in, rate_);
-    system_.write(state_.system, system_part(rate_), sample_);
+    rate_held_ = in.empty();
+    system_.write(system_part(state_), system_part(rate_), sample_);
     sample_.t = clock_.now();
-    sample_.x = phase_of(state_.log_x);
+    sample_.x = phase_of(state_[state_.size() - 1]);
     sample_.tau = timing_.tau;
   }
 
@@ -384,9 +379,11 @@ class DMP {
   RunClock clock_;
   Sample sample_;
   double tau_ = 1.0;
-  State state_;
-  Tangent rate_;  // the flow's derivative at state_, from the last evaluate()
-  StepWorkspace<State, Tangent> work_;
+  State state_;  // [the system's state, log x]
+  State rate_;   // the flow's derivative at state_, from the last evaluate()
+  bool rate_held_ = false;  // rate_ was evaluated without inputs
+  Timing plain_timing_;     // the timing without phase stopping or tau adaptation
+  StepWorkspace<State> work_;
   double phase_log_ = 0.0, phase_ = 1.0;
 };
 

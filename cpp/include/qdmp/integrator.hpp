@@ -1,17 +1,16 @@
 // The one integrator shape of every DMP: a flow gives its state's time
-// derivative and its `plus` (how a state moves along a tangent vector), and
-// the explicit methods below are written once over that. The runner
-// (dmp.hpp) builds the flow of a run from its transformation system and the
-// phase; the systems never integrate themselves.
+// derivative, and the explicit methods below are written once over that.
+// The state is a vector: where a system moves on a manifold (a unit
+// quaternion), its state is the chart of the step's start, in which a state
+// moves along a tangent vector by vector addition, and `project` re-centres
+// the chart after each step. The runner (dmp.hpp) builds the flow of a run
+// from its transformation system and the phase; the systems never integrate
+// themselves.
 //
-// A flow provides
-//   using State; using Tangent;   (Tangent: an Eigen column vector)
-//   void derivative(const State& s, Tangent& out)         ds/dt at s
-//   void plus(const State& s, const Tangent& v, double h, State& out)
-//                                                          s moved along v for h
-//   void project(State& s)        after each step: back onto the state's manifold,
-//                                 re-centred where the state is a chart
-//   void kick(Tangent& v, double h)   semi-implicit Euler only: the position-like
+// A flow provides, for its State (an Eigen column vector):
+//   void derivative(const State& s, State& out)   ds/dt at s
+//   void project(State& s)        after each step: the charts re-centred
+//   void kick(State& v, double h) semi-implicit Euler only: the position-like
 //                                 rates take the velocity-like rates' change over h
 #pragma once
 
@@ -57,49 +56,49 @@ inline Integrator integrator_from_name(const std::string& name, const char* argu
   fail(argument, "must be 'rk4' or 'euler', got '" + name + "'");
 }
 
-// What a step keeps between its stages, allocated once (a dynamic Tangent is
+// What a step keeps between its stages, allocated once (a dynamic State is
 // sized by resize()).
-template <class State, class Tangent>
+template <class State>
 struct StepWorkspace {
-  Tangent k[4];
-  State stage;
+  State k[4], stage;
 
-  void resize(Eigen::Index n, const State& like) {
-    for (Tangent& t : k) t.setZero(n);
-    stage = like;
+  void resize(Eigen::Index n) {
+    for (State& v : k) v.setZero(n);
+    stage.setZero(n);
   }
 };
 
-// One classical Runge-Kutta step (order 4) of `flow` over h, in place. The
+// One classical Runge-Kutta step (order 4) of `flow` over h, in place;
+// `first`, where given, is the flow's derivative at s, already known. The
 // mean of the four rates is written about the first, so that a rate that
 // stays constant over the step (the phase's, without phase stopping) is
 // reproduced exactly and the last stage's state equals the step's end.
-template <class Flow, class State, class Tangent>
-void runge_kutta4(Flow& flow, State& s, double h, StepWorkspace<State, Tangent>& w) {
-  Tangent* k = w.k;
-  flow.derivative(s, k[0]);
-  flow.plus(s, k[0], 0.5 * h, w.stage);
+template <class Flow, class State>
+void runge_kutta4(Flow& flow, State& s, double h, StepWorkspace<State>& w, const State* first = nullptr) {
+  State* k = w.k;
+  if (first)
+    k[0] = *first;
+  else
+    flow.derivative(s, k[0]);
+  w.stage = s + (0.5 * h) * k[0];
   flow.derivative(w.stage, k[1]);
-  flow.plus(s, k[1], 0.5 * h, w.stage);
+  w.stage = s + (0.5 * h) * k[1];
   flow.derivative(w.stage, k[2]);
-  flow.plus(s, k[2], h, w.stage);
+  w.stage = s + h * k[2];
   flow.derivative(w.stage, k[3]);
-  k[1] = k[0] + (2.0 * (k[1] - k[0]) + 2.0 * (k[2] - k[0]) + (k[3] - k[0])) * (1.0 / 6.0);
-  flow.plus(s, k[1], h, w.stage);
-  flow.project(w.stage);
-  std::swap(s, w.stage);
+  s += h * (k[0] + (2.0 * (k[1] - k[0]) + 2.0 * (k[2] - k[0]) + (k[3] - k[0])) * (1.0 / 6.0));
+  flow.project(s);
 }
 
 // One semi-implicit Euler step of `flow` over h with the rate `rate` at s
 // (the runner's last evaluation), in place.
-template <class Flow, class State, class Tangent>
-void semi_implicit_euler(Flow& flow, State& s, double h, const Tangent& rate, StepWorkspace<State, Tangent>& w) {
-  Tangent& k = w.k[0];
+template <class Flow, class State>
+void semi_implicit_euler(Flow& flow, State& s, double h, const State& rate, StepWorkspace<State>& w) {
+  State& k = w.k[0];
   k = rate;
   flow.kick(k, h);
-  flow.plus(s, k, h, w.stage);
-  flow.project(w.stage);
-  std::swap(s, w.stage);
+  s += h * k;
+  flow.project(s);
 }
 
 }  // namespace qdmp

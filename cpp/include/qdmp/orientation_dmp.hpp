@@ -76,6 +76,8 @@ struct OrientationInput {
   const Quat* q_robot = nullptr;  // measured robot orientation
   const Vec3* z_c = nullptr;      // added to tau dz/dt (tau d eta/dt for Ude), (28)
   const Vec3* e_c = nullptr;      // added to tau de_Q/dt (to eta for Ude), (28)
+
+  bool empty() const { return !q_robot && !z_c && !e_c; }
 };
 
 // Where a run starts and goes; unset fields take the trained values.
@@ -132,69 +134,66 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
   }
 };
 
-// The integrated state of an orientation run: the transformation system's
-// (p, v) and the goal. The error formulation: p = e_Q, v = z. Ude's: p = u,
-// the chart of Q about `base` (Q = exp(u / 2) * base, re-centred after each
-// step), v = eta = tau omega. The goal moves under the goal filter (25).
-struct OrientationVariables {
-  Vec3 p = Vec3::Zero(), v = Vec3::Zero();
-  Quat base = quat::identity();
-  quat::Chart goal;
-};
+// The integrated state of an orientation run is a vector [p, v, u_g]: the
+// transformation system's (p, v), and the goal's chart u_g. The error
+// formulation: p = e_Q, v = z. Ude's: p = u, Q in the chart of the step's
+// start, Q = exp(u / 2) * base, v = eta = tau omega. The goal is
+// exp(u_g / 2) * goal_base (it moves under the goal filter (25)). The charts'
+// bases are the system's, re-centred after each step (OrientationSystem::project).
 
-// What the equations of a formulation see at one evaluation: the system's
-// constants of the run and the per-step inputs, the goal and the scaled
-// forcing term at the stage already formed.
+// What the equations of a formulation see at one evaluation: the run's
+// gains and the per-step inputs, with the goal and the scaled forcing term
+// of the stage.
 struct OrientationTerms {
-  explicit OrientationTerms(const Gains& g) : gains(g) {}
-  const Gains& gains;
-  double gate = 1.0;   // gate_value of the stage's phase
+  double pull = 0.0;  // gate alpha_z, the gate at the stage's phase
+  double beta_z = 0.0;
   double inv_tau = 1.0;
-  Quat goal = quat::identity();  // the stage's goal
-  Vec3 push = Vec3::Zero();      // S_g f(x) + z_c, the forcing of (8) and (14)
-  Vec3 e_c = Vec3::Zero();       // the input e_c of (28), zero when absent
+  const Quat* goal = nullptr;     // the stage's goal
+  Vec3 push;                      // S_g f(x) + z_c, the forcing of (8) and (14)
+  const Vec3* e_c = nullptr;      // the input e_c of (28)
   const Quat* q_robot = nullptr;  // with spatial coupling only
   double coupling_gain = 0.0;
 };
 
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
-// omega = (eta + e_c) / tau, Q in the chart of the step's start.
+// omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
 struct UdeEquations {
-  static Quat orientation(const OrientationVariables& s) {
-    return s.p.isZero(0.0) ? s.base : Quat(quat::mul(quat::exp(0.5 * s.p), s.base));
+  static Quat orientation(const Vec3& u, const Quat& base) {
+    return u.isZero(0.0) ? base : Quat(quat::mul(quat::exp(0.5 * u), base));
   }
-  // Writes dp/dt, dv/dt; returns omega.
+  // Writes du/dt, d eta/dt and omega.
   template <class Out>
-  static Vec3 derivative(const OrientationVariables& s, const OrientationTerms& t, Out& out) {
-    const Quat q = orientation(s);
-    const Gains& g = t.gains;
-    out.template segment<3>(3) = (t.gate * g.alpha_z * (g.beta_z * quat::error(t.goal, q) - s.v) + t.push) * t.inv_tau;  // (8)
-    Vec3 coupling = t.e_c;
-    if (t.q_robot) coupling += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
-    const Vec3 omega = (s.v + coupling) * t.inv_tau;
-    out.template head<3>() = s.p.isZero(0.0) ? omega : quat::left_jacobian_inverse(s.p, omega);
-    return omega;
+  static void derivative(const Vec3& u, const Vec3& eta, const Quat& base, const OrientationTerms& t, Out& out,
+                         Vec3& omega) {
+    const Quat q = orientation(u, base);
+    out.template segment<3>(3) = (t.pull * (t.beta_z * quat::error(*t.goal, q) - eta) + t.push) * t.inv_tau;  // (8)
+    omega = eta;
+    if (t.e_c) omega += *t.e_c;
+    if (t.q_robot) omega += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
+    omega *= t.inv_tau;
+    if (u.isZero(0.0))
+      out.template head<3>() = omega;
+    else
+      out.template head<3>() = quat::left_jacobian_inverse(u, omega);
   }
 };
 
 // The error formulation (14), (28): tau dz/dt = -alpha_z (beta_z e_Q + z) + push,
 // tau de_Q/dt = z + e_C, e_C = e_c (+ k (e_Q,robot - e_Q) under spatial coupling).
 struct ErrorEquations {
-  static Quat orientation(const OrientationVariables& s) { return quat::from_error(s.goal.point(), s.p); }
-  // Writes dz/dt and tau^-1 (z + e_C); returns the latter, de_Q/dt with the goal held.
+  static Quat orientation(const Vec3& e, const Quat& goal) { return quat::from_error(goal, e); }
+  // Writes de_Q/dt, dz/dt, and edot = de_Q/dt with the goal held.
   template <class Out>
-  static Vec3 derivative(const OrientationVariables& s, const OrientationTerms& t, Out& out) {
-    const Gains& g = t.gains;
-    out.template segment<3>(3) = (-t.gate * g.alpha_z * (g.beta_z * s.p + s.v) + t.push) * t.inv_tau;  // (14), (28)
-    Vec3 coupling = t.e_c;
+  static void derivative(const Vec3& e, const Vec3& z, const OrientationTerms& t, Out& out, Vec3& edot) {
+    out.template segment<3>(3) = (-t.pull * (t.beta_z * e + z) + t.push) * t.inv_tau;  // (14), (28)
+    edot = z;
+    if (t.e_c) edot += *t.e_c;
     if (t.q_robot) {
-      const Vec3 e_robot =
-          quat::error_near(t.goal, quat::same_hemisphere(*t.q_robot, quat::from_error(t.goal, s.p)), s.p);
-      coupling += t.coupling_gain * (e_robot - s.p);
+      const Vec3 e_robot = quat::error_near(*t.goal, quat::same_hemisphere(*t.q_robot, orientation(e, *t.goal)), e);
+      edot += t.coupling_gain * (e_robot - e);
     }
-    const Vec3 edot = (s.v + coupling) * t.inv_tau;
+    edot *= t.inv_tau;
     out.template head<3>() = edot;
-    return edot;
   }
 };
 
@@ -204,10 +203,9 @@ class OrientationSystem
       public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack> {
  public:
   using SampleFit::fit;
-  using State = OrientationVariables;
-  // The tangent of State: [dp/dt, dv/dt, the goal's base-frame rate].
-  static constexpr int kTangentSize = 9;
-  static Eigen::Index tangent_size() { return kTangentSize; }
+  // The integrated state [p, v, u_g] (above).
+  static constexpr int kStateSize = 9;
+  static Eigen::Index state_size() { return kStateSize; }
 
   explicit OrientationSystem(int n_kernels = 60, const Gains& gains = Gains{},
                              Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None) {
@@ -285,7 +283,8 @@ class OrientationSystem
   // Starts a run in `s`: unset fields take the trained values, a given q0 is
   // moved to the trained start's hemisphere, a given goal to the trained
   // goal's one (unless align_goal is false). Every check comes before any change.
-  void start(const OrientationStart& start, double tau, State& s) {
+  template <class State>
+  void start(const OrientationStart& start, double tau, State&& s) {
     require_trained();
     const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
     Quat goal = model_.goal;
@@ -314,16 +313,15 @@ class OrientationSystem
     e0_ = e0;
     scale_ = scale_toward(e0_);
     memo_.rewind();
-    coupling_.setZero();
     velocity_ = ude() ? omega0 : Vec3(z / tau);
-    s = State{};
-    s.goal.base = goal;
+    base_ = q0;
+    goal_base_ = goal;
+    s.setZero();
     if (ude()) {
-      s.base = q0;
-      s.v = tau * omega0;
+      s.template segment<3>(3) = tau * omega0;
     } else {
-      s.p = e0;
-      s.v = z;
+      s.template head<3>() = e0;
+      s.template segment<3>(3) = z;
     }
   }
 
@@ -366,7 +364,8 @@ class OrientationSystem
   // At once, Q and omega stay as they are: the error formulation re-expresses
   // e_Q and z = tau de_Q/dt - e_C in the new goal (Ude's eta = tau omega is
   // kept as it is).
-  void set_goal(const Quat& goal_in, double filter_gain, State& s) {
+  template <class State>
+  void set_goal(const Quat& goal_in, double filter_gain, State&& s) {
     Quat goal = quat::checked_unit(goal_in, "goal");
     if (align_goal_) goal = quat::same_hemisphere(goal, model_.goal);
     goal_target_ = goal;
@@ -374,47 +373,45 @@ class OrientationSystem
     if (filter_gain == 0.0) move_goal_to(goal, s);
   }
 
-  // ds/dt at s, phase x, this stage's tau: [dp/dt, dv/dt, goal rate]. While
+  // ds/dt at s, phase x, this stage's tau: [dp/dt, dv/dt, du_g/dt]. While
   // the goal filter moves the goal, the goal turns with (25), omega_g =
   // alpha_g 2 log(Qg_new conj(Qg)) (about a fixed axis: the goal's chart
   // rate is omega_g itself), S_g follows it, and the error formulation's e_Q
   // follows the goal at the held Q (left_jacobian_inverse), so that omega
   // stays continuous.
-  template <class Out>
+  template <class State, class Out>
   void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
     const bool moving = goal_moves();
-    OrientationTerms t{model_.gains};
-    t.gate = gate_value(model_.gate, x);
+    const Quat goal = moving ? goal_of(s) : goal_base_;
+    OrientationTerms t;
+    t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
+    t.beta_z = model_.gains.beta_z;
     t.inv_tau = 1.0 / tau;
-    t.goal = moving ? s.goal.point() : s.goal.base;
-    const Vec3 scale = moving ? scale_toward(start_error_near(t.goal)) : scale_;
-    t.push = scale.cwiseProduct(memo_.at(forcing_, x));
+    t.goal = &goal;
+    const Vec3& f = memo_.at(forcing_, x);
+    if (moving)
+      t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
+    else
+      t.push = scale_.cwiseProduct(f);
     if (in.z_c) t.push += *in.z_c;
-    t.e_c = in.e_c ? *in.e_c : Vec3::Zero();
+    t.e_c = in.e_c;
     if (m.coupling == Coupling::Spatial && in.q_robot) {
       t.q_robot = in.q_robot;
       t.coupling_gain = m.coupling_gain;
     }
-    velocity_ = ude() ? UdeEquations::derivative(s, t, out) : ErrorEquations::derivative(s, t, out);
-    coupling_ = tau * velocity_ - s.v;
+    const Vec3 p = s.template head<3>(), v = s.template segment<3>(3);
+    if (ude())
+      UdeEquations::derivative(p, v, base_, t, out, velocity_);
+    else
+      ErrorEquations::derivative(p, v, t, out, velocity_);
     tau_ = tau;
     if (!moving) {
       out.template tail<3>().setZero();
       return;
     }
-    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, t.goal);  // (25)
+    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, goal);  // (25)
     out.template tail<3>() = goal_rate;
-    if (!ude()) out.template head<3>() += quat::left_jacobian_inverse(s.p, goal_rate);
-  }
-
-  // s moved along the tangent v for h: p, v and the goal's chart by vector addition.
-  template <class Tangent>
-  void plus(const State& s, const Tangent& v, double h, State& out) const {
-    out.p = s.p + h * v.template head<3>();
-    out.v = s.v + h * v.template segment<3>(3);
-    out.base = s.base;
-    out.goal.base = s.goal.base;
-    out.goal.u = s.goal.u + h * v.template tail<3>();
+    if (!ude()) out.template head<3>() += quat::left_jacobian_inverse(p, goal_rate);
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
@@ -427,32 +424,34 @@ class OrientationSystem
   // After a step: the charts re-centred; the goal filter's S_g and start
   // error follow the goal, and within 1e-12 rad of its target the goal is
   // set to it and the filter ends.
-  void project(State& s) {
+  template <class State>
+  void project(State&& s) {
     if (ude()) {
-      s.base = quat::renormalized(UdeEquations::orientation(s));
-      s.p.setZero();
+      base_ = quat::renormalized(UdeEquations::orientation(s.template head<3>(), base_));
+      s.template head<3>().setZero();
     }
     if (!goal_moves()) return;
-    s.goal.recentre();
-    if (quat::error(goal_target_, s.goal.base).squaredNorm() < 1e-24) {
+    goal_base_ = quat::renormalized(goal_of(s));
+    s.template tail<3>().setZero();
+    if (quat::error(goal_target_, goal_base_).squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
       move_goal_to(goal_target_, s);
       return;
     }
-    e0_ = start_error_near(s.goal.base);
+    e0_ = start_error_near(goal_base_);
     scale_ = scale_toward(e0_);
   }
 
   // The sample at s from the tangent `k` of its last derivative().
-  template <class Tangent>
+  template <class State, class Tangent>
   void write(const State& s, const Tangent& k, OrientationState& out) {
     const Vec3 rate = k.template segment<3>(3) / tau_;
     if (ude()) {
-      out.q = UdeEquations::orientation(s);
+      out.q = UdeEquations::orientation(s.template head<3>(), base_);
       out.omega = velocity_;
       out.domega = rate;
     } else {
-      quat::motion_from_error(s.goal.point(), s.p, velocity_, rate, motion_);
+      quat::motion_from_error(goal_of(s), s.template head<3>(), velocity_, rate, motion_);
       out.q = motion_.q;
       out.omega = motion_.omega;
       out.domega = motion_.domega;
@@ -468,42 +467,59 @@ class OrientationSystem
   }
 
   // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation.
+  template <class State>
   double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
     const Quat q = orientation(s);
     return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
   }
 
+  template <class State>
   Quat orientation(const State& s) const {
-    return ude() ? UdeEquations::orientation(s) : ErrorEquations::orientation(s);
+    return ude() ? UdeEquations::orientation(s.template head<3>(), base_)
+                 : ErrorEquations::orientation(s.template head<3>(), goal_of(s));
   }
-  Quat goal(const State& s) const { return s.goal.point(); }
+  template <class State>
+  Quat goal(const State& s) const { return goal_of(s); }
   const Quat& goal_target() const { return goal_target_; }
   const Quat& q0() const { return q0_; }
   // e_Q = 2 log(Qg conj(Q)) at s, for either formulation (unwrapped in the error formulation's).
-  Vec3 error(const State& s) const { return ude() ? quat::error(goal(s), orientation(s)) : s.p; }
+  template <class State>
+  Vec3 error(const State& s) const {
+    return ude() ? quat::error(goal_of(s), orientation(s)) : Vec3(s.template head<3>());
+  }
 
  private:
 
+  // The goal at s: exp(u_g / 2) * goal_base.
+  template <class State>
+  Quat goal_of(const State& s) const { return quat::Chart{goal_base_, s.template tail<3>()}.point(); }
+
   // Moves the goal at once, Q and omega held (set_goal).
-  void move_goal_to(const Quat& goal, State& s) {
+  template <class State>
+  void move_goal_to(const Quat& goal, State&& s) {
     if (ude()) {
-      s.goal = quat::Chart{goal, Vec3::Zero()};
+      goal_base_ = goal;
+      s.template tail<3>().setZero();
       e0_ = quat::error(goal, q0_);
       scale_ = scale_toward(e0_);
       return;
     }
-    const Quat q = ErrorEquations::orientation(s);
-    const Vec3 omega = quat::omega_from_edot(s.p, velocity_);
-    s.goal = quat::Chart{goal, Vec3::Zero()};
+    const Vec3 e = s.template head<3>(), z = s.template segment<3>(3);
+    const Quat q = ErrorEquations::orientation(e, goal_of(s));
+    const Vec3 omega = quat::omega_from_edot(e, velocity_);
+    const Vec3 coupling = tau_ * velocity_ - z;  // the e_C of the last derivative()
+    goal_base_ = goal;
+    s.template tail<3>().setZero();
     // The lifts nearest the old ones: whole turns are kept across the switch.
     e0_ = quat::error_near(goal, q0_, e0_);
     scale_ = scale_toward(e0_);
-    s.p = quat::error_near(goal, q, s.p);
+    const Vec3 e_new = quat::error_near(goal, q, e);
+    s.template head<3>() = e_new;
     if (omega.isZero(0.0)) return;
-    const Vec3 z = tau_ * quat::edot_at(s.p, goal, q, omega) - coupling_;
-    if (z.allFinite()) s.v = z;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
-    velocity_ = (s.v + coupling_) / tau_;
+    const Vec3 z_new = tau_ * quat::edot_at(e_new, goal, q, omega) - coupling;
+    if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
+    velocity_ = (Vec3(s.template segment<3>(3)) + coupling) / tau_;
   }
 
   // The e_Q of a run's start: with the demo's whole turns (model.e0) in the
@@ -653,12 +669,14 @@ class OrientationSystem
   // start error toward the current goal and its S_g.
   bool align_goal_ = true;
   Quat q0_ = quat::identity(), goal_target_ = quat::identity();
+  // The bases of the state's charts (Ude's Q, and the goal), re-centred after each step.
+  Quat base_ = quat::identity(), goal_base_ = quat::identity();
   double filter_gain_ = 0.0;
   Vec3 e0_ = Vec3::Zero(), scale_ = Vec3::Ones();
-  // Of the last derivative(): its tau, omega (Ude) or de_Q/dt with the goal
-  // held (error formulation), and its e_C, for write() and a goal switch.
+  // Of the last derivative(): its tau, and omega (Ude) or de_Q/dt with the
+  // goal held (error formulation), for write() and a goal switch.
   double tau_ = 1.0;
-  Vec3 velocity_ = Vec3::Zero(), coupling_ = Vec3::Zero();
+  Vec3 velocity_ = Vec3::Zero();
   quat::ErrorMotion motion_;
 };
 

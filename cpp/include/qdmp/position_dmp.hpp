@@ -47,6 +47,8 @@ struct PositionInput {
   const Eigen::VectorXd* y_robot = nullptr;
   const Eigen::VectorXd* z_c = nullptr;  // added to tau dz/dt, (28)
   const Eigen::VectorXd* y_c = nullptr;  // added to tau dy/dt, (28)
+
+  bool empty() const { return !y_robot && !z_c && !y_c; }
 };
 
 // Where a run starts and goes; unset fields take the trained values (yd0:
@@ -92,22 +94,16 @@ struct PositionTrajectory : TimeRows, PositionRows {
   }
 };
 
-// The integrated state of a position run: y, z = tau dy/dt, and the goal,
-// which moves under the goal filter.
-struct PositionVariables {
-  Eigen::VectorXd y, z, goal;
-};
-
 class PositionSystem
     : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
                          PositionTrajectory>,
       public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix> {
  public:
   using SampleFit::fit;
-  using State = PositionVariables;
-  // The tangent of State: [dy/dt, dz/dt, dg/dt], D each.
-  static constexpr int kTangentSize = Eigen::Dynamic;
-  Eigen::Index tangent_size() const { return 3 * dims(); }
+  // The integrated state: [y, z = tau dy/dt, g], D each; the goal g moves
+  // under the goal filter.
+  static constexpr int kStateSize = Eigen::Dynamic;
+  Eigen::Index state_size() const { return 3 * dims(); }
 
   explicit PositionSystem(int n_kernels = 60, const Gains& gains = Gains{}, LinearGate gate = LinearGate::None) {
     gains.validate();
@@ -191,7 +187,8 @@ class PositionSystem
     require(!(start.yd0 && start.demo_velocity), "yd0", "cannot be given with demo_velocity");
   }
 
-  void start(const PositionStart& start, double tau, State& s) {
+  template <class State>
+  void start(const PositionStart& start, double tau, State&& s) {
     check_start(start);
     y0_ = start.y0 ? *start.y0 : model_.y0;
     goal_target_ = start.goal ? *start.goal : model_.goal;
@@ -204,25 +201,27 @@ class PositionSystem
       // S_g per component (1 where unscaled), and tau_trained / tau in time.
       for (Eigen::Index k = 0; k < dims(); ++k) {
         const double trained = model_.scaled[k] ? model_.goal[k] - model_.y0[k] : 1.0;
-        yd[k] = model_.yd0[k] * (scale(goal_target_, k) / trained) * (model_.tau / tau);
+        yd[k] = model_.yd0[k] * (scale(goal_target_[k], k) / trained) * (model_.tau / tau);
       }
     }
-    s.y = y0_;
-    s.z = tau * yd;
-    s.goal = goal_target_;
+    const Eigen::Index d = dims();
+    s.head(d) = y0_;
+    s.segment(d, d) = tau * yd;
+    s.tail(d) = goal_target_;
   }
 
-  void set_goal(const Eigen::VectorXd& goal, double filter_gain, State& s) {
+  template <class State>
+  void set_goal(const Eigen::VectorXd& goal, double filter_gain, State&& s) {
     check_vector(goal, "goal");
     goal_target_ = goal;
     filter_gain_ = filter_gain;
-    if (filter_gain == 0.0) s.goal = goal;
+    if (filter_gain == 0.0) s.tail(dims()) = goal;
   }
 
   // ds/dt at s, phase x, this stage's tau: (1) with the coupling terms of
   // (28) and S_g = g - y0 of the stage's goal; the goal filter's
   // dg/dt = alpha_g (g_new - g). Coefficient-wise: allocates nothing.
-  template <class Out>
+  template <class State, class Out>
   void derivative(const State& s, double x, double tau, const Modulation& m, const PositionInput& in, Out&& out) {
     const Eigen::Index d = dims();
     const Gains& g = model_.gains;
@@ -230,23 +229,16 @@ class PositionSystem
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = memo_.at(forcing_, x);
     for (Eigen::Index k = 0; k < d; ++k) {
-      double push = scale(s.goal, k) * f[k];
+      const double y = s[k], z = s[d + k], goal = s[2 * d + k];
+      double push = scale(goal, k) * f[k];
       if (in.z_c) push += (*in.z_c)[k];
-      out[d + k] = (gate * g.alpha_z * (g.beta_z * (s.goal[k] - s.y[k]) - s.z[k]) + push) * inv_tau;  // (1)
+      out[d + k] = (gate * g.alpha_z * (g.beta_z * (goal - y) - z) + push) * inv_tau;  // (1)
       double coupling = in.y_c ? (*in.y_c)[k] : 0.0;
-      if (spatial) coupling += m.coupling_gain * ((*in.y_robot)[k] - s.y[k]);
-      out[k] = (s.z[k] + coupling) * inv_tau;
-      out[2 * d + k] = filter_gain_ * (goal_target_[k] - s.goal[k]);
+      if (spatial) coupling += m.coupling_gain * ((*in.y_robot)[k] - y);
+      out[k] = (z + coupling) * inv_tau;
+      out[2 * d + k] = filter_gain_ * (goal_target_[k] - goal);
     }
     tau_ = tau;
-  }
-
-  template <class Tangent>
-  void plus(const State& s, const Tangent& v, double h, State& out) const {
-    const Eigen::Index d = dims();
-    out.y = s.y + h * v.head(d);
-    out.z = s.z + h * v.segment(d, d);
-    out.goal = s.goal + h * v.tail(d);
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dy/dt = z + c, so y
@@ -257,17 +249,18 @@ class PositionSystem
   }
 
   // Within 1e-12 of its target the goal is set to it and the filter ends.
-  void project(State& s) {
-    if (goal_moves() && (s.goal - goal_target_).squaredNorm() < 1e-24) {
+  template <class State>
+  void project(State&& s) {
+    if (goal_moves() && (s.tail(dims()) - goal_target_).squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
-      s.goal = goal_target_;
+      s.tail(dims()) = goal_target_;
     }
   }
 
-  template <class Tangent>
+  template <class State, class Tangent>
   void write(const State& s, const Tangent& k, PositionState& out) const {
     const Eigen::Index d = dims();
-    out.y = s.y;
+    out.y = s.head(d);
     out.yd = k.head(d);
     out.ydd = k.segment(d, d) / tau_;
   }
@@ -280,11 +273,13 @@ class PositionSystem
     return std::max(std::max(model_.gains.alpha_z, coupling) / tau, filter_gain_);
   }
 
+  template <class State>
   double distance2(const State& s, const PositionInput& in, const Modulation&) const {
-    return in.y_robot ? (*in.y_robot - s.y).squaredNorm() : 0.0;
+    return in.y_robot ? (*in.y_robot - s.head(dims())).squaredNorm() : 0.0;
   }
 
-  const Eigen::VectorXd& goal(const State& s) const { return s.goal; }
+  template <class State>
+  Eigen::VectorXd goal(const State& s) const { return s.tail(dims()); }
   const Eigen::VectorXd& goal_target() const { return goal_target_; }
 
  private:
@@ -330,10 +325,9 @@ class PositionSystem
     forcing_.build(basis_, model_.weights);
   }
 
-  // S_g of component k toward `goal`: g - y0 where the component is scaled, 1 where not.
-  double scale(const Eigen::VectorXd& goal, Eigen::Index k) const {
-    return model_.scaled[k] ? goal[k] - y0_[k] : 1.0;
-  }
+  // S_g of component k toward the goal's component g_k: g_k - y0_k where the
+  // component is scaled, 1 where not.
+  double scale(double goal, Eigen::Index k) const { return model_.scaled[k] ? goal - y0_[k] : 1.0; }
 
   PositionModel model_;
   GaussianBasis basis_;
