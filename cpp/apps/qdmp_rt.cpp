@@ -193,8 +193,10 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
               position_gap, orientation_gap);
   std::printf("timing: %s\n", stats.summary().c_str());
   if (!o.log_path.empty()) {
-    if (!log.write_csv(o.log_path)) {
-      std::fprintf(stderr, "qdmp-rt: cannot write %s\n", o.log_path.c_str());
+    try {
+      log.write_csv(o.log_path);
+    } catch (const FileError& e) {
+      std::fprintf(stderr, "qdmp-rt: %s\n", e.what());
       return 1;
     }
     std::printf("wrote %s\n", o.log_path.c_str());

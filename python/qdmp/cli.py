@@ -11,7 +11,7 @@ from typing import Any, List, NoReturn, Optional, Tuple
 
 import numpy as np
 
-from . import _core
+from . import _core, _files
 
 __all__ = ["main"]
 
@@ -43,8 +43,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     records = [r for _, _, o, _ in done for r in o.records]
     for r in records:
         r.setdefault("integrator", "rk4")  # every scenario runs qdmp's default scheme
-    with open(os.path.join(args.out, "metrics.json"), "w", encoding="utf-8") as f:
-        json.dump(records, f, indent=1)
+    _files.write_text(os.path.join(args.out, "metrics.json"), json.dumps(records, indent=1))
     note = ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
             "turns along the way, filtered recording noise, a recording that starts while already moving; "
             f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s. Every run is integrated with qdmp's default "
@@ -149,7 +148,8 @@ def _rollout(args: argparse.Namespace) -> int:
         columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
                    (_names("yd", tr.yd), tr.yd)]
     table = np.hstack([v.reshape(len(tr.t), -1) for _, v in columns]) + 0.0  # + 0.0: no "-0" in the file
-    np.savetxt(args.out, table, delimiter=",", header=",".join(n for n, _ in columns), comments="", fmt="%.10g")
+    _files.write_with(args.out, lambda b: np.savetxt(b, table, delimiter=",", header=",".join(n for n, _ in columns),
+                                                     comments="", fmt="%.10g"))
     print(f"wrote {len(tr.t)} samples to {args.out}")
     if args.plot:
         from . import plot

@@ -31,7 +31,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _core
+from . import _core, _files
 from ._validate import real_array
 
 __all__ = ["Demo", "default_demo", "load_demo", "save_demo", "from_rosbag", "lasa_tangents", "angular_velocity",
@@ -269,7 +269,8 @@ def save_demo(demo: Demo, path: Union[str, os.PathLike]) -> None:
     table = np.hstack(columns)
     path = os.fspath(path)
     if path.endswith(".npy"):
-        np.save(path, table)
+        _files.save_array(path, table)
         return
     names = DEMO_COLUMNS if demo.y is not None else ("t", "qw", "qx", "qy", "qz")
-    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    _files.write_with(path, lambda b: np.savetxt(b, table, delimiter=",", header=",".join(names), comments="",
+                                                 fmt="%.17g"))

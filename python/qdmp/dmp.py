@@ -327,9 +327,10 @@ class _DMP:
                                 ude_max_amplification=_amplification_limit(ude_max_amplification))
 
     def save(self, path: Any) -> None:
-        """Writes the model as versioned JSON, atomically (docs/model-format.md):
-        through a symlink to its target, keeping an existing file's permissions;
-        OSError if the file system refuses."""
+        """Writes the model as versioned JSON (docs/model-format.md, Writing): a
+        regular or new file is replaced atomically, keeping its permissions, a
+        symlink written through, a terminal or pipe written in place; anything
+        else (a device, a directory, a write-protected file) is refused, OSError."""
         self._require_fitted()
         _core.save_model(self._core, os.fspath(path))
 

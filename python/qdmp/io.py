@@ -65,7 +65,8 @@ def from_dict(d: Any, where: str = "model") -> AnyDMP:
 
 
 def save(dmp: AnyDMP, path: Union[str, os.PathLike]) -> None:
-    """Writes ``dmp`` to ``path`` as JSON, atomically (OSError if the file system refuses)."""
+    """Writes ``dmp`` to ``path`` as JSON: a regular or new file is replaced atomically, a terminal or pipe
+    is written in place, anything else is refused (OSError; docs/model-format.md, Writing)."""
     _checked(dmp)
     dmp.save(path)
 
@@ -74,10 +75,7 @@ def load(path: Union[str, os.PathLike]) -> AnyDMP:
     """Reads a model written by ``save`` (or by C++): ValueError for a corrupt,
     truncated, oversized or unknown file, OSError when it cannot be read."""
     path = os.fspath(path)
-    if os.path.isfile(path) and os.path.getsize(path) > _core.MAX_MODEL_FILE_BYTES:
-        raise ValueError(f"{path}: is larger than {_core.MAX_MODEL_FILE_BYTES} bytes: not a model file")
-    with open(path, "rb") as f:
-        raw = f.read(_core.MAX_MODEL_FILE_BYTES + 1)
+    raw = _core.read_model_file(path)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

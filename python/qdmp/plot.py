@@ -13,6 +13,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import _files
+
 __all__ = ["trajectory", "frames", "close", "Curve", "plot_components", "plot_phase_stop", "plot_lasa", "plot_sensitivity",
            "FORMULATION_LABELS"]
 
@@ -40,8 +42,14 @@ def close(fig: Any) -> None:
 
 def _finish(fig: Any, path: Optional[str]) -> Any:
     if path is not None:
-        fig.savefig(os.fspath(path), dpi=110)
+        _save(fig, path, 110)
     return fig
+
+
+def _save(fig: Any, path: Any, dpi: int) -> None:
+    """savefig through qdmp's safe writer, in the format of the path's extension."""
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower() or "png"
+    _files.write_with(path, lambda b: fig.savefig(b, dpi=dpi, format=fmt))
 
 
 def _series(obj: Any, name: str) -> Optional[np.ndarray]:
@@ -167,7 +175,7 @@ def plot_components(path: str, title: str, ylabel: str, curves: Sequence[Curve],
     fig.suptitle(title)
     rows = (len(labels) + 1) // 2
     fig.tight_layout(rect=(0, 0.035 * rows + 0.01, 1, 1))
-    fig.savefig(path, dpi=110)
+    _save(fig, path, 110)
     plt.close(fig)
     return os.path.basename(path)
 
@@ -196,7 +204,7 @@ def plot_phase_stop(path: str, t: np.ndarray, disturbance: np.ndarray, tau: np.n
     b.grid(True, alpha=0.3)
     fig.suptitle(f"Trapezoidal disturbance and temporal-scaling adaptation (27), max tau = {tau.max():.2f}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path, 110)
     plt.close(fig)
     return os.path.basename(path)
 
@@ -227,7 +235,7 @@ def plot_lasa(path: str, rows: List[Dict[str, Any]]) -> str:
     ax.grid(True, axis="y", alpha=0.3)
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", fontsize=8, ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.09, 1, 1))
-    fig.savefig(path, dpi=110)
+    _save(fig, path, 110)
     plt.close(fig)
     return os.path.basename(path)
 
@@ -291,6 +299,6 @@ def plot_sensitivity(path: str, records: List[Dict[str, Any]]) -> str:
     fig.suptitle("What drives each formulation off the demo: largest deviation from the (scaled) demo, "
                  "one property changed at a time", fontsize=11)
     fig.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.11, hspace=0.45, wspace=0.08)
-    fig.savefig(path, dpi=100)
+    _save(fig, path, 100)
     plt.close(fig)
     return os.path.basename(path)

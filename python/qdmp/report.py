@@ -6,6 +6,8 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from . import _files
+
 __all__ = ["claims", "claims_on_demos", "verdict_note", "write_report", "deviates_and_oscillates", "follows_calmly",
            "worse_with_gain", "STRETCH_TOLERANCE", "FOLLOW_TOLERANCE", "SCALE_TOLERANCE"]
 
@@ -238,5 +240,4 @@ def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_n
             lines += ["", note]
         for fig in outcome.figures:
             lines += ["", f"![{fig}]({fig})"]
-    with open(path, "w", encoding="utf-8") as f:
-        f.write("\n".join(lines) + "\n")
+    _files.write_text(path, "\n".join(lines) + "\n")

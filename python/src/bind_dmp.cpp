@@ -390,6 +390,14 @@ void bind_cartesian(py::module_& m) {
 
 void bind_model_files(py::module_& m) {
   py::register_exception<FileError>(m, "FileError", PyExc_OSError);
+  m.def("read_model_file", [](const std::string& path) { return py::bytes(read_model_file(path)); },
+        py::arg("path"),
+        "The bytes of a model file: a regular file of at most MAX_MODEL_FILE_BYTES (ValueError beyond), "
+        "anything else refused without blocking (OSError).");
+  m.def("write_file", [](const std::string& path, const py::bytes& data) { write_file_safely(path, data); },
+        py::arg("path"), py::arg("data"),
+        "Writes data to path: a regular or new file replaced atomically, a terminal or pipe written in place, "
+        "anything else refused (OSError).");
   m.def("to_json", [](const PositionDMP& d) { return to_json(d); }, py::arg("dmp"));
   m.def("to_json", [](const OrientationDMP& d) { return to_json(d); }, py::arg("dmp"));
   m.def("to_json", [](const CartesianDMP& d) { return to_json(d); }, py::arg("dmp"));

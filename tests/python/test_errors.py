@@ -127,6 +127,8 @@ CASES = {
     "load-nesting": lambda: qdmp.io.from_json('{"format": "qdmp-model", "version": 1, "weights": ' + "[" * 100 + "]" * 100 + "}"),
     "load-kernels": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), n_kernels=10**9)),
     "load-format": lambda: qdmp.io.from_dict({"format": "pickle"}),
+    "load-integrator": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), integrator="midpoint")),
+    "load-integrator-v3": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), version=3)),
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),
     "quat-rows": lambda: quat.mul(np.ones((2, 4)), np.ones((3, 4))),

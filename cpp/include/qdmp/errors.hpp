@@ -1,4 +1,4 @@
-// The one exception type of qdmp and the checks that raise it.
+// The exception types of qdmp (a rejected input, a failed file) and the checks that raise them.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,6 +19,18 @@ class InvalidArgument : public std::invalid_argument {
 
  private:
   std::string argument_;
+};
+
+// A file could not be read or written (missing, permissions, disk full):
+// not a bad argument but a failure of the file system. Python: OSError.
+class FileError : public std::runtime_error {
+ public:
+  FileError(const std::string& path, const std::string& what, int error_number = 0)
+      : std::runtime_error(path + ": " + what), error_number_(error_number) {}
+  int error_number() const noexcept { return error_number_; }
+
+ private:
+  int error_number_;
 };
 
 [[noreturn]] inline void fail(const char* argument, const std::string& what) {

@@ -18,16 +18,11 @@
 // (a demo velocity of zero). Both still load.
 #pragma once
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <climits>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -40,6 +35,7 @@
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/errors.hpp"
 #include "qdmp/limits.hpp"
+#include "qdmp/safe_file.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 
@@ -47,18 +43,6 @@ namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
 constexpr int kModelFormatVersion = 4;
-
-// A file could not be read or written (missing, permissions, disk full):
-// not a bad argument but a failure of the file system. Python: OSError.
-class FileError : public std::runtime_error {
- public:
-  FileError(const std::string& path, const std::string& what, int error_number = 0)
-      : std::runtime_error(path + ": " + what), error_number_(error_number) {}
-  int error_number() const noexcept { return error_number_; }
-
- private:
-  int error_number_;
-};
 
 using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP>;
 
@@ -447,20 +431,9 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
 
 // ---- Files ----
 
-// The text of a file of at most kMaxModelFileBytes.
+// The text of a model file: a regular file of at most kMaxModelFileBytes.
 inline std::string read_model_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, std::string("cannot be read (") + std::strerror(errno) + ")", errno);
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw FileError(path, "cannot be read (not a regular file)");
-  if (size > kMaxModelFileBytes)
-    throw InvalidArgument(path, "is larger than " + std::to_string(kMaxModelFileBytes) + " bytes: not a model file");
-  in.seekg(0);
-  std::string text(static_cast<std::size_t>(size), '\0');
-  in.read(&text[0], size);
-  if (!in) throw FileError(path, "could not be read to its end");
-  return text;
+  return read_regular_file(path, kMaxModelFileBytes, "a model file");
 }
 
 inline AnyDMP load_model(const std::string& path) { return dmp_from_json(read_model_file(path), path); }
@@ -473,72 +446,11 @@ Dmp load_model_as(const std::string& path) {
   throw InvalidArgument(path, std::string("holds a ") + kind_name(any) + " model, not the kind asked for");
 }
 
-// Writes `text` to `path` atomically: a temporary file beside the target,
-// written and synced, then renamed over it. A symlink is written through to
-// its target; an existing target keeps its permission bits. On failure the
-// target is unchanged and the temporary file removed.
-inline void write_file_atomically(const std::string& path, const std::string& text) {
-  std::string target = path;
-  char resolved[PATH_MAX];
-  struct stat link_info;
-  if (lstat(path.c_str(), &link_info) == 0 && S_ISLNK(link_info.st_mode)) {
-    if (realpath(path.c_str(), resolved)) {
-      target = resolved;
-    } else {
-      const ssize_t n = readlink(path.c_str(), resolved, sizeof resolved - 1);
-      if (n < 0) throw FileError(path, std::string("cannot follow the link (") + std::strerror(errno) + ")", errno);
-      resolved[n] = '\0';
-      const std::string link_target(resolved);
-      const std::size_t slash = path.rfind('/');
-      target = link_target[0] == '/' || slash == std::string::npos ? link_target : path.substr(0, slash + 1) + link_target;
-    }
-  }
-  const std::size_t slash = target.rfind('/');
-  const std::string folder = slash == std::string::npos ? "." : target.substr(0, slash == 0 ? 1 : slash);
-  std::string temp = folder + "/.qdmp-XXXXXX";
-  const int fd = mkstemp(&temp[0]);
-  if (fd < 0) throw FileError(path, std::string("cannot create a file beside it (") + std::strerror(errno) + ")", errno);
-  auto give_up = [&](const std::string& what) {
-    const int e = errno;
-    close(fd);
-    unlink(temp.c_str());
-    throw FileError(path, what + " (" + std::strerror(e) + ")", e);
-  };
-  struct stat existing;
-  mode_t mode;
-  if (stat(target.c_str(), &existing) == 0) {
-    mode = existing.st_mode & 07777;
-  } else {
-    const mode_t mask = umask(0);
-    umask(mask);
-    mode = 0666 & ~mask;
-  }
-  if (fchmod(fd, mode) != 0) give_up("cannot set the permissions");
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = write(fd, text.data() + done, text.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      give_up("cannot be written");
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (fsync(fd) != 0) give_up("cannot be synced");
-  if (close(fd) != 0) {
-    const int e = errno;
-    unlink(temp.c_str());
-    throw FileError(path, std::string("cannot be written (") + std::strerror(e) + ")", e);
-  }
-  if (rename(temp.c_str(), target.c_str()) != 0) {
-    const int e = errno;
-    unlink(temp.c_str());
-    throw FileError(path, std::string("cannot be replaced (") + std::strerror(e) + ")", e);
-  }
-}
-
+// Writes a trained DMP's model file (safe_file.hpp: only a regular or a new
+// file is replaced).
 template <class Dmp>
 void save_model(const Dmp& dmp, const std::string& path) {
-  write_file_atomically(path, to_json(dmp));
+  write_file_safely(path, to_json(dmp));
 }
 
 }  // namespace qdmp

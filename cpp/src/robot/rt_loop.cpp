@@ -134,23 +134,28 @@ LoopLog LoopLog::ordered() const {
   return out;
 }
 
-bool LoopLog::write_csv(const std::string& path) const {
+void LoopLog::write_csv(const std::string& path) const {
   if (written > capacity()) return ordered().write_csv(path);
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) return false;
-  std::fprintf(f, "t");
-  for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",q%ld", static_cast<long>(j + 1));
-  std::fprintf(f, ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,compute_s,lateness_s,limits\n");
+  std::string text = "t";
+  char cell[40];
+  const auto add = [&](const char* format, double v) {
+    std::snprintf(cell, sizeof cell, format, v);
+    text += cell;
+  };
+  for (Eigen::Index j = 0; j < q.cols(); ++j) text += ",q" + std::to_string(j + 1);
+  text += ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,compute_s,lateness_s,limits\n";
   for (Eigen::Index k = 0; k < rows(); ++k) {
-    std::fprintf(f, "%.17g", t[k]);
-    for (Eigen::Index j = 0; j < q.cols(); ++j) std::fprintf(f, ",%.17g", q(k, j));
-    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.17g", position(k, c));
-    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", orientation(k, c));
-    for (int c = 0; c < 4; ++c) std::fprintf(f, ",%.17g", q_dmp(k, c));
-    for (int c = 0; c < 3; ++c) std::fprintf(f, ",%.17g", omega_dmp(k, c));
-    std::fprintf(f, ",%.3e,%.3e,%d\n", compute[k], lateness[k], static_cast<int>(limit_flags[k]));
+    add("%.17g", t[k]);
+    for (Eigen::Index j = 0; j < q.cols(); ++j) add(",%.17g", q(k, j));
+    for (int c = 0; c < 3; ++c) add(",%.17g", position(k, c));
+    for (int c = 0; c < 4; ++c) add(",%.17g", orientation(k, c));
+    for (int c = 0; c < 4; ++c) add(",%.17g", q_dmp(k, c));
+    for (int c = 0; c < 3; ++c) add(",%.17g", omega_dmp(k, c));
+    add(",%.3e", compute[k]);
+    add(",%.3e", lateness[k]);
+    text += "," + std::to_string(static_cast<int>(limit_flags[k])) + "\n";
   }
-  return std::fclose(f) == 0;
+  write_file_safely(path, text);
 }
 
 ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, OrientationDMP& dmp, const LoopConfig& config)

@@ -11,7 +11,7 @@ import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
 class Formulation:
     """
     Members:
@@ -731,6 +731,10 @@ def gradient(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"
     ...
 def kinesthetic_demo(duration: typing.SupportsFloat | typing.SupportsIndex = 1.0, samples: typing.SupportsInt | typing.SupportsIndex = 1001, axis_excursion: typing.SupportsFloat | typing.SupportsIndex = 1.2, wind_up: typing.SupportsFloat | typing.SupportsIndex = 0.5, start_progress: typing.SupportsFloat | typing.SupportsIndex = 0.1, noise: typing.SupportsFloat | typing.SupportsIndex = 0.002, filter_cutoff: typing.SupportsFloat | typing.SupportsIndex = 12.0, seed: typing.SupportsInt | typing.SupportsIndex = 1, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
     ...
+def read_model_file(path: str) -> bytes:
+    """
+    The bytes of a model file: a regular file of at most MAX_MODEL_FILE_BYTES (ValueError beyond), anything else refused without blocking (OSError).
+    """
 def rollout_samples(dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex) -> int:
     ...
 @typing.overload
@@ -751,6 +755,10 @@ def to_json(dmp: OrientationDMP) -> str:
 @typing.overload
 def to_json(dmp: CartesianDMP) -> str:
     ...
+def write_file(path: str, data: bytes) -> None:
+    """
+    Writes data to path: a regular or new file replaced atomically, a terminal or pipe written in place, anything else refused (OSError).
+    """
 DEFAULT_ALPHA_X: float = 4.605170185988091
 MAX_DEMOS: int = 10000
 MAX_DIMENSIONS: int = 1000

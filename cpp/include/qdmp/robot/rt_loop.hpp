@@ -13,6 +13,7 @@
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
+#include "qdmp/safe_file.hpp"
 
 namespace qdmp::robot {
 
@@ -109,7 +110,7 @@ struct LoopLog {
   Eigen::Index slot(Eigen::Index cycle) const { return cycle % capacity(); }
   // The ring rotated so that row 0 is the oldest kept cycle (allocates; after the run).
   LoopLog ordered() const;
-  bool write_csv(const std::string& path) const;
+  void write_csv(const std::string& path) const;  // throws FileError (safe_file.hpp)
 };
 
 class ControlLoop {
