@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import io
 import os
 import re
+import stat
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Tuple, Union
 
@@ -228,6 +230,7 @@ def load_demo(path: Union[str, os.PathLike]) -> Demo:
     """Reads a CSV/TSV (with a header) or NPY demo (see the module's doc);
     ValueError naming the file and what is wrong with it."""
     path = os.fspath(path)
+    _require_regular_file(path)
     if path.endswith(".npy"):
         try:
             table = np.load(path, allow_pickle=False)
@@ -240,6 +243,12 @@ def load_demo(path: Union[str, os.PathLike]) -> Demo:
         raise ValueError(f"{path}: is a ROS bag: give the topic (qdmp.data.from_rosbag(path, topic), "
                          "qdmp fit --topic NAME)")
     return _from_text(path)
+
+
+def _require_regular_file(path: str) -> None:
+    """A demo is read from a regular file only: a pipe or a device would block or never end."""
+    if os.path.exists(path) and not os.path.isdir(path) and not stat.S_ISREG(os.stat(path).st_mode):
+        raise OSError(errno.EINVAL, f"{path}: is not a regular file: not read")
 
 
 def from_rosbag(path: Union[str, os.PathLike], topic: str, *, frame: Optional[str] = None,

@@ -95,6 +95,11 @@ def test_reading_a_pipe_or_a_device_is_refused_without_blocking(tmp_path):
         qdmp.load("/dev/null")
     with pytest.raises(OSError, match="a directory"):
         qdmp.load(tmp_path)
+    for name in ("demo.csv", "demo.npy"):
+        demo_pipe = tmp_path / name
+        os.mkfifo(demo_pipe)
+        with pytest.raises(OSError, match="not a regular file"):
+            qdmp.load_demo(demo_pipe)
 
 
 def test_hard_links_keep_sharing_the_file(tmp_path, model):
