@@ -201,6 +201,10 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
     }
     std::printf("wrote %s\n", o.log_path.c_str());
   }
+  if (!stats.stopped.empty()) {
+    std::fprintf(stderr, "qdmp-rt: %s\n", stats.stopped.c_str());
+    return 1;
+  }
   return 0;
 }
 

@@ -11,6 +11,7 @@ it), commands the robot, and steps the DMP with the measured orientation.
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
@@ -124,7 +125,7 @@ class LoopResult:
     q_dmp: np.ndarray
     omega_dmp: np.ndarray
     y_dmp: np.ndarray
-    limit_flags: np.ndarray  # bit 0: velocity scaled, bit 1: position clamped
+    limit_flags: np.ndarray  # bit 0: velocity scaled, bit 1: position clamped, bit 2: stopped (zero commanded)
     compute_time: np.ndarray
     lateness: np.ndarray
     timing: Dict[str, Any]
@@ -151,6 +152,10 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     limits is refused, naming the joint. On a redundant arm (more than 6
     joints) the null-space projection of ``limit_avoidance_gain`` (0: off)
     keeps the joints away from their limits without changing the motion.
+    The command is never non-finite: where the DMP's output, the joint
+    command or the joint reading is not finite, or the DMP's step fails, the
+    loop commands zero velocity and stops; the result keeps the log up to
+    there, ``timing["stopped"]`` says why, and a RuntimeWarning is issued.
     """
     if not isinstance(robot, KinematicChain):
         raise ValueError(f"robot: must be a qdmp.robot.KinematicChain (e.g. LWR4p()), got {type(robot).__name__}")
@@ -170,4 +175,7 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     q0 = vector("q_joints0", q_joints0, robot.dof)
     runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
     out = runner(dmp._core, robot._chain, q0, config, float(servo_time_constant))
-    return LoopResult(*out)
+    result = LoopResult(*out)
+    if result.timing["stopped"]:
+        warnings.warn(f"run_loop: {result.timing['stopped']}", RuntimeWarning, stacklevel=2)
+    return result

@@ -28,6 +28,7 @@ py::dict timing_dict(const TimingStats& s) {
   d["realtime"] = s.realtime;
   d["realtime_message"] = s.realtime_message;
   d["summary"] = s.summary();
+  d["stopped"] = s.stopped;
   return d;
 }
 

@@ -193,6 +193,22 @@ TEST(Robot, LimitsAreRespectedAndFlagged) {
   EXPECT_EQ(r.flags(), 2);
 }
 
+// A NaN or infinite command, or a NaN joint reading, never reaches the arm:
+// the limits give zero velocity and say so.
+TEST(Robot, LimitsTurnANonFiniteCommandIntoZero) {
+  const JointLimits limits = lwr4p_limits();
+  for (double bad : {std::nan(""), double(INFINITY), -double(INFINITY)}) {
+    for (bool in_reading : {false, true}) {
+      JointVector q = JointVector::Zero(7), qdot = JointVector::Constant(7, 0.1);
+      (in_reading ? q : qdot)[3] = bad;
+      const LimitReport r = apply_limits(q, qdot, limits, 1e-3);
+      EXPECT_TRUE(r.not_finite);
+      EXPECT_EQ(r.flags() & 4, 4);
+      EXPECT_TRUE(qdot.isZero(0.0)) << qdot.transpose();
+    }
+  }
+}
+
 TEST(Robot, UrdfChainMatchesTheBuiltInLwr4p) {
   KinematicChain from_file = KinematicChain::from_urdf(QDMP_TEST_DATA "/lwr4p.urdf", "base", "flange");
   KinematicChain built_in = lwr4p();

@@ -241,3 +241,17 @@ def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, 
     assert run.returncode == 0, run.stderr
     assert "ImportError: qdmp.robot: this qdmp was built without its robot part" in run.stdout
     assert "liborocos-kdl-dev" in run.stdout
+
+
+def test_qdmp_rt_stops_a_diverging_model_at_zero_velocity_and_keeps_its_log(tmp_path):
+    demo = qdmp.robot.experiment_demo()
+    d = qdmp.io.to_dict(qdmp.OrientationDMP(10).fit(demo.t, demo.q))
+    d["weights"] = np.full(np.shape(d["weights"]), 1e308).tolist()
+    model, log = tmp_path / "diverging.json", tmp_path / "log.csv"
+    qdmp.io.from_dict(d).save(model)
+    run = subprocess.run([_qdmp_rt(), "--model", str(model), "--free-run", "--duration", "0.2", "--log", str(log)],
+                         capture_output=True, text=True)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "the DMP's step failed" in run.stderr and "zero joint velocity commanded" in run.stderr
+    table = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
+    assert 1 <= len(table) < 200 and int(table[-1, -1]) & 4

@@ -253,3 +253,47 @@ def test_save_keeps_permissions_writes_through_links_and_fails_cleanly(small_dem
 def test_quat_checks_what_the_conventions_promise(bad, call):
     with pytest.raises(ValueError, match="q(_goal)?: "):
         call(bad)
+
+
+def _diverging(small_demo):
+    """A model the loader accepts whose run leaves the doubles: weights 1e308."""
+    d = qdmp.io.to_dict(qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q))
+    d["weights"] = np.full(np.shape(d["weights"]), 1e308).tolist()
+    return qdmp.io.from_dict(d)
+
+
+@pytest.mark.parametrize("make", ["weights", "z_c", "e_c"])
+def test_a_step_that_leaves_the_doubles_raises_and_never_returns_nan(small_demo, make):
+    if make == "weights":
+        dmp, inputs = _diverging(small_demo), {}
+    else:
+        dmp, inputs = qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q), {make: [1e300, -1e300, 1e300]}
+    dmp.reset()
+    with pytest.raises(RuntimeError, match="not finite: the run diverged"):
+        for _ in range(100):
+            s = dmp.step(1e-3, **inputs)
+            assert np.isfinite(s.q).all() and np.isfinite(s.omega).all()
+    with pytest.raises(RuntimeError, match="diverged"):
+        dmp.step(1e-3)  # until reset()
+    if inputs:
+        dmp.reset()
+        assert np.isfinite(dmp.step(1e-3).q).all()  # reset() starts afresh
+    with pytest.raises(RuntimeError, match="diverged"):
+        _diverging(small_demo).rollout(dt=1e-3)
+
+
+@pytest.mark.parametrize("kind", ["orientation", "cartesian"])
+def test_a_diverging_dmp_stops_the_loop_at_zero_velocity_and_keeps_the_log(small_demo, kind):
+    bad = _diverging(small_demo)
+    if kind == "cartesian":
+        d = qdmp.io.to_dict(qdmp.CartesianDMP(10).fit(small_demo.t, small_demo.y, small_demo.q))
+        d["orientation"]["weights"] = np.full(np.shape(d["orientation"]["weights"]), 1e308).tolist()
+        bad = qdmp.io.from_dict(d)
+    arm = qdmp.robot.LWR4p()
+    with pytest.warns(RuntimeWarning, match="the DMP's step failed"):
+        r = qdmp.robot.run_loop(bad, arm, qdmp.robot.EXPERIMENT_SEED, duration=0.5, clik=False)
+    assert 1 <= len(r.t) < 500 and r.timing["cycles"] == len(r.t)
+    assert np.isfinite(r.qdot).all() and np.isfinite(r.q_joints).all()
+    assert r.limit_flags[-1] & 4 and np.all(r.qdot[-1] == 0.0)
+    assert "zero joint velocity commanded" in r.timing["stopped"]
+

@@ -176,6 +176,8 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation_.write(orientation_part(s), orientation_part(k), out);
   }
 
+  static bool finite(const CartesianSample& s) { return PositionSystem::finite(s) && OrientationSystem::finite(s); }
+
   bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }
 
   double fastest_rate(double tau, const Modulation& m, const CartesianInput& in) const {

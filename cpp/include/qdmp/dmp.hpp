@@ -16,6 +16,7 @@
 //   distance2(s, input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   fastest_rate(tau, modulation, input)   1/s, for the substep rule
 //   write(s, tangent, sample)     the sample at s from its last derivative
+//   finite(sample)                whether every value of the sample is finite
 //   goal(s), goal_moves()
 // The runner integrates the system's state together with log x, the phase,
 // whose rate -alpha_x / tau (1 + ...) may depend on the state (phase
@@ -27,6 +28,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -202,6 +204,7 @@ class DMP {
     tau_ = tau;
     plain_timing_ = modulated_timing(Modulation{}, system_.alpha_x(), tau_, 0.0);
     clock_.reset();
+    diverged_ = false;
     rate_.setZero(n);
     work_.resize(n);
     evaluate(Input{});
@@ -227,9 +230,11 @@ class DMP {
     system_.require_trained();
     require_positive(dt, "dt");
     system_.check(in);
+    if (diverged_) diverged();
     integrate_over(dt, in);
     clock_.advance(dt);
     evaluate(in);
+    if (!system_.finite(sample_)) diverged();
     return sample_;
   }
 
@@ -284,6 +289,17 @@ class DMP {
   Goal goal() const { return system_.goal(system_part(state_)); }  // the current goal (it moves under the goal filter)
 
  private:
+  // Out of line: the step's common path stays small.
+  [[noreturn]] EIGEN_DONT_INLINE void diverged() {
+    diverged_ = true;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "dmp: the step's output at t = %.6g s is not finite: the run diverged (gains or inputs past what "
+                  "the integrator carries at this dt); call reset()",
+                  clock_.now());
+    throw Diverged(text);
+  }
+
   // The flow of a run with one step's inputs, for the integrators.
   struct Flow {
     DMP& dmp;
@@ -382,6 +398,7 @@ class DMP {
   State state_;  // [the system's state, log x]
   State rate_;   // the flow's derivative at state_, from the last evaluate()
   bool rate_held_ = false;  // rate_ was evaluated without inputs
+  bool diverged_ = false;   // a step's output was not finite: the run needs reset()
   Timing plain_timing_;     // the timing without phase stopping or tau adaptation
   StepWorkspace<State> work_;
   double phase_log_ = 0.0, phase_ = 1.0;

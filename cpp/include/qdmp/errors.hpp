@@ -33,6 +33,14 @@ class FileError : public std::runtime_error {
   int error_number_;
 };
 
+// A run whose state is no longer finite (a diverged integration: gains or
+// inputs past what the integrator can carry). The step throws it instead of
+// returning a non-finite sample; the run needs reset(). Python: RuntimeError.
+class Diverged : public std::runtime_error {
+ public:
+  explicit Diverged(const std::string& what) : std::runtime_error(what) {}
+};
+
 [[noreturn]] inline void fail(const char* argument, const std::string& what) {
   throw InvalidArgument(argument, what);
 }

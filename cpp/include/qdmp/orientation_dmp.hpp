@@ -458,6 +458,12 @@ class OrientationSystem
     }
   }
 
+  // Every value finite: their sum is (a NaN or an infinity carries through
+  // it; only values near 1e308, diverged anyway, overflow it).
+  static bool finite(const OrientationState& s) {
+    return std::isfinite(s.q.sum() + s.omega.sum() + s.domega.sum());
+  }
+
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
   // The fastest rate of the system (1/s), for the substep rule.

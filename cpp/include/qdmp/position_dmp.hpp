@@ -265,6 +265,9 @@ class PositionSystem
     out.ydd = k.segment(d, d) / tau_;
   }
 
+  // Every value finite (OrientationSystem::finite).
+  static bool finite(const PositionState& s) { return std::isfinite(s.y.sum() + s.yd.sum() + s.ydd.sum()); }
+
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
   // The fastest rate of the system (1/s), for the substep rule.

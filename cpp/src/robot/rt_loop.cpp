@@ -194,9 +194,10 @@ void ControlLoop::prepare() {
   chain_.check_within_limits(q_, "robot");  // a start outside the limits is refused, naming the joint
   chain_.forward(q_, measured_);
   hold_position_ = measured_.position;
+  stop_reason_.clear();
 }
 
-void ControlLoop::cycle(Eigen::Index k) {
+bool ControlLoop::cycle(Eigen::Index k) {
   robot_.read(q_);
   chain_.forward(q_, measured_);
   chain_.jacobian(q_, jacobian_);
@@ -217,15 +218,25 @@ void ControlLoop::cycle(Eigen::Index k) {
     omega_ref = s.omega;
     log_.t[log_.slot(k)] = s.t;
   }
-  Vec6 twist;
-  if (config_.clik) {
-    twist = clik_twist(reference_, v_ref, omega_ref, measured_, config_.position_gain, config_.orientation_gain);
+  const bool dmp_finite = reference_.position.allFinite() && v_ref.allFinite() &&
+                          reference_.orientation.allFinite() && omega_ref.allFinite();
+  if (!dmp_finite && stop_reason_.empty()) stop_reason_ = "the DMP's output is not finite";
+  if (stop_reason_.empty()) {
+    Vec6 twist;
+    if (config_.clik) {
+      twist = clik_twist(reference_, v_ref, omega_ref, measured_, config_.position_gain, config_.orientation_gain);
+    } else {
+      twist << v_ref, omega_ref;
+    }
+    damped_pinv_solve(jacobian_, twist, config_.damping, qdot_);
+    limit_avoidance_.add(jacobian_, config_.damping, q_, chain_.limits(), config_.limit_avoidance_gain, qdot_);
   } else {
-    twist << v_ref, omega_ref;
+    qdot_.setZero();  // stopping: zero velocity
   }
-  damped_pinv_solve(jacobian_, twist, config_.damping, qdot_);
-  limit_avoidance_.add(jacobian_, config_.damping, q_, chain_.limits(), config_.limit_avoidance_gain, qdot_);
-  const LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
+  LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
+  if (limits.not_finite && stop_reason_.empty())
+    stop_reason_ = q_.allFinite() ? "the joint command is not finite" : "the robot's joint reading is not finite";
+  limits.not_finite = limits.not_finite || !stop_reason_.empty();
   robot_.write(qdot_, config_.period);
 
   const Eigen::Index row = log_.slot(k);
@@ -239,16 +250,22 @@ void ControlLoop::cycle(Eigen::Index k) {
   log_.limit_flags[row] = limits.flags();
   log_.written = k + 1;
 
+  if (!stop_reason_.empty()) return false;
   const Quat* robot_orientation = config_.feed_robot_to_dmp ? &measured_.orientation : nullptr;
-  if (cartesian_dmp_) {
-    CartesianInput in;
-    in.orientation.q_robot = robot_orientation;
-    cartesian_dmp_->step(config_.period, in);
-  } else {
-    OrientationInput in;
-    in.q_robot = robot_orientation;
-    orientation_dmp_->step(config_.period, in);
+  try {
+    if (cartesian_dmp_) {
+      CartesianInput in;
+      in.orientation.q_robot = robot_orientation;
+      cartesian_dmp_->step(config_.period, in);
+    } else {
+      OrientationInput in;
+      in.q_robot = robot_orientation;
+      orientation_dmp_->step(config_.period, in);
+    }
+  } catch (const std::exception& e) {
+    stop_reason_ = std::string("the DMP's step failed (") + e.what() + ")";  // the next cycle commands zero
   }
+  return true;
 }
 
 TimingStats ControlLoop::run() {
@@ -270,7 +287,7 @@ TimingStats ControlLoop::run() {
       }
     }
     const double woke = now_seconds();
-    cycle(k);
+    const bool go_on = cycle(k);
     const double done = now_seconds();
     const Eigen::Index row = log_.slot(k);
     log_.compute[row] = done - woke;
@@ -278,13 +295,18 @@ TimingStats ControlLoop::run() {
     stats.compute_max = std::max(stats.compute_max, log_.compute[row]);
     stats.lateness_max = std::max(stats.lateness_max, log_.lateness[row]);
     if (config_.wall_clock && done > deadline + config_.period) ++stats.deadline_misses;
+    if (!go_on) {
+      stats.stopped = "stopped at t = " + std::to_string(log_.t[row]) + " s: " + stop_reason_ +
+                      "; zero joint velocity commanded";
+      break;
+    }
   }
   // Median and p99 over the kept cycles (the last log_capacity); max and
   // deadline misses over all of them. Nothing grows with the run's length.
   const Eigen::Index kept = log_.rows();
   const std::vector<double> compute(log_.compute.data(), log_.compute.data() + kept);
   const std::vector<double> lateness(log_.lateness.data(), log_.lateness.data() + kept);
-  stats.cycles = static_cast<long>(cycles_);
+  stats.cycles = static_cast<long>(log_.written);
   stats.compute_median = percentile(compute, 0.5);
   stats.compute_p99 = percentile(compute, 0.99);
   stats.lateness_median = percentile(lateness, 0.5);

@@ -99,7 +99,10 @@ class LimitAvoidance {
 struct LimitReport {
   bool velocity_scaled = false;
   bool position_clamped = false;
-  unsigned char flags() const { return (velocity_scaled ? 1u : 0u) | (position_clamped ? 2u : 0u); }
+  bool not_finite = false;  // the command (or the joint reading) was not finite: zero was commanded
+  unsigned char flags() const {
+    return (velocity_scaled ? 1u : 0u) | (position_clamped ? 2u : 0u) | (not_finite ? 4u : 0u);
+  }
 };
 
 // Makes qdot respect both limits: first scales it uniformly (keeping its
@@ -108,10 +111,16 @@ struct LimitReport {
 // exceeding the velocity limit; a joint already outside its range (which the
 // loop refuses at the start) is moved back at most at its velocity limit. So
 // after this |qdot_i| <= velocity_i always, and the next position is within
-// the range whenever one step at the velocity limit can reach it. Allocates
-// nothing.
+// the range whenever one step at the velocity limit can reach it. A command
+// or joint reading that is not finite gives zero velocity (not_finite), never
+// NaN. Allocates nothing.
 inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const JointLimits& limits, double dt) {
   LimitReport report;
+  if (!(qdot.allFinite() && q.allFinite())) {
+    qdot.setZero();
+    report.not_finite = true;
+    return report;
+  }
   double scale = 1.0;
   for (Eigen::Index i = 0; i < qdot.size(); ++i) {
     const double v = std::abs(qdot[i]);

@@ -83,6 +83,11 @@ struct TimingStats {
   long deadline_misses = 0;
   bool realtime = false;
   std::string realtime_message;
+  // Why the run stopped before its end (empty: it ran to its end). The loop
+  // stops, with zero joint velocity commanded, when the DMP's output or the
+  // joint command is not finite or the DMP's step fails; the log keeps every
+  // cycle up to the stop.
+  std::string stopped;
   std::string summary() const;
 };
 
@@ -100,7 +105,8 @@ struct LoopLog {
   Vec3Stack omega_dmp;
   RowMatrix y_dmp;
   Eigen::VectorXd compute, lateness;
-  Eigen::Matrix<unsigned char, Eigen::Dynamic, 1> limit_flags;  // bit 0: velocity scaled, bit 1: position clamped
+  // bit 0: velocity scaled, bit 1: position clamped, bit 2: stopped (zero commanded)
+  Eigen::Matrix<unsigned char, Eigen::Dynamic, 1> limit_flags;
 
   Eigen::Index written = 0;  // cycles logged so far
 
@@ -124,8 +130,11 @@ class ControlLoop {
   // Allocates the log and reads the start pose; run() calls it.
   void prepare();
   // One cycle at index k (k < cycles()): read, FK, Jacobian, IK, limits,
-  // command, log, DMP step. Allocates nothing.
-  void cycle(Eigen::Index k);
+  // command, log, DMP step. Allocates nothing. False when the run must stop
+  // (stop_reason()): the cycle then commanded zero velocity; a DMP step that
+  // fails stops the run at the next cycle, which commands zero.
+  bool cycle(Eigen::Index k);
+  const std::string& stop_reason() const { return stop_reason_; }
   // prepare(), then every cycle at its deadline; the DMP should be reset().
   TimingStats run();
   const LoopLog& log() const { return log_; }
@@ -145,6 +154,7 @@ class ControlLoop {
   LimitAvoidance limit_avoidance_;
   Pose measured_, reference_;
   Eigen::Vector3d hold_position_ = Eigen::Vector3d::Zero();
+  std::string stop_reason_;  // empty while the run goes on
 };
 
 }  // namespace qdmp::robot
