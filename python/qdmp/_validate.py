@@ -27,7 +27,7 @@ def real_array(name: str, value: Any) -> np.ndarray:
         arr = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
         raise ValueError(f"{name}: must be an array of real numbers ({exc})") from None
-    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+    if arr.dtype == object or arr.dtype == bool or not np.issubdtype(arr.dtype, np.number):
         raise ValueError(f"{name}: must be an array of real numbers, got dtype {arr.dtype}")
     if np.iscomplexobj(arr):
         raise ValueError(f"{name}: must be real, got complex numbers")
@@ -120,11 +120,17 @@ def finite_number(name: str, value: Any) -> float:
     return float(arr)
 
 
+def _real_number(name: str, value: Any, what: str) -> float:
+    """A real number given as one (not a string, a bool or an array of several)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: must be {what}, got {value!r} ({type(value).__name__})")
+    return float(value)
+
+
 def positive(name: str, value: Any) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number > 0, got {value!r}") from None
+    number = _real_number(name, value, "a number > 0")
     if not np.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
     return number

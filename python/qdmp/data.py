@@ -201,9 +201,25 @@ def _delimiter(line: str) -> str:
     return ","
 
 
+# A number as a CSV writer writes it: Python's float() also takes "1_0" (as 10)
+# and " inf " with spaces, which no recording holds.
+_NUMBER = re.compile(r"\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*|\s*[-+]?(nan|inf|infinity)\s*",
+                     re.IGNORECASE | re.ASCII)
+
+
+def _number(cell: str) -> float:
+    if not _NUMBER.fullmatch(cell):
+        raise ValueError(cell)
+    return float(cell)
+
+
 def _from_text(path: str) -> Demo:
-    with open(path, newline="", encoding="utf-8-sig") as f:  # -sig: a BOM (Excel's CSV) is not a column name
-        text = f.read()
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as f:  # -sig: a BOM (Excel's CSV) is not a column name
+            text = f.read()
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: is not UTF-8 text ({exc.reason} at byte {exc.start}): a demo is CSV/TSV text "
+                         "or NPY") from None
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise ValueError(f"{path}: is empty (or its first line is): a demo file starts with a header line")
@@ -219,7 +235,7 @@ def _from_text(path: str) -> Demo:
     for i, (k, r) in enumerate(body):
         for j, col in enumerate(wanted):
             try:
-                table[i, j] = float(r[col])
+                table[i, j] = _number(r[col])
             except ValueError:
                 raise ValueError(f"{path}: line {k}, column {header[col].strip()!r}: {r[col]!r} is not a number") from None
     y = table[:, 5:8] if table.shape[1] == 8 else None
@@ -236,8 +252,8 @@ def load_demo(path: Union[str, os.PathLike]) -> Demo:
             table = np.load(path, allow_pickle=False)
         except ValueError as exc:
             raise ValueError(f"{path}: not a numeric NPY array ({exc})") from None
-        if not np.issubdtype(table.dtype, np.number):
-            raise ValueError(f"{path}: must hold numbers, got dtype {table.dtype}")
+        if not (np.issubdtype(table.dtype, np.integer) or np.issubdtype(table.dtype, np.floating)):
+            raise ValueError(f"{path}: must hold real numbers, got dtype {table.dtype}")
         return _from_npy(np.asarray(table, dtype=np.float64), path)
     if path.endswith((".bag", ".db3", ".mcap")) or os.path.isdir(path):
         raise ValueError(f"{path}: is a ROS bag: give the topic (qdmp.data.from_rosbag(path, topic), "

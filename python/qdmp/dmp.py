@@ -218,6 +218,22 @@ class _DMP:
         _DMP.__init__(dmp, core)
         return dmp
 
+    def __copy__(self) -> "_DMP":
+        """A DMP of its own: the model, settings and current run copied (not shared)."""
+        return type(self)._from_core(self._core.__copy__())
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "_DMP":
+        return self.__copy__()
+
+    def __reduce__(self) -> Tuple[Any, Tuple[str]]:
+        """Pickled as its model file (docs/model-format.md): the model, the
+        modulation and the integrator; it unpickles reset, at the start of a run."""
+        if not self._core.trained:
+            raise ValueError("dmp: is not trained: an untrained DMP has no model file to pickle; call fit() first")
+        from . import io
+
+        return io.from_json, (io.to_json(self),)
+
     @staticmethod
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
         alpha_z = positive("alpha_z", alpha_z)
@@ -539,7 +555,9 @@ class OrientationDMP(_DMP):
         added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
         and ``eta``).
         """
-        try:  # the fast path converts nothing; the core checks values and state
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
             return self._core.step(dt, q_robot, z_c, e_c)
         except TypeError:
             return self._step_slow(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
@@ -661,7 +679,9 @@ class PositionDMP(_Positions, _DMP):
         """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``).
         ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
         ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
-        try:  # the fast path converts nothing; the core checks values and state
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
             return self._core.step(dt, y_robot, z_c, y_c)
         except TypeError:
             return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
@@ -787,7 +807,9 @@ class CartesianDMP(_Positions, _DMP):
         Coupling terms of eq. (28): ``z_c_position``, ``y_c`` for the position
         part, ``z_c_orientation``, ``e_c`` for the orientation part.
         """
-        try:  # the fast path converts nothing; the core checks values and state
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
             return self._core.step(dt, y_robot, q_robot, z_c_position, y_c, z_c_orientation, e_c)
         except TypeError:
             return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),

@@ -185,10 +185,11 @@ def make_continuous(q: Any) -> np.ndarray:
 def normalize(q: Any) -> np.ndarray:
     """Unit-norm copy; rejects a quaternion of norm ~0."""
     q2, single = quaternions("q", q)
-    norms = np.linalg.norm(q2, axis=1)
+    largest = np.max(np.abs(q2), axis=1, keepdims=True)  # scaled first: the squares of 1e300 overflow
+    norms = np.linalg.norm(q2 / np.where(largest > 0.0, largest, 1.0), axis=1) * largest[:, 0]
     if np.any(norms < 1e-12):
         raise ValueError(f"q: row {int(np.argmax(norms < 1e-12))} has norm ~0 and cannot be normalised")
-    return _result(q2 / norms[:, None], single)
+    return _result((q2 / largest) / (norms[:, None] / largest), single)
 
 
 def from_scipy(xyzw: Any) -> np.ndarray:

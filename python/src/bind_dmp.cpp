@@ -239,7 +239,8 @@ void bind_position(py::module_& m) {
              PositionInput in{y_robot ? &*y_robot : nullptr, z_c ? &*z_c : nullptr, y_c ? &*y_c : nullptr};
              return d.step(dt, in);
            },
-           py::arg("dt"), py::arg("y_robot") = py::none(), py::arg("z_c") = py::none(), py::arg("y_c") = py::none(),
+           py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(),
+           py::arg("z_c").noconvert() = py::none(), py::arg("y_c").noconvert() = py::none(),
            py::return_value_policy::copy)
       .def("rollout",
            [](PositionDMP& d, double dt, OptDouble duration, OptVec y0, OptVec goal, OptVec yd0, OptDouble tau,
@@ -292,7 +293,8 @@ void bind_orientation(py::module_& m) {
              OrientationInput in{q_robot ? &*q_robot : nullptr, z_c ? &*z_c : nullptr, e_c ? &*e_c : nullptr};
              return d.step(dt, in);
            },
-           py::arg("dt"), py::arg("q_robot") = py::none(), py::arg("z_c") = py::none(), py::arg("e_c") = py::none(),
+           py::arg("dt").noconvert(), py::arg("q_robot").noconvert() = py::none(),
+           py::arg("z_c").noconvert() = py::none(), py::arg("e_c").noconvert() = py::none(),
            py::return_value_policy::copy)
       .def("rollout",
            [](OrientationDMP& d, double dt, OptDouble duration, OptQuat q0, OptQuat goal, OptVec3 omega0, OptDouble tau,
@@ -368,9 +370,10 @@ void bind_cartesian(py::module_& m) {
                                                z_c_orientation ? &*z_c_orientation : nullptr, e_c ? &*e_c : nullptr};
              return d.step(dt, in);
            },
-           py::arg("dt"), py::arg("y_robot") = py::none(), py::arg("q_robot") = py::none(),
-           py::arg("z_c_position") = py::none(), py::arg("y_c") = py::none(), py::arg("z_c_orientation") = py::none(),
-           py::arg("e_c") = py::none(), py::return_value_policy::copy)
+           py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(),
+           py::arg("q_robot").noconvert() = py::none(), py::arg("z_c_position").noconvert() = py::none(),
+           py::arg("y_c").noconvert() = py::none(), py::arg("z_c_orientation").noconvert() = py::none(),
+           py::arg("e_c").noconvert() = py::none(), py::return_value_policy::copy)
       .def("rollout",
            [](CartesianDMP& d, double dt, OptDouble duration, OptVec y0, OptVec y_goal, OptVec yd0, OptQuat q0,
               OptQuat q_goal, OptVec3 omega0, OptDouble tau, bool align_goal, bool demo_velocity,

@@ -218,3 +218,27 @@ def test_a_bag_fits_and_rolls_out_from_the_command_line(tmp_path, demo, capsys):
     assert os.path.getsize(png) > 10000
     assert cli.main(["fit", bag, "--out", model]) == 2
     assert "is a ROS bag: give the topic" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("cell", ["1_0", "0x1p3", "1.0.0", "", "١"])
+def test_a_cell_that_is_not_a_number_as_recordings_write_it_is_refused(tmp_path, demo, cell):
+    path = tmp_path / "demo.csv"
+    save_demo(demo, path)
+    lines = path.read_text().splitlines()
+    fields = lines[3].split(",")
+    fields[1] = cell
+    lines[3] = ",".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="line 4, column 'x'"):
+        load_demo(path)
+
+
+def test_a_complex_npy_and_a_non_utf8_csv_are_refused_naming_the_file(tmp_path, demo):
+    table = np.hstack([demo.t[:, None], demo.q]).astype(complex)
+    np.save(tmp_path / "c.npy", table)
+    with pytest.raises(ValueError, match="c.npy: must hold real numbers, got dtype complex128"):
+        load_demo(tmp_path / "c.npy")
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes("t,qw,qx,qy,qz,note\n0,1,0,0,0,caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match="latin.csv: is not UTF-8 text"):
+        load_demo(latin)

@@ -128,6 +128,9 @@ CASES = {
     "load-kernels": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), n_kernels=10**9)),
     "load-format": lambda: qdmp.io.from_dict({"format": "pickle"}),
     "load-integrator": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), integrator="midpoint")),
+    "load-rotation-weight-v1": lambda: qdmp.io.from_dict(
+        dict(qdmp.io.to_dict(qdmp.load(os.path.join(os.path.dirname(__file__), "..", "data", "format_v1",
+                                                   "cartesian.json"))), version=1, rotation_weight=0.5)),
     "load-integrator-v3": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), version=3)),
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),

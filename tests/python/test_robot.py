@@ -64,6 +64,33 @@ def test_urdf_chain_matches(arm):
         KinematicChain.from_urdf(os.path.join(DATA, "lwr4p.urdf"), "base", "nowhere")
 
 
+@pytest.mark.parametrize("change, message", [
+    (('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>'), "joint 'joint1' has no rotation axis"),
+    (('velocity="1.9198621771937625"', 'velocity="0"'), "joint 'joint1' needs a velocity limit > 0"),
+    (('velocity="1.9198621771937625"', 'velocity="-2"'), "joint 'joint1' needs a velocity limit > 0"),
+])
+def test_a_urdf_joint_without_an_axis_or_a_velocity_limit_is_refused(tmp_path, change, message):
+    text = open(os.path.join(DATA, "lwr4p.urdf"), encoding="utf-8").read()
+    old, new = change
+    assert old in text
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(ValueError, match=message):
+        KinematicChain.from_urdf(str(path), "base", "flange")
+
+
+def test_a_continuous_urdf_joint_without_a_limit_element_is_refused(tmp_path):
+    text = open(os.path.join(DATA, "lwr4p.urdf"), encoding="utf-8").read()
+    start = text.index('<joint name="joint1"')
+    end = text.index("</joint>", start)
+    joint = text[start:end]
+    limit = joint[joint.index("<limit"):joint.index("/>", joint.index("<limit")) + 2]
+    path = tmp_path / "arm.urdf"
+    path.write_text(text[:start] + joint.replace('type="revolute"', 'type="continuous"').replace(limit, "") + text[end:])
+    with pytest.raises(ValueError, match="joint 'joint1' needs a velocity limit > 0 .*got none"):
+        KinematicChain.from_urdf(str(path), "base", "flange")
+
+
 def test_dh_chain_and_bad_input():
     chain = KinematicChain([[0, 0, 0.5, 0], [0.3, 0, 0, 0]], lower=[-3, -3], upper=[3, 3], velocity=[1, 1])
     assert chain.dof == 2

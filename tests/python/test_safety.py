@@ -297,3 +297,56 @@ def test_a_diverging_dmp_stops_the_loop_at_zero_velocity_and_keeps_the_log(small
     assert r.limit_flags[-1] & 4 and np.all(r.qdot[-1] == 0.0)
     assert "zero joint velocity commanded" in r.timing["stopped"]
 
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+@pytest.mark.parametrize("dt", ["1e-3", True, np.bool_(True), b"1", [1e-3], None])
+def test_step_takes_dt_as_a_number_only(small_demo, kind, dt):
+    dmp = _fitted(kind, small_demo)
+    dmp.reset()
+    with pytest.raises(ValueError, match="dt: must be a number > 0"):
+        dmp.step(dt)
+    assert dmp.step(np.float64(1e-3)).t == pytest.approx(1e-3) and dmp.step(np.array(1e-3)).t == pytest.approx(2e-3)
+
+
+@pytest.mark.parametrize("bad", [np.array([1, 0, 0, 0], dtype=object), np.array([True, False, False, False]),
+                                 ["1", "0", "0", "0"], np.array([1, 0, 0, 0], dtype=complex)])
+def test_a_robot_orientation_of_anything_but_real_numbers_is_refused(small_demo, bad):
+    dmp = _fitted("orientation", small_demo)
+    dmp.reset()
+    with pytest.raises(ValueError, match="q_robot: must be"):
+        dmp.step(1e-3, q_robot=bad)
+    assert dmp.step(1e-3, q_robot=[1, 0, 0, 0]).t == pytest.approx(1e-3)  # a list of numbers is fine
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-150, 1.0, 1e150, 1e300])
+def test_normalize_and_exp_hold_for_huge_and_tiny_finite_values(scale):
+    q = scale * np.array([0.5, -0.5, 0.5, 0.5])
+    if scale < 1e-12:
+        with pytest.raises(ValueError, match="norm ~0"):
+            quat.normalize(q)
+    else:
+        assert np.allclose(quat.normalize(q), [0.5, -0.5, 0.5, 0.5], rtol=0, atol=1e-15)
+    e = quat.exp([scale, 0.0, 0.0])
+    assert np.isfinite(e).all() and np.linalg.norm(e) == pytest.approx(1.0, abs=1e-15)
+    assert e == pytest.approx([np.cos(scale), np.sin(scale), 0.0, 0.0], abs=1e-15)
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+def test_a_copy_is_a_dmp_of_its_own_and_a_pickle_is_its_model_file(small_demo, kind):
+    import copy
+    import pickle
+
+    dmp = _fitted(kind, small_demo, integrator="euler")
+    dmp.reset()
+    dmp.step(1e-3)
+    for twin in (copy.copy(dmp), copy.deepcopy(dmp)):
+        assert twin._core is not dmp._core and type(twin) is type(dmp)
+        assert twin.step(1e-3).t == pytest.approx(2e-3)  # the run was copied too
+        assert dmp.sample.t == pytest.approx(1e-3)       # and the original did not move
+    back = pickle.loads(pickle.dumps(dmp))
+    assert type(back) is type(dmp) and back.integrator == "euler" and back.sample.t == 0.0
+    field = "y" if kind == "position" else "q"
+    assert np.array_equal(getattr(back.rollout(dt=0.01), field), getattr(dmp.rollout(dt=0.01), field))
+    with pytest.raises(ValueError, match="not trained"):
+        pickle.dumps(_untrained(kind))

@@ -265,7 +265,11 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
   s.modulation.stop_gain = r.nonnegative("stop_gain");
   s.modulation.coupling = r.choice("coupling", {"spatial"}, true) < 0 ? Coupling::None : Coupling::Spatial;
   s.modulation.coupling_gain = r.nonnegative("coupling_gain");
-  if (with_rotation_weight) s.modulation.rotation_weight = r.nonnegative("rotation_weight");
+  if (with_rotation_weight)
+    s.modulation.rotation_weight = r.nonnegative("rotation_weight");
+  else if (r.has("rotation_weight"))
+    r.fail_field("rotation_weight", s.version < 2 ? "is not a field of format version 1"
+                                                  : "is a field of Cartesian models only");
   if (with_formulation) s.formulation = r.choice("formulation", {"error", "ude"}) == 1 ? Formulation::Ude : Formulation::Error;
   if (s.version >= 4)
     s.integrator = r.choice("integrator", {"rk4", "euler"}) == 1 ? Integrator::SemiImplicitEuler : Integrator::RungeKutta4;

@@ -206,7 +206,7 @@ EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
     q.tail<3>() = detail::wide_series(detail::kSincSeries, r2) * v;
     return q;
   }
-  const double r = std::sqrt(r2);
+  const double r = std::isfinite(r2) ? std::sqrt(r2) : v.stableNorm();  // |v| past 1e154: its square overflows
   q[0] = std::cos(r);
   q.tail<3>() = (std::sin(r) / r) * v;
   return q;

@@ -45,13 +45,21 @@ KinematicChain KinematicChain::from_urdf(const std::string& path, const std::str
       case urdf::Joint::REVOLUTE:
       case urdf::Joint::CONTINUOUS: {
         const KDL::Vector axis(joint->axis.x, joint->axis.y, joint->axis.z);
-        chain.addSegment(KDL::Segment(child->name, KDL::Joint(joint->name, origin.p, origin.M * axis, KDL::Joint::RotAxis),
+        const double axis_length = axis.Norm();
+        if (!(std::isfinite(axis_length) && axis_length > 1e-9))
+          fail("path", path + ": joint '" + joint->name + "' has no rotation axis (axis " + std::to_string(joint->axis.x) +
+                           " " + std::to_string(joint->axis.y) + " " + std::to_string(joint->axis.z) + ")");
+        // A velocity limit is what keeps the loop's command safe: it must be given and > 0.
+        const double v = joint->limits ? joint->limits->velocity : 0.0;
+        if (!(std::isfinite(v) && v > 0.0))
+          fail("path", path + ": joint '" + joint->name + "' needs a velocity limit > 0 (<limit velocity=\"...\"/>), got " +
+                           (joint->limits ? std::to_string(v) : std::string("none")));
+        chain.addSegment(KDL::Segment(child->name, KDL::Joint(joint->name, origin.p, origin.M * (axis / axis_length), KDL::Joint::RotAxis),
                                       origin));
         const bool bounded = joint->type == urdf::Joint::REVOLUTE && joint->limits;
         lower.push_back(bounded ? joint->limits->lower : -1e9);
         upper.push_back(bounded ? joint->limits->upper : 1e9);
-        const double v = joint->limits ? joint->limits->velocity : 0.0;
-        velocity.push_back(v > 0.0 ? v : 1e9);
+        velocity.push_back(v);
         break;
       }
       case urdf::Joint::FIXED:
