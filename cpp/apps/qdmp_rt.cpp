@@ -4,6 +4,7 @@
 // qdmp::save_model) on the LWR4+ or a URDF chain. Prints the tracking and
 // timing summary, optionally writes the per-cycle log.
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -170,6 +171,11 @@ qdmp::robot::JointVector seed(const Options& o, const qdmp::robot::KinematicChai
   return 0.5 * (arm.limits().lower + arm.limits().upper);
 }
 
+// SIGINT and SIGTERM during a run: the loop commands zero velocity, stops,
+// and the log and summary are still written.
+volatile std::sig_atomic_t g_stop_request = 0;
+extern "C" void request_stop(int) { g_stop_request = 1; }
+
 template <class Dmp>
 int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp::robot::JointVector& q_start,
         const char* what) {
@@ -178,9 +184,19 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
   LoopConfig config = o.config;
   dmp.reset();
   config.duration = o.duration ? *o.duration : dmp.tau();
+  // A run longer than the log keeps its last kMaxLogRows cycles.
+  const bool ring = rollout_samples(config.period, config.duration) > kMaxLogRows;
+  if (ring) config.log_capacity = kMaxLogRows;
+  if (!o.log_path.empty()) check_writable(o.log_path);  // before the run, not after it
   SimulatedArm robot(q_start, o.servo);
   ControlLoop loop(arm, robot, dmp, config);
+  loop.watch(&g_stop_request);
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
   const TimingStats stats = loop.run();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (ring) std::printf("qdmp-rt: the run has more cycles than the log keeps: the log holds the last %ld\n", kMaxLogRows);
   const LoopLog& log = loop.log();
   double position_gap = 0.0, orientation_gap = 0.0;
   for (Eigen::Index k = 0; k < log.rows(); ++k) {

@@ -255,3 +255,28 @@ def test_qdmp_rt_stops_a_diverging_model_at_zero_velocity_and_keeps_its_log(tmp_
     assert "the DMP's step failed" in run.stderr and "zero joint velocity commanded" in run.stderr
     table = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
     assert 1 <= len(table) < 200 and int(table[-1, -1]) & 4
+
+
+def test_qdmp_rt_refuses_an_unwritable_log_before_the_run(tmp_path):
+    for log, message in ((tmp_path, "is a directory"), (tmp_path / "missing" / "log.csv", "cannot be written")):
+        run = subprocess.run([_qdmp_rt(), "--free-run", "--duration", "0.05", "--log", str(log)],
+                             capture_output=True, text=True)
+        assert run.returncode == 1 and message in run.stderr, run.stderr
+        assert "timing:" not in run.stdout  # refused before the run, not after it
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_qdmp_rt_stops_at_zero_velocity_on_a_signal_and_keeps_its_log(tmp_path, signal_name):
+    import signal
+    import time
+
+    log = tmp_path / "log.csv"
+    proc = subprocess.Popen([_qdmp_rt(), "--duration", "30", "--log", str(log)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    proc.send_signal(getattr(signal, signal_name))
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 1, out + err
+    assert "interrupted" in err and "zero joint velocity commanded" in err
+    table = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
+    assert 10 <= len(table) < 30000 and int(table[-1, -1]) & 4

@@ -150,6 +150,26 @@ inline void write_file_safely(const std::string& path, const std::string& text) 
   }
 }
 
+// Throws the FileError write_file_safely would throw for `path`, as far as
+// it can be told before writing (a pipe's reader cannot): for a program
+// that writes a file at the end of a long run, such as qdmp-rt's log.
+inline void check_writable(const std::string& path) {
+  struct stat info;
+  if (stat(path.c_str(), &info) == 0) {
+    if (S_ISCHR(info.st_mode) || S_ISFIFO(info.st_mode)) return;
+    if (!S_ISREG(info.st_mode))
+      throw FileError(path, std::string("is ") + detail::file_kind(info.st_mode) + ": not written over", EINVAL);
+    if (!(info.st_mode & (S_IWUSR | S_IWGRP | S_IWOTH)))
+      throw FileError(path, "is write-protected: not written over", EACCES);
+    return;
+  }
+  if (errno == ELOOP) throw FileError(path, "is a symbolic link that loops: not written", ELOOP);
+  const std::size_t slash = path.rfind('/');
+  const std::string folder = slash == std::string::npos ? "." : path.substr(0, slash == 0 ? 1 : slash);
+  if (access(folder.c_str(), W_OK) != 0)
+    throw FileError(path, "cannot be written (its folder " + folder + ": " + detail::errno_text(errno) + ")", errno);
+}
+
 // The text of the regular file at `path`, of at most max_bytes (larger:
 // InvalidArgument); anything else is refused without waiting on it.
 inline std::string read_regular_file(const std::string& path, std::int64_t max_bytes, const char* what) {

@@ -198,6 +198,7 @@ void ControlLoop::prepare() {
 }
 
 bool ControlLoop::cycle(Eigen::Index k) {
+  if (stop_request_ && *stop_request_ && stop_reason_.empty()) stop_reason_ = "interrupted (a stop was requested)";
   robot_.read(q_);
   chain_.forward(q_, measured_);
   chain_.jacobian(q_, jacobian_);

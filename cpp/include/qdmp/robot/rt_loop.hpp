@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <csignal>
 #include <string>
 
 #include "qdmp/cartesian_dmp.hpp"
@@ -135,6 +136,9 @@ class ControlLoop {
   // fails stops the run at the next cycle, which commands zero.
   bool cycle(Eigen::Index k);
   const std::string& stop_reason() const { return stop_reason_; }
+  // A flag the run watches (set by a signal handler, say): once it is
+  // nonzero the next cycle commands zero velocity and the run stops.
+  void watch(const volatile std::sig_atomic_t* stop_request) { stop_request_ = stop_request; }
   // prepare(), then every cycle at its deadline; the DMP should be reset().
   TimingStats run();
   const LoopLog& log() const { return log_; }
@@ -155,6 +159,7 @@ class ControlLoop {
   Pose measured_, reference_;
   Eigen::Vector3d hold_position_ = Eigen::Vector3d::Zero();
   std::string stop_reason_;  // empty while the run goes on
+  const volatile std::sig_atomic_t* stop_request_ = nullptr;
 };
 
 }  // namespace qdmp::robot
