@@ -133,6 +133,7 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_robustness.cpp
     tests/cpp/test_ownership.cpp
     tests/cpp/test_integrator.cpp
+    tests/cpp/test_step_paths.cpp
     tests/cpp/test_turns.cpp
     tests/cpp/test_demos.cpp)
   if(QDMP_BUILD_ROBOT)

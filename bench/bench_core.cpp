@@ -133,6 +133,38 @@ static void BM_step_orientation(benchmark::State& s) {
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
+// The plain path (StepPath::Plain: every kernel summed, the separate
+// relations for the sample) of the steps above, rk4, no modulation: what the
+// fast path buys. Position and Cartesian: /2 and /3.
+static void BM_step_plain_path(benchmark::State& s) {
+  if (s.range(0) == 2) {
+    PositionDMP dmp(60);
+    dmp.fit(demo().t, demo().y);
+    dmp.set_step_path(StepPath::Plain);
+    dmp.reset();
+    step_loop(s, dmp, [&] { return dmp.step(1e-3).y[0]; });
+    s.SetLabel("position, plain path");
+    return;
+  }
+  if (s.range(0) == 3) {
+    CartesianDMP dmp(60, Gains{}, Formulation::Error);
+    dmp.fit(demo().t, demo().y, demo().q);
+    dmp.set_step_path(StepPath::Plain);
+    dmp.reset();
+    step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+    s.SetLabel("cartesian, plain path");
+    return;
+  }
+  const Formulation f = s.range(0) ? Formulation::Ude : Formulation::Error;
+  OrientationDMP dmp(60, Gains{}, f);
+  dmp.fit(demo().t, demo().q);
+  dmp.set_step_path(StepPath::Plain);
+  dmp.reset();
+  step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+  s.SetLabel(std::string(formulation_name(f)) + ", rk4, plain path");
+}
+BENCHMARK(BM_step_plain_path)->DenseRange(0, 3);
+
 // A step while the goal filter (25) moves the goal (gain 20; the goal is set
 // anew after each reset, every 1000 steps, and the filter runs longer than
 // that): the goal is then part of the integrated state, turning with (25)

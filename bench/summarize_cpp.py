@@ -63,6 +63,26 @@ def main(path: str) -> int:
         kind = "constant" if slope < 0.2 else ("linear" if slope < 1.2 else "super-linear")
         pts = ", ".join(f"{n}: {t / 1e3:.2f} us" for n, t in rows)
         print(f"{what:22} slope {slope:5.2f} ({kind}; at most linear: {'yes' if slope < 1.2 else 'NO'})  [{pts}]")
+    # What the fast path buys: the plain path's step against the fast one (kept where it saves >= 20 %).
+    for plain, fast, name in (("BM_step_plain_path/0", "BM_step_orientation/0/60/0/0", "error"),
+                              ("BM_step_plain_path/1", "BM_step_orientation/1/60/0/0", "ude"),
+                              ("BM_step_plain_path/2", "BM_step_position", "position"),
+                              ("BM_step_plain_path/3", "BM_step_cartesian", "cartesian")):
+        if plain in medians and fast in medians:
+            saved = 1.0 - medians[fast] / medians[plain]
+            print(f"fast path ({name}): {medians[fast]:.1f} ns against the plain path's {medians[plain]:.1f} ns, "
+                  f"saves {100 * saved:.0f} % (pays its way, >= 20 %: {'yes' if saved >= 0.2 else 'NO'})")
+    # A step while the goal filter moves the goal, or under stopping with the robot measured: <= 2x a plain step.
+    for modulated, base, name in (("BM_step_goal_filter/0", "BM_step_orientation/0/60/0/0", "error, goal filter"),
+                                  ("BM_step_goal_filter/1", "BM_step_orientation/1/60/0/0", "ude, goal filter"),
+                                  ("BM_step_orientation/0/60/1/0", "BM_step_orientation/0/60/0/0",
+                                   "error, tau stop + spatial coupling"),
+                                  ("BM_step_orientation/1/60/1/0", "BM_step_orientation/1/60/0/0",
+                                   "ude, tau stop + spatial coupling")):
+        if modulated in medians and base in medians:
+            ratio = medians[modulated] / medians[base]
+            print(f"step with {name}: {medians[modulated]:.1f} ns, {ratio:.2f}x the unmodulated step "
+                  f"(<= 2x: {'yes' if ratio <= 2.0 else 'NO'})")
     for f, name in ((0, "error"), (1, "ude")):
         during, after = medians.get(f"BM_step_after/{f}/0"), medians.get(f"BM_step_after/{f}/1")
         if during and after:

@@ -61,6 +61,27 @@ TEST(Quaternion, ExpOfLogIsIdentityAndLogIsInRange) {
   EXPECT_MATRIX_NEAR(quat::log(quat::identity()), Vec3::Zero(), 0.0);
 }
 
+// The angle of the log from atan of the ratio (angle_of) is atan2's to a
+// few ulp of pi over the whole half circle, w = +-0 and s = 0 included,
+// and a NaN stays a NaN.
+TEST(Quaternion, AngleOfIsAtan2) {
+  for (int k = 0; k <= 2000; ++k) {
+    const double theta = kPi * k / 2000.0;
+    for (const double r : {1.0, 1e-3, 1e3}) {
+      const double s = r * std::sin(theta), w = r * std::cos(theta);
+      EXPECT_NEAR(quat::angle_of(s, w), std::atan2(s, w), 4.0 * std::numeric_limits<double>::epsilon() * kPi)
+          << "theta = " << theta << ", r = " << r;
+    }
+  }
+  for (const double w : {0.0, -0.0, 1e-310, -1e-310, 1.0, -1.0})
+    for (const double s : {0.0, 1e-310, 1.0})
+      EXPECT_NEAR(quat::angle_of(s, w), std::atan2(s, w), 4.0 * std::numeric_limits<double>::epsilon() * kPi)
+          << "s = " << s << ", w = " << w;
+  EXPECT_TRUE(std::isnan(quat::angle_of(1.0, std::nan(""))));
+  EXPECT_TRUE(std::isnan(quat::angle_of(std::nan(""), 1.0)));
+  EXPECT_TRUE(std::isnan(quat::angle_of(std::nan(""), -1.0)));
+}
+
 TEST(Quaternion, LogOfExpIsIdentityInsidePi) {
   std::mt19937 rng(2);
   for (double r : {0.0, 1e-12, 1e-7, 1e-3, 0.0199, 0.0201, 0.5, 1.5, 3.0, kPi - 1e-6}) {

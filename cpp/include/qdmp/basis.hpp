@@ -131,6 +131,23 @@ class GaussianBasis {
     accumulate_forcing<false>(x, weights, out, out, hint);
   }
 
+  // f(x) (2) summed over every kernel, with no truncation: the plain path
+  // (StepPath::Plain) and the oracle of the tests. The activations are taken
+  // relative to the most active kernel's, so that none underflows.
+  template <class Weights, class Out>
+  void forcing_every_kernel(double x, const Weights& weights, Out& out) const {
+    double nearest_exponent = exponent(0, x);
+    for (int i = 1; i < size(); ++i) nearest_exponent = std::min(nearest_exponent, exponent(i, x));
+    out.setZero();
+    double sum = 0.0;
+    for (int i = 0; i < size(); ++i) {
+      const double psi = std::exp(nearest_exponent - exponent(i, x));
+      sum += psi;
+      out += psi * weights.row(i).transpose();
+    }
+    out *= x / sum;
+  }
+
   // f(x) as forcing() gives it, and its slope df/dx over the same kernels
   // from the same activations (dPsi_i/dx = -2 h_i (x - c_i) Psi_i): with
   // m = A / S, A = sum Psi_i w_i, S = sum Psi_i, df/dx = m + x dm/dx and
@@ -183,7 +200,9 @@ class GaussianBasis {
 
   // The normal equations are summed over the kernels that matter at each
   // sample (for_active; a left-out activation is below 1e-10 of the most active
-  // one), so a fit costs O(samples) and no dense N x K matrix is formed. A
+  // one), so a fit costs O(samples) and no dense N x K matrix is formed. Those
+  // kernels are a contiguous run, so each sample adds a rank-1 update to one
+  // block of the normal matrix (its lower triangle: the one LDLT reads). A
   // kernel that no sample reached (a demo with fewer samples than kernels)
   // takes its column from every sample, untruncated.
   Eigen::MatrixXd fit_ridge(const Eigen::VectorXd& x, const Eigen::MatrixXd& target, double ridge,
@@ -192,22 +211,30 @@ class GaussianBasis {
     const int n = size();
     Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n, n);
     Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, target.cols());
-    std::vector<int> index;
-    std::vector<double> phi;
+    Eigen::VectorXd psi(n);
+    int hint = nearest(x.size() > 0 ? x[0] : 1.0);
     for (Eigen::Index t = 0; t < x.size(); ++t) {
-      index.clear();
-      phi.clear();
+      int first = n, last = -1;
       double sum = 0.0;
-      for_active(x[t], [&](int i, double psi) {
-        index.push_back(i);
-        phi.push_back(psi);
-        sum += psi;
-      });
-      const double factor = sum > 0.0 ? x[t] / sum : 0.0, w = weight ? (*weight)[t] : 1.0;
-      for (size_t a = 0; a < index.size(); ++a) {
-        const double pa = phi[a] * factor, wpa = w * pa;
-        rhs.row(index[a]) += wpa * target.row(t);
-        for (size_t b = 0; b < index.size(); ++b) normal(index[a], index[b]) += wpa * phi[b] * factor;
+      for_active(x[t], [&](int i, double p) {
+        psi[i] = p;
+        first = std::min(first, i);
+        last = std::max(last, i);
+        sum += p;
+      }, &hint);
+      if (!(sum > 0.0)) continue;
+      const double w = weight ? (*weight)[t] : 1.0;
+      const double factor = x[t] / sum;
+      for (int b = first; b <= last; ++b) psi[b] *= factor;
+      for (int b = first; b <= last; ++b) {
+        const double wb = w * psi[b];
+        double* column = &normal(0, b);
+        for (int a = b; a <= last; ++a) column[a] += wb * psi[a];
+      }
+      for (Eigen::Index c = 0; c < target.cols(); ++c) {
+        const double wt = w * target(t, c);
+        double* column = &rhs(0, c);
+        for (int b = first; b <= last; ++b) column[b] += wt * psi[b];
       }
     }
     for (int i = 0; i < n; ++i) {
@@ -223,13 +250,12 @@ class GaussianBasis {
         rhs.row(i) += (w * pi) * target.row(t);
         for (int j = 0; j < n; ++j) {
           const double pj = sum > 0.0 ? activation(j, x[t]) * x[t] / sum : 0.0;
-          normal(i, j) += w * pi * pj;
-          if (j != i) normal(j, i) += w * pi * pj;
+          normal(std::max(i, j), std::min(i, j)) += w * pi * pj;
         }
       }
     }
     normal.diagonal().array() += std::max(ridge, 1e-12 * normal.diagonal().maxCoeff());
-    return normal.ldlt().solve(rhs);
+    return normal.selfadjointView<Eigen::Lower>().ldlt().solve(rhs);
   }
 
  private:

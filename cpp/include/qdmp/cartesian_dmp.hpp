@@ -1,6 +1,6 @@
-// The Cartesian transformation system: a position system and an orientation
-// system driven by one phase, so that position and orientation stay
-// synchronised under every modulation; CartesianDMP is it under the runner.
+// The Cartesian transformation system: the product of a position system and
+// an orientation system driven by one phase, so that position and orientation
+// stay synchronised under every modulation; CartesianDMP is it under the runner.
 #pragma once
 
 #include <optional>
@@ -9,6 +9,7 @@
 #include "qdmp/dmp.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
+#include "qdmp/system_product.hpp"
 
 namespace qdmp {
 
@@ -65,17 +66,19 @@ struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
   }
 };
 
+// The product of a position system (first) and an orientation system
+// (second) on one phase (system_product.hpp), with the model, fit, start,
+// goal and pose distance of the pair.
 class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, CartesianGoal, CartesianInput,
-                                           CartesianSample, CartesianTrajectory> {
+                                           CartesianSample, CartesianTrajectory>,
+                        public SystemProduct<CartesianSystem, PositionSystem, OrientationSystem> {
  public:
-  // The integrated state: the position part's (3 D), then the orientation part's (9).
-  static constexpr int kStateSize = Eigen::Dynamic;
-  Eigen::Index state_size() const { return position_.state_size() + OrientationSystem::kStateSize; }
   explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
                            Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
-      : position_(n_kernels, gains, gate), orientation_(n_kernels, gains, formulation, gate) {
-    sync_model();
-  }
+      : SystemProduct(PositionSystem(n_kernels, gains, gate), OrientationSystem(n_kernels, gains, formulation, gate)) {}
+
+  static const PositionInput& first_input(const CartesianInput& in) { return in.position; }
+  static const OrientationInput& second_input(const CartesianInput& in) { return in.orientation; }
 
   // One demo: t (N), positions y (N, D), quaternions q (N, 4).
   void fit(const Eigen::VectorXd& t, const RowMatrix& y, const QuatStack& q,
@@ -93,13 +96,12 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
       positions.push_back(PositionDemo{d.t, d.y, std::nullopt, std::nullopt});
       orientations.push_back(OrientationDemo{d.t, d.q, std::nullopt, std::nullopt});
     }
-    PositionSystem position = position_;
-    OrientationSystem orientation = orientation_;
+    PositionSystem position = first_;
+    OrientationSystem orientation = second_;
     position.fit(positions, options);
     orientation.fit(orientations, options);
-    position_ = std::move(position);
-    orientation_ = std::move(orientation);
-    sync_model();
+    first_ = std::move(position);
+    second_ = std::move(orientation);
   }
 
   void set_model(const CartesianModel& m) {
@@ -108,110 +110,51 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
             "position and orientation models must share one phase");
     require(m.position.n_kernels == m.orientation.n_kernels, "n_kernels",
             "position and orientation models must have the same number of kernels");
-    PositionSystem position = position_;
-    OrientationSystem orientation = orientation_;
+    PositionSystem position = first_;
+    OrientationSystem orientation = second_;
     position.set_model(m.position);
     orientation.set_model(m.orientation);
-    position_ = std::move(position);
-    orientation_ = std::move(orientation);
-    sync_model();
+    first_ = std::move(position);
+    second_ = std::move(orientation);
   }
 
-  const CartesianModel& model() const { return model_; }
-  const PositionSystem& position() const { return position_; }
-  const OrientationSystem& orientation() const { return orientation_; }
-  Eigen::Index dims() const { return position_.dims(); }
-  double trained_tau() const { return position_.trained_tau(); }
-  double alpha_x() const { return position_.alpha_x(); }
-
-  void require_trained() const {
-    position_.require_trained();
-    orientation_.require_trained();
-  }
-
-  void check(const CartesianInput& in) const {
-    position_.check(in.position);
-    orientation_.check(in.orientation);
-  }
+  // The parts' models (a copy).
+  CartesianModel model() const { return CartesianModel{first_.model(), second_.model()}; }
+  const PositionSystem& position() const { return first_; }
+  const OrientationSystem& orientation() const { return second_; }
+  Eigen::Index dims() const { return first_.dims(); }
 
   template <class State>
   void start(const CartesianStart& s, double tau, State&& state) {
     require_trained();
     // Every field is checked before either part changes.
     const PositionStart position{s.y0, s.y_goal, s.yd0, std::nullopt, s.demo_velocity};
-    position_.check_start(position);
-    orientation_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau,
-                       orientation_part(state));
-    position_.start(position, tau, position_part(state));
+    first_.check_start(position);
+    second_.start(OrientationStart{s.q0, s.q_goal, s.omega0, std::nullopt, s.align_goal, s.demo_velocity}, tau,
+                  second_part(state));
+    first_.start(position, tau, first_part(state));
   }
 
   template <class State>
   void set_goal(const CartesianGoal& goal, double filter_gain, State&& s) {
     require(goal.y.has_value() || goal.q.has_value(), "goal", "needs a position goal, an orientation goal or both");
-    if (goal.y) position_.check_vector(*goal.y, "y_goal");
+    if (goal.y) first_.check_vector(*goal.y, "y_goal");
     if (goal.q) quat::checked_unit(*goal.q, "q_goal");
-    if (goal.y) position_.set_goal(*goal.y, filter_gain, position_part(s));
-    if (goal.q) orientation_.set_goal(*goal.q, filter_gain, orientation_part(s));
-  }
-
-  // The parts' flows side by side on one phase and one tau.
-  template <class State, class Out>
-  void derivative(const State& s, double x, double tau, const Modulation& m, const CartesianInput& in, Out&& out) {
-    position_.derivative(position_part(s), x, tau, m, in.position, position_part(out));
-    orientation_.derivative(orientation_part(s), x, tau, m, in.orientation, orientation_part(out));
-  }
-  template <class State>
-  void project(State&& s) {
-    position_.project(position_part(s));
-    orientation_.project(orientation_part(s));
-  }
-  template <class Tangent>
-  void kick(Tangent&& v, double h, double tau) const {
-    position_.kick(position_part(v), h, tau);
-    OrientationSystem::kick(orientation_part(v), h, tau);
-  }
-  template <class State, class Tangent>
-  void write(const State& s, const Tangent& k, CartesianSample& out) {
-    position_.write(position_part(s), position_part(k), out);
-    orientation_.write(orientation_part(s), orientation_part(k), out);
-  }
-
-  static bool finite(const CartesianSample& s) { return PositionSystem::finite(s) && OrientationSystem::finite(s); }
-
-  bool goal_moves() const { return position_.goal_moves() || orientation_.goal_moves(); }
-
-  double fastest_rate(double tau, const Modulation& m, const CartesianInput& in) const {
-    return std::max(position_.fastest_rate(tau, m, in.position), orientation_.fastest_rate(tau, m, in.orientation));
+    if (goal.y) first_.set_goal(*goal.y, filter_gain, first_part(s));
+    if (goal.q) second_.set_goal(*goal.q, filter_gain, second_part(s));
   }
 
   // The pose distance of modulation.hpp: |dy|^2 + (rotation_weight |d theta|)^2.
   template <class State>
   double distance2(const State& s, const CartesianInput& in, const Modulation& m) const {
-    return position_.distance2(position_part(s), in.position, m) +
-           m.rotation_weight * m.rotation_weight * orientation_.distance2(orientation_part(s), in.orientation, m);
+    return first_.distance2(first_part(s), in.position, m) +
+           m.rotation_weight * m.rotation_weight * second_.distance2(second_part(s), in.orientation, m);
   }
 
   template <class State>
   CartesianGoal goal(const State& s) const {
-    return CartesianGoal{position_.goal(position_part(s)), orientation_.goal(orientation_part(s))};
+    return CartesianGoal{first_.goal(first_part(s)), second_.goal(second_part(s))};
   }
-
- private:
-  // The parts of a state or tangent: the position's first, the orientation's last.
-  template <class V>
-  auto position_part(V&& v) const {
-    return v.head(position_.state_size());
-  }
-  template <class V>
-  static auto orientation_part(V&& v) {
-    return v.template tail<OrientationSystem::kStateSize>();
-  }
-
-  void sync_model() { model_ = CartesianModel{position_.model(), orientation_.model()}; }
-
-  PositionSystem position_;
-  OrientationSystem orientation_;
-  CartesianModel model_;
 };
 
 inline CartesianTrajectory::CartesianTrajectory(Eigen::Index n, const CartesianSystem& system) {

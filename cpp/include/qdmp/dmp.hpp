@@ -18,6 +18,7 @@
 //   write(s, tangent, sample)     the sample at s from its last derivative
 //   finite(sample)                whether every value of the sample is finite
 //   goal(s), goal_moves()
+//   set_step_path(path)           the fast or the plain path (StepPath)
 // The runner integrates the system's state together with log x, the phase,
 // whose rate -alpha_x / tau (1 + ...) may depend on the state (phase
 // stopping): one flow, one integrator, order 4 with every modulation.
@@ -68,6 +69,15 @@ struct GoalSwitch {
   Goal goal;
   double filter_gain = 0.0;  // 0: at once; > 0: through the goal filter (25)
 };
+
+// How a step evaluates its terms. Fast (the default): the forcing term from
+// its piecewise polynomials (forcing_table.hpp) and the error formulation's
+// sample from quat::motion_from_error. Plain: the forcing term summed over
+// its kernels and the sample from the separate relations (15), (16), (21).
+// Both give one result to rounding and the tables' tolerance; Plain is there
+// to measure what the fast path buys (make bench) and to test that it
+// changes nothing else.
+enum class StepPath { Fast, Plain };
 
 // The types a transformation system declares for the runner.
 template <class ModelT, class StartT, class GoalT, class InputT, class SampleT, class TrajectoryT>
@@ -166,7 +176,7 @@ class DMP {
     system_ = std::move(restored);
     reset();
   }
-  const Model& model() const { return system_.model(); }
+  decltype(auto) model() const { return system_.model(); }  // a reference, or the parts' models of a product
   bool trained() const { return system_.model().trained(); }
   const System& system() const { return system_; }
   // The system's integrated state of the current run.
@@ -179,6 +189,14 @@ class DMP {
     integrator_ = integrator;
   }
   Integrator integrator() const { return integrator_; }
+
+  // The fast path (the default) or the plain one (StepPath), from the next
+  // reset or step on.
+  void set_step_path(StepPath path) {
+    const Hold hold(owner_, "dmp");
+    system_.set_step_path(path);
+    rate_held_ = false;
+  }
 
   void set_modulation(const Modulation& m) {
     const Hold hold(owner_, "dmp");

@@ -248,13 +248,16 @@ class ForcingTable {
   int pieces_per_spacing() const { return pieces_; }
   // x where the table holds: (x_end, 1].
   double x_end() const { return tabulated() ? x_end_ : 1.0; }
-  bool covers(double x) const { return pieces_ > 0 && x <= 1.0 && x > x_end_; }
+  bool covers(double x) const { return use_table_ && pieces_ > 0 && x <= 1.0 && x > x_end_; }
+  // Off: forcing() sums every kernel everywhere (the plain path, StepPath::Plain).
+  void use_table(bool on) { use_table_ = on; }
   const GaussianBasis& basis() const { return basis_; }
   const Weights& weights() const { return weights_; }
 
   // f(x) (2).
   template <class Out>
   void forcing(double x, Out& out, ForcingHint& hint) const {
+    if (!use_table_) return basis_.forcing_every_kernel(x, weights_, out);
     if (!covers(x)) return basis_.forcing(x, weights_, out, &hint.kernel);
     const double t = locate(x, hint.piece);
     evaluate<false>(hint.piece, t, out, out);
@@ -343,6 +346,7 @@ class ForcingTable {
   int pieces_ = 0;                    // per kernel spacing; 0: not tabulated
   int last_piece_ = 0;
   double x_end_ = 1.0;
+  bool use_table_ = true;
 };
 
 // The forcing term at the last two phases asked for: the stages of a
@@ -360,7 +364,7 @@ class ForcingMemo {
 
   // f(x).
   template <class Weights>
-  const Vector& at(const ForcingTable<Weights>& forcing, double x) {
+  EIGEN_ALWAYS_INLINE const Vector& at(const ForcingTable<Weights>& forcing, double x) {
     for (int i = 0; i < 2; ++i)
       if (x_[i] == x) return f_[i];
     const int s = next_;

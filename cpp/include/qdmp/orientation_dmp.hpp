@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "qdmp/basis.hpp"
@@ -153,29 +154,38 @@ struct OrientationTerms {
   const Vec3* e_c = nullptr;      // the input e_c of (28)
   const Quat* q_robot = nullptr;  // with spatial coupling only
   double coupling_gain = 0.0;
+  const Quat* base = nullptr;     // Ude's: the base of Q's chart
+  Quat goal_in_base;              // Ude's: goal conj(base)
 };
 
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
 // omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
+// Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
 struct UdeEquations {
   static Quat orientation(const Vec3& u, const Quat& base) {
     return u.isZero(0.0) ? base : Quat(quat::mul(quat::exp(0.5 * u), base));
   }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
-  static void derivative(const Vec3& u, const Vec3& eta, const Quat& base, const OrientationTerms& t, Out& out,
-                         Vec3& omega) {
-    const Quat q = orientation(u, base);
-    out.template segment<3>(3) = (t.pull * (t.beta_z * quat::error(*t.goal, q) - eta) + t.push) * t.inv_tau;  // (8)
+  static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
+    const Quat& d = t.goal_in_base;
+    const Vec3 e = 2.0 * quat::log(u.isZero(0.0) ? d : Quat(quat::mul(d, quat::exp(-0.5 * u))));
+    out.template segment<3>(3) = (t.pull * (t.beta_z * e - eta) + t.push) * t.inv_tau;  // (8)
     omega = eta;
     if (t.e_c) omega += *t.e_c;
-    if (t.q_robot) omega += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
+    if (t.q_robot) {
+      const Quat q = orientation(u, *t.base);
+      omega += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
+    }
     omega *= t.inv_tau;
     if (u.isZero(0.0))
       out.template head<3>() = omega;
     else
       out.template head<3>() = quat::left_jacobian_inverse(u, omega);
   }
+  // How u follows a goal turning with omega_g: not at all (Q is integrated itself).
+  template <class Out>
+  static void follow_goal(const Vec3&, const Vec3&, Out&) {}
 };
 
 // The error formulation (14), (28): tau dz/dt = -alpha_z (beta_z e_Q + z) + push,
@@ -194,6 +204,11 @@ struct ErrorEquations {
     }
     edot *= t.inv_tau;
     out.template head<3>() = edot;
+  }
+  // How e_Q follows a goal turning with omega_g, Q held (the rate of the left chart).
+  template <class Out>
+  static void follow_goal(const Vec3& e, const Vec3& goal_rate, Out& out) {
+    out.template head<3>() += quat::left_jacobian_inverse(e, goal_rate);
   }
 };
 
@@ -272,6 +287,12 @@ class OrientationSystem
 
   const OrientationModel& model() const { return model_; }
   const GaussianBasis& basis() const { return basis_; }
+
+  void set_step_path(StepPath path) {
+    forcing_.use_table(path == StepPath::Fast);
+    memo_.resize(3);
+    plain_ = path == StepPath::Plain;
+  }
   double trained_tau() const { return model_.tau; }
   double alpha_x() const { return model_.gains.alpha_x; }
   bool ude() const { return model_.formulation == Formulation::Ude; }
@@ -316,6 +337,7 @@ class OrientationSystem
     velocity_ = ude() ? omega0 : Vec3(z / tau);
     base_ = q0;
     goal_base_ = goal;
+    rebase();
     s.setZero();
     if (ude()) {
       s.template segment<3>(3) = tau * omega0;
@@ -381,37 +403,10 @@ class OrientationSystem
   // stays continuous.
   template <class State, class Out>
   void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
-    const bool moving = goal_moves();
-    const Quat goal = moving ? goal_of(s) : goal_base_;
-    OrientationTerms t;
-    t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
-    t.beta_z = model_.gains.beta_z;
-    t.inv_tau = 1.0 / tau;
-    t.goal = &goal;
-    const Vec3& f = memo_.at(forcing_, x);
-    if (moving)
-      t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
-    else
-      t.push = scale_.cwiseProduct(f);
-    if (in.z_c) t.push += *in.z_c;
-    t.e_c = in.e_c;
-    if (m.coupling == Coupling::Spatial && in.q_robot) {
-      t.q_robot = in.q_robot;
-      t.coupling_gain = m.coupling_gain;
-    }
-    const Vec3 p = s.template head<3>(), v = s.template segment<3>(3);
     if (ude())
-      UdeEquations::derivative(p, v, base_, t, out, velocity_);
+      derivative_of<UdeEquations>(s, x, tau, m, in, out);
     else
-      ErrorEquations::derivative(p, v, t, out, velocity_);
-    tau_ = tau;
-    if (!moving) {
-      out.template tail<3>().setZero();
-      return;
-    }
-    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, goal);  // (25)
-    out.template tail<3>() = goal_rate;
-    if (!ude()) out.template head<3>() += quat::left_jacobian_inverse(p, goal_rate);
+      derivative_of<ErrorEquations>(s, x, tau, m, in, out);
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
@@ -426,35 +421,43 @@ class OrientationSystem
   // set to it and the filter ends.
   template <class State>
   void project(State&& s) {
+    if (goal_moves()) follow_goal(s);
     if (ude()) {
       base_ = quat::renormalized(UdeEquations::orientation(s.template head<3>(), base_));
       s.template head<3>().setZero();
+      rebase();
     }
-    if (!goal_moves()) return;
-    goal_base_ = quat::renormalized(goal_of(s));
-    s.template tail<3>().setZero();
-    if (quat::error(goal_target_, goal_base_).squaredNorm() < 1e-24) {
-      filter_gain_ = 0.0;
-      move_goal_to(goal_target_, s);
-      return;
-    }
-    e0_ = start_error_near(goal_base_);
-    scale_ = scale_toward(e0_);
   }
 
-  // The sample at s from the tangent `k` of its last derivative().
+  // The sample at s from the tangent `k` of its last derivative(), its
+  // inputs held (as over a step): under spatial coupling the coupling term's
+  // own rate is part of the acceleration.
   template <class State, class Tangent>
   void write(const State& s, const Tangent& k, OrientationState& out) {
-    const Vec3 rate = k.template segment<3>(3) / tau_;
+    Vec3 rate = k.template segment<3>(3) / tau_;
     if (ude()) {
       out.q = UdeEquations::orientation(s.template head<3>(), base_);
       out.omega = velocity_;
       out.domega = rate;
+      if (coupling_gain_ != 0.0) {  // d/dt 2 log(Q_robot conj(Q)) = -J_r^-1 omega, Q_robot held
+        const Vec3 e_robot = quat::error(quat::same_hemisphere(q_robot_, out.q), out.q);
+        out.domega -= (coupling_gain_ / tau_) * quat::left_jacobian_inverse(-e_robot, velocity_);
+      }
     } else {
-      quat::motion_from_error(goal_of(s), s.template head<3>(), velocity_, rate, motion_);
-      out.q = motion_.q;
-      out.omega = motion_.omega;
-      out.domega = motion_.domega;
+      if (coupling_gain_ != 0.0) rate -= (coupling_gain_ / tau_) * velocity_;  // e_Q,robot held
+      const Quat goal = goal_of(s);
+      const Vec3 e = s.template head<3>();
+      if (plain_) {
+        out.q = quat::from_error(goal, e);                          // (15)
+        out.omega = quat::omega_from_edot(e, velocity_);            // (16), (21)
+        out.domega = quat::domega_from_eddot(e, velocity_, rate);
+      } else {
+        quat::motion_from_error(goal, e, velocity_, rate, motion_);
+        out.q = motion_.q;
+        out.omega = motion_.omega;
+        out.domega = motion_.domega;
+      }
+      if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
     }
   }
 
@@ -497,6 +500,63 @@ class OrientationSystem
 
  private:
 
+  // derivative() in one formulation.
+  template <class Equations, class State, class Out>
+  void derivative_of(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out& out) {
+    const bool moving = goal_moves();
+    const Quat goal = moving ? goal_of(s) : goal_base_;
+    OrientationTerms t;
+    t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
+    t.beta_z = model_.gains.beta_z;
+    t.inv_tau = 1.0 / tau;
+    t.goal = &goal;
+    const Vec3& f = memo_.at(forcing_, x);
+    if (moving)
+      t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
+    else
+      t.push = scale_.cwiseProduct(f);
+    if (in.z_c) t.push += *in.z_c;
+    t.e_c = in.e_c;
+    if (m.coupling == Coupling::Spatial && in.q_robot) {
+      t.q_robot = in.q_robot;
+      t.coupling_gain = m.coupling_gain;
+    }
+    if constexpr (std::is_same_v<Equations, UdeEquations>) {
+      t.base = &base_;
+      t.goal_in_base = moving ? Quat(quat::mul(goal, quat::conj(base_))) : goal_in_base_;
+    }
+    const Vec3 p = s.template head<3>(), v = s.template segment<3>(3);
+    Equations::derivative(p, v, t, out, velocity_);
+    tau_ = tau;
+    coupling_gain_ = t.coupling_gain;
+    if (t.q_robot) q_robot_ = *t.q_robot;
+    if (!moving) {
+      out.template tail<3>().setZero();
+      return;
+    }
+    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, goal);  // (25)
+    out.template tail<3>() = goal_rate;
+    Equations::follow_goal(p, goal_rate, out);
+  }
+
+
+  // The goal filter's goal re-centred after a step (project).
+  template <class State>
+  void follow_goal(State&& s) {
+    goal_base_ = quat::renormalized(goal_of(s));
+    s.template tail<3>().setZero();
+    if (quat::error(goal_target_, goal_base_).squaredNorm() < 1e-24) {
+      filter_gain_ = 0.0;
+      move_goal_to(goal_target_, s);
+      return;
+    }
+    e0_ = start_error_near(goal_base_);
+    scale_ = scale_toward(e0_);
+  }
+
+  // Ude's goal_in_base_ after a change of either base.
+  void rebase() { goal_in_base_ = quat::mul(goal_base_, quat::conj(base_)); }
+
   // The goal at s: exp(u_g / 2) * goal_base.
   template <class State>
   Quat goal_of(const State& s) const { return quat::Chart{goal_base_, s.template tail<3>()}.point(); }
@@ -509,6 +569,7 @@ class OrientationSystem
       s.template tail<3>().setZero();
       e0_ = quat::error(goal, q0_);
       scale_ = scale_toward(e0_);
+      rebase();
       return;
     }
     const Vec3 e = s.template head<3>(), z = s.template segment<3>(3);
@@ -677,13 +738,19 @@ class OrientationSystem
   Quat q0_ = quat::identity(), goal_target_ = quat::identity();
   // The bases of the state's charts (Ude's Q, and the goal), re-centred after each step.
   Quat base_ = quat::identity(), goal_base_ = quat::identity();
+  Quat goal_in_base_ = quat::identity();  // Ude's goal_base conj(base) (UdeEquations)
   double filter_gain_ = 0.0;
   Vec3 e0_ = Vec3::Zero(), scale_ = Vec3::Ones();
   // Of the last derivative(): its tau, and omega (Ude) or de_Q/dt with the
   // goal held (error formulation), for write() and a goal switch.
   double tau_ = 1.0;
   Vec3 velocity_ = Vec3::Zero();
+  // Of the last derivative() under spatial coupling (else a gain of 0): the
+  // gain and the robot's orientation.
+  double coupling_gain_ = 0.0;
+  Quat q_robot_ = quat::identity();
   quat::ErrorMotion motion_;
+  bool plain_ = false;  // StepPath::Plain
 };
 
 using OrientationDMP = DMP<OrientationSystem>;

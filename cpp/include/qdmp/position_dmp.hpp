@@ -161,6 +161,11 @@ class PositionSystem
 
   const PositionModel& model() const { return model_; }
   const GaussianBasis& basis() const { return basis_; }
+
+  void set_step_path(StepPath path) {
+    forcing_.use_table(path == StepPath::Fast);
+    memo_.resize(dims());
+  }
   Eigen::Index dims() const { return model_.dims(); }
   double trained_tau() const { return model_.tau; }
   double alpha_x() const { return model_.gains.alpha_x; }
@@ -228,17 +233,22 @@ class PositionSystem
     const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = memo_.at(forcing_, x);
+    const double pull = gate * g.alpha_z;
     for (Eigen::Index k = 0; k < d; ++k) {
       const double y = s[k], z = s[d + k], goal = s[2 * d + k];
-      double push = scale(goal, k) * f[k];
-      if (in.z_c) push += (*in.z_c)[k];
-      out[d + k] = (gate * g.alpha_z * (g.beta_z * (goal - y) - z) + push) * inv_tau;  // (1)
-      double coupling = in.y_c ? (*in.y_c)[k] : 0.0;
-      if (spatial) coupling += m.coupling_gain * ((*in.y_robot)[k] - y);
-      out[k] = (z + coupling) * inv_tau;
+      out[d + k] = (pull * (g.beta_z * (goal - y) - z) + scale(goal, k) * f[k]) * inv_tau;  // (1)
+      out[k] = z * inv_tau;
       out[2 * d + k] = filter_gain_ * (goal_target_[k] - goal);
     }
+    // The coupling terms of (28), where given.
+    if (in.z_c)
+      for (Eigen::Index k = 0; k < d; ++k) out[d + k] += (*in.z_c)[k] * inv_tau;
+    if (in.y_c)
+      for (Eigen::Index k = 0; k < d; ++k) out[k] += (*in.y_c)[k] * inv_tau;
+    if (spatial)
+      for (Eigen::Index k = 0; k < d; ++k) out[k] += m.coupling_gain * ((*in.y_robot)[k] - s[k]) * inv_tau;
     tau_ = tau;
+    coupling_gain_ = spatial ? m.coupling_gain : 0.0;
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dy/dt = z + c, so y
@@ -263,6 +273,8 @@ class PositionSystem
     out.y = s.head(d);
     out.yd = k.head(d);
     out.ydd = k.segment(d, d) / tau_;
+    // Under spatial coupling its term's own rate, the robot held (as over a step).
+    if (coupling_gain_ != 0.0) out.ydd -= (coupling_gain_ / tau_) * k.head(d);
   }
 
   // Every value finite (OrientationSystem::finite).
@@ -339,7 +351,8 @@ class PositionSystem
   // The run's constants: its start, the goal filter's target and gain.
   Eigen::VectorXd y0_, goal_target_;
   double filter_gain_ = 0.0;
-  double tau_ = 1.0;  // of the last derivative()
+  double tau_ = 1.0;            // of the last derivative()
+  double coupling_gain_ = 0.0;  // of the last derivative(): the spatial coupling's, else 0
 };
 
 inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {

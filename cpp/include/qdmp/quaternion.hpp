@@ -163,9 +163,18 @@ inline double vec_norm(const Quat& q) {
   return s2 >= std::numeric_limits<double>::min() ? std::sqrt(s2) : detail::scaled_vec_norm(q);
 }
 
+// atan2(s, w) for s = |vec(Q)| >= 0: from atan of the ratio, which costs
+// half of glibc's atan2 (the log of every stage of Ude's step takes it);
+// atan2 itself where w is 0 or not a number.
+inline double angle_of(double s, double w) {
+  if (w > 0.0) return std::atan(s / w);
+  if (w < 0.0) return kPi + std::atan(s / w);
+  return std::atan2(s, w);
+}
+
 inline Angled angled(const Quat& q) {
   const double s = vec_norm(q);
-  const double angle = std::atan2(s, q[0]);
+  const double angle = angle_of(s, q[0]);
   if (s < detail::kTinySine) return Angled{q, 0.0, angle, 0.0, q.squaredNorm()};
   return Angled{q, s, angle, angle / s, q.squaredNorm()};
 }
@@ -315,7 +324,7 @@ inline Mat43 dq_dlog(const Quat& q) { return dexp_du(log(q)); }
 inline Mat34 dlog_dq(const Quat& q) {
   const Vec3 v = q.tail<3>();
   const double s = v.norm();          // sin(theta) for a unit quaternion
-  const double t = std::atan2(s, q[0]);
+  const double t = angle_of(s, q[0]);
   double t_over_s, k;  // theta / sin(theta) and (sin t - t cos t) / sin^3 t
   if (t < detail::kSeriesAngle) {
     const double t2 = t * t;
@@ -347,6 +356,21 @@ inline Vec3 domega_from_eddot(const Vec3& e, const Vec3& edot, const Vec3& eddot
   const Vec3 u = 0.5 * e;
   const Quat ddP = d2exp_dt2(u, 0.5 * edot, 0.5 * eddot);
   return -2.0 * vec(mul(conj(exp(u)), ddP));
+}
+
+// What a moving goal adds to domega in the error formulation. While the goal
+// filter turns the goal, e_Q moves at edot + follow, where `follow` =
+// J_l^-1(e) omega_g keeps Q where the goal's turn would carry it, and Q's
+// omega is M(e) edot (omega_from_edot); so domega = d/dt (M(e) edot) has,
+// beside domega_from_eddot's terms, DM(e)[follow] edot:
+// -2 vec(conj(D[f]) D[v] + conj(P) D2[f, v]), P = exp(e/2), D = d exp(u)/du,
+// D2 its second derivative (by polarisation of d2exp_dt2), f = follow / 2,
+// v = edot / 2.
+inline Vec3 domega_of_goal_follow(const Vec3& e, const Vec3& edot, const Vec3& follow) {
+  const Vec3 u = 0.5 * e, v = 0.5 * edot, f = 0.5 * follow;
+  const Mat43 J = dexp_du(u);
+  const Quat second = 0.25 * (d2exp_dt2(u, f + v, Vec3::Zero()) - d2exp_dt2(u, f - v, Vec3::Zero()));
+  return -2.0 * vec(Quat(mul(conj(Quat(J * f)), Quat(J * v)) + mul(conj(exp(u)), second)));
 }
 
 // Orientation, base-frame omega and angular acceleration of the error state

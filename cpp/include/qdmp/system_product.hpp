@@ -1,0 +1,105 @@
+// Two transformation systems side by side on one phase and one tau: the flow
+// half of the runner's system interface (dmp.hpp) written once for any pair.
+// The integrated state is the first system's, then the second's; an input
+// and a sample hold one part per system. A product such as CartesianSystem
+// derives from it and adds what belongs to the pair (its model, fit, start,
+// goal and pose distance); it names the parts of its input with
+// `static const First::Input& first_input(const Input&)` and `second_input`.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <utility>
+
+#include "qdmp/dmp.hpp"
+#include "qdmp/modulation.hpp"
+
+namespace qdmp {
+
+template <class Product, class First, class Second>
+class SystemProduct {
+ public:
+  static constexpr int kStateSize = First::kStateSize == Eigen::Dynamic || Second::kStateSize == Eigen::Dynamic
+                                        ? Eigen::Dynamic
+                                        : First::kStateSize + Second::kStateSize;
+  Eigen::Index state_size() const { return first_.state_size() + second_.state_size(); }
+
+  const First& first() const { return first_; }
+  const Second& second() const { return second_; }
+  // Both parts run on one phase, so they share the trained tau and alpha_x.
+  double trained_tau() const { return first_.trained_tau(); }
+  double alpha_x() const { return first_.alpha_x(); }
+
+  void require_trained() const {
+    first_.require_trained();
+    second_.require_trained();
+  }
+
+  template <class Input>
+  void check(const Input& in) const {
+    first_.check(Product::first_input(in));
+    second_.check(Product::second_input(in));
+  }
+
+  template <class State, class Input, class Out>
+  void derivative(const State& s, double x, double tau, const Modulation& m, const Input& in, Out&& out) {
+    first_.derivative(first_part(s), x, tau, m, Product::first_input(in), first_part(out));
+    second_.derivative(second_part(s), x, tau, m, Product::second_input(in), second_part(out));
+  }
+  template <class State>
+  void project(State&& s) {
+    first_.project(first_part(s));
+    second_.project(second_part(s));
+  }
+  template <class Tangent>
+  void kick(Tangent&& v, double h, double tau) const {
+    first_.kick(first_part(v), h, tau);
+    second_.kick(second_part(v), h, tau);
+  }
+  template <class State, class Tangent, class Sample>
+  void write(const State& s, const Tangent& k, Sample& out) {
+    first_.write(first_part(s), first_part(k), out);
+    second_.write(second_part(s), second_part(k), out);
+  }
+  template <class Sample>
+  static bool finite(const Sample& s) {
+    return First::finite(s) && Second::finite(s);
+  }
+
+  void set_step_path(StepPath path) {
+    first_.set_step_path(path);
+    second_.set_step_path(path);
+  }
+
+  bool goal_moves() const { return first_.goal_moves() || second_.goal_moves(); }
+
+  template <class Input>
+  double fastest_rate(double tau, const Modulation& m, const Input& in) const {
+    return std::max(first_.fastest_rate(tau, m, Product::first_input(in)),
+                    second_.fastest_rate(tau, m, Product::second_input(in)));
+  }
+
+ protected:
+  SystemProduct(First first, Second second) : first_(std::move(first)), second_(std::move(second)) {}
+
+  // The parts of a state or tangent, fixed-size where a part's size is.
+  template <class V>
+  auto first_part(V&& v) const {
+    if constexpr (First::kStateSize == Eigen::Dynamic)
+      return v.head(first_.state_size());
+    else
+      return v.template head<First::kStateSize>();
+  }
+  template <class V>
+  auto second_part(V&& v) const {
+    if constexpr (Second::kStateSize == Eigen::Dynamic)
+      return v.tail(second_.state_size());
+    else
+      return v.template tail<Second::kStateSize>();
+  }
+
+  First first_;
+  Second second_;
+};
+
+}  // namespace qdmp
