@@ -21,7 +21,10 @@ import tempfile
 from pathlib import Path
 
 CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler"), ("ude-beyond", "rk4")]
-CARTESIAN_CASES = [("position", "rk4"), ("cartesian", "rk4")]
+CARTESIAN_CASES = [("position", "rk4"), ("position", "euler"), ("cartesian", "rk4")]
+# The instruction budgets of one step (bench/README.md).
+BUDGETS = {("error", "rk4"): 1600, ("ude", "rk4"): 2600, ("error", "euler"): 1000, ("ude", "euler"): 1000,
+           ("position", "rk4"): 2000, ("position", "euler"): 1000, ("cartesian", "rk4"): 4200}
 SHORT, LONG = 1000, 11000
 
 
@@ -55,7 +58,10 @@ def main() -> int:
           "fig. 6 goal, |e_Q| > 3 pi / 2):")
     for program, cases in programs:
         for kind, integrator in cases:
-            print(f"  {kind:<10} {integrator:<6} {per_step(program, kind, integrator):7.0f}")
+            count = per_step(program, kind, integrator)
+            budget = BUDGETS.get((kind, integrator))
+            verdict = f"  budget {budget}: {'met' if count <= budget else 'MISSED'}" if budget else ""
+            print(f"  {kind:<10} {integrator:<6} {count:7.0f}{verdict}")
     return 0
 
 

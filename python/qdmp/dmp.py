@@ -236,9 +236,8 @@ class _DMP:
 
     @staticmethod
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
-        alpha_z = positive("alpha_z", alpha_z)
-        beta_z = alpha_z / 4.0 if beta_z is None else positive("beta_z", beta_z)
-        gains = _core.Gains(alpha_z=alpha_z, beta_z=beta_z, alpha_x=positive("alpha_x", alpha_x))
+        beta_z = None if beta_z is None else positive("beta_z", beta_z)
+        gains = _core.Gains(alpha_z=positive("alpha_z", alpha_z), beta_z=beta_z, alpha_x=positive("alpha_x", alpha_x))
         return count("n_kernels", n_kernels, maximum=_core.MAX_KERNELS), gains, choice("gate", gate, GATES)
 
     # -- settings ------------------------------------------------------------

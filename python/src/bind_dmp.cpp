@@ -143,12 +143,9 @@ void bind_options(py::module_& m) {
 
   const Gains g;
   py::class_<Gains>(m, "Gains")
-      .def(py::init([](double alpha_z, double beta_z, double alpha_x) {
-             Gains out{alpha_z, beta_z, alpha_x};
-             out.validate();
-             return out;
-           }),
-           py::arg("alpha_z") = g.alpha_z, py::arg("beta_z") = g.beta_z, py::arg("alpha_x") = g.alpha_x)
+      .def(py::init(&Gains::with), py::arg("alpha_z") = g.alpha_z, py::arg("beta_z") = py::none(),
+           py::arg("alpha_x") = g.alpha_x,
+           "Checked gains; beta_z, when None, damps critically (alpha_z / 4).")
       .def_readonly("alpha_z", &Gains::alpha_z)
       .def_readonly("beta_z", &Gains::beta_z)
       .def_readonly("alpha_x", &Gains::alpha_x);

@@ -452,3 +452,19 @@ TEST(Quaternion, MotionFromErrorEqualsTheSeparateRelations) {
     EXPECT_MATRIX_NEAR(m.domega, quat::domega_from_eddot(e, de, dde), 1e-12) << "|e| = " << r;
   }
 }
+
+// While e_Q moves at edot + follow (the goal filter's goal-following rate)
+// and omega = M(e) edot, d omega / dt is domega_from_eddot's terms plus
+// domega_of_goal_follow: against central differences along the curve, from
+// |e| = 0 to beyond the series' bound (|e| = 5).
+TEST(Quaternion, DomegaOfGoalFollowIsTheRateOfOmega) {
+  std::mt19937 rng(12);
+  for (double r : {0.0, 1e-6, 0.3, 2.0, 4.9, 5.1, 8.0}) {
+    const Vec3 e = r * test::random_vector(rng).normalized();
+    const Vec3 edot = test::random_vector(rng), follow = test::random_vector(rng), eddot = test::random_vector(rng);
+    const auto omega_at = [&](double t) { return quat::omega_from_edot(e + t * (edot + follow), edot + t * eddot); };
+    const Vec3 fd = numerical_derivative(omega_at, 0.0, 1e-5);
+    const Vec3 analytic = quat::domega_from_eddot(e, edot, eddot) + quat::domega_of_goal_follow(e, edot, follow);
+    EXPECT_MATRIX_NEAR(analytic, fd, 1e-7 * std::max(1.0, fd.norm())) << "|e| = " << r;
+  }
+}

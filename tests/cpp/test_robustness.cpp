@@ -279,3 +279,18 @@ TEST(Robustness, ARejectedOnlineInputLeavesTheStateUnchanged) {
     ASSERT_TRUE((a.q.array() == b.q.array()).all() && a.tau == b.tau);
   }
 }
+
+// One rule for the default damping, read by Python too (_core.Gains).
+TEST(Gains, BetaZDampsCriticallyUnlessGiven) {
+  EXPECT_EQ(Gains{}.beta_z, kCriticalDamping * Gains{}.alpha_z);
+  EXPECT_EQ(Gains::with(100.0).beta_z, 25.0);
+  EXPECT_EQ(Gains::with(100.0, 10.0).beta_z, 10.0);
+  EXPECT_EQ(Gains::with(100.0, std::nullopt, 2.0).alpha_x, 2.0);
+  try {
+    Gains::with(-1.0);
+    FAIL() << "alpha_z = -1 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("alpha_z"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(Gains::with(60.0, 0.0), InvalidArgument);
+}

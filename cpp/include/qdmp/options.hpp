@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "qdmp/basis.hpp"
@@ -13,13 +14,23 @@
 
 namespace qdmp {
 
+// beta_z = kCriticalDamping alpha_z damps (1), (8) and (14) critically.
+constexpr double kCriticalDamping = 0.25;
+
 // Gains of the transformation systems (1), (8), (14) and the canonical
-// system (4). The defaults are the paper's case 1, critically damped
-// (alpha_z = 4 beta_z).
+// system (4). The defaults are the paper's case 1, critically damped.
 struct Gains {
   double alpha_z = 60.0;
-  double beta_z = 15.0;
+  double beta_z = kCriticalDamping * 60.0;
   double alpha_x = kDefaultAlphaX;
+
+  // Checked gains; beta_z, when not given, damps critically
+  // (kCriticalDamping alpha_z): the one rule of C++ and Python.
+  static Gains with(double alpha_z, std::optional<double> beta_z = std::nullopt, double alpha_x = kDefaultAlphaX) {
+    const Gains g{alpha_z, beta_z ? *beta_z : kCriticalDamping * alpha_z, alpha_x};
+    g.validate();
+    return g;
+  }
 
   void validate() const {
     require_positive(alpha_z, "alpha_z");

@@ -392,7 +392,10 @@ class OrientationSystem
     if (align_goal_) goal = quat::same_hemisphere(goal, model_.goal);
     goal_target_ = goal;
     filter_gain_ = filter_gain;
-    if (filter_gain == 0.0) move_goal_to(goal, s);
+    if (filter_gain == 0.0)
+      move_goal_to(goal, s);
+    else
+      goal_offset_ = quat::error(goal, goal_base_);
   }
 
   // ds/dt at s, phase x, this stage's tau: [dp/dt, dv/dt, du_g/dt]. While
@@ -534,7 +537,9 @@ class OrientationSystem
       out.template tail<3>().setZero();
       return;
     }
-    const Vec3 goal_rate = filter_gain_ * quat::error(goal_target_, goal);  // (25)
+    // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)) = alpha_g (goal_offset - u_g),
+    // as the goal turns about the offset's fixed axis.
+    const Vec3 goal_rate = filter_gain_ * (goal_offset_ - s.template tail<3>());
     out.template tail<3>() = goal_rate;
     Equations::follow_goal(p, goal_rate, out);
   }
@@ -545,7 +550,8 @@ class OrientationSystem
   void follow_goal(State&& s) {
     goal_base_ = quat::renormalized(goal_of(s));
     s.template tail<3>().setZero();
-    if (quat::error(goal_target_, goal_base_).squaredNorm() < 1e-24) {
+    goal_offset_ = quat::error(goal_target_, goal_base_);
+    if (goal_offset_.squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
       move_goal_to(goal_target_, s);
       return;
@@ -740,6 +746,7 @@ class OrientationSystem
   Quat base_ = quat::identity(), goal_base_ = quat::identity();
   Quat goal_in_base_ = quat::identity();  // Ude's goal_base conj(base) (UdeEquations)
   double filter_gain_ = 0.0;
+  Vec3 goal_offset_ = Vec3::Zero();  // the goal filter's turn left from goal_base: 2 log(Qg_new conj(goal_base))
   Vec3 e0_ = Vec3::Zero(), scale_ = Vec3::Ones();
   // Of the last derivative(): its tau, and omega (Ude) or de_Q/dt with the
   // goal held (error formulation), for write() and a goal switch.

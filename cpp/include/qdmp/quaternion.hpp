@@ -358,19 +358,22 @@ inline Vec3 domega_from_eddot(const Vec3& e, const Vec3& edot, const Vec3& eddot
   return -2.0 * vec(mul(conj(exp(u)), ddP));
 }
 
-// What a moving goal adds to domega in the error formulation. While the goal
-// filter turns the goal, e_Q moves at edot + follow, where `follow` =
-// J_l^-1(e) omega_g keeps Q where the goal's turn would carry it, and Q's
-// omega is M(e) edot (omega_from_edot); so domega = d/dt (M(e) edot) has,
-// beside domega_from_eddot's terms, DM(e)[follow] edot:
-// -2 vec(conj(D[f]) D[v] + conj(P) D2[f, v]), P = exp(e/2), D = d exp(u)/du,
-// D2 its second derivative (by polarisation of d2exp_dt2), f = follow / 2,
-// v = edot / 2.
-inline Vec3 domega_of_goal_follow(const Vec3& e, const Vec3& edot, const Vec3& follow) {
-  const Vec3 u = 0.5 * e, v = 0.5 * edot, f = 0.5 * follow;
-  const Mat43 J = dexp_du(u);
-  const Quat second = 0.25 * (d2exp_dt2(u, f + v, Vec3::Zero()) - d2exp_dt2(u, f - v, Vec3::Zero()));
-  return -2.0 * vec(Quat(mul(conj(Quat(J * f)), Quat(J * v)) + mul(conj(exp(u)), second)));
+// The coefficients of exp(u) and its derivatives at r = |u|: cos r,
+// sin r / r, c2 and c3 (detail::c2, detail::c3). Below r = 2.5 their series
+// in r^2, with no square root, sine, cosine or division (the error
+// formulation's step takes them at every sample); their closed forms
+// beyond, 1 / r^2 taken once.
+struct ExpCoefficients {
+  double cs, s, k2, k3;
+};
+
+inline ExpCoefficients exp_coefficients(double r2) {
+  if (r2 < detail::kWideSeriesAngle2)
+    return {detail::wide_series(detail::kCosineSeries, r2), detail::wide_series(detail::kSincSeries, r2),
+            detail::wide_series(detail::kC2Series, r2), detail::wide_series(detail::kC3Series, r2)};
+  const double r = std::sqrt(r2), inv_r2 = 1.0 / r2;
+  const double cs = std::cos(r), s = std::sin(r) / r, k2 = (cs - s) * inv_r2;
+  return {cs, s, k2, -(s + 3.0 * k2) * inv_r2};
 }
 
 // Orientation, base-frame omega and angular acceleration of the error state
@@ -385,24 +388,7 @@ struct ErrorMotion {
 
 inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, ErrorMotion& out) {
   const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
-  // The coefficients of exp and its derivatives at r = |u|, u = e_Q / 2: below
-  // r = 2.5 (|e_Q| < 5) their series in r^2, with no square root, sine,
-  // cosine or division (this runs at every step of the error formulation);
-  // their closed forms beyond, 1 / r^2 taken once.
-  const double r2 = u.squaredNorm();
-  double cs, s, k2, k3;
-  if (r2 < detail::kWideSeriesAngle2) {
-    cs = detail::wide_series(detail::kCosineSeries, r2);
-    s = detail::wide_series(detail::kSincSeries, r2);
-    k2 = detail::wide_series(detail::kC2Series, r2);
-    k3 = detail::wide_series(detail::kC3Series, r2);
-  } else {
-    const double r = std::sqrt(r2), inv_r2 = 1.0 / r2;
-    cs = std::cos(r);
-    s = std::sin(r) / r;
-    k2 = (cs - s) * inv_r2;
-    k3 = -(s + 3.0 * k2) * inv_r2;
-  }
+  const auto [cs, s, k2, k3] = exp_coefficients(u.squaredNorm());
   const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
   const Quat P(cs, s * u.x(), s * u.y(), s * u.z());
   Quat dP, ddP;
@@ -414,6 +400,28 @@ inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot,
   out.q = mul(Pc, goal);
   out.omega = -2.0 * vec(mul(Pc, dP));
   out.domega = -2.0 * vec(mul(Pc, ddP));
+}
+
+// What a moving goal adds to domega in the error formulation. While the goal
+// filter turns the goal, e_Q moves at edot + follow, where `follow` =
+// J_l^-1(e) omega_g keeps Q where the goal's turn would carry it, and Q's
+// omega is M(e) edot (omega_from_edot); so domega = d/dt (M(e) edot) has,
+// beside motion_from_error's terms, DM(e)[follow] edot =
+// -2 vec(conj(D[f]) D[v] + conj(P) D2[f, v]): P = exp(u), u = e / 2, D and D2
+// the first and second derivatives of exp at u, f = follow / 2, v = edot / 2.
+inline Vec3 domega_of_goal_follow(const Vec3& e, const Vec3& edot, const Vec3& follow) {
+  const Vec3 u = 0.5 * e, v = 0.5 * edot, f = 0.5 * follow;
+  const auto [cs, s, k2, k3] = exp_coefficients(u.squaredNorm());
+  const double u_f = u.dot(f), u_v = u.dot(v), f_v = f.dot(v);
+  const Quat P(cs, s * u.x(), s * u.y(), s * u.z());
+  Quat Df, Dv, D2;
+  Df[0] = -s * u_f;
+  Df.tail<3>() = s * f + (k2 * u_f) * u;
+  Dv[0] = -s * u_v;
+  Dv.tail<3>() = s * v + (k2 * u_v) * u;
+  D2[0] = -s * f_v - k2 * u_f * u_v;
+  D2.tail<3>() = k2 * (u_f * v + u_v * f) + (k2 * f_v + k3 * u_f * u_v) * u;
+  return -2.0 * vec(Quat(mul(conj(Df), Dv) + mul(conj(P), D2)));
 }
 
 // dQ/dt from the error rate, eq. (21): -1/2 Q * conj(Qg) * J_logQ(Qg conj(Q)) de_Q * Q.

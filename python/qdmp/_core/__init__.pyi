@@ -286,8 +286,10 @@ class Coupling:
     def value(self) -> int:
         ...
 class Gains:
-    def __init__(self, alpha_z: typing.SupportsFloat | typing.SupportsIndex = 60.0, beta_z: typing.SupportsFloat | typing.SupportsIndex = 15.0, alpha_x: typing.SupportsFloat | typing.SupportsIndex = 4.605170185988091) -> None:
-        ...
+    def __init__(self, alpha_z: typing.SupportsFloat | typing.SupportsIndex = 60.0, beta_z: typing.SupportsFloat | typing.SupportsIndex | None = None, alpha_x: typing.SupportsFloat | typing.SupportsIndex = 4.605170185988091) -> None:
+        """
+        Checked gains; beta_z, when None, damps critically (alpha_z / 4).
+        """
     @property
     def alpha_x(self) -> float:
         ...
