@@ -155,6 +155,30 @@ TEST(ModelJson, TextThatIsNoModelIsRejected) {
   }
 }
 
+// A field given twice, at the top or inside a part of a Cartesian model, is
+// refused with its name (JSON would keep the last one silently); the same
+// key in two different objects is not a repeat.
+TEST(ModelJson, AFieldGivenTwiceIsRefused) {
+  Models m;
+  for (const std::string& text : {to_json(m.orientation), to_json(m.cartesian)}) {
+    for (const std::string& key : {std::string("\"tau\":"), std::string("\"weights\":")}) {
+      std::string twice = text;
+      const size_t at = twice.find(key);
+      ASSERT_NE(at, std::string::npos) << key;
+      twice.insert(at, key + " 1, ");
+      try {
+        dmp_from_json(twice, "m.json");
+        ADD_FAILURE() << key << " twice accepted";
+      } catch (const InvalidArgument& e) {
+        EXPECT_NE(std::string(e.what()).find("m.json: has the field '" + key.substr(1, key.size() - 3) + "' twice"),
+                  std::string::npos)
+            << e.what();
+      }
+    }
+    EXPECT_NO_THROW(dmp_from_json(text));
+  }
+}
+
 TEST(ModelJson, SaveIsAtomicKeepsPermissionsAndFollowsLinks) {
   Models m;
   const std::string dir = temp_dir(), path = dir + "/model.json", link = dir + "/link.json";

@@ -133,6 +133,7 @@ CASES = {
                                                    "cartesian.json"))), version=1, rotation_weight=0.5)),
     "load-integrator-v3": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), version=3)),
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
+    "load-key-twice": lambda: qdmp.io.from_json(qdmp.io.to_json(_fitted()).replace('"tau":', '"tau": 2.0, "tau":', 1)),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),
     "quat-rows": lambda: quat.mul(np.ones((2, 4)), np.ones((3, 4))),
     "demo-header": lambda: qdmp.data._from_npy(np.zeros((5, 6)), "demo.npy"),

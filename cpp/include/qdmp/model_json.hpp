@@ -402,11 +402,27 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
   if (nesting_depth(text) > kMaxModelNesting)
     throw InvalidArgument(where, "is nested deeper than a model file can be (" + std::to_string(kMaxModelNesting) + ")");
   Json doc;
+  // A key given twice in one object: JSON leaves it to the reader, and the
+  // last one would silently win.
+  std::vector<std::vector<std::string>> object_keys;
+  std::string twice;
+  const auto refuse_twice = [&](int, Json::parse_event_t event, Json& parsed) {
+    if (event == Json::parse_event_t::object_start) object_keys.emplace_back();
+    if (event == Json::parse_event_t::object_end) object_keys.pop_back();
+    if (event == Json::parse_event_t::key && twice.empty()) {
+      std::vector<std::string>& seen = object_keys.back();
+      const std::string key = parsed.get<std::string>();
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) twice = key;
+      seen.push_back(key);
+    }
+    return true;
+  };
   try {
-    doc = Json::parse(text);
+    doc = Json::parse(text, refuse_twice);
   } catch (const Json::exception& e) {
     throw InvalidArgument(where, std::string("is not valid JSON (") + e.what() + ")");
   }
+  if (!twice.empty()) throw InvalidArgument(where, "has the field '" + twice + "' twice");
   const Reader r(doc, where);
   if (!(r.has("format") && r.field("format").is_string() && r.field("format").get<std::string>() == kModelFormat))
     r.fail_here(std::string("is not a qdmp model (no \"format\": \"") + kModelFormat + "\")");
