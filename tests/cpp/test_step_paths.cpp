@@ -18,23 +18,24 @@ using namespace qdmp;
 namespace {
 
 // What a run does besides following its demo.
-enum class Scenario { Plain, Stopping, StoppingAndCoupling, GoalFilter };
+enum class Scenario { Plain, Stopping, StoppingAndCoupling, TauAdaptation, GoalFilter };
 
 const char* scenario_name(Scenario s) {
   switch (s) {
     case Scenario::Plain: return "plain";
     case Scenario::Stopping: return "phase stopping";
     case Scenario::StoppingAndCoupling: return "phase stopping + spatial coupling";
+    case Scenario::TauAdaptation: return "tau adaptation + spatial coupling";
     case Scenario::GoalFilter: return "goal filter";
   }
   return "";
 }
 
 constexpr Scenario kScenarios[] = {Scenario::Plain, Scenario::Stopping, Scenario::StoppingAndCoupling,
-                                   Scenario::GoalFilter};
+                                   Scenario::TauAdaptation, Scenario::GoalFilter};
 
 // A Cartesian run of step(dt) over 1.2 s on the embedded demo: under
-// stopping, with the robot held 0.05 m and 0.1 rad off the demo's start;
+// stopping or tau adaptation (with spatial coupling), the robot held 0.05 m and 0.1 rad off the demo's start;
 // under the goal filter (gain 20), toward goals 0.1 m and 0.3 rad off the
 // trained ones from t = 0.3 s on.
 CartesianTrajectory run(Formulation f, Scenario scenario, StepPath path, double dt) {
@@ -46,11 +47,12 @@ CartesianTrajectory run(Formulation f, Scenario scenario, StepPath path, double 
   const Eigen::VectorXd y_robot = model.position.y0.array() + 0.05 / std::sqrt(3.0);
   const Quat q_robot = quat::mul(quat::exp(Vec3(0.05, 0.0, 0.0)), model.orientation.q0);
   CartesianInput in;
-  if (scenario == Scenario::Stopping || scenario == Scenario::StoppingAndCoupling) {
+  if (scenario == Scenario::Stopping || scenario == Scenario::StoppingAndCoupling ||
+      scenario == Scenario::TauAdaptation) {
     Modulation m;
-    m.stop = Stop::Phase;
+    m.stop = scenario == Scenario::TauAdaptation ? Stop::Tau : Stop::Phase;
     m.stop_gain = 20.0;
-    if (scenario == Scenario::StoppingAndCoupling) {
+    if (scenario != Scenario::Stopping) {
       m.coupling = Coupling::Spatial;
       m.coupling_gain = 5.0;
     }

@@ -151,6 +151,11 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
            m.rotation_weight * m.rotation_weight * second_.distance2(second_part(s), in.orientation, m);
   }
 
+  double distance2_rate(const CartesianInput& in, const Modulation& m, const CartesianSample& sample) const {
+    return first_.distance2_rate(in.position, m, sample) +
+           m.rotation_weight * m.rotation_weight * second_.distance2_rate(in.orientation, m, sample);
+  }
+
   template <class State>
   CartesianGoal goal(const State& s) const {
     return CartesianGoal{first_.goal(first_part(s)), second_.goal(second_part(s))};

@@ -14,6 +14,8 @@
 //   derivative(s, x, tau, modulation, input, out)   ds/dt at phase x
 //   project(s)                    after each step (integrator.hpp)
 //   distance2(s, input, modulation)  squared robot-to-DMP distance for (26)/(27)
+//   distance2_rate(input, modulation, sample)   its rate at the sample, the robot held
+//   add_tau_change(r, sample)     the sample's accelerations less r times its velocities
 //   fastest_rate(tau, modulation, input)   1/s, for the substep rule
 //   write(s, tangent, sample)     the sample at s from its last derivative
 //   finite(sample)                whether every value of the sample is finite
@@ -400,6 +402,12 @@ class DMP {
     derivative(state_, in, rate_);
     rate_held_ = in.empty();
     system_.write(system_part(state_), system_part(rate_), sample_);
+    if (modulation_.stop == Stop::Tau) {
+      // Under (27) every velocity is (...) / tau with a tau that changes:
+      // d/dt v = (...)' / tau - v tau' / tau, tau' = tau_0 k d(d^2)/dt.
+      const double tau_rate = tau_ * modulation_.stop_gain * system_.distance2_rate(in, modulation_, sample_);
+      system_.add_tau_change(tau_rate / timing_.tau, sample_);
+    }
     sample_.t = clock_.now();
     sample_.x = phase_of(state_[state_.size() - 1]);
     sample_.tau = timing_.tau;

@@ -486,6 +486,17 @@ class OrientationSystem
     return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
   }
 
+  // d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot . omega
+  // (J_r^-T(e) e = e).
+  double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
+    if (!in.q_robot) return 0.0;
+    const Vec3 e_robot = quat::error(quat::same_hemisphere(*in.q_robot, sample.q), sample.q);
+    return -2.0 * e_robot.dot(sample.omega);
+  }
+  // The change of tau under (27): omega = (...) / tau in both formulations,
+  // so domega loses rate omega (rate = tau' / tau).
+  static void add_tau_change(double rate, OrientationState& sample) { sample.domega -= rate * sample.omega; }
+
   template <class State>
   Quat orientation(const State& s) const {
     return ude() ? UdeEquations::orientation(s.template head<3>(), base_)

@@ -292,6 +292,12 @@ class PositionSystem
   double distance2(const State& s, const PositionInput& in, const Modulation&) const {
     return in.y_robot ? (*in.y_robot - s.head(dims())).squaredNorm() : 0.0;
   }
+  // d/dt |y_robot - y|^2 at the sample, the robot held.
+  double distance2_rate(const PositionInput& in, const Modulation&, const PositionState& sample) const {
+    return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
+  }
+  // The change of tau under (27): yd = (z + c) / tau, so ydd loses rate yd (rate = tau' / tau).
+  static void add_tau_change(double rate, PositionState& sample) { sample.ydd -= rate * sample.yd; }
 
   template <class State>
   Eigen::VectorXd goal(const State& s) const { return s.tail(dims()); }

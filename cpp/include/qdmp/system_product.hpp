@@ -66,6 +66,12 @@ class SystemProduct {
     return First::finite(s) && Second::finite(s);
   }
 
+  template <class Sample>
+  static void add_tau_change(double rate, Sample& sample) {
+    First::add_tau_change(rate, sample);
+    Second::add_tau_change(rate, sample);
+  }
+
   void set_step_path(StepPath path) {
     first_.set_step_path(path);
     second_.set_step_path(path);
