@@ -404,9 +404,9 @@ class DMP {
     system_.write(system_part(state_), system_part(rate_), sample_);
     if (modulation_.stop == Stop::Tau) {
       // Under (27) every velocity is (...) / tau with a tau that changes:
-      // d/dt v = (...)' / tau - v tau' / tau, tau' = tau_0 k d(d^2)/dt.
-      const double tau_rate = tau_ * modulation_.stop_gain * system_.distance2_rate(in, modulation_, sample_);
-      system_.add_tau_change(tau_rate / timing_.tau, sample_);
+      // d/dt v = (...)' / tau - v tau' / tau.
+      const double rate = tau_rate(modulation_, tau_, system_.distance2_rate(in, modulation_, sample_));
+      system_.add_tau_change(rate / timing_.tau, sample_);
     }
     sample_.t = clock_.now();
     sample_.x = phase_of(state_[state_.size() - 1]);

@@ -61,6 +61,12 @@ inline Timing modulated_timing(const Modulation& m, double alpha_x, double tau_n
   return out;
 }
 
+// d tau / dt under tau adaptation (27), tau = tau_0 (1 + k d^2), from the
+// rate of d^2; 0 otherwise.
+inline double tau_rate(const Modulation& m, double tau_nominal, double distance2_rate) {
+  return m.stop == Stop::Tau ? tau_nominal * m.stop_gain * distance2_rate : 0.0;
+}
+
 // The gain alpha_g of the goal filter (25), the same in C++ and Python:
 // 0 switches the goal at once, > 0 moves it toward the new goal at that rate.
 inline void check_filter_gain(double gain) {

@@ -158,6 +158,12 @@ struct OrientationTerms {
   Quat goal_in_base;              // Ude's: goal conj(base)
 };
 
+// 2 log(Q_robot conj(Q)) with the robot's sign matched to Q: the robot's
+// rotation from the DMP, for spatial coupling and the distance of (26), (27).
+inline Vec3 robot_error(const Quat& q_robot, const Quat& q) {
+  return quat::error(quat::same_hemisphere(q_robot, q), q);
+}
+
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
 // omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
 // Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
@@ -175,7 +181,7 @@ struct UdeEquations {
     if (t.e_c) omega += *t.e_c;
     if (t.q_robot) {
       const Quat q = orientation(u, *t.base);
-      omega += t.coupling_gain * quat::error(quat::same_hemisphere(*t.q_robot, q), q);
+      omega += t.coupling_gain * robot_error(*t.q_robot, q);
     }
     omega *= t.inv_tau;
     if (u.isZero(0.0))
@@ -443,7 +449,7 @@ class OrientationSystem
       out.omega = velocity_;
       out.domega = rate;
       if (coupling_gain_ != 0.0) {  // d/dt 2 log(Q_robot conj(Q)) = -J_r^-1 omega, Q_robot held
-        const Vec3 e_robot = quat::error(quat::same_hemisphere(q_robot_, out.q), out.q);
+        const Vec3 e_robot = robot_error(q_robot_, out.q);
         out.domega -= (coupling_gain_ / tau_) * quat::left_jacobian_inverse(-e_robot, velocity_);
       }
     } else {
@@ -483,14 +489,14 @@ class OrientationSystem
   double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
     const Quat q = orientation(s);
-    return quat::error(quat::same_hemisphere(*in.q_robot, q), q).squaredNorm();
+    return robot_error(*in.q_robot, q).squaredNorm();
   }
 
   // d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot . omega
   // (J_r^-T(e) e = e).
   double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
     if (!in.q_robot) return 0.0;
-    const Vec3 e_robot = quat::error(quat::same_hemisphere(*in.q_robot, sample.q), sample.q);
+    const Vec3 e_robot = robot_error(*in.q_robot, sample.q);
     return -2.0 * e_robot.dot(sample.omega);
   }
   // The change of tau under (27): omega = (...) / tau in both formulations,
