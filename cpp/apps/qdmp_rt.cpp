@@ -50,7 +50,8 @@ const char* kHelp =
     "  --no-realtime             do not try mlockall / SCHED_FIFO\n"
     "  --no-clik                 no closed-loop correction (open-loop differential IK)\n"
     "  --damping LAMBDA          damping of the pseudo-inverse (default 0.01)\n"
-    "  --servo SECONDS           first-order joint servo time constant of the simulated arm (default 0)\n"
+    "  --servo SECONDS           first-order joint servo time constant of the simulated arm (default 0);\n"
+    "                            the position limits allow for its lag\n"
     "  --log FILE.csv            write the per-cycle log after the run\n"
     "  --version                 print the version\n"
     "  --help                    this text\n"
@@ -182,6 +183,7 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
   using namespace qdmp;
   using namespace qdmp::robot;
   LoopConfig config = o.config;
+  config.servo_time_constant = o.servo;  // the limits allow for the simulated servo's lag
   dmp.reset();
   config.duration = o.duration ? *o.duration : dmp.tau();
   // A run longer than the log keeps its last kMaxLogRows cycles.

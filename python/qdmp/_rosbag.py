@@ -74,13 +74,30 @@ def read_poses(path: str, topic: str, frame: Optional[str],
     where = f"{os.fspath(path)} {topic}"
     if not isinstance(topic, str) or not topic:
         raise ValueError(f"topic: must be a topic name such as '/pose', got {topic!r}")
+    paths = _reader_paths(path)
+    try:
+        return _read(paths, path, topic, frame, child_frame, AnyReader, where)
+    except (ValueError, ImportError):
+        raise
+    except Exception as exc:  # rosbags' readers raise their own errors, struct's and sqlite's on a damaged file
+        raise ValueError(f"{path}: cannot be read as a ROS bag ({type(exc).__name__}: {exc}); a recording stopped "
+                         "half-way leaves a bag without its index: `rosbag reindex` (ROS 1) or `ros2 bag reindex` "
+                         "(ROS 2) repairs it") from None
+
+
+def _read(paths: List[Path], path: str, topic: str, frame: Optional[str], child_frame: Optional[str],
+          any_reader: Any, where: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     # ROS 2 bags of older distributions carry no message definitions: those of
     # geometry_msgs have not changed since, so one distribution's serve.
-    with AnyReader(_reader_paths(path), default_typestore=typestore()) as reader:
+    with any_reader(paths, default_typestore=typestore()) as reader:
         connections = [c for c in reader.connections if c.topic == topic]
         if not connections:
             held = ", ".join(sorted(f"{c.topic} ({c.msgtype})" for c in reader.connections)) or "none"
             raise ValueError(f"{path}: has no topic {topic!r}; its topics: {held}")
+        types = sorted({c.msgtype for c in connections})
+        if len(types) > 1:
+            raise ValueError(f"topic: {where} carries messages of {len(types)} types ({', '.join(types)}); a demo "
+                             "is one stream of poses: record it on a topic of its own")
         msgtype = connections[0].msgtype
         if msgtype != _TF and msgtype not in POSE_TYPES:
             known = ", ".join(sorted(list(POSE_TYPES) + [_TF]))

@@ -477,7 +477,7 @@ class OrientationDMP(_DMP):
         Nor can it follow a demo whose |e_Q| stays large for long: (8) is
         unstable across its own path above about 2.53 rad (default gains),
         and a demo along which it would amplify a deviation more than
-        ``ude_max_amplification``-fold (default 1000) is refused too
+        ``ude_max_amplification``-fold (default 50) is refused too
         (``float("inf")``: no check; docs/conventions.md).
 
         Training: eq. (12) for Ude, the corrected eq. (23) for the error
@@ -518,9 +518,13 @@ class OrientationDMP(_DMP):
               align_goal: bool = True, demo_velocity: bool = False, order: str = "wxyz") -> None:
         """Starts an online run (see :meth:`step`). Unset values take the trained ones.
 
-        A given ``goal`` is moved to the trained goal's hemisphere (unless
-        ``align_goal=False``; this holds for ``set_goal`` during the run too)
-        and ``q0`` to the trained start's; a new goal scales each error
+        A given ``goal`` is reached by the turn nearest the demo's, with the
+        demo's own whole turns and never an extra one: a goal at the start
+        does not move, one less than 45 deg behind it turns back (either
+        sign of ``goal`` gives the same run; ``align_goal=False`` keeps its
+        sign as given; docs/conventions.md), ``q0`` is moved to the trained start's
+        hemisphere, and ``set_goal`` moves a goal to the hemisphere of the
+        run's; a new goal scales each error
         component by ``S_g`` (paper section 3.2), a new tau stretches the run
         in time. ``omega0``: initial angular velocity (rest by default);
         ``demo_velocity=True`` starts with the demo's own (``model.omega0``),

@@ -18,7 +18,7 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import finite_number, positive, real_array, vector
+from ._validate import count, finite_number, positive, real_array, vector
 from .dmp import CartesianDMP, OrientationDMP
 
 if not hasattr(_core, "robot"):
@@ -92,14 +92,15 @@ class KinematicChain:
                     threshold: float = 1e-2) -> np.ndarray:
         """Joint velocities for the twist (v, omega): ``J^T (J J^T + lambda^2 I)^-1 [v; omega]``."""
         return self._chain.ik_velocity(self._joints("q", q), vector("v", v, 3), vector("omega", omega, 3),
-                                       float(damping), bool(manipulability_damping), positive("threshold", threshold))
+                                       finite_number("damping", damping), bool(manipulability_damping),
+                                       positive("threshold", threshold))
 
     def inverse_kinematics(self, position: Any, orientation: Any, q_init: Any, *, tolerance: float = 1e-10,
                            max_iterations: int = 500) -> np.ndarray:
         """Joint angles reaching the pose, by damped Newton steps from q_init (limits respected)."""
         return self._chain.inverse_kinematics(vector("position", position, 3), vector("orientation", orientation, 4),
                                               self._joints("q_init", q_init), positive("tolerance", tolerance),
-                                              int(max_iterations))
+                                              count("max_iterations", max_iterations))
 
     def apply_limits(self, q: Any, qdot: Any, dt: float) -> Tuple[np.ndarray, bool, bool]:
         """``(qdot_limited, velocity_scaled, position_clamped)``: never silent."""
@@ -149,7 +150,11 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     median and p99 over the kept cycles and the maxima over all of them. The DMP is reset
     first unless ``reset=False``. After every correction the joint command
     respects the position and velocity limits together; a start outside the
-    limits is refused, naming the joint. On a redundant arm (more than 6
+    limits is refused, naming the joint. With ``servo_time_constant`` the
+    simulated arm follows the command through a first-order lag, and the
+    position limits are kept for where it comes to rest if zero is commanded
+    (it carries on after each command), so the lagging joints never pass
+    them either. On a redundant arm (more than 6
     joints) the null-space projection of ``limit_avoidance_gain`` (0: off)
     keeps the joints away from their limits without changing the motion.
     The command is never non-finite: where the DMP's output, the joint
@@ -166,15 +171,16 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
         dmp.reset()
     span = dmp.tau if duration is None else finite_number("duration", duration)
     config = _core.robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
-                                    realtime=bool(realtime), damping=float(damping),
+                                    realtime=bool(realtime), damping=finite_number("damping", damping),
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
-                                    position_gain=float(position_gain), orientation_gain=float(orientation_gain),
+                                    position_gain=finite_number("position_gain", position_gain),
+                                    orientation_gain=finite_number("orientation_gain", orientation_gain),
                                     feed_robot_to_dmp=bool(feed_robot_to_dmp),
-                                    log_capacity=int(log_capacity),
+                                    log_capacity=count("log_capacity", log_capacity, minimum=0),
                                     limit_avoidance_gain=finite_number("limit_avoidance_gain", limit_avoidance_gain))
     q0 = vector("q_joints0", q_joints0, robot.dof)
     runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
-    out = runner(dmp._core, robot._chain, q0, config, float(servo_time_constant))
+    out = runner(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
     result = LoopResult(*out)
     if result.timing["stopped"]:
         warnings.warn(f"run_loop: {result.timing['stopped']}", RuntimeWarning, stacklevel=2)

@@ -36,7 +36,8 @@ class Trapezoid:
     def __call__(self, t: Any) -> np.ndarray:
         """The disturbance at times ``t`` (M,), (M, 3)."""
         times = np.atleast_1d(real_array("t", t))
-        return _core.sim.trapezoid(times, float(self.start), float(self.rise), float(self.hold), float(self.fall),
+        return _core.sim.trapezoid(times, finite_number("start", self.start), finite_number("rise", self.rise),
+                                   finite_number("hold", self.hold), finite_number("fall", self.fall),
                                    vector("amplitude", self.amplitude, 3))
 
 
@@ -79,8 +80,11 @@ def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None,
         span = dmp.tau if duration is None else finite_number("duration", duration)
         n = _core.rollout_samples(dt, span)
         out = _core.sim.run(dmp._core, dt, n, positive("stiffness", stiffness), positive("damping", damping),
-                            float(disturbance.start), float(disturbance.rise), float(disturbance.hold),
-                            float(disturbance.fall), vector("amplitude", disturbance.amplitude, 3))
+                            finite_number("disturbance.start", disturbance.start),
+                            finite_number("disturbance.rise", disturbance.rise),
+                            finite_number("disturbance.hold", disturbance.hold),
+                            finite_number("disturbance.fall", disturbance.fall),
+                            vector("disturbance.amplitude", disturbance.amplitude, 3))
     finally:
         dmp._core.modulation = saved
     return SimResult(*out)

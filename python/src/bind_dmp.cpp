@@ -218,6 +218,7 @@ void bind_position(py::module_& m) {
              std::vector<PositionDemo> demos;
              for (size_t i = 0; i < t.size(); ++i)
                demos.push_back(PositionDemo{t[i], y.at(i), demo_entry(yd, i), demo_entry(ydd, i)});
+             py::gil_scoped_release release;  // a large fit takes seconds: other threads run meanwhile
              d.fit(demos, options);
            },
            py::arg("t"), py::arg("y"), py::arg("yd"), py::arg("ydd"), py::arg("options"),
@@ -273,6 +274,7 @@ void bind_orientation(py::module_& m) {
              std::vector<OrientationDemo> demos;
              for (size_t i = 0; i < t.size(); ++i)
                demos.push_back(OrientationDemo{t[i], q.at(i), demo_entry(omega, i), demo_entry(domega, i)});
+             py::gil_scoped_release release;  // a large fit takes seconds: other threads run meanwhile
              d.fit(demos, options);
            },
            py::arg("t"), py::arg("q"), py::arg("omega"), py::arg("domega"), py::arg("options"),
@@ -335,6 +337,7 @@ void bind_cartesian(py::module_& m) {
               const std::vector<QuatStack>& q, const FitOptions& options) {
              std::vector<CartesianDemo> demos;
              for (size_t i = 0; i < t.size(); ++i) demos.push_back(CartesianDemo{t[i], y.at(i), q.at(i)});
+             py::gil_scoped_release release;  // a large fit takes seconds: other threads run meanwhile
              d.fit(demos, options);
            },
            py::arg("t"), py::arg("y"), py::arg("q"), py::arg("options"),

@@ -37,7 +37,9 @@ py::tuple run(Dmp& dmp, KinematicChain& chain, const JointVector& q0, const Loop
               double servo_time_constant) {
   chain.check_within_limits(q0, "q_joints0");
   SimulatedArm robot(q0, servo_time_constant);
-  ControlLoop loop(chain, robot, dmp, config);
+  LoopConfig lagging = config;  // the limits allow for the simulated servo's lag
+  lagging.servo_time_constant = servo_time_constant;
+  ControlLoop loop(chain, robot, dmp, lagging);
   TimingStats stats;
   {
     py::gil_scoped_release release;

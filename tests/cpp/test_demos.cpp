@@ -275,5 +275,44 @@ TEST(SeveralDemos, ABadDemoIsNamedByItsIndexAndNothingIsKept) {
   }
 }
 
+// Timing: a sample stamped far closer to its neighbour than the others (a
+// receive time, a clock jump) is refused naming it, in both systems; the
+// jitter and rate changes of real recorders are not.
+TEST(DemoTiming, AMisStampedSampleIsRefusedNamingItAndRealJitterIsNot) {
+  const int n = 200;
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(n, 0.0, 1.99);
+  QuatStack q(n, 4);
+  RowMatrix y(n, 3);
+  for (int k = 0; k < n; ++k) {
+    q.row(k) = axis_angle(0.4 * t[k], Vec3::UnitZ()).transpose();
+    y.row(k) << t[k], 0.5 * t[k] * t[k], 0.0;
+  }
+  for (const double gap : {1e-6, 5e-5, 9e-5}) {
+    Eigen::VectorXd bad = t;
+    bad[117] = bad[116] + gap;
+    for (int system = 0; system < 2; ++system) {
+      try {
+        if (system == 0) OrientationDMP(10).fit(bad, q);
+        else PositionDMP(10).fit(bad, y);
+        FAIL() << "a sample " << gap << " s after its neighbour was accepted";
+      } catch (const InvalidArgument& e) {
+        EXPECT_EQ(e.argument(), "t");
+        EXPECT_NE(std::string(e.what()).find("sample 117 (t = "), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("after sample 116, under 1/100 of the median interval 0.01"), std::string::npos) << e.what();
+      }
+    }
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> jitter(0.6, 1.4);
+  Eigen::VectorXd jittered(n), two_rates(n);
+  jittered[0] = two_rates[0] = 0.0;
+  for (int k = 1; k < n; ++k) {
+    jittered[k] = jittered[k - 1] + 0.01 * jitter(rng);
+    two_rates[k] = two_rates[k - 1] + (k < n / 3 ? 0.001 : 0.02);  // a recorder that changed its rate
+  }
+  EXPECT_NO_THROW(OrientationDMP(10).fit(jittered, q));
+  EXPECT_NO_THROW(PositionDMP(10).fit(two_rates, y));
+}
+
 }  // namespace
 }  // namespace qdmp

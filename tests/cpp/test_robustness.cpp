@@ -258,7 +258,7 @@ TEST(Robustness, ARejectedOnlineInputLeavesTheStateUnchanged) {
   }
   const Quat robot = demo.q.row(0).transpose();
   const Quat nan_q(std::nan(""), 0, 0, 0), zero_q = Quat::Zero(), long_q(2, 0, 0, 0);
-  const Vec3 inf_v(0, INFINITY, 0);
+  const Vec3 inf_v(0, INFINITY, 0), huge_v(0, 0, 2.0 * kMaxMagnitude);
   for (int k = 0; k < 300; ++k) {
     if (k % 3 == 0) {
       for (const Quat* bad : {&nan_q, &zero_q, &long_q}) {
@@ -269,6 +269,11 @@ TEST(Robustness, ARejectedOnlineInputLeavesTheStateUnchanged) {
       OrientationInput in;
       in.q_robot = &robot;
       in.z_c = &inf_v;
+      EXPECT_THROW(dirty.step(1e-3, in), InvalidArgument);
+      in.z_c = &huge_v;  // finite, but past what any robot gives (kMaxMagnitude)
+      EXPECT_THROW(dirty.step(1e-3, in), InvalidArgument);
+      in.z_c = nullptr;
+      in.e_c = &huge_v;
       EXPECT_THROW(dirty.step(1e-3, in), InvalidArgument);
       EXPECT_THROW(dirty.step(std::nan(""), OrientationInput{&robot}), InvalidArgument);
       EXPECT_THROW(dirty.set_goal(zero_q), InvalidArgument);
@@ -293,4 +298,63 @@ TEST(Gains, BetaZDampsCriticallyUnlessGiven) {
     EXPECT_NE(std::string(e.what()).find("alpha_z"), std::string::npos) << e.what();
   }
   EXPECT_THROW(Gains::with(60.0, 0.0), InvalidArgument);
+}
+
+// Every gain has a range from what the integrator carries, checked where it
+// enters, with the argument named and the range printed.
+TEST(Ranges, AGainOutOfItsRangeIsRefusedNamingIt) {
+  const auto refused = [](auto&& call, const std::string& start) {
+    try {
+      call();
+      ADD_FAILURE() << "accepted: " << start;
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(start, 0), 0u) << e.what();
+    }
+  };
+  refused([] { Gains::with(1e300); }, "alpha_z: must be a finite number in (0, 10000], got 1e+300");
+  refused([] { Gains::with(60.0, 1e5); }, "beta_z: must be a finite number in (0, 10000], got 100000");
+  for (const double alpha_x : {1e-300, 5e-4, 101.0, 700.0})
+    refused([&] { Gains::with(60.0, std::nullopt, alpha_x); }, "alpha_x: must be a finite number in [0.001, 100]");
+  EXPECT_NO_THROW(Gains::with(kMaxGain, kMaxGain, kMaxAlphaX));
+  EXPECT_NO_THROW(Gains::with(60.0, std::nullopt, kMinAlphaX));
+  Modulation m;
+  m.stop = Stop::Tau;
+  m.stop_gain = 1e308;
+  refused([&] { m.validate(); }, "stop_gain: must be a finite number in (0, 1e+06], got 1e+308");
+  m = Modulation{};
+  m.coupling = Coupling::Spatial;
+  m.coupling_gain = 20000.0;
+  refused([&] { m.validate(); }, "coupling_gain: must be a finite number in (0, 10000], got 20000");
+  refused([] { check_filter_gain(1e6); }, "filter_gain: must be a finite number in [0, 1e4]");
+  EXPECT_NO_THROW(check_filter_gain(kMaxGain));
+}
+
+// The fastest gains of their ranges run finite at 1 kHz: alpha_z = 10^4, an
+// underdamped beta_z >> alpha_z / 4 (its sqrt(alpha_z beta_z) sets the
+// substeps), the largest coupling gain pulling toward a robot held away.
+// (Ude's fit refuses such gains on this 191 deg demo: its (8) would amplify
+// deviations 1e274-fold, ude_stability.hpp.)
+TEST(Ranges, TheFastestGainsOfTheirRangesRunFiniteAt1kHz) {
+  const Demo demo = kinesthetic_demo();
+  for (const Gains& g : {Gains::with(kMaxGain), Gains::with(60.0, kMaxGain), Gains::with(kMaxGain, kMaxGain)}) {
+    OrientationDMP dmp(30, g, Formulation::Error);
+    dmp.fit(demo.t, demo.q);
+    const OrientationTrajectory tr = dmp.rollout(1e-3, 1.5);
+    EXPECT_TRUE(finite(tr)) << " alpha_z " << g.alpha_z << " beta_z " << g.beta_z;
+    EXPECT_LT(final_error(tr, dmp.model().goal), 1e-2) << " alpha_z " << g.alpha_z << " beta_z " << g.beta_z;
+  }
+  for (Formulation f : kBoth) {
+    OrientationDMP coupled(30, Gains{}, f);
+    coupled.fit(demo.t, demo.q);
+    Modulation m;
+    m.coupling = Coupling::Spatial;
+    m.coupling_gain = kMaxGain;
+    coupled.set_modulation(m);
+    coupled.reset();
+    const Quat robot = quat::mul(quat::exp(Vec3(0.0, 0.3, 0.0)), demo.q.row(0).transpose());
+    for (int k = 0; k < 1500; ++k) {
+      const OrientationSample& s = coupled.step(1e-3, OrientationInput{&robot});
+      ASSERT_TRUE(s.q.allFinite() && s.omega.allFinite() && s.omega.norm() < 1e3) << formulation_name(f) << " t " << s.t;
+    }
+  }
 }

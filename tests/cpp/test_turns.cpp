@@ -94,6 +94,67 @@ TEST(ErrorWithTurns, KeepsTheReferencesTurnsWhateverTheAxis) {
   }
 }
 
+// quat::lift_toward_goal: the turn a new motion takes from q to a goal,
+// for demos of every length of turn (short of, at and past whole turns).
+const double kTrainedTurns[] = {0.0, 0.3, 3.56, 5.4, 5.6, 2.0 * kPi, 2.0 * kPi + 0.1, 9.0, 4.0 * kPi - 0.1, 13.0};
+
+TEST(LiftTowardGoal, IsALiftOfTheGoalEitherSignAndReturnsTheGoalsSign) {
+  std::mt19937 rng(5);
+  const Vec3 axis = Vec3(0.4, 1.0, -0.2).normalized();
+  for (const auto& fx : test::fixtures()) {
+    for (double turn : kTrainedTurns) {
+      const Quat q = axis_angle(0.35, Vec3(1, 0, 2));
+      const Quat goal = quat::mul(fx.q, q);
+      const quat::GoalLift plus = quat::lift_toward_goal(goal, q, turn * axis, false);
+      const quat::GoalLift minus = quat::lift_toward_goal(-goal, q, turn * axis, false);
+      SCOPED_TRACE(fx.name + ", trained turn " + std::to_string(turn));
+      EXPECT_LT((quat::from_error(plus.goal, plus.error) - q).norm(), 3e-7) << "exp(-e/2) goal = q, sign kept";
+      EXPECT_TRUE(plus.goal == goal || plus.goal == Quat(-goal));
+      EXPECT_MATRIX_NEAR(plus.error, minus.error, 1e-12);
+      const quat::GoalLift ude = quat::lift_toward_goal(goal, q, turn * axis, true);
+      EXPECT_LT(ude.error.norm(), 2.0 * kPi);
+      EXPECT_LT((quat::from_error(ude.goal, ude.error) - q).norm(), 3e-7);
+      const Vec3 trained = turn * test::random_vector(rng).normalized();
+      EXPECT_LT(quat::lift_toward_goal(goal, q, trained, false).error.norm(), turn + 2.0 * kPi) << "never an extra turn";
+    }
+  }
+}
+
+TEST(LiftTowardGoal, TheTrainedGoalGivesTheDemosOwnTurn) {
+  std::mt19937 rng(9);
+  const Quat goal = axis_angle(0.6, Vec3(1, 1, 0));
+  for (double turn : kTrainedTurns) {
+    for (int i = 0; i < 10; ++i) {
+      const Vec3 trained = turn * test::random_vector(rng).normalized();
+      const Quat q0 = quat::from_error(goal, trained);
+      for (const Quat& g : {goal, Quat(-goal)}) {
+        const quat::GoalLift lift = quat::lift_toward_goal(g, q0, trained, false);
+        EXPECT_MATRIX_NEAR(lift.error, trained, 1e-9) << "turn " << turn;
+        EXPECT_TRUE(lift.goal == goal) << "the sign exp(-e/2) goal = q0 asks for";
+      }
+    }
+  }
+}
+
+TEST(LiftTowardGoal, AGoalAtOrNearTheStartTurnsOnlyTheDemosWholeTurns) {
+  std::mt19937 rng(13);
+  const Vec3 axis = Vec3(0.2, -0.3, 1.0).normalized();
+  for (double turn : kTrainedTurns) {
+    const double whole = 2.0 * kPi * std::floor(turn / (2.0 * kPi) + 0.125);
+    for (const auto& fx : test::fixtures(5)) {
+      const Quat q = fx.q;
+      EXPECT_NEAR(quat::lift_toward_goal(q, q, turn * axis, false).error.norm(), whole, 1e-6) << fx.name << ", " << turn;
+      EXPECT_NEAR(quat::lift_toward_goal(-q, q, turn * axis, false).error.norm(), whole, 1e-6) << fx.name << ", " << turn;
+      for (int i = 0; i < 10; ++i) {
+        const double angle = 20.0 * kDeg * (i + 1) / 10.0;
+        const Quat goal = quat::mul(quat::exp(0.5 * angle * test::random_vector(rng).normalized()), q);
+        const Vec3 e = quat::lift_toward_goal(goal, q, turn * axis, false).error;
+        EXPECT_NEAR(e.norm(), whole, angle + 1e-9) << fx.name << ", trained turn " << turn << ", goal " << angle << " rad away";
+      }
+    }
+  }
+}
+
 TEST(EdotAt, InvertsOmegaMapBeyondOneTurnAndMatchesFiniteDifferences) {
   const Quat goal = axis_angle(0.2, Vec3(1, 0, 1));
   std::mt19937 rng(11);
@@ -318,8 +379,56 @@ TEST_P(Turns, TheTurnsSurviveSaveAndLoad) {
   EXPECT_TRUE((a.rollout(1e-3).q.array() == b.rollout(1e-3).q.array()).all());
 }
 
+TEST_P(Turns, AGoalAtTheStartTurnsTheDemosWholeTurnsAndNoMore) {
+  const double turn = GetParam();
+  const Screw demo = screw(turn);
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  const double whole = 2.0 * kPi * std::floor(turn / (2.0 * kPi) + 0.125);
+  const Quat q0 = demo.q.row(0).transpose();
+  for (const Quat& goal : {q0, Quat(-q0)}) {
+    OrientationStart start;
+    start.goal = goal;
+    const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+    EXPECT_NEAR(angle_turned(tr), whole, 0.15);
+    const Quat end = tr.q.row(tr.t.size() - 1).transpose();
+    EXPECT_LT(quat::error(quat::same_hemisphere(q0, end), end).norm(), 2e-3);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Screwing, Turns, ::testing::Values(360.0 * kDeg, 370.0 * kDeg, 720.0 * kDeg),
                          [](const auto& info) { return std::to_string(std::lround(info.param / kDeg)) + "deg"; });
+
+// A goal at the start of a demo short of a full turn asks for no motion and
+// gets none; a goal a little away, a little motion (the hemisphere of the
+// trained goal once added a whole turn here: 7-29 rad on a 204 degree demo).
+TEST(Turns, AGoalAtOrNearTheStartOfADemoShortOfATurnMovesLittle) {
+  std::mt19937 rng(17);
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    for (double degrees : {60.0, 150.0, 200.0, 300.0}) {
+      if (f == Formulation::Ude && degrees > 200.0) continue;  // refused (below)
+      const Screw demo = screw(degrees * kDeg);
+      OrientationDMP dmp(50, Gains{}, f);
+      dmp.fit(demo.t, demo.q);
+      const Quat q0 = demo.q.row(0).transpose();
+      SCOPED_TRACE((f == Formulation::Ude ? "Ude, " : "error, ") + std::to_string(degrees) + " degrees");
+      for (const Quat& goal : {q0, Quat(-q0)}) {
+        OrientationStart start;
+        start.goal = goal;
+        EXPECT_LT(angle_turned(dmp.rollout(1e-3, std::nullopt, start)), 1e-9) << "no motion asked, none made";
+      }
+      for (double angle : {2.0 * kDeg, 10.0 * kDeg}) {
+        const Quat goal = quat::mul(quat::exp(0.5 * angle * test::random_vector(rng).normalized()), q0);
+        OrientationStart start;
+        start.goal = goal;
+        const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+        EXPECT_LT(angle_turned(tr), 8.0 * angle) << "a goal " << angle / kDeg << " degrees away";
+        const Quat end = tr.q.row(tr.t.size() - 1).transpose();
+        EXPECT_LT(quat::error(quat::same_hemisphere(goal, end), end).norm(), 2e-3);
+      }
+    }
+  }
+}
 
 // Short of a full turn, Ude's (8) is unstable across its path where |e_Q| is
 // large (ude_stability.hpp): it follows a 200 degree screw, but a 300 degree

@@ -1,7 +1,8 @@
 // libFuzzer target: arbitrary bytes become a demo, gains, options and a run
 // of the DMPs and the quaternion maths; online inputs (measured poses,
 // coupling terms, goals, dt) injected into a run, each rejected one leaving
-// the state unchanged; and model files, valid ones mutated and raw bytes. Built with ASan and UBSan by
+// the state unchanged; huge and tiny finite values among them; model files,
+// valid ones mutated and raw bytes, and paths that are no regular file. Built with ASan and UBSan by
 // `make fuzz`; anything but qdmp::InvalidArgument escaping, a memory error
 // or undefined behaviour is a crash. Crashes found are kept as regression
 // inputs in tests/fuzz/regressions/ and replayed by `make test-sanitize`.
@@ -12,6 +13,9 @@
 
 #include <cstdlib>
 #include <string>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "qdmp/cartesian_dmp.hpp"
 #include "qdmp/kinesthetic_demo.hpp"
@@ -38,10 +42,12 @@ class Bytes {
     }
     return v;
   }
-  // A number in a useful range most of the time, raw bits sometimes.
+  // A number in a useful range most of the time, a huge or tiny finite one
+  // (+-10^-308 .. 10^308) or raw bits sometimes.
   double value(double scale) {
     const uint8_t mode = byte();
     if (mode < 200) return scale * (static_cast<double>(static_cast<int8_t>(byte())) / 64.0);
+    if (mode < 228) return (mode % 2 ? -1.0 : 1.0) * std::pow(10.0, static_cast<int>(byte() % 255) * 616 / 254 - 308);
     return number();
   }
 
@@ -94,15 +100,19 @@ void run(Bytes& in) {
       const Quat robot = q.row(k % n).transpose();
       OrientationInput input;
       input.q_robot = &robot;
-      dmp.step(dt, input);
+      const OrientationSample& s = dmp.step(dt, input);
+      if (!(s.q.allFinite() && s.omega.allFinite() && s.domega.allFinite())) std::abort();  // never a NaN sample
     }
   } catch (const qdmp::InvalidArgument&) {
+  } catch (const qdmp::Diverged&) {  // a run that left the doubles says so
   }
   try {
     PositionDMP dmp(kernels, g, gate);
     dmp.fit(t, y);
-    dmp.rollout(in.value(0.01), std::min(0.2, std::abs(in.value(1.0))));
+    const PositionTrajectory tr = dmp.rollout(in.value(0.01), std::min(0.2, std::abs(in.value(1.0))));
+    if (!(tr.y.allFinite() && tr.yd.allFinite())) std::abort();
   } catch (const qdmp::InvalidArgument&) {
+  } catch (const qdmp::Diverged&) {
   }
 }
 
@@ -167,6 +177,8 @@ void run_online(Bytes& in) {
       }
     } catch (const InvalidArgument&) {
       if (!same(dmp.sample(), before)) std::abort();  // a rejected input changed the state
+    } catch (const Diverged&) {
+      return;  // every later step raises the same until reset()
     }
   }
 }
@@ -193,6 +205,26 @@ void run_loader(Bytes& in) {
     AnyDMP dmp = dmp_from_json(text, "fuzz.json");
     std::visit([](auto& d) { d.rollout(0.01, 0.05); }, dmp);
   } catch (const InvalidArgument&) {
+  } catch (const Diverged&) {  // weights of 1e308, say: refused at the step, never a NaN sample
+  }
+}
+
+// Model files that are not regular files (a device, a directory, a FIFO
+// nobody writes to, a missing path): refused at once, never read or blocked on.
+void run_files(Bytes& in) {
+  using namespace qdmp;
+  static const std::string fifo = [] {
+    std::string path = "/tmp/qdmp-fuzz-fifo-" + std::to_string(::getpid());
+    ::mkfifo(path.c_str(), 0600);
+    return path;
+  }();
+  const std::string paths[] = {"/dev/null", "/dev/zero", "/", fifo, "/nonexistent/model.json"};
+  const std::string& path = paths[in.byte() % 5];
+  try {
+    (void)read_model_file(path);
+    std::abort();  // none of them is a model file
+  } catch (const InvalidArgument&) {
+  } catch (const FileError&) {
   }
 }
 
@@ -200,10 +232,11 @@ void run_loader(Bytes& in) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Bytes in(data, size);
-  switch (in.byte() % 3) {
+  switch (in.byte() % 4) {
     case 0: run(in); break;
     case 1: run_online(in); break;
-    default: run_loader(in); break;
+    case 2: run_loader(in); break;
+    default: run_files(in); break;
   }
   return 0;
 }

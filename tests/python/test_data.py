@@ -1,6 +1,7 @@
 """Demo files as users have them (header names in any order, TSV, a BOM, NPY layouts) and ROS bags."""
 
 import os
+import re
 
 import numpy as np
 import pytest
@@ -218,6 +219,57 @@ def test_a_bag_fits_and_rolls_out_from_the_command_line(tmp_path, demo, capsys):
     assert os.path.getsize(png) > 10000
     assert cli.main(["fit", bag, "--out", model]) == 2
     assert "is a ROS bag: give the topic" in capsys.readouterr().err
+
+
+def _damaged(path, kind, how):
+    """The bag at ``path`` cut to half its size (a recording killed half-way) or with its middle overwritten."""
+    target = path if kind == "ros1" else os.path.join(path, next(f for f in os.listdir(path) if f.endswith((".db3", ".mcap"))))
+    data = bytearray(open(target, "rb").read())
+    if how == "truncated":
+        data = data[: len(data) // 2]
+    else:
+        middle = len(data) // 3
+        data[middle: 2 * middle] = bytes((37 * k + 11) % 256 for k in range(middle))
+    open(target, "wb").write(bytes(data))
+
+
+@pytest.mark.parametrize("kind", ["ros1", "sqlite3", "mcap"])
+@pytest.mark.parametrize("how", ["truncated", "overwritten"])
+def test_a_damaged_bag_is_refused_with_what_to_do_not_a_traceback(tmp_path, demo, kind, how, capsys):
+    path = write_bag(str(tmp_path / ("demo.bag" if kind == "ros1" else "demo")), demo, kind,
+                     "geometry_msgs/msg/PoseStamped")
+    _damaged(path, kind, how)
+    try:
+        back = from_rosbag(path, "/pose")
+    except ValueError as exc:
+        assert re.match(r".*(cannot be read as a ROS bag .*reindex|has no topic|times are not|row \d+|q: )", str(exc)), exc
+    else:  # what a damaged bag still holds is read whole, never altered
+        assert len(back.t) <= len(demo.t)
+        assert np.array_equal(back.q, demo.q[: len(back.t)]) and np.array_equal(back.y, demo.y[: len(back.t)])
+    code = cli.main(["fit", path, "--topic", "/pose", "--out", str(tmp_path / "m.json")])
+    assert code in (0, 2)
+    if code == 2:
+        assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_topic_of_two_message_types_is_refused_naming_both(tmp_path, demo):
+    from rosbags.rosbag1 import Writer
+
+    from qdmp._rosbag import typestore
+
+    store = typestore(True)
+    path = str(tmp_path / "two.bag")
+    with Writer(path) as w:
+        stamped = w.add_connection("/pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+        plain = w.add_connection("/pose", "geometry_msgs/msg/Pose", typestore=store)
+        for k in range(5):
+            msg = store.types["geometry_msgs/msg/PoseStamped"](header=_header(store.types, True, k, 10**9 * (k + 1)),
+                                                               pose=_pose(store.types, demo, k))
+            w.write(stamped, 10**9 * (k + 1), store.serialize_ros1(msg, "geometry_msgs/msg/PoseStamped"))
+            w.write(plain, 10**9 * (k + 1) + 1, store.serialize_ros1(_pose(store.types, demo, k), "geometry_msgs/msg/Pose"))
+    with pytest.raises(ValueError, match=r"^topic: .*two.bag /pose carries messages of 2 types \(geometry_msgs/msg/"
+                                         r"Pose, geometry_msgs/msg/PoseStamped\)"):
+        from_rosbag(path, "/pose")
 
 
 @pytest.mark.parametrize("cell", ["1_0", "0x1p3", "1.0.0", "", "١"])

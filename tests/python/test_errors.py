@@ -23,6 +23,12 @@ def _fitted(**kw):
     return qdmp.OrientationDMP(10, **kw).fit(d.t, d.q)
 
 
+def _started():
+    dmp = _fitted()
+    dmp.reset()
+    return dmp
+
+
 def _pos():
     d = _demo()
     return qdmp.PositionDMP(10).fit(d.t, d.y)
@@ -51,6 +57,53 @@ def _rosbag_without(topic):
         qdmp.data.from_rosbag(path, topic)
 
 
+def _rosbag(name, messages=()):
+    """A ROS 1 bag in a new folder holding ``messages``: (topic, type, message) with header stamps 1 s apart."""
+    import tempfile
+
+    from rosbags.rosbag1 import Writer
+
+    from qdmp._rosbag import typestore
+
+    store = typestore(True)
+    folder = tempfile.mkdtemp()
+    path = os.path.join(folder, name)
+    with Writer(path) as w:
+        connections = {}
+        for k, (topic, msgtype, make) in enumerate(messages):
+            key = (topic, msgtype)
+            if key not in connections:
+                connections[key] = w.add_connection(topic, msgtype, typestore=store)
+            w.write(connections[key], 10**9 * (k + 1), store.serialize_ros1(make(store.types, k), msgtype))
+    return path
+
+
+def _pose_message(types, k):
+    return types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=0.1 * k, y=0.0, z=0.0),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
+
+
+def _rosbag_damaged():
+    path = _rosbag("damaged.bag", [("/pose", "geometry_msgs/msg/Pose", _pose_message)] * 5)
+    with open(path, "r+b") as f:
+        f.seek(13)  # past the magic line "#ROSBAG V2.0": the bag header record is garbage
+        f.write(b"\xff" * 64)
+    qdmp.data.from_rosbag(path, "/pose")
+
+
+def _rosbag_two_types():
+    def stamped(types, k):
+        return types["geometry_msgs/msg/PoseStamped"](
+            header=types["std_msgs/msg/Header"](seq=k, stamp=types["builtin_interfaces/msg/Time"](sec=k + 1, nanosec=0),
+                                                frame_id="world"),
+            pose=_pose_message(types, k))
+
+    path = _rosbag("two.bag", [("/pose", "geometry_msgs/msg/Pose", _pose_message),
+                               ("/pose", "geometry_msgs/msg/PoseStamped", stamped)] * 3)
+    qdmp.data.from_rosbag(path, "/pose")
+
+
 def _huge_file_load():
     import tempfile
 
@@ -65,6 +118,8 @@ CASES = {
     "t-nan": lambda: qdmp.OrientationDMP().fit([0, np.nan, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-order": lambda: qdmp.OrientationDMP().fit([0, 2, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-span": lambda: qdmp.OrientationDMP().fit([1, 1, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
+    "t-interval": lambda: qdmp.OrientationDMP().fit(np.r_[np.arange(5) * 0.01, 0.040001, np.arange(6, 10) * 0.01],
+                                                    np.tile([1.0, 0, 0, 0], (10, 1))),
     "t-short": lambda: qdmp.OrientationDMP().fit([0, 1], np.tile([1.0, 0, 0, 0], (2, 1))),
     "t-empty": lambda: qdmp.OrientationDMP().fit([], np.zeros((0, 4))),
     "t-shape": lambda: qdmp.OrientationDMP().fit(np.zeros((3, 2)), np.tile([1.0, 0, 0, 0], (3, 1))),
@@ -94,6 +149,14 @@ CASES = {
     "alpha_z": lambda: qdmp.OrientationDMP(alpha_z=0.0),
     "beta_z": lambda: qdmp.OrientationDMP(beta_z=-1.0),
     "alpha_x": lambda: qdmp.OrientationDMP(alpha_x=float("inf")),
+    "alpha_z-range": lambda: qdmp.OrientationDMP(alpha_z=1e300),
+    "alpha_x-range": lambda: qdmp.OrientationDMP(alpha_x=1e-300),
+    "stop_gain-range": lambda: qdmp.OrientationDMP(stop="tau", stop_gain=1e308),
+    "coupling_gain-range": lambda: qdmp.OrientationDMP(coupling="spatial", coupling_gain=20000.0),
+    "filter_gain-range": lambda: _fitted().set_goal([1.0, 0, 0, 0], filter_gain=1e6),
+    "input-huge": lambda: _started().step(1e-3, z_c=[1e300, 0.0, 0.0]),
+    "robot-position-gain": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                                       position_gain=3000),
     "formulation": lambda: qdmp.OrientationDMP(formulation="pastor"),
     "gate": lambda: qdmp.OrientationDMP(gate="sigmoid"),
     "regression": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, regression="gp"),
@@ -143,6 +206,8 @@ CASES = {
     "demo-old-layout": lambda: qdmp.data._from_npy(np.hstack([np.arange(5.0)[:, None], np.tile([1.0, 0, 0, 0, 0.4, 0.5, 0.6], (5, 1))]), "demo.npy"),
     "demo-bag": lambda: qdmp.load_demo(os.path.join(os.path.dirname(__file__), "no_such.bag")),
     "rosbag-topic": lambda: _rosbag_without("/pose"),
+    "rosbag-damaged": _rosbag_damaged,
+    "rosbag-two-types": _rosbag_two_types,
     "poses-shape": lambda: qdmp.CartesianDMP(10).fit(_demo().t, _demo().y),
     "order": lambda: _fitted().rollout(goal=[0.0, 0.0, 0.0, 1.0], order="zxyw"),
     "robot-joints": lambda: qdmp.robot.LWR4p().fk(np.zeros(6)),

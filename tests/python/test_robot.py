@@ -162,6 +162,34 @@ def test_a_command_respects_position_and_velocity_limits_together(arm, offset):
         assert limited[3] == pytest.approx(-lim["velocity"][3])
 
 
+def _coming_to_rest(q_joints, servo, period=1e-3):
+    """Where a first-order servo's joints stop if zero is commanded after the last logged reading."""
+    coast = 1.0 / np.expm1(period / servo)
+    return q_joints + coast * np.diff(q_joints, axis=0, prepend=q_joints[:1])
+
+
+@pytest.mark.parametrize("servo", [0.005, 0.02, 0.1, 0.2])
+@pytest.mark.parametrize("kind", ["into a limit", "against a limit at speed"])
+def test_the_limits_hold_for_where_a_lagging_servo_goes(arm, servo, kind):
+    # A motion that drives joint 1 into its lower limit (the plain damped
+    # pseudo-inverse, no null-space help), run on an arm whose servo lags:
+    # the joints, and where they come to rest, never pass a limit.
+    q0 = np.array([-2.917, -0.024, 1.659, 1.559, 0.988, -0.959, 0.214])
+    p0, o0 = arm.fk(q0)
+    duration = 2.0 if kind == "into a limit" else 0.5
+    t = np.linspace(0.0, duration, 1001)
+    s = t / duration
+    y = p0 + np.outer(10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, [-0.0675, -0.0675, 0.1156])
+    dmp = qdmp.CartesianDMP(30).fit(t, y, np.tile(o0, (len(t), 1)))
+    r = run_loop(dmp, arm, q0, limit_avoidance_gain=0.0, servo_time_constant=servo, duration=duration + 0.5)
+    lim = arm.limits
+    assert r.limit_flags.any()
+    for q in (r.q_joints, _coming_to_rest(r.q_joints, servo)):
+        assert np.all(q >= lim["lower"] - 1e-9) and np.all(q <= lim["upper"] + 1e-9), \
+            (np.min(q - lim["lower"]), np.min(lim["upper"] - q))
+    assert np.all(np.abs(r.qdot) <= lim["velocity"] + 1e-12)
+
+
 def test_redundancy_keeps_a_reachable_motion_off_a_joint_limit(arm):
     # Joint 1 starts 0.05 rad from its lower limit; the plain damped
     # pseudo-inverse drives it into the limit and the flange stops 0.2 m short,

@@ -262,24 +262,83 @@ def _diverging(small_demo):
     return qdmp.io.from_dict(d)
 
 
-@pytest.mark.parametrize("make", ["weights", "z_c", "e_c"])
-def test_a_step_that_leaves_the_doubles_raises_and_never_returns_nan(small_demo, make):
-    if make == "weights":
-        dmp, inputs = _diverging(small_demo), {}
-    else:
-        dmp, inputs = qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q), {make: [1e300, -1e300, 1e300]}
+def test_a_step_that_leaves_the_doubles_raises_and_never_returns_nan(small_demo):
+    dmp = _diverging(small_demo)
     dmp.reset()
     with pytest.raises(RuntimeError, match="not finite: the run diverged"):
         for _ in range(100):
-            s = dmp.step(1e-3, **inputs)
+            s = dmp.step(1e-3)
             assert np.isfinite(s.q).all() and np.isfinite(s.omega).all()
     with pytest.raises(RuntimeError, match="diverged"):
         dmp.step(1e-3)  # until reset()
-    if inputs:
-        dmp.reset()
-        assert np.isfinite(dmp.step(1e-3).q).all()  # reset() starts afresh
     with pytest.raises(RuntimeError, match="diverged"):
         _diverging(small_demo).rollout(dt=1e-3)
+
+
+def _state(dmp):
+    s = dmp.step(1e-3)
+    return s.t, np.array(s.q if hasattr(s, "q") else s.y)
+
+
+@pytest.mark.parametrize("kind, inputs, message", [
+    ("orientation", {"z_c": [1e300, -1e300, 1e300]}, r"z_c: entry 0 is 1e\+300, beyond \+-1e\+09"),
+    ("orientation", {"e_c": [0.0, 2e9, 0.0]}, r"e_c: entry 1 is 2e\+09, beyond"),
+    ("position", {"z_c": [0.0, 0.0, -1e154]}, r"z_c: entry 2 is -1e\+154"),
+    ("position", {"y_c": [1e300, 0.0, 0.0]}, r"y_c: entry 0"),
+    ("position", {"y_robot": [0.0, 1e200, 0.0]}, r"y_robot: entry 1"),
+])
+def test_a_huge_online_input_is_refused_and_the_run_goes_on(small_demo, kind, inputs, message):
+    dmp, twin = _fitted(kind, small_demo), _fitted(kind, small_demo)
+    dmp.reset()
+    twin.reset()
+    dmp.step(1e-3)
+    twin.step(1e-3)
+    with pytest.raises(ValueError, match=message):
+        dmp.step(1e-3, **inputs)
+    a, b = _state(dmp), _state(twin)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])  # the rejected step left the run as it was
+
+
+def _loaded(kind, small_demo, **fields):
+    d = qdmp.io.to_dict(_fitted(kind, small_demo))
+    d.update(fields)
+    return qdmp.io.from_dict(d)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda d: qdmp.OrientationDMP(alpha_z=1e300), r"alpha_z: must be a finite number in \(0, 10000\], got 1e\+300"),
+    (lambda d: qdmp.PositionDMP(alpha_z=20000.0), r"alpha_z: must be a finite number in \(0, 10000\]"),
+    (lambda d: qdmp.CartesianDMP(beta_z=1e5), r"beta_z: must be a finite number in \(0, 10000\], got 100000"),
+    (lambda d: qdmp.OrientationDMP(alpha_x=1e-300), r"alpha_x: must be a finite number in \[0.001, 100\]"),
+    (lambda d: qdmp.PositionDMP(alpha_x=700.0), r"alpha_x: must be a finite number in \[0.001, 100\]"),
+    (lambda d: _fitted("orientation", d).set_modulation(stop="tau", stop_gain=1e308), r"stop_gain: must be a finite "
+     r"number in \(0, 1e\+06\], got 1e\+308"),
+    (lambda d: _fitted("position", d).set_modulation(coupling="spatial", coupling_gain=20000),
+     r"coupling_gain: must be a finite number in \(0, 10000\], got 20000"),
+    (lambda d: _fitted("orientation", d).set_goal([1, 0, 0, 0], filter_gain=1e6), r"filter_gain: must be a finite "
+     r"number in \[0, 1e4\]"),
+    (lambda d: _fitted("orientation", d).reset(omega0=[1e154, 0, 0]), r"omega0: entry 0 is 1e\+154"),
+    (lambda d: _fitted("position", d).reset(yd0=[0, 0, 1e300]), r"yd0: entry 2 is 1e\+300"),
+    (lambda d: _fitted("position", d).rollout(goal=[0, 0, 1e300]), r"goal: entry 2 is 1e\+300"),
+    (lambda d: _fitted("orientation", d).rollout(tau=1e-300), r"dt: is too long .*use dt <= 1\.\d+e-300$"),
+    (lambda d: _loaded("orientation", d, alpha_x=1e-300), r"alpha_x"),
+    (lambda d: _loaded("position", d, alpha_z=1e6), r"alpha_z"),
+    (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                   position_gain=3000), r"^position_gain: times period must stay below 2 .*less than "
+     r"2000 1/s at this period, got 3000"),
+    (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                   orientation_gain="fast"), r"^orientation_gain: "),
+    (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                   damping=[0.1, 0.2]), r"^damping: "),
+    (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                   log_capacity=10.5), r"^log_capacity: must be an integer"),
+    (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                   servo_time_constant=-0.1), r"^servo_time_constant: must be a finite number >= 0"),
+    (lambda d: qdmp.sim.Trapezoid(rise="slow")([0.0]), r"^rise: "),
+])
+def test_a_parameter_out_of_its_documented_range_is_refused_where_it_enters(small_demo, call, message):
+    with pytest.raises(ValueError, match=message):
+        call(small_demo)
 
 
 @pytest.mark.parametrize("kind", ["orientation", "cartesian"])

@@ -79,7 +79,7 @@ def test_ude_refuses_a_demo_its_formulation_would_leave(degrees):
     t, q = screw(np.radians(degrees))
     dmp = qdmp.OrientationDMP(50, formulation="ude")
     with pytest.raises(ValueError, match=r"^q: along this demo the classic formulation \(8\) would amplify a deviation "
-                                         r"across its path .*-fold \(ude_max_amplification = 1e\+03\).*2\.53 rad.*"
+                                         r"across its path .*-fold \(ude_max_amplification = 50\).*2\.53 rad.*"
                                          r"formulation='error'"):
         dmp.fit(t, q)
     assert not dmp.is_fitted
@@ -99,3 +99,81 @@ def test_the_amplification_limit_is_checked_and_reaches_the_cartesian_fit():
     with pytest.raises(ValueError, match=r"would amplify a deviation"):
         qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q)
     qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q, ude_max_amplification=1e12)
+
+
+def path_length(tr):
+    """The angle turned along a rollout: the integral of |omega|."""
+    speed = np.linalg.norm(tr.omega, axis=1)
+    return float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(tr.t)))
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_a_goal_at_the_start_moves_nothing_and_one_nearby_little(formulation):
+    """The embedded demo turns 191 degrees: asked to stay at its start (either sign), the DMP stays; a goal a
+    few degrees away is reached turning a few degrees, not a whole turn the demo does not have."""
+    demo = qdmp.default_demo()
+    dmp = qdmp.OrientationDMP(50, formulation=formulation).fit(demo.t, demo.q)
+    for goal in (demo.q[0], -demo.q[0]):
+        assert path_length(dmp.rollout(goal=goal)) < 1e-9
+    cartesian = qdmp.CartesianDMP(50, formulation=formulation).fit(demo.t, demo.poses)
+    tr = cartesian.rollout(y_goal=demo.y[0], q_goal=-demo.q[0])
+    assert path_length(tr) < 1e-9
+    assert np.abs(tr.y - demo.y[0]).max() < 1e-12
+    rng = np.random.default_rng(4)
+    for degrees in (1.0, 2.0, 5.0, 10.0):
+        axis = rng.normal(size=3)
+        goal = quat.mul(quat.exp(0.5 * np.radians(degrees) * axis / np.linalg.norm(axis)), demo.q[0])
+        tr = dmp.rollout(goal=goal)
+        assert path_length(tr) < 8.0 * np.radians(degrees)
+        assert np.linalg.norm(quat.error(goal, quat.same_hemisphere(tr.q[-1], goal))) < 2e-3
+
+
+@pytest.mark.parametrize("formulation", ["error", "ude"])
+def test_the_trained_goal_of_either_sign_gives_the_demos_own_run(formulation):
+    demo = qdmp.default_demo()
+    dmp = qdmp.OrientationDMP(50, formulation=formulation).fit(demo.t, demo.q)
+    plain = dmp.rollout()
+    for goal in (dmp.model.goal, -dmp.model.goal):
+        assert np.abs(dmp.rollout(goal=goal).q - plain.q).max() < 1e-12
+
+
+@pytest.mark.parametrize("degrees", [360, 370, 720])
+def test_a_goal_at_the_start_of_a_multi_turn_demo_turns_its_whole_turns(degrees):
+    t, q = screw(np.radians(degrees))
+    dmp = qdmp.OrientationDMP(50).fit(t, q)
+    whole = 2.0 * np.pi * np.floor(degrees / 360.0 + 0.125)
+    tr = dmp.rollout(goal=q[0])
+    assert path_length(tr) == pytest.approx(whole, abs=0.15)
+    assert np.linalg.norm(quat.error(q[0], quat.same_hemisphere(tr.q[-1], q[0]))) < 2e-3
+
+
+def held(degrees, hold=0.8, duration=1.6, rate=500, noise=1e-3, seed=3):
+    """A demo held `degrees` from GOAL about AXIS for `hold` s, then brought there (minimum jerk), recorded with
+    `noise` rad of orientation noise per sample."""
+    t = np.linspace(0.0, duration, int(duration * rate) + 1)
+    u = np.clip((t - hold) / (duration - hold), 0.0, 1.0)
+    left = 1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
+    e = np.radians(degrees) * left[:, None] * AXIS
+    e += noise * np.random.default_rng(seed).normal(size=e.shape)
+    return t, quat.mul(quat.exp(-0.5 * e), np.tile(GOAL, (len(t), 1)))
+
+
+@pytest.mark.parametrize("degrees", [180, 200, 220])
+def test_ude_refuses_a_demo_held_far_from_its_goal_that_it_would_leave(degrees):
+    """Held beyond 2.53 rad, (8) is unstable along the demo's own path: the recording noise alone grows by the
+    amplification the check computes, so the default limit refuses it; past the limit Ude leaves the demo and the
+    error formulation follows it."""
+    t, q = held(degrees)
+    with pytest.raises(ValueError, match=r"would amplify a deviation across its path .*-fold "
+                                         r"\(ude_max_amplification = 50\)"):
+        qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
+    ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q, ude_max_amplification=float("inf"))
+    error = qdmp.OrientationDMP(50).fit(t, q)
+    assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) > 0.2
+    assert largest_deviation(error.rollout(dt=1e-3), q, 1e-3) < 0.05
+
+
+def test_ude_accepts_a_demo_held_well_inside_its_stable_region():
+    t, q = held(120)
+    ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
+    assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) < 0.05

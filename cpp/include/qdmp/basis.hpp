@@ -237,14 +237,19 @@ class GaussianBasis {
         for (int b = first; b <= last; ++b) column[b] += wt * psi[b];
       }
     }
+    Eigen::VectorXd sums;  // of every activation at each sample, once a kernel needs them
     for (int i = 0; i < n; ++i) {
       if (normal(i, i) > 0.0) continue;
+      if (sums.size() == 0) {
+        sums = Eigen::VectorXd::Zero(x.size());
+        for (Eigen::Index t = 0; t < x.size(); ++t)
+          for (int j = 0; j < n; ++j) sums[t] += activation(j, x[t]);
+      }
       normal.row(i).setZero();
       normal.col(i).setZero();
       rhs.row(i).setZero();
       for (Eigen::Index t = 0; t < x.size(); ++t) {
-        double sum = 0.0;
-        for (int j = 0; j < n; ++j) sum += activation(j, x[t]);
+        const double sum = sums[t];
         const double w = weight ? (*weight)[t] : 1.0;
         const double pi = sum > 0.0 ? activation(i, x[t]) * x[t] / sum : 0.0;
         rhs.row(i) += (w * pi) * target.row(t);

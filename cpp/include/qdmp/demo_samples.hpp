@@ -3,7 +3,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
+#include <vector>
 
 #include "qdmp/errors.hpp"
 #include "qdmp/quaternion.hpp"
@@ -14,20 +16,42 @@ namespace qdmp {
 // derivative can be estimated at all.
 constexpr int kMinDemoSamples = 3;
 
-// Throws unless t is finite, strictly increasing and has at least
-// kMinDemoSamples entries.
+// The shortest sampling interval a demonstration may have, as a fraction of
+// its median interval. A sample stamped far closer to its neighbour than the
+// others are to theirs is a timing fault (a receive time, a clock jump, a
+// duplicated message), not motion: the finite differences across it are
+// hundreds of times the demo's speed, and the fit would learn them silently.
+// Real recorders jitter by tens of percent, well inside this.
+constexpr double kMinIntervalFraction = 0.01;
+
+// Throws unless t is finite, strictly increasing, has at least
+// kMinDemoSamples entries and no interval shorter than kMinIntervalFraction
+// of the median one.
 inline void check_time(const Eigen::VectorXd& t, const char* argument = "t") {
   if (!(t.size() >= kMinDemoSamples)) fail(argument, "needs at least " + std::to_string(kMinDemoSamples) + " samples, got " + std::to_string(t.size()));
   require_all_finite(t, argument);
   for (Eigen::Index k = 1; k < t.size(); ++k)
-    if (!(t[k] > t[k - 1])) fail(argument, "must be strictly increasing, but t[" + std::to_string(k) + "] = " + std::to_string(t[k]) + " <= t[" + std::to_string(k - 1) + "] = " + std::to_string(t[k - 1]));
+    if (!(t[k] > t[k - 1])) fail(argument, "must be strictly increasing, but t[" + std::to_string(k) + "] = " + number_text(t[k]) + " <= t[" + std::to_string(k - 1) + "] = " + number_text(t[k - 1]));
+  std::vector<double> intervals(static_cast<std::size_t>(t.size() - 1));
+  for (Eigen::Index k = 1; k < t.size(); ++k) intervals[static_cast<std::size_t>(k - 1)] = t[k] - t[k - 1];
+  auto middle = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
+  std::nth_element(intervals.begin(), middle, intervals.end());
+  const double median = *middle;
+  for (Eigen::Index k = 1; k < t.size(); ++k) {
+    const double h = t[k] - t[k - 1];
+    if (h < kMinIntervalFraction * median)
+      fail(argument, "sample " + std::to_string(k) + " (t = " + number_text(t[k]) + ") is only " + number_text(h) +
+                         " after sample " + std::to_string(k - 1) + ", under 1/100 of the median interval " +
+                         number_text(median) + ": its timing is implausible (a receive time or a clock jump?); "
+                         "fix or drop that sample (in a ROS bag, the header stamps are the sample times)");
+  }
 }
 
 // Throws unless `values` has one row per sample of t and `cols` columns.
 template <class Matrix>
 void check_samples(const Matrix& values, Eigen::Index rows, Eigen::Index cols, const char* argument) {
   if (!(values.rows() == rows && values.cols() == cols)) fail(argument, "must have shape (" + std::to_string(rows) + ", " + std::to_string(cols) + "), got (" + std::to_string(values.rows()) + ", " + std::to_string(values.cols()) + ")");
-  require_all_finite(values, argument);
+  require_all_bounded(values, argument);
 }
 
 // Derivative of sampled rows along t: second-order central differences on the

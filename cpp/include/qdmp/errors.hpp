@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -41,6 +42,15 @@ class Diverged : public std::runtime_error {
   explicit Diverged(const std::string& what) : std::runtime_error(what) {}
 };
 
+// A number for a message, in the shortest of fixed or exponent form with six
+// significant digits: std::to_string's fixed six decimals print 1e-7 as
+// 0.000000 and 1e300 as 301 digits.
+inline std::string number_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
 [[noreturn]] inline void fail(const char* argument, const std::string& what) {
   throw InvalidArgument(argument, what);
 }
@@ -53,12 +63,26 @@ inline void require(bool condition, const char* argument, const char* what) {
 }
 
 inline void require_finite(double value, const char* argument) {
-  if (!std::isfinite(value)) fail(argument, "must be finite, got " + std::to_string(value));
+  if (!std::isfinite(value)) fail(argument, "must be finite, got " + number_text(value));
 }
 
 inline void require_positive(double value, const char* argument) {
-  if (!(std::isfinite(value) && value > 0.0)) fail(argument, "must be a finite number > 0, got " + std::to_string(value));
+  if (!(std::isfinite(value) && value > 0.0)) fail(argument, "must be a finite number > 0, got " + number_text(value));
 }
+
+// A gain in (0, most]: finite, positive and at most `most`, which the
+// caller's comment derives from what the integrator can carry.
+inline void require_gain(double value, double most, const char* argument) {
+  if (!(std::isfinite(value) && value > 0.0 && value <= most))
+    fail(argument, "must be a finite number in (0, " + number_text(most) + "], got " + number_text(value));
+}
+
+// The largest magnitude of a vector input (a position, a velocity, a coupling
+// term, a goal): 1e9 is beyond any robot in SI units, and below it the
+// products the dynamics form with gains up to kMaxGain (alpha_z beta_z e,
+// the squared distances of (26) and (27)) stay far inside the doubles; 1e300
+// would overflow to Inf within a step.
+constexpr double kMaxMagnitude = 1e9;
 
 template <class Derived>
 void require_all_finite(const Derived& values, const char* argument) {
@@ -67,6 +91,18 @@ void require_all_finite(const Derived& values, const char* argument) {
       if (!std::isfinite(values(r, c)))
         throw InvalidArgument(argument, "contains NaN or Inf at row " + std::to_string(r) +
                                             ", column " + std::to_string(c));
+}
+
+// Finite and each entry within +-kMaxMagnitude.
+template <class Derived>
+void require_all_bounded(const Derived& values, const char* argument) {
+  require_all_finite(values, argument);
+  for (Eigen::Index r = 0; r < values.rows(); ++r)
+    for (Eigen::Index c = 0; c < values.cols(); ++c)
+      if (!(std::abs(values(r, c)) <= kMaxMagnitude))
+        throw InvalidArgument(argument, "entry " + std::to_string(values.cols() == 1 ? r : r * values.cols() + c) + " is " +
+                                            number_text(values(r, c)) + ", beyond +-" + number_text(kMaxMagnitude) +
+                                            ": no pose, velocity or coupling term is that large");
 }
 
 }  // namespace qdmp

@@ -38,7 +38,7 @@ inline int substeps(double dt, double rate) {
   if (!(r > kMaxStepRatio)) return 1;
   if (!(r <= kMaxSubsteps * kMaxStepRatio))
     fail("dt", "is too long for this tau and these gains (it would need more than 1000 substeps): use dt <= " +
-                   std::to_string(kMaxSubsteps * kMaxStepRatio / rate));
+                   number_text(kMaxSubsteps * kMaxStepRatio / rate));
   return static_cast<int>(std::ceil(r / kMaxStepRatio));
 }
 

@@ -140,13 +140,13 @@ class Reader {
 
   double positive(const char* key) const {
     const double v = number(key);
-    if (!(v > 0.0)) fail_field(key, "must be > 0, got " + std::to_string(v));
+    if (!(v > 0.0)) fail_field(key, "must be > 0, got " + number_text(v));
     return v;
   }
 
   double nonnegative(const char* key) const {
     const double v = number(key);
-    if (!(v >= 0.0)) fail_field(key, "must be >= 0, got " + std::to_string(v));
+    if (!(v >= 0.0)) fail_field(key, "must be >= 0, got " + number_text(v));
     return v;
   }
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/options.hpp"
 #include "qdmp/phase.hpp"
 
 namespace qdmp {
@@ -30,6 +31,11 @@ enum class Stop { None, Phase, Tau };
 //    docs/errata.md); qdmp uses the attracting sign.
 enum class Coupling { None, Spatial };
 
+// The largest stop gain of (26) and (27), per squared distance (1/m^2 or
+// 1/rad^2): at 1 mm or 1 mrad of lag it already slows the phase 2-fold, and
+// with distances up to kMaxMagnitude the factor 1 + gain d^2 stays finite.
+constexpr double kMaxStopGain = 1e6;
+
 struct Modulation {
   Stop stop = Stop::None;
   double stop_gain = 0.0;          // alpha_px of (26) or alpha_ptau of (27)
@@ -40,9 +46,9 @@ struct Modulation {
   void validate() const {
     require(std::isfinite(rotation_weight) && rotation_weight >= 0.0, "rotation_weight",
             "must be a finite number >= 0");
-    if (stop != Stop::None) require_positive(stop_gain, "stop_gain");
+    if (stop != Stop::None) require_gain(stop_gain, kMaxStopGain, "stop_gain");
     else require_finite(stop_gain, "stop_gain");
-    if (coupling != Coupling::None) require_positive(coupling_gain, "coupling_gain");
+    if (coupling != Coupling::None) require_gain(coupling_gain, kMaxGain, "coupling_gain");
     else require_finite(coupling_gain, "coupling_gain");
   }
 };
@@ -69,8 +75,11 @@ inline double tau_rate(const Modulation& m, double tau_nominal, double distance2
 
 // The gain alpha_g of the goal filter (25), the same in C++ and Python:
 // 0 switches the goal at once, > 0 moves it toward the new goal at that rate.
+// Its range is that of every gain (kMaxGain): a time constant under 0.1 ms
+// is below any control period, where switching at once is the same motion.
 inline void check_filter_gain(double gain) {
-  require(std::isfinite(gain) && gain >= 0.0, "filter_gain", "must be a finite number >= 0 (0: switch at once)");
+  require(std::isfinite(gain) && gain >= 0.0 && gain <= kMaxGain, "filter_gain",
+          "must be a finite number in [0, 1e4] (0: switch at once)");
 }
 
 }  // namespace qdmp

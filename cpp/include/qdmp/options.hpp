@@ -17,6 +17,19 @@ namespace qdmp {
 // beta_z = kCriticalDamping alpha_z damps (1), (8) and (14) critically.
 constexpr double kCriticalDamping = 0.25;
 
+// The largest gain (alpha_z, beta_z, the coupling gain, the goal filter's
+// gain), in 1/s at tau = 1 s: a step of 1 ms carries rates up to 1e5 in its
+// kMaxSubsteps substeps, so 1e4 leaves a factor 10 for tau < 1 s and keeps a
+// 1 kHz loop at 100 substeps or fewer.
+constexpr double kMaxGain = 1e4;
+
+// The range of alpha_x. Below 1e-3 the phase hardly decays within tau and
+// the kernels' centres merge (their widths 1/spacing^2 overflow near 1e-300);
+// above 100 the phase at tau is exp(-100), 4e-44, long after the forcing
+// term has gone, and near 700 the centres underflow to 0.
+constexpr double kMinAlphaX = 1e-3;
+constexpr double kMaxAlphaX = 100.0;
+
 // Gains of the transformation systems (1), (8), (14) and the canonical
 // system (4). The defaults are the paper's case 1, critically damped.
 struct Gains {
@@ -33,10 +46,16 @@ struct Gains {
   }
 
   void validate() const {
-    require_positive(alpha_z, "alpha_z");
-    require_positive(beta_z, "beta_z");
-    require_positive(alpha_x, "alpha_x");
+    require_gain(alpha_z, kMaxGain, "alpha_z");
+    require_gain(beta_z, kMaxGain, "beta_z");
+    require(std::isfinite(alpha_x) && alpha_x >= kMinAlphaX && alpha_x <= kMaxAlphaX, "alpha_x",
+            "must be a finite number in [0.001, 100]: the phase must decay (x(tau) = exp(-alpha_x)) and the "
+            "kernels' centres exp(-alpha_x i / (N - 1)) must stay distinct doubles");
   }
+
+  // The spring-damper's fastest rate times tau: alpha_z, or sqrt(alpha_z
+  // beta_z) for an underdamped system (beta_z > alpha_z).
+  double stiffest_rate() const { return std::max(alpha_z, std::sqrt(alpha_z * beta_z)); }
 };
 
 // A gate multiplying the linear (spring-damper) part of the transformation
@@ -71,8 +90,11 @@ struct FitOptions {
   double scaling_rtol = 0.05;
   // Ude's formulation only: a demo along which (8), linearised, would amplify
   // a deviation across its path by more than this factor is refused
-  // (ude_stability.hpp); infinity turns the check off.
-  double ude_max_amplification = 1e3;
+  // (ude_stability.hpp); infinity turns the check off. The default lets a
+  // recording's 1 mrad of noise grow to about 0.05 rad: held 200 degrees from
+  // its goal with that noise, a demo amplified 133-fold was left by 0.46 rad
+  // and one amplified 433-fold by 1.9 rad.
+  double ude_max_amplification = 50.0;
 
   void validate() const {
     require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");

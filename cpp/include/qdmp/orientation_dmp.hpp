@@ -281,7 +281,7 @@ class OrientationSystem
     OrientationModel checked = m;
     checked.q0 = quat::checked_unit(m.q0, "q0");
     checked.goal = quat::checked_unit(m.goal, "goal");
-    require_all_finite(m.omega0, "omega0");
+    require_all_bounded(m.omega0, "omega0");
     require_all_finite(m.e0, "e0");
     if (!((quat::from_error(checked.goal, m.e0) - checked.q0).norm() <= kStartErrorTolerance))
       fail("e0", "does not turn goal into q0 (exp(-e0 / 2) * goal must equal q0)");
@@ -308,25 +308,35 @@ class OrientationSystem
   }
 
   // Starts a run in `s`: unset fields take the trained values, a given q0 is
-  // moved to the trained start's hemisphere, a given goal to the trained
-  // goal's one (unless align_goal is false). Every check comes before any change.
+  // moved to the trained start's hemisphere. A new start or goal is reached
+  // by the turn quat::lift_toward_goal picks (the demo's whole turns and the
+  // goal's rotation, never an extra turn); with align_goal false, by the lift
+  // of the goal as given nearest the demo's turns. Every check comes before
+  // any change.
   template <class State>
   void start(const OrientationStart& start, double tau, State&& s) {
     require_trained();
     const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
-    Quat goal = model_.goal;
-    if (start.goal) {
-      goal = quat::checked_unit(*start.goal, "goal");
-      if (start.align_goal) goal = quat::same_hemisphere(goal, model_.goal);
+    Quat goal = start.goal ? quat::checked_unit(*start.goal, "goal") : model_.goal;
+    Vec3 e0 = model_.e0;
+    if (start.goal || start.q0) {
+      if (start.align_goal) {
+        const quat::GoalLift lift = quat::lift_toward_goal(goal, q0, model_.e0, ude());
+        goal = lift.goal;
+        // The trained goal and start give the demo's own turn: its e0 exactly, not recomputed.
+        const bool trained = (goal.array() == model_.goal.array()).all() && (q0.array() == model_.q0.array()).all();
+        e0 = trained ? model_.e0 : lift.error;
+      } else {
+        e0 = start_error(goal, q0);
+      }
     }
     Vec3 omega0 = Vec3::Zero();
     if (start.omega0) {
       require(!start.demo_velocity, "omega0", "cannot be given with demo_velocity");
-      require_all_finite(*start.omega0, "omega0");
+      require_all_bounded(*start.omega0, "omega0");
       omega0 = *start.omega0;
     }
-    if (start.demo_velocity) omega0 = scaled_demo_velocity(q0, goal, tau);
-    const Vec3 e0 = start_error(goal, q0);
+    if (start.demo_velocity) omega0 = scaled_demo_velocity(e0, tau);
     Vec3 z = Vec3::Zero();
     if (!ude() && !omega0.isZero(0.0)) {
       // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
@@ -353,25 +363,25 @@ class OrientationSystem
     }
   }
 
-  // S_g of section 2 for a run from the trained start to `goal` (moved to the
-  // trained goal's hemisphere): per component e'_0,k / e_0,k, and 1 for a
-  // component the degenerate-scaling policy leaves unscaled (options.hpp).
+  // S_g of section 2 for a run from the trained start to `goal` (reached as
+  // start() reaches it): per component e'_0,k / e_0,k, and 1 for a component
+  // the degenerate-scaling policy leaves unscaled (options.hpp).
   Vec3 goal_scale(const Quat& goal_in) const {
     require_trained();
-    const Quat goal = quat::same_hemisphere(quat::checked_unit(goal_in, "goal"), model_.goal);
+    const Quat goal = quat::checked_unit(goal_in, "goal");
     Vec3 trained, scaled;
     scaling_factors(model_.e0, model_.scaled, trained);
-    scaling_factors(start_error(goal, model_.q0), model_.scaled, scaled);
+    scaling_factors(quat::lift_toward_goal(goal, model_.q0, model_.e0, ude()).error, model_.scaled, scaled);
     return scaled.cwiseQuotient(trained);
   }
 
-  // The demo's initial angular velocity for a run from q0 to goal with this
-  // tau: in error coordinates de_Q/dt scales by S_g (per component, 1 where
-  // unscaled) and by tau_trained / tau, then back to omega at the run's start.
-  Vec3 scaled_demo_velocity(const Quat& q0, const Quat& goal, double tau) const {
+  // The demo's initial angular velocity for a run with start error e0 and
+  // this tau: in error coordinates de_Q/dt scales by S_g (per
+  // component, 1 where unscaled) and by tau_trained / tau, then back to
+  // omega at the run's start.
+  Vec3 scaled_demo_velocity(const Vec3& e0, double tau) const {
     if (model_.omega0.isZero(0.0)) return Vec3::Zero();
     const Vec3 edot_demo = quat::edot_at(model_.e0, model_.goal, model_.q0, model_.omega0);
-    const Vec3 e0 = start_error(goal, q0);
     Vec3 trained, scaled;
     scaling_factors(model_.e0, model_.scaled, trained);
     scaling_factors(e0, model_.scaled, scaled);
@@ -383,19 +393,21 @@ class OrientationSystem
   // A measured orientation: finite and unit within kUnitNormTolerance.
   void check(const OrientationInput& in) const {
     if (in.q_robot) quat::checked_unit(*in.q_robot, "q_robot");
-    if (in.z_c) require_all_finite(*in.z_c, "z_c");
-    if (in.e_c) require_all_finite(*in.e_c, "e_c");
+    if (in.z_c) require_all_bounded(*in.z_c, "z_c");
+    if (in.e_c) require_all_bounded(*in.e_c, "e_c");
   }
 
   // A new goal: at once (filter_gain == 0), or through the goal filter (25);
-  // moved to the trained goal's hemisphere unless the run's align_goal is off.
+  // moved to the hemisphere of the run's goal unless the run's align_goal is
+  // off, so that the goal moves by its shortest rotation and the run keeps
+  // its turns.
   // At once, Q and omega stay as they are: the error formulation re-expresses
   // e_Q and z = tau de_Q/dt - e_C in the new goal (Ude's eta = tau omega is
   // kept as it is).
   template <class State>
   void set_goal(const Quat& goal_in, double filter_gain, State&& s) {
     Quat goal = quat::checked_unit(goal_in, "goal");
-    if (align_goal_) goal = quat::same_hemisphere(goal, model_.goal);
+    if (align_goal_) goal = quat::same_hemisphere(goal, goal_base_);
     goal_target_ = goal;
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0)
@@ -481,7 +493,7 @@ class OrientationSystem
   // The fastest rate of the system (1/s), for the substep rule.
   double fastest_rate(double tau, const Modulation& m, const OrientationInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.q_robot ? m.coupling_gain : 0.0;
-    return std::max(std::max(model_.gains.alpha_z, coupling) / tau, filter_gain_);
+    return std::max(std::max(model_.gains.stiffest_rate(), coupling) / tau, filter_gain_);
   }
 
   // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation.
@@ -691,7 +703,7 @@ class OrientationSystem
       const Eigen::VectorXd norm = e.rowwise().norm();
       const double turn = norm.maxCoeff();
       if (!(turn < 2.0 * kPi - kFullTurnTolerance))
-        fail("q", "turns " + std::to_string(turn) +
+        fail("q", "turns " + number_text(turn) +
                       " rad relative to its goal: the classic formulation (8) follows less than a full turn, "
                       "|e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows several turns");
       check_ude_follows(s, norm, tau, options.ude_max_amplification);

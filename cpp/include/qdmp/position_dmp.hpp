@@ -151,10 +151,10 @@ class PositionSystem
     check_trained_part(m.gains, m.n_kernels, m.weights, m.y0.size(), m.tau);
     require(m.goal.size() == m.y0.size(), "goal", "must have as many entries as y0");
     require(m.scaled.size() == m.y0.size(), "scaled", "must have as many entries as y0");
-    require_all_finite(m.y0, "y0");
-    require_all_finite(m.goal, "goal");
+    require_all_bounded(m.y0, "y0");
+    require_all_bounded(m.goal, "goal");
     require(m.yd0.size() == 0 || m.yd0.size() == m.y0.size(), "yd0", "must have as many entries as y0");
-    require_all_finite(m.yd0, "yd0");
+    require_all_bounded(m.yd0, "yd0");
     basis_ = basis;
     commit(m);
   }
@@ -175,7 +175,7 @@ class PositionSystem
   void check_vector(const Eigen::VectorXd& v, const char* argument) const {
     if (!(v.size() == dims()))
       fail(argument, "must have " + std::to_string(dims()) + " entries, got " + std::to_string(v.size()));
-    require_all_finite(v, argument);
+    require_all_bounded(v, argument);
   }
 
   void check(const PositionInput& in) const {
@@ -285,7 +285,7 @@ class PositionSystem
   // The fastest rate of the system (1/s), for the substep rule.
   double fastest_rate(double tau, const Modulation& m, const PositionInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.y_robot ? m.coupling_gain : 0.0;
-    return std::max(std::max(model_.gains.alpha_z, coupling) / tau, filter_gain_);
+    return std::max(std::max(model_.gains.stiffest_rate(), coupling) / tau, filter_gain_);
   }
 
   template <class State>

@@ -226,6 +226,8 @@ EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
 inline Vec3 error(const Quat& goal, const Quat& q) { return 2.0 * log(mul(goal, conj(q))); }
 
 namespace detail {
+constexpr double kUndefinedAxis = 1e-7;  // |vec(P)| / |P| below this: P = +-1 to rounding
+
 // The lifts of Q's error: every e with exp(-1/2 e) * Qg = Q is s n with
 // s = a + 4 pi m (m integer), a n the principal error (a in [0, 2 pi]).
 // Where the axis is undefined (Q = +-Qg to rounding) n is the reference's.
@@ -235,7 +237,6 @@ struct ErrorLifts {
   bool axis_defined = true;
 
   ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference, double ref_norm) {
-    constexpr double kUndefinedAxis = 1e-7;  // |vec(P)| / |P| below this: P = +-1 to rounding
     const Quat r = mul(goal, conj(q));
     principal = 2.0 * log(r);
     a = principal.norm();
@@ -273,6 +274,50 @@ inline Vec3 error_with_turns(const Quat& goal, const Quat& q, const Vec3& refere
   const detail::ErrorLifts lifts(goal, q, reference, ref_norm);
   const double target = lifts.n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
   return lifts.at(std::round((target - lifts.a) / (4.0 * kPi)));
+}
+
+// A new motion's goal and start error, from q to a goal given as a rotation
+// (either sign), for a model whose demo started at `trained` (its e_Q0: a
+// turn of theta = |trained| about its axis, whose whole turns W are counted
+// within kWholeTurnMargin of the next one). The goal's lifts are
+// (a + 2 pi j) n, a n its shortest rotation from q; read along the demo's
+// sense, they are turns s, 2 pi apart. The one taken lies in the window
+// (T - pi, T + pi] around T = W + min(theta - W, pi - kTurnBackMargin):
+//  * a goal at the start turns the demo's whole turns W and no more (no
+//    motion for a demo short of a turn), one near it little more;
+//  * the trained goal gives the demo's own turn, and a new goal the turn
+//    nearest the demo's (the paper's fig. 6 goal: 305 deg along a 191 deg
+//    demo, not 55 deg back), so that spatial scaling stays the paper's;
+//  * only a goal less than kTurnBackMargin behind the start against the
+//    demo's sense is reached by turning back, not by nearly a whole turn.
+// within_one_turn keeps |e| < 2 pi (Ude's (8)). The goal comes back with the
+// sign for which exp(-1/2 e) * goal = q.
+struct GoalLift {
+  Quat goal;
+  Vec3 error;
+};
+constexpr double kWholeTurnMargin = 0.125;  // of a turn
+constexpr double kTurnBackMargin = 0.25 * kPi;
+
+inline GoalLift lift_toward_goal(const Quat& goal, const Quat& q, const Vec3& trained, bool within_one_turn) {
+  const double turn = trained.norm();
+  const double whole = 2.0 * kPi * std::floor(turn / (2.0 * kPi) + kWholeTurnMargin);
+  const double centre = whole + std::min(turn - whole, kPi - kTurnBackMargin);
+  Quat r = mul(goal, conj(q));
+  Quat signed_goal = goal;
+  if (r[0] < 0.0) {
+    r = -r;
+    signed_goal = -goal;
+  }
+  const Vec3 principal = 2.0 * log(r);
+  const double a = principal.norm();  // in [0, pi]
+  const bool axis_defined = r.tail<3>().norm() >= detail::kUndefinedAxis * r.norm();
+  const Vec3 n = axis_defined ? Vec3(principal / a) : turn > 0.0 ? Vec3(trained / turn) : Vec3::UnitX();
+  const double target = n.dot(trained) >= 0.0 ? centre : -centre;
+  double j = std::round((target - a) / (2.0 * kPi));
+  if (within_one_turn) j = std::min(0.0, std::max(-1.0, j));
+  if (j == 0.0) return {signed_goal, axis_defined ? principal : Vec3(a * n)};
+  return {std::fmod(j, 2.0) != 0.0 ? Quat(-signed_goal) : signed_goal, (a + 2.0 * kPi * j) * n};
 }
 
 // The distance of |e_Q| to the nearest 2 pi k, k >= 1: where the relation
@@ -566,7 +611,7 @@ inline Mat3 to_rotation_matrix(const Quat& q) {
 inline Quat checked_unit(const Quat& q, const char* argument) {
   require_all_finite(q, argument);
   const double n = q.norm();
-  if (!(std::abs(n - 1.0) <= kUnitNormTolerance)) fail(argument, "is not a unit quaternion [w, x, y, z] (norm " + std::to_string(n) + ")");
+  if (!(std::abs(n - 1.0) <= kUnitNormTolerance)) fail(argument, "is not a unit quaternion [w, x, y, z] (norm " + number_text(n) + ")");
   return std::abs(n - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon() ? q : Quat(q / n);
 }
 

@@ -84,8 +84,14 @@ void LoopConfig::validate() const {
           "must be a finite number >= 0");
   require(std::isfinite(limit_avoidance_gain) && limit_avoidance_gain >= 0.0, "limit_avoidance_gain",
           "must be a finite number >= 0 (0: off)");
-  require(position_gain * period < 2.0 && orientation_gain * period < 2.0, "orientation_gain",
-          "CLIK gain times period must stay below 2 for the discrete loop to be stable");
+  require(std::isfinite(servo_time_constant) && servo_time_constant >= 0.0, "servo_time_constant",
+          "must be a finite number >= 0 (0: the arm moves at the commanded velocity)");
+  if (!(position_gain * period < 2.0))
+    fail("position_gain", "times period must stay below 2 for the discrete CLIK loop to be stable: use less than " +
+                              number_text(2.0 / period) + " 1/s at this period, got " + number_text(position_gain));
+  if (!(orientation_gain * period < 2.0))
+    fail("orientation_gain", "times period must stay below 2 for the discrete CLIK loop to be stable: use less than " +
+                                 number_text(2.0 / period) + " 1/s at this period, got " + number_text(orientation_gain));
 }
 
 std::string TimingStats::summary() const {
@@ -192,6 +198,13 @@ void ControlLoop::prepare() {
   limit_avoidance_.allocate(n);
   robot_.read(q_);
   chain_.check_within_limits(q_, "robot");  // a start outside the limits is refused, naming the joint
+  q_previous_ = q_;  // the arm starts at rest
+  at_rest_ = q_;
+  // A first-order servo, v <- v + a (command - v) each period with
+  // a = 1 - exp(-period / T), moves on by period v (1 - a) / a in all after
+  // zero is commanded: (1 - a) / a periods of its present velocity.
+  const double servo = config_.servo_time_constant;
+  coast_ = servo > 0.0 ? 1.0 / std::expm1(config_.period / servo) : 0.0;
   chain_.forward(q_, measured_);
   hold_position_ = measured_.position;
   stop_reason_.clear();
@@ -200,6 +213,8 @@ void ControlLoop::prepare() {
 bool ControlLoop::cycle(Eigen::Index k) {
   if (stop_request_ && *stop_request_ && stop_reason_.empty()) stop_reason_ = "interrupted (a stop was requested)";
   robot_.read(q_);
+  at_rest_ = q_ + coast_ * (q_ - q_previous_);  // the servo's velocity from the last two readings
+  q_previous_ = q_;
   chain_.forward(q_, measured_);
   chain_.jacobian(q_, jacobian_);
 
@@ -234,7 +249,10 @@ bool ControlLoop::cycle(Eigen::Index k) {
   } else {
     qdot_.setZero();  // stopping: zero velocity
   }
-  LimitReport limits = apply_limits(q_, qdot_, chain_.limits(), config_.period);
+  // Limits on where the arm comes to rest: a command u moves it there by
+  // period u (apply_limits' model), so zero stays allowed and the servo's
+  // state never passes a limit.
+  LimitReport limits = apply_limits(at_rest_, qdot_, chain_.limits(), config_.period);
   if (limits.not_finite && stop_reason_.empty())
     stop_reason_ = q_.allFinite() ? "the joint command is not finite" : "the robot's joint reading is not finite";
   limits.not_finite = limits.not_finite || !stop_reason_.empty();

@@ -70,6 +70,11 @@ struct LoopConfig {
   // its gain in rad/s at a joint's limit; 0 turns it off.
   double limit_avoidance_gain = 1.0;
   bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
+  // The joint servo's first-order time constant (s) the limits allow for: a
+  // lagging arm carries on after a command, so the position limits are kept
+  // for where it comes to rest if zero is commanded from now on (0: the arm
+  // moves at the commanded velocity).
+  double servo_time_constant = 0.0;
   long log_capacity = 0;            // rows of the log ring: 0 keeps every cycle, N the last N (<= kMaxLogRows)
 
   void validate() const;
@@ -154,6 +159,8 @@ class ControlLoop {
   Eigen::Index cycles_ = 0;
   LoopLog log_;
   JointVector q_, qdot_;
+  JointVector q_previous_, at_rest_;  // the last reading; where the joints stop if zero is commanded now
+  double coast_ = 0.0;                // periods a servo carries a velocity on after zero is commanded
   Jacobian6 jacobian_;
   LimitAvoidance limit_avoidance_;
   Pose measured_, reference_;
