@@ -64,6 +64,9 @@ def _transforms(message: Any, frame: Optional[str], child_frame: Optional[str]) 
             and (child_frame is None or _frame(tf.child_frame_id) == _frame(child_frame))]
 
 
+_UNIT_NORM_TOLERANCE = 1e-2  # as the fit's: a quaternion within it of norm 1 is normalised there
+
+
 def read_poses(path: str, topic: str, frame: Optional[str],
                child_frame: Optional[str]) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     """``(t, y, q, where)`` of the poses on ``topic``: t (N,) from 0, y (N, 3), q (N, 4) [w, x, y, z]."""
@@ -143,4 +146,12 @@ def _read(paths: List[Path], path: str, topic: str, frame: Optional[str], child_
                          f"({times[k]:.9f} s after {times[k - 1]:.9f} s)")
     y = np.array([[p.x, p.y, p.z] for p, _ in rows], dtype=np.float64)
     q = np.array([[r.w, r.x, r.y, r.z] for _, r in rows], dtype=np.float64)
+    # A damaged bag can still deserialise: garbage bytes read as numbers.
+    with np.errstate(all="ignore"):
+        bad = ~(np.isfinite(y).all(axis=1) & np.isfinite(q).all(axis=1)
+                & (np.abs(np.linalg.norm(q, axis=1) - 1.0) <= _UNIT_NORM_TOLERANCE))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"{where}: message {k} is not a pose (position {y[k].tolist()}, quaternion {q[k].tolist()}, "
+                         "not of unit norm): the bag is damaged or the topic carries something else")
     return times, y, q, where

@@ -154,9 +154,12 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     simulated arm follows the command through a first-order lag, and the
     position limits are kept for where it comes to rest if zero is commanded
     (it carries on after each command), so the lagging joints never pass
-    them either. On a redundant arm (more than 6
-    joints) the null-space projection of ``limit_avoidance_gain`` (0: off)
-    keeps the joints away from their limits without changing the motion.
+    them either. The limits are constraints of the velocity IK: a joint that
+    would pass its bound is held at it and the other joints keep the task
+    (saturation in the null space), wherever that is feasible inside the
+    limits. On a redundant arm (more than 6 joints) the null-space projection
+    of ``limit_avoidance_gain`` (0: off) also keeps the joints away from their
+    limits without changing the motion.
     The command is never non-finite: where the DMP's output, the joint
     command or the joint reading is not finite, or the DMP's step fails, the
     loop commands zero velocity and stops; the result keeps the log up to

@@ -122,7 +122,7 @@ TEST(ModelJson, MalformedFilesNameTheField) {
       {[](Json& d) { d["q0"] = Json::array({1.0, 0.0, 0.0}); }, "'q0' must have 4 entries"},
       {[](Json& d) { d["q0"] = Json::array({3.0, 0.0, 0.0, 0.0}); }, "q0: is not a unit quaternion"},
       {[](Json& d) { d["tau"] = -1.0; }, "'tau' must be > 0"},
-      {[](Json& d) { d["n_kernels"] = 1000000000; }, "'n_kernels' must be in 1..10000"},
+      {[](Json& d) { d["n_kernels"] = 1000000000; }, "'n_kernels' must be in 1..2000"},
       {[](Json& d) { d["n_kernels"] = 12.5; }, "'n_kernels' must be an integer"},
       {[](Json& d) { d["n_kernels"] = 18446744073709551615ull; }, "'n_kernels' must be in"},
       {[](Json& d) { d["kind"] = "spline"; }, "'kind' must be one of"},

@@ -3,6 +3,8 @@
 // pseudo-inverse, limits, URDF loading, and the control loop's tracking.
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <Eigen/LU>
 
 #include <random>
@@ -257,6 +259,93 @@ TEST(Robot, InverseKinematicsRestartsWhereTheSeedDoesNotConverge) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("nor from 64 other starts"), std::string::npos) << e.what();
   }
+}
+
+// A seed outside the limits that already reaches the pose: the answer is
+// still inside the limits (it was the seed itself).
+TEST(Robot, InverseKinematicsAnswersInsideTheLimitsFromASeedOutsideThem) {
+  KinematicChain arm = lwr4p();
+  const JointLimits& limits = arm.limits();
+  int reached_inside = 0;
+  for (int joint = 0; joint < 7; ++joint) {
+    JointVector seed = nominal();
+    seed[joint] = limits.upper[joint] + 0.05;
+    const Pose target = arm.forward(seed);
+    try {
+      const JointVector q = inverse_kinematics(arm, target, seed);
+      EXPECT_TRUE((q.array() <= limits.upper.array()).all() && (q.array() >= limits.lower.array()).all())
+          << "joint " << joint << ": " << q.transpose();
+      EXPECT_MATRIX_NEAR(arm.forward(q).position, target.position, 1e-9);
+      ++reached_inside;
+    } catch (const InvalidArgument&) {  // a pose only that joint's excess reaches: refused, not answered outside
+    }
+  }
+  EXPECT_GE(reached_inside, 1);  // the elbow's self-motion reaches some of them inside the limits
+}
+
+// LimitedVelocityIk: away from the limits it is the damped pseudo-inverse
+// plus the avoidance step; where the pseudo-inverse would carry a joint past
+// its limit, that joint is held at its bound and the other six keep the task
+// (J qdot = twist to the damping's share), where apply_limits alone clamps
+// the joint and loses the task. Every result respects every bound.
+TEST(Robot, TheVelocityIkKeepsTheTaskWhileAJointIsHeldAtItsLimit) {
+  KinematicChain arm = lwr4p();
+  const JointLimits& limits = arm.limits();
+  DampingOptions options;
+  options.damping = 1e-3;
+  LimitedVelocityIk ik;
+  ik.allocate(7);
+  LimitAvoidance avoidance;
+  avoidance.allocate(7);
+  const double dt = 1e-3;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  int held_cases = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    JointVector q = random_joints(rng);
+    const int joint = trial % 7;
+    q[joint] = (trial % 2 ? limits.upper[joint] - 1e-4 : limits.lower[joint] + 1e-4);
+    const Jacobian6 J = arm.jacobian(q);
+    Vec6 twist;
+    for (int r = 0; r < 6; ++r) twist[r] = 0.3 * normal(rng);
+    JointVector plain(7), qdot(7);
+    damped_pinv_solve(J, twist, options, plain);
+    const double gain = trial % 3 == 0 ? 0.0 : 0.5;
+    avoidance.add(J, options, q, limits, gain, plain);
+    const LimitReport report = ik.solve(J, twist, options, q, q, limits, dt, gain, qdot);
+    for (int i = 0; i < 7; ++i) {
+      double lo, hi;
+      joint_bounds(q, limits, dt, i, lo, hi);
+      EXPECT_GE(qdot[i], lo - 1e-15) << "trial " << trial << " joint " << i;
+      EXPECT_LE(qdot[i], hi + 1e-15) << "trial " << trial << " joint " << i;
+    }
+    JointVector clamped = plain;
+    const LimitReport plain_report = apply_limits(q, clamped, limits, dt);
+    if (!plain_report.position_clamped && !plain_report.velocity_scaled) {
+      EXPECT_MATRIX_NEAR(qdot, plain, 1e-12) << "trial " << trial;  // nothing to hold
+      EXPECT_EQ(report.flags(), 0u);
+      continue;
+    }
+    EXPECT_NE(report.flags(), 0u) << "trial " << trial;
+    EXPECT_LE((J * qdot - twist).norm(), (J * clamped - twist).norm() + 1e-12) << "trial " << trial;
+    int at_bound = 0, held = -1;  // one joint held: the six others have the task to themselves
+    for (int i = 0; i < 7; ++i) {
+      double lo, hi;
+      joint_bounds(q, limits, dt, i, lo, hi);
+      if (std::abs(qdot[i] - lo) < 1e-12 || std::abs(qdot[i] - hi) < 1e-12) ++at_bound, held = i;
+    }
+    if (at_bound != 1) continue;  // the twist needs more than the arm has inside its limits
+    Eigen::MatrixXd others(6, 6);
+    for (int i = 0, c = 0; i < 7; ++i)
+      if (i != held) others.col(c++) = J.col(i);
+    // Without the elbow (joint 4) the arm cannot change its reach: the task
+    // is then not feasible, and its least-squares part is what is kept.
+    if (Eigen::JacobiSVD<Eigen::MatrixXd>(others).singularValues()[5] < 0.05) continue;
+    ++held_cases;
+    EXPECT_LT((J * qdot - twist).norm(), 1e-2 * twist.norm()) << "trial " << trial;
+    EXPECT_GT((J * clamped - twist).norm(), 10.0 * (J * qdot - twist).norm()) << "trial " << trial;
+  }
+  EXPECT_GE(held_cases, 3);
 }
 
 TEST(Robot, LoopHoldsThePositionAndFollowsTheDmp) {

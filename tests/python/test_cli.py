@@ -120,7 +120,7 @@ def test_negative_numbers_work_as_option_values(tmp_path, small_demo):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be at most 10000"),
+    (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be at most 2000"),
     (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "-5"], "alpha_z: must be a finite number > 0"),
     (["rollout", "missing.json", "--out", "t.csv"], "missing.json"),
     (["rollout", "m.json", "--out", "t.csv", "--dt", "-1"], "dt: must be a finite number > 0"),

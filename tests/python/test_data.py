@@ -242,7 +242,7 @@ def test_a_damaged_bag_is_refused_with_what_to_do_not_a_traceback(tmp_path, demo
     try:
         back = from_rosbag(path, "/pose")
     except ValueError as exc:
-        assert re.match(r".*(cannot be read as a ROS bag .*reindex|has no topic|times are not|row \d+|q: )", str(exc)), exc
+        assert re.match(r".*(cannot be read as a ROS bag .*reindex|has no topic|times are not|message \d+ is not a pose)", str(exc)), exc
     else:  # what a damaged bag still holds is read whole, never altered
         assert len(back.t) <= len(demo.t)
         assert np.array_equal(back.q, demo.q[: len(back.t)]) and np.array_equal(back.y, demo.y[: len(back.t)])

@@ -29,7 +29,13 @@ def demos(draw):
 @given(demos(), st.sampled_from(["error", "ude"]), st.integers(5, 60), st.sampled_from([15.0, 60.0]))
 def test_random_demos_end_at_the_goal_and_stay_finite(demo, formulation, n_kernels, alpha_z):
     e0 = np.linalg.norm(quat.error(demo.q[-1], demo.q[0]))
-    dmp = qdmp.OrientationDMP(n_kernels, alpha_z, formulation=formulation).fit(demo.t, demo.q)
+    dmp = qdmp.OrientationDMP(n_kernels, alpha_z, formulation=formulation)
+    try:
+        dmp.fit(demo.t, demo.q)
+    except ValueError as exc:  # Ude's documented refusals: a full turn, or a path its (8) would leave
+        assert formulation == "ude" and ("follows less than a full turn" in str(exc)
+                                         or "would amplify a deviation" in str(exc)), exc
+        return
     tr = dmp.rollout(dt=demo.t[-1] / 500, duration=4 * dmp.model.tau)
     assert np.all(np.isfinite(tr.q)) and np.all(np.isfinite(tr.omega)) and np.all(np.isfinite(tr.domega))
     assert np.allclose(np.linalg.norm(tr.q, axis=1), 1.0, atol=1e-12)

@@ -190,10 +190,45 @@ def test_the_limits_hold_for_where_a_lagging_servo_goes(arm, servo, kind):
     assert np.all(np.abs(r.qdot) <= lim["velocity"] + 1e-12)
 
 
+def test_an_orientation_motion_from_near_a_joint_limit_keeps_the_task_while_the_joint_is_held(arm):
+    # Reachable orientation motions (the goal pose has an IK solution inside
+    # the limits) from starts 0.03 rad from a joint limit: where the motion
+    # drives that joint into its limit, it is held there and the other six
+    # keep the task, with or without the null-space term: the arm follows the
+    # DMP and the flange stays where it was.
+    lim = arm.limits
+    rng = np.random.default_rng(7)
+    held = 0
+    for _ in range(12):
+        joint, side, axis = int(rng.integers(0, 7)), rng.random() < 0.5, rng.normal(size=3)
+        q0 = np.array(EXPERIMENT_SEED, dtype=float)
+        q0[joint] = lim["upper"][joint] - 0.03 if side else lim["lower"][joint] + 0.03
+        p0, o0 = arm.fk(q0)
+        goal = quat.mul(quat.exp(0.3 * axis / np.linalg.norm(axis)), o0)
+        try:
+            arm.inverse_kinematics(p0, goal, q0)
+        except ValueError:
+            continue  # not reachable inside the limits: not this test's case
+        t = np.linspace(0.0, 2.0, 1001)
+        s = t / 2.0
+        left = 1.0 - (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+        q = quat.mul(quat.exp(-0.5 * np.outer(left, quat.error(goal, o0))), np.tile(goal, (len(t), 1)))
+        dmp = qdmp.OrientationDMP(30).fit(t, q)
+        for gain in (0.0, 1.0):
+            r = run_loop(dmp, arm, q0, duration=2.5, limit_avoidance_gain=gain)
+            held += int(r.limit_flags.any())
+            lag = np.linalg.norm(quat.error(r.q_dmp, quat.same_hemisphere(r.orientation, r.q_dmp)), axis=1)
+            assert lag.max() < 1e-3 and np.linalg.norm(r.position - p0, axis=1).max() < 1e-4
+            assert np.all(r.q_joints >= lim["lower"] - 1e-12) and np.all(r.q_joints <= lim["upper"] + 1e-12)
+    assert held >= 4  # the cases where a joint sat at its limit
+
+
 def test_redundancy_keeps_a_reachable_motion_off_a_joint_limit(arm):
-    # Joint 1 starts 0.05 rad from its lower limit; the plain damped
-    # pseudo-inverse drives it into the limit and the flange stops 0.2 m short,
-    # the null-space projection moves it away and the motion completes.
+    # Joint 1 starts 0.05 rad from its lower limit, and the damped
+    # pseudo-inverse drives it into the limit (it stopped the flange 0.2 m
+    # short while the limits were only clamped after the IK). Held there, the
+    # other joints complete the motion; the null-space projection keeps the
+    # joint off its limit altogether.
     q0 = np.array([-2.917, -0.024, 1.659, 1.559, 0.988, -0.959, 0.214])
     p0, o0 = arm.fk(q0)
     t = np.linspace(0.0, 2.0, 2001)
@@ -202,7 +237,7 @@ def test_redundancy_keeps_a_reachable_motion_off_a_joint_limit(arm):
     dmp = qdmp.CartesianDMP(30).fit(t, y, np.tile(o0, (len(t), 1)))
     plain = run_loop(dmp, arm, q0, limit_avoidance_gain=0.0)
     avoid = run_loop(dmp, arm, q0)
-    assert plain.limit_flags.any() and np.linalg.norm(plain.position[-1] - y[-1]) > 0.1
+    assert plain.limit_flags.any() and np.linalg.norm(plain.position[-1] - y[-1]) < 1e-3
     assert not avoid.limit_flags.any() and np.linalg.norm(avoid.position[-1] - y[-1]) < 1e-3
     lim = arm.limits
     for r in (plain, avoid):

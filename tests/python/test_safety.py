@@ -112,14 +112,14 @@ def test_bad_poses_injected_into_a_cartesian_run_leave_it_as_the_clean_run(small
 
 
 def test_resources_are_bounded_before_anything_is_allocated(small_demo, tmp_path):
-    with pytest.raises(ValueError, match="n_kernels: must be at most 10000"):
+    with pytest.raises(ValueError, match="n_kernels: must be at most 2000"):
         qdmp.OrientationDMP(n_kernels=10 ** 9)
     dmp = _fitted("orientation", small_demo)
     with pytest.raises(ValueError, match="duration: gives more than 10000000 samples"):
         dmp.rollout(dt=1e-9, duration=100.0)
     d = qdmp.io.to_dict(dmp)
     d["n_kernels"] = 10 ** 9
-    with pytest.raises(ValueError, match="'n_kernels' must be in 1..10000"):
+    with pytest.raises(ValueError, match="'n_kernels' must be in 1..2000"):
         qdmp.io.from_dict(d)
     huge = tmp_path / "huge.json"
     with open(huge, "wb") as f:
@@ -320,7 +320,7 @@ def _loaded(kind, small_demo, **fields):
     (lambda d: _fitted("orientation", d).reset(omega0=[1e154, 0, 0]), r"omega0: entry 0 is 1e\+154"),
     (lambda d: _fitted("position", d).reset(yd0=[0, 0, 1e300]), r"yd0: entry 2 is 1e\+300"),
     (lambda d: _fitted("position", d).rollout(goal=[0, 0, 1e300]), r"goal: entry 2 is 1e\+300"),
-    (lambda d: _fitted("orientation", d).rollout(tau=1e-300), r"dt: is too long .*use dt <= 1\.\d+e-300$"),
+    (lambda d: _fitted("orientation", d).rollout(tau=1e-300, duration=0.01), r"dt: is too long .*use dt <= 1\.\d+e-300$"),
     (lambda d: _loaded("orientation", d, alpha_x=1e-300), r"alpha_x"),
     (lambda d: _loaded("position", d, alpha_z=1e6), r"alpha_z"),
     (lambda d: qdmp.robot.run_loop(_fitted("orientation", d), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,

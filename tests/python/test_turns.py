@@ -158,7 +158,7 @@ def held(degrees, hold=0.8, duration=1.6, rate=500, noise=1e-3, seed=3):
     return t, quat.mul(quat.exp(-0.5 * e), np.tile(GOAL, (len(t), 1)))
 
 
-@pytest.mark.parametrize("degrees", [180, 200, 220])
+@pytest.mark.parametrize("degrees", [200, 220, 240])
 def test_ude_refuses_a_demo_held_far_from_its_goal_that_it_would_leave(degrees):
     """Held beyond 2.53 rad, (8) is unstable along the demo's own path: the recording noise alone grows by the
     amplification the check computes, so the default limit refuses it; past the limit Ude leaves the demo and the

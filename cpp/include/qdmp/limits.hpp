@@ -6,7 +6,7 @@
 
 namespace qdmp {
 
-constexpr int kMaxKernels = 10000;                   // kernels of a forcing term
+constexpr int kMaxKernels = 2000;                    // kernels of a forcing term: a ridge fit of 2000 takes about 1 s
 constexpr long kMaxDimensions = 1000;                // components of a position DMP
 constexpr int kMaxDemos = 10000;                     // demonstrations of one fit
 constexpr long kMaxRolloutSamples = 10000000;        // samples of one rollout (2.8 h at 1 kHz)

@@ -195,7 +195,7 @@ void ControlLoop::prepare() {
   q_.setZero(n);
   qdot_.setZero(n);
   jacobian_.setZero(6, n);
-  limit_avoidance_.allocate(n);
+  ik_.allocate(n);
   robot_.read(q_);
   chain_.check_within_limits(q_, "robot");  // a start outside the limits is refused, naming the joint
   q_previous_ = q_;  // the arm starts at rest
@@ -237,6 +237,10 @@ bool ControlLoop::cycle(Eigen::Index k) {
   const bool dmp_finite = reference_.position.allFinite() && v_ref.allFinite() &&
                           reference_.orientation.allFinite() && omega_ref.allFinite();
   if (!dmp_finite && stop_reason_.empty()) stop_reason_ = "the DMP's output is not finite";
+  // The limits are kept where the arm comes to rest: a command u moves that
+  // point by period u (apply_limits' model), so zero stays allowed and the
+  // servo's state never passes a limit.
+  LimitReport limits;
   if (stop_reason_.empty()) {
     Vec6 twist;
     if (config_.clik) {
@@ -244,15 +248,12 @@ bool ControlLoop::cycle(Eigen::Index k) {
     } else {
       twist << v_ref, omega_ref;
     }
-    damped_pinv_solve(jacobian_, twist, config_.damping, qdot_);
-    limit_avoidance_.add(jacobian_, config_.damping, q_, chain_.limits(), config_.limit_avoidance_gain, qdot_);
+    limits = ik_.solve(jacobian_, twist, config_.damping, q_, at_rest_, chain_.limits(), config_.period,
+                       config_.limit_avoidance_gain, qdot_);
   } else {
     qdot_.setZero();  // stopping: zero velocity
+    limits = apply_limits(at_rest_, qdot_, chain_.limits(), config_.period);
   }
-  // Limits on where the arm comes to rest: a command u moves it there by
-  // period u (apply_limits' model), so zero stays allowed and the servo's
-  // state never passes a limit.
-  LimitReport limits = apply_limits(at_rest_, qdot_, chain_.limits(), config_.period);
   if (limits.not_finite && stop_reason_.empty())
     stop_reason_ = q_.allFinite() ? "the joint command is not finite" : "the robot's joint reading is not finite";
   limits.not_finite = limits.not_finite || !stop_reason_.empty();

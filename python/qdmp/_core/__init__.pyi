@@ -318,7 +318,7 @@ class Modulation:
     def stop_gain(self) -> float:
         ...
 class FitOptions:
-    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05, ude_max_amplification: typing.SupportsFloat | typing.SupportsIndex = 1000.0) -> None:
+    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05, ude_max_amplification: typing.SupportsFloat | typing.SupportsIndex = 50.0) -> None:
         ...
     @property
     def regression(self) -> Regression:
@@ -764,7 +764,7 @@ def write_file(path: str, data: bytes) -> None:
 DEFAULT_ALPHA_X: float = 4.605170185988091
 MAX_DEMOS: int = 10000
 MAX_DIMENSIONS: int = 1000
-MAX_KERNELS: int = 10000
+MAX_KERNELS: int = 2000
 MAX_MODEL_FILE_BYTES: int = 67108864
 MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3

@@ -67,17 +67,24 @@ inline void damped_pinv_solve(const Jacobian6& J, const Vec6& twist, const Dampi
 // a redundant arm keeps its joints away from their limits. The projection is
 // applied as s - J^T (J J^T + lambda^2 I)^-1 (J s): two products with J and
 // one 6x6 solve of a vector, rather than forming J^+ and the dof x dof
-// projector. Allocates nothing once allocate(dof) has run.
+// projector. Only the joints of `free` (1 free, 0 held) move: J's columns of
+// held joints must be zero. Allocates nothing once allocate(dof) has run.
 class LimitAvoidance {
  public:
   void allocate(int dof) { step_.setZero(dof); }
 
   void add(const Jacobian6& J, const DampingOptions& options, const JointVector& q, const JointLimits& limits,
            double gain, JointVector& qdot) {
-    if (!(gain > 0.0) || J.cols() <= 6) return;  // no redundancy to use
+    add(J, options, q, limits, gain, JointVector::Ones(q.size()), qdot);
+  }
+
+  template <class Free>
+  void add(const Jacobian6& J, const DampingOptions& options, const JointVector& q, const JointLimits& limits,
+           double gain, const Free& free, JointVector& qdot) {
+    if (!(gain > 0.0) || free.sum() <= 6.0) return;  // no redundancy to use
     for (Eigen::Index i = 0; i < q.size(); ++i) {
       const double mid = 0.5 * (limits.upper[i] + limits.lower[i]), half = 0.5 * (limits.upper[i] - limits.lower[i]);
-      step_[i] = -gain * (q[i] - mid) / (half * half);
+      step_[i] = -gain * free[i] * (q[i] - mid) / (half * half);
     }
     Eigen::Matrix<double, 6, 6> A;
     A.noalias() = J * J.transpose();
@@ -105,6 +112,18 @@ struct LimitReport {
   }
 };
 
+// The velocities joint i may take this period: at most its velocity limit,
+// and none that carries it past [lower, upper] from q_i (q_i + qdot dt stays
+// within them); a joint outside its range and more than a step away moves
+// back at its velocity limit (lo == hi).
+inline void joint_bounds(const JointVector& q, const JointLimits& limits, double dt, Eigen::Index i, double& lo,
+                         double& hi) {
+  const double v = limits.velocity[i];
+  lo = std::max(-v, (limits.lower[i] - q[i]) / dt);
+  hi = std::min(v, (limits.upper[i] - q[i]) / dt);
+  if (lo > hi) lo = hi = q[i] > limits.upper[i] ? -v : v;
+}
+
 // Makes qdot respect both limits: first scales it uniformly (keeping its
 // direction) so that no joint exceeds its velocity limit, then clamps each
 // joint to the velocities that keep q + qdot dt within [lower, upper] without
@@ -131,12 +150,9 @@ inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const J
     report.velocity_scaled = true;
   }
   for (Eigen::Index i = 0; i < qdot.size(); ++i) {
-    const double v = limits.velocity[i];
-    const double fastest_down = std::max(-v, (limits.lower[i] - q[i]) / dt);
-    const double fastest_up = std::min(v, (limits.upper[i] - q[i]) / dt);
-    double allowed = qdot[i];
-    if (fastest_down > fastest_up) allowed = q[i] > limits.upper[i] ? -v : v;  // outside and more than a step away
-    else allowed = std::min(std::max(allowed, fastest_down), fastest_up);
+    double lo, hi;
+    joint_bounds(q, limits, dt, i, lo, hi);
+    const double allowed = std::min(std::max(qdot[i], lo), hi);
     if (allowed != qdot[i]) {
       qdot[i] = allowed;
       report.position_clamped = true;
@@ -144,6 +160,75 @@ inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const J
   }
   return report;
 }
+
+// Velocity IK with the joint limits as constraints (saturation in the null
+// space, after Flacco, De Luca and Khatib, 2012): the twist is solved by the
+// damped pseudo-inverse, plus LimitAvoidance's null-space step; while a joint
+// leaves the velocities joint_bounds allows, the one furthest out (relative
+// to its velocity limit) is held at its bound and the twist is solved again
+// by the other joints for what it leaves. So a redundant arm keeps its task
+// while one joint sits at a limit, wherever that is feasible inside the
+// limits; where it is not (too few joints left), apply_limits has the last
+// word and the limits always win. `at_rest` is where the limits are checked
+// (the joints, or where a lagging servo comes to rest); `q` where the
+// avoidance step is taken. Allocates nothing once allocate(dof) has run.
+class LimitedVelocityIk {
+ public:
+  void allocate(int dof) {
+    free_.setOnes(dof);
+    held_.setZero(dof);
+    masked_.setZero(6, dof);
+    avoidance_.allocate(dof);
+  }
+
+  LimitReport solve(const Jacobian6& J, const Vec6& twist, const DampingOptions& options, const JointVector& q,
+                    const JointVector& at_rest, const JointLimits& limits, double dt, double avoidance_gain,
+                    JointVector& qdot) {
+    LimitReport report;
+    free_.setOnes();
+    held_.setZero();
+    for (Eigen::Index round = 0; round <= q.size(); ++round) {
+      masked_.noalias() = J * free_.asDiagonal();
+      Vec6 left;
+      left.noalias() = twist - J * held_;
+      damped_pinv_solve(masked_, left, options, qdot);
+      qdot += held_;
+      avoidance_.add(masked_, options, q, limits, avoidance_gain, free_, qdot);
+      Eigen::Index worst = -1;
+      double worst_excess = 0.0, worst_bound = 0.0;
+      for (Eigen::Index i = 0; i < q.size(); ++i) {
+        if (free_[i] == 0.0) continue;
+        double lo, hi;
+        joint_bounds(at_rest, limits, dt, i, lo, hi);
+        const double excess = std::max(lo - qdot[i], qdot[i] - hi) / limits.velocity[i];
+        if (excess > worst_excess) {
+          worst = i;
+          worst_excess = excess;
+          worst_bound = qdot[i] < lo ? lo : hi;
+        }
+      }
+      if (worst < 0 || !(worst_excess > kNegligibleExcess)) break;
+      const bool at_velocity_limit = std::abs(worst_bound) == limits.velocity[worst];
+      report.velocity_scaled = report.velocity_scaled || at_velocity_limit;
+      report.position_clamped = report.position_clamped || !at_velocity_limit;
+      free_[worst] = 0.0;
+      held_[worst] = worst_bound;
+    }
+    const LimitReport last = apply_limits(at_rest, qdot, limits, dt);
+    report.velocity_scaled = report.velocity_scaled || last.velocity_scaled;
+    report.position_clamped = report.position_clamped || last.position_clamped;
+    report.not_finite = last.not_finite;
+    return report;
+  }
+
+ private:
+  // A joint this little past its bound (as a fraction of its velocity limit)
+  // is rounding: apply_limits' final clamp takes it, without another solve.
+  static constexpr double kNegligibleExcess = 1e-12;
+  JointVector free_, held_;  // 1 for a free joint, 0 for a held one; held joints' velocities
+  Jacobian6 masked_;         // J with the held joints' columns zero
+  LimitAvoidance avoidance_;
+};
 
 // The CLIK twist: the reference velocity plus gains times the pose error,
 // [v_ref + Kp (p_ref - p); omega_ref + Ko 2 log(Q_ref conj(Q))], base frame.
@@ -181,8 +266,8 @@ inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q,
 
 }  // namespace detail
 
-// Joint angles reaching `target`: damped Newton steps on the CLIK error from
-// `q_init`, and where they do not converge (Newton finds the solution near its
+// Joint angles within the limits reaching `target`: damped Newton steps on
+// the CLIK error from `q_init`, and where they do not converge (Newton finds the solution near its
 // start, and a far pose may have none there), from `restarts` more starts spread
 // over the joint ranges by a fixed pseudo-random sequence, so the answer is
 // the same every run. Throws InvalidArgument when no start converges to
@@ -190,12 +275,15 @@ inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q,
 inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
                                       double tolerance = 1e-10, int max_iterations = 500, int restarts = 64) {
   chain.check_joints(q_init, "q_init");
-  JointVector q = q_init;
+  const JointVector& lower = chain.limits().lower;
+  const JointVector& upper = chain.limits().upper;
+  // A seed outside the limits starts from the nearest joints inside them: the
+  // steps keep q inside, so the answer always is (even where the seed itself
+  // already reaches the pose).
+  JointVector q = q_init.cwiseMax(lower).cwiseMin(upper);
   if (detail::newton_ik(chain, target, q, tolerance, max_iterations)) return q;
   std::mt19937 rng(20260);
   std::uniform_real_distribution<double> unit(0.05, 0.95);  // inside the ranges, off the limits
-  const JointVector& lower = chain.limits().lower;
-  const JointVector& upper = chain.limits().upper;
   for (int start = 0; start < restarts; ++start) {
     for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = lower[i] + unit(rng) * (upper[i] - lower[i]);
     if (detail::newton_ik(chain, target, q, tolerance, max_iterations)) return q;

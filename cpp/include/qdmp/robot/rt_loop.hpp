@@ -67,7 +67,8 @@ struct LoopConfig {
   double position_gain = 100.0;     // 1/s
   double orientation_gain = 100.0;  // 1/s
   // Null-space joint-limit avoidance of a redundant arm (ik.hpp, LimitAvoidance):
-  // its gain in rad/s at a joint's limit; 0 turns it off.
+  // its gain in rad/s at a joint's limit; 0 turns it off. The limits
+  // themselves are constraints of the velocity IK either way (LimitedVelocityIk).
   double limit_avoidance_gain = 1.0;
   bool feed_robot_to_dmp = true;    // the measured orientation is the DMP's q_robot (stopping, coupling)
   // The joint servo's first-order time constant (s) the limits allow for: a
@@ -162,7 +163,7 @@ class ControlLoop {
   JointVector q_previous_, at_rest_;  // the last reading; where the joints stop if zero is commanded now
   double coast_ = 0.0;                // periods a servo carries a velocity on after zero is commanded
   Jacobian6 jacobian_;
-  LimitAvoidance limit_avoidance_;
+  LimitedVelocityIk ik_;
   Pose measured_, reference_;
   Eigen::Vector3d hold_position_ = Eigen::Vector3d::Zero();
   std::string stop_reason_;  // empty while the run goes on
