@@ -243,6 +243,33 @@ def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, 
     assert "liborocos-kdl-dev" in run.stdout
 
 
+@pytest.mark.parametrize("servo", ["0.05", "0.2"])
+def test_qdmp_rt_keeps_the_limits_for_a_lagging_servo(tmp_path, servo):
+    # A 300 deg turn about the base z axis drives a wrist joint into its
+    # limit; through a first-order servo the arm carries on after each
+    # command, and qdmp-rt keeps the limits for where it comes to rest.
+    demo = qdmp.robot.experiment_demo()
+    t = np.linspace(0.0, 2.0, 1001)
+    s = t / 2.0
+    left = 1.0 - (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+    e0 = np.radians(-300.0) * np.array([0.0, 0.0, 1.0])
+    goal = quat.mul(quat.exp(-0.5 * e0), demo.q[0])
+    q = quat.mul(quat.exp(-0.5 * np.outer(left, e0)), np.tile(goal, (len(t), 1)))
+    model, log = tmp_path / "turn.json", tmp_path / "log.csv"
+    qdmp.OrientationDMP(40).fit(t, q).save(model)
+    run = subprocess.run([_qdmp_rt(), "--model", str(model), "--free-run", "--no-realtime", "--duration", "3",
+                          "--servo", servo, "--log", str(log)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    header, rows = _rt_log(log)
+    joints = rows[:, [header.index(f"q{i}") for i in range(1, 8)]]
+    coast = 1.0 / np.expm1(1e-3 / float(servo))
+    at_rest = joints + coast * np.diff(joints, axis=0, prepend=joints[:1])
+    lim = qdmp.robot.LWR4p().limits
+    assert (rows[:, -1] != 0).sum() > 100  # the joint sat at its limit
+    for q_j in (joints, at_rest):
+        assert np.all(q_j <= lim["upper"] + 1e-9) and np.all(q_j >= lim["lower"] - 1e-9)
+
+
 def test_qdmp_rt_stops_a_diverging_model_at_zero_velocity_and_keeps_its_log(tmp_path):
     demo = qdmp.robot.experiment_demo()
     d = qdmp.io.to_dict(qdmp.OrientationDMP(10).fit(demo.t, demo.q))

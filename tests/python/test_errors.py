@@ -84,6 +84,12 @@ def _pose_message(types, k):
         orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
 
 
+def _not_a_pose(types, k):
+    return types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=3e22, y=0.0, z=0.0, w=7e-208))
+
+
 def _rosbag_damaged():
     path = _rosbag("damaged.bag", [("/pose", "geometry_msgs/msg/Pose", _pose_message)] * 5)
     with open(path, "r+b") as f:
@@ -155,6 +161,10 @@ CASES = {
     "coupling_gain-range": lambda: qdmp.OrientationDMP(coupling="spatial", coupling_gain=20000.0),
     "filter_gain-range": lambda: _fitted().set_goal([1.0, 0, 0, 0], filter_gain=1e6),
     "input-huge": lambda: _started().step(1e-3, z_c=[1e300, 0.0, 0.0]),
+    "robot-servo": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                               servo_time_constant=-1.0),
+    "robot-number": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
+                                                orientation_gain="fast"),
     "robot-position-gain": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), qdmp.robot.EXPERIMENT_SEED,
                                                        position_gain=3000),
     "formulation": lambda: qdmp.OrientationDMP(formulation="pastor"),
@@ -207,6 +217,8 @@ CASES = {
     "demo-bag": lambda: qdmp.load_demo(os.path.join(os.path.dirname(__file__), "no_such.bag")),
     "rosbag-topic": lambda: _rosbag_without("/pose"),
     "rosbag-damaged": _rosbag_damaged,
+    "rosbag-not-a-pose": lambda: qdmp.data.from_rosbag(_rosbag("garbage.bag", [
+        ("/pose", "geometry_msgs/msg/Pose", _pose_message), ("/pose", "geometry_msgs/msg/Pose", _not_a_pose)]), "/pose"),
     "rosbag-two-types": _rosbag_two_types,
     "poses-shape": lambda: qdmp.CartesianDMP(10).fit(_demo().t, _demo().y),
     "order": lambda: _fitted().rollout(goal=[0.0, 0.0, 0.0, 1.0], order="zxyw"),
