@@ -122,6 +122,8 @@ def test_negative_numbers_work_as_option_values(tmp_path, small_demo):
 @pytest.mark.parametrize("args, message", [
     (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be at most 2000"),
     (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "-5"], "alpha_z: must be a finite number > 0"),
+    (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "1e300"], "alpha_z: must be a finite number in (0, 10000]"),
+    (["fit", "stamped.csv", "--out", "m.json"], "t: sample 50 (t = 0.245001) is only 1e-06 after sample 49"),
     (["rollout", "missing.json", "--out", "t.csv"], "missing.json"),
     (["rollout", "m.json", "--out", "t.csv", "--dt", "-1"], "dt: must be a finite number > 0"),
     (["fit", "demo.csv"], "the following arguments are required: --out"),
@@ -130,6 +132,9 @@ def test_negative_numbers_work_as_option_values(tmp_path, small_demo):
 def test_bad_input_is_one_line_and_exit_status_2(tmp_path, small_demo, capsys, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
     save_demo(small_demo, tmp_path / "demo.csv")
+    t = small_demo.t.copy()
+    t[50] = t[49] + 1e-6  # one sample stamped 1 us after its neighbour
+    save_demo(qdmp.data.Demo(t, small_demo.q, small_demo.y), tmp_path / "stamped.csv")
     qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q).save(tmp_path / "m.json")
     try:
         code = main(args)

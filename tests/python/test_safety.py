@@ -409,3 +409,25 @@ def test_a_copy_is_a_dmp_of_its_own_and_a_pickle_is_its_model_file(small_demo, k
     assert np.array_equal(getattr(back.rollout(dt=0.01), field), getattr(dmp.rollout(dt=0.01), field))
     with pytest.raises(ValueError, match="not trained"):
         pickle.dumps(_untrained(kind))
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+@pytest.mark.parametrize("gain", [2800.0, 5000.0, 1e4])
+def test_a_stiff_spatial_coupling_is_integrated_stably_at_1khz(small_demo, kind, gain):
+    # The substep rule follows the coupling gain: at 1 ms the error
+    # formulation's omega reached 1e12 rad/s at gain 2800 and NaN at 5000, a
+    # position DMP 4e139 at 3000. Pulled toward a robot held away, the DMP
+    # settles on it and stays finite.
+    dmp = _fitted(kind, small_demo)
+    dmp.set_modulation(coupling="spatial", coupling_gain=gain)
+    dmp.reset()
+    y_robot = small_demo.y[0] + [0.05, -0.02, 0.03]
+    q_robot = quat.mul(quat.exp([0.0, 0.15, 0.0]), small_demo.q[0])
+    inputs = {"position": {"y_robot": y_robot}, "orientation": {"q_robot": q_robot},
+              "cartesian": {"y_robot": y_robot, "q_robot": q_robot}}[kind]
+    for _ in range(1500):
+        s = dmp.step(1e-3, **inputs)
+        for name in ("y", "yd", "q", "omega"):
+            value = getattr(s, name, None)
+            if value is not None:
+                assert np.all(np.isfinite(value)) and np.abs(value).max() < 1e3, (name, value)
