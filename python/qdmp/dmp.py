@@ -591,8 +591,9 @@ class OrientationDMP(_DMP):
 
     def goal_scale(self, goal: Any, *, order: str = "wxyz") -> np.ndarray:
         """S_g of the paper (section 2) for a run from the trained start to ``goal``:
-        per component ``e'_0,k / e_0,k``, 1 where the degenerate-scaling policy
-        leaves the component unscaled (docs/conventions.md), (3,)."""
+        per component ``e'_0,k / e_0,k``; where the degenerate-scaling policy
+        leaves the component unscaled, 1 for a motion at least as large as the
+        demo's and the ratio of their sizes below that (docs/conventions.md), (3,)."""
         self._require_fitted()
         g = _optional_quaternion("goal", goal, quaternion_order(order))
         if g is None:

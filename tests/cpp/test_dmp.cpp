@@ -218,6 +218,35 @@ TEST(PositionDMP, ReproducesAndScalesToANewGoal) {
   EXPECT_LT(dev_scaled, 1e-2);
 }
 
+// A reach in x with a bump in z (z ends where it starts: unscaled). The
+// bump is replayed in full for a motion as large as the demo's or larger,
+// shrinks with a smaller one, and a goal at the start moves nothing at all.
+TEST(PositionDMP, AnUnscaledComponentsExcursionShrinksWithASmallerMotionAndVanishesAtTheStart) {
+  const int n = 1001;
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(n, 0.0, 1.0);
+  RowMatrix y(n, 3);
+  for (int k = 0; k < n; ++k) {
+    const double p = detail::minimum_jerk(t[k]);
+    y.row(k) << 0.3 * p, 0.1, 0.08 * std::sin(kPi * p);
+  }
+  PositionDMP dmp(60, case1());
+  dmp.fit(t, y);
+  ASSERT_TRUE(dmp.model().scaled[0] && !dmp.model().scaled[2]);
+  const Eigen::VectorXd y0 = y.row(0).transpose();
+  const auto bump = [&](double reach) {
+    PositionStart start;
+    start.goal = Eigen::Vector3d(reach, 0.1, 0.0);
+    const PositionTrajectory tr = dmp.rollout(1e-3, 1.5, start);
+    return std::make_pair(tr.y.col(2).cwiseAbs().maxCoeff(), (tr.y.rowwise() - y0.transpose()).cwiseAbs().maxCoeff());
+  };
+  const double full = bump(0.3).first;
+  EXPECT_NEAR(full, 0.08, 2e-3);
+  EXPECT_NEAR(bump(0.6).first, full, 1e-9);  // larger than the demo: the demo's bump
+  EXPECT_NEAR(bump(0.15).first, 0.5 * full, 1e-3);
+  EXPECT_NEAR(bump(-0.15).first, 0.5 * full, 1e-3);
+  EXPECT_EQ(bump(0.0).second, 0.0);  // a goal at the start: no motion
+}
+
 TEST(CartesianDMP, SharesOnePhaseAndMatchesTheSeparateDMPs) {
   const Demo demo = kinesthetic_demo();
   CartesianDMP cart(40, case1(), Formulation::Error);

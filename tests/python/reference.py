@@ -199,6 +199,12 @@ def substeps(dt, rate):
     return 1 if r <= MAX_STEP_RATIO else int(np.ceil(r / MAX_STEP_RATIO))
 
 
+def unscaled_factor(run, trained, mask):
+    """An unscaled component's factor: the run's size over the trained one's (scaled components), at most 1."""
+    run2, trained2 = np.sum(run[mask] ** 2), np.sum(trained[mask] ** 2)
+    return np.sqrt(run2 / trained2) if trained2 > 0 and run2 < trained2 else 1.0
+
+
 def scaled_mask(displacement, samples, atol=1e-3, rtol=0.05):
     rng = samples.max(axis=0) - samples.min(axis=0)
     return np.abs(displacement) > np.maximum(atol, rtol * rng)
@@ -253,7 +259,7 @@ class OrientationReference:
             goal = -goal
         tau, az, bz = self.tau, self.az, self.bz
         e0 = qerror(goal, self.q0)
-        scale = np.where(self.mask, e0, 1.0)
+        scale = np.where(self.mask, e0, unscaled_factor(e0, qerror(self.goal, self.q0), self.mask))
         n = int(np.floor(duration / dt + 1e-9)) + 1
         x, q = 1.0, self.q0.copy()
         e, z, eta = e0.copy(), np.zeros(3), np.zeros(3)
@@ -312,7 +318,7 @@ class PositionReference:
     def rollout(self, dt, duration, goal=None):
         goal = self.goal if goal is None else np.asarray(goal, float)
         tau = self.tau
-        scale = np.where(self.mask, goal - self.y0, 1.0)
+        scale = np.where(self.mask, goal - self.y0, unscaled_factor(goal - self.y0, self.goal - self.y0, self.mask))
         n = int(np.floor(duration / dt + 1e-9)) + 1
         x, y, z = 1.0, self.y0.copy(), np.zeros_like(self.y0)
         out = np.empty((n, len(y)))

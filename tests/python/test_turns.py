@@ -177,3 +177,38 @@ def test_ude_accepts_a_demo_held_well_inside_its_stable_region():
     t, q = held(120)
     ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
     assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) < 0.05
+
+
+def wobbly_screw(degrees, wobble_degrees=5.0, duration=1.5, rate=500, cycles=3.0):
+    """A screw recorded by hand: `degrees` about an axis that wobbles off AXIS by `wobble_degrees` (`cycles`
+    times), integrated from its angular velocity, minimum jerk."""
+    t = np.linspace(0.0, duration, int(duration * rate) + 1)
+    s = t / duration
+    speed = np.radians(degrees) * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / duration
+    u = np.cross(AXIS, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(AXIS, u)
+    w = np.radians(wobble_degrees)
+    phase = 2 * np.pi * cycles * s
+    axis = np.cos(w) * AXIS + np.sin(w) * (np.cos(phase)[:, None] * u + np.sin(phase)[:, None] * v)
+    omega = speed[:, None] * axis
+    q = np.zeros((len(t), 4))
+    q[0] = GOAL
+    for k in range(len(t) - 1):
+        q[k + 1] = quat.mul(quat.exp(0.25 * (omega[k] + omega[k + 1]) * (t[k + 1] - t[k])), q[k])
+    return t, q
+
+
+@pytest.mark.parametrize("degrees", [365, 540, 720])
+def test_a_hand_recorded_screw_that_wobbles_is_followed_and_its_start_stays_put(degrees):
+    """Unwrapped sample by sample, a wobbling screw's e_Q swings near the 2 pi k shells: with kernels for that
+    swing the DMP follows it to its own goal; a goal at its start turns the whole turns of |e_Q0| (fewer than the
+    path's, docs/conventions.md) and ends there."""
+    t, q = wobbly_screw(degrees)
+    assert turned_about(q, AXIS) == pytest.approx(np.radians(degrees), rel=0.01)
+    dmp = qdmp.OrientationDMP(150).fit(t, q)
+    assert largest_deviation(dmp.rollout(dt=1e-3), q, 1e-3) < 0.01
+    whole = 2.0 * np.pi * np.floor(np.linalg.norm(dmp.model.e0) / (2.0 * np.pi) + 0.125)
+    tr = dmp.rollout(goal=q[0])
+    assert path_length(tr) == pytest.approx(whole, abs=0.15)
+    assert np.linalg.norm(quat.error(q[0], quat.same_hemisphere(tr.q[-1], q[0]))) < 2e-3

@@ -63,7 +63,7 @@ inline Eigen::MatrixXd learn_forcing(const GaussianBasis& basis, const std::vect
   Eigen::VectorXd scale(scaled.size());
   Eigen::Index row = 0;
   for (const ForcingTargets& d : demos) {
-    scaling_factors(d.displacement, scaled, scale);
+    scaling_factors(d.displacement, d.displacement, scaled, scale);
     for (Eigen::Index k = 0; k < d.x.size(); ++k, ++row) {
       x[row] = d.x[k];
       target.row(row) = d.forcing.row(k).cwiseQuotient(scale.transpose());

@@ -81,8 +81,10 @@ inline double gate_value(LinearGate gate, double x) { return gate == LinearGate:
 // by ~0 and then blown up by any new goal (the goal-scaling degeneracy). So a
 // component with |displacement| <= max(scaling_atol, scaling_rtol * range),
 // where range is the component's peak-to-peak excursion in the demo, is
-// trained and replayed unscaled (scale 1): it reproduces the demo's shape for
-// any goal, while the other components scale.
+// trained unscaled (scale 1) and replayed at 1 for any motion at least as
+// large as the demo's (smaller ones shrink it with their size,
+// unscaled_factor): it reproduces the demo's shape, while the other
+// components scale.
 struct FitOptions {
   Regression regression = Regression::RidgeLeastSquares;
   double ridge = 1e-9;
@@ -118,11 +120,30 @@ Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled_components(const Displacement& dis
   return scaled;
 }
 
-// The per-component factor of the forcing term: the displacement where the
-// component is scaled, 1 where it is not.
-template <class Displacement, class Mask, class Out>
-void scaling_factors(const Displacement& displacement, const Mask& scaled, Out& out) {
-  for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : 1.0;
+// The factor of an unscaled component for a run of displacement `run` of a
+// model trained on `trained`: 1 for a motion at least as large as the
+// trained one, and below that the ratio of their sizes over the scaled
+// components, so that a goal at the start (no motion asked for) does not
+// replay an unscaled component's excursion either. A model with no scaled
+// component (a demo that returns to its start) replays it at 1.
+template <class Run, class Trained, class Mask>
+double unscaled_factor(const Run& run, const Trained& trained, const Mask& scaled) {
+  double run2 = 0.0, trained2 = 0.0;
+  for (Eigen::Index k = 0; k < run.size(); ++k)
+    if (scaled[k]) {
+      run2 += run[k] * run[k];
+      trained2 += trained[k] * trained[k];
+    }
+  return trained2 > 0.0 && run2 < trained2 ? std::sqrt(run2 / trained2) : 1.0;
+}
+
+// The per-component factor of the forcing term for a run of displacement
+// `displacement` (training: the demo's own, `trained`): the displacement
+// where the component is scaled, unscaled_factor where it is not.
+template <class Displacement, class Trained, class Mask, class Out>
+void scaling_factors(const Displacement& displacement, const Trained& trained, const Mask& scaled, Out& out) {
+  const double unscaled = unscaled_factor(displacement, trained, scaled);
+  for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : unscaled;
 }
 
 // What every trained model must be: valid gains, a basis of n_kernels

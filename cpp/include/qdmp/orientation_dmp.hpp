@@ -364,27 +364,27 @@ class OrientationSystem
   }
 
   // S_g of section 2 for a run from the trained start to `goal` (reached as
-  // start() reaches it): per component e'_0,k / e_0,k, and 1 for a component
-  // the degenerate-scaling policy leaves unscaled (options.hpp).
+  // start() reaches it): per component e'_0,k / e_0,k, and unscaled_factor
+  // for a component the degenerate-scaling policy leaves unscaled (options.hpp).
   Vec3 goal_scale(const Quat& goal_in) const {
     require_trained();
     const Quat goal = quat::checked_unit(goal_in, "goal");
     Vec3 trained, scaled;
-    scaling_factors(model_.e0, model_.scaled, trained);
-    scaling_factors(quat::lift_toward_goal(goal, model_.q0, model_.e0, ude()).error, model_.scaled, scaled);
+    scaling_factors(model_.e0, model_.e0, model_.scaled, trained);
+    scaling_factors(quat::lift_toward_goal(goal, model_.q0, model_.e0, ude()).error, model_.e0, model_.scaled, scaled);
     return scaled.cwiseQuotient(trained);
   }
 
   // The demo's initial angular velocity for a run with start error e0 and
   // this tau: in error coordinates de_Q/dt scales by S_g (per
-  // component, 1 where unscaled) and by tau_trained / tau, then back to
+  // component, unscaled_factor where unscaled) and by tau_trained / tau, then back to
   // omega at the run's start.
   Vec3 scaled_demo_velocity(const Vec3& e0, double tau) const {
     if (model_.omega0.isZero(0.0)) return Vec3::Zero();
     const Vec3 edot_demo = quat::edot_at(model_.e0, model_.goal, model_.q0, model_.omega0);
     Vec3 trained, scaled;
-    scaling_factors(model_.e0, model_.scaled, trained);
-    scaling_factors(e0, model_.scaled, scaled);
+    scaling_factors(model_.e0, model_.e0, model_.scaled, trained);
+    scaling_factors(e0, model_.e0, model_.scaled, scaled);
     const Vec3 edot = scaled.cwiseQuotient(trained).cwiseProduct(edot_demo) * (model_.tau / tau);
     const Vec3 omega = quat::omega_from_edot(e0, edot);
     return omega.allFinite() ? omega : Vec3::Zero();
@@ -636,7 +636,7 @@ class OrientationSystem
 
   Vec3 scale_toward(const Vec3& e0) const {
     Vec3 scale;
-    scaling_factors(e0, model_.scaled, scale);
+    scaling_factors(e0, model_.e0, model_.scaled, scale);
     return scale;
   }
 

@@ -203,10 +203,11 @@ class PositionSystem
     if (start.yd0) {
       yd = *start.yd0;
     } else if (start.demo_velocity && model_.yd0.size() == dims()) {
-      // S_g per component (1 where unscaled), and tau_trained / tau in time.
+      // S_g per component (unscaled_factor where unscaled), and tau_trained / tau in time.
+      const double unscaled = unscaled_factor(goal_target_ - y0_, model_.goal - model_.y0, model_.scaled);
       for (Eigen::Index k = 0; k < dims(); ++k) {
         const double trained = model_.scaled[k] ? model_.goal[k] - model_.y0[k] : 1.0;
-        yd[k] = model_.yd0[k] * (scale(goal_target_[k], k) / trained) * (model_.tau / tau);
+        yd[k] = model_.yd0[k] * (scale(goal_target_[k], k, unscaled) / trained) * (model_.tau / tau);
       }
     }
     const Eigen::Index d = dims();
@@ -234,9 +235,10 @@ class PositionSystem
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = memo_.at(forcing_, x);
     const double pull = gate * g.alpha_z;
+    const double unscaled = mixed_scaling_ ? unscaled_factor(s.tail(d) - y0_, model_.goal - model_.y0, model_.scaled) : 1.0;
     for (Eigen::Index k = 0; k < d; ++k) {
       const double y = s[k], z = s[d + k], goal = s[2 * d + k];
-      out[d + k] = (pull * (g.beta_z * (goal - y) - z) + scale(goal, k) * f[k]) * inv_tau;  // (1)
+      out[d + k] = (pull * (g.beta_z * (goal - y) - z) + scale(goal, k, unscaled) * f[k]) * inv_tau;  // (1)
       out[k] = z * inv_tau;
       out[2 * d + k] = filter_gain_ * (goal_target_[k] - goal);
     }
@@ -340,6 +342,7 @@ class PositionSystem
 
   void commit(const PositionModel& m) {
     model_ = m;
+    mixed_scaling_ = m.scaled.any() && !m.scaled.all();
     y0_.setZero(dims());
     goal_target_.setZero(dims());
     memo_.resize(dims());
@@ -347,8 +350,8 @@ class PositionSystem
   }
 
   // S_g of component k toward the goal's component g_k: g_k - y0_k where the
-  // component is scaled, 1 where not.
-  double scale(double goal, Eigen::Index k) const { return model_.scaled[k] ? goal - y0_[k] : 1.0; }
+  // component is scaled, `unscaled` (unscaled_factor) where not.
+  double scale(double goal, Eigen::Index k, double unscaled) const { return model_.scaled[k] ? goal - y0_[k] : unscaled; }
 
   PositionModel model_;
   GaussianBasis basis_;
@@ -357,6 +360,7 @@ class PositionSystem
   // The run's constants: its start, the goal filter's target and gain.
   Eigen::VectorXd y0_, goal_target_;
   double filter_gain_ = 0.0;
+  bool mixed_scaling_ = false;  // some components scaled, some not: unscaled_factor is needed
   double tau_ = 1.0;            // of the last derivative()
   double coupling_gain_ = 0.0;  // of the last derivative(): the spatial coupling's, else 0
 };
