@@ -312,6 +312,15 @@ TEST(DemoTiming, AMisStampedSampleIsRefusedNamingItAndRealJitterIsNot) {
   }
   EXPECT_NO_THROW(OrientationDMP(10).fit(jittered, q));
   EXPECT_NO_THROW(PositionDMP(10).fit(two_rates, y));
+  // Times in another unit than seconds: refused naming t, not q or y.
+  for (const double unit : {1e300, 1e-300, 1e-9, 1e8}) {
+    try {
+      OrientationDMP(10).fit(t * unit, q);
+      FAIL() << "a demo of " << t[n - 1] * unit << " s was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("t: spans ", 0), 0u) << e.what();
+    }
+  }
 }
 
 }  // namespace

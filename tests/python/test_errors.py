@@ -124,6 +124,7 @@ CASES = {
     "t-nan": lambda: qdmp.OrientationDMP().fit([0, np.nan, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-order": lambda: qdmp.OrientationDMP().fit([0, 2, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-span": lambda: qdmp.OrientationDMP().fit([1, 1, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
+    "t-span-range": lambda: qdmp.OrientationDMP().fit(np.linspace(0.0, 1e300, 10), np.tile([1.0, 0, 0, 0], (10, 1))),
     "t-interval": lambda: qdmp.OrientationDMP().fit(np.r_[np.arange(5) * 0.01, 0.040001, np.arange(6, 10) * 0.01],
                                                     np.tile([1.0, 0, 0, 0], (10, 1))),
     "t-short": lambda: qdmp.OrientationDMP().fit([0, 1], np.tile([1.0, 0, 0, 0], (2, 1))),

@@ -24,14 +24,26 @@ constexpr int kMinDemoSamples = 3;
 // Real recorders jitter by tens of percent, well inside this.
 constexpr double kMinIntervalFraction = 0.01;
 
+// The range of a demonstration's duration, in seconds: from a tenth of a
+// millisecond (a few samples of a fast recorder) to 10^7 s (116 days). Times
+// outside it are in another unit, or not times: derivatives over 1e-300 s
+// overflow, and a fit over 1e300 s underflows, so either would end in a
+// message about q or y instead of t.
+constexpr double kMinDemoSpan = 1e-4;
+constexpr double kMaxDemoSpan = 1e7;
+
 // Throws unless t is finite, strictly increasing, has at least
-// kMinDemoSamples entries and no interval shorter than kMinIntervalFraction
-// of the median one.
+// kMinDemoSamples entries, spans kMinDemoSpan..kMaxDemoSpan seconds and has
+// no interval shorter than kMinIntervalFraction of the median one.
 inline void check_time(const Eigen::VectorXd& t, const char* argument = "t") {
   if (!(t.size() >= kMinDemoSamples)) fail(argument, "needs at least " + std::to_string(kMinDemoSamples) + " samples, got " + std::to_string(t.size()));
   require_all_finite(t, argument);
   for (Eigen::Index k = 1; k < t.size(); ++k)
     if (!(t[k] > t[k - 1])) fail(argument, "must be strictly increasing, but t[" + std::to_string(k) + "] = " + number_text(t[k]) + " <= t[" + std::to_string(k - 1) + "] = " + number_text(t[k - 1]));
+  const double span = t[t.size() - 1] - t[0];
+  if (!(span >= kMinDemoSpan && span <= kMaxDemoSpan))
+    fail(argument, "spans " + number_text(span) + " s, outside 0.0001..1e+07 s: times are seconds (convert ms, us or ns "
+                   "stamps; sample indices need the sampling rate)");
   std::vector<double> intervals(static_cast<std::size_t>(t.size() - 1));
   for (Eigen::Index k = 1; k < t.size(); ++k) intervals[static_cast<std::size_t>(k - 1)] = t[k] - t[k - 1];
   auto middle = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
