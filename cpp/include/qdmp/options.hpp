@@ -92,10 +92,10 @@ struct FitOptions {
   double scaling_rtol = 0.05;
   // Ude's formulation only: a demo along which (8), linearised, would amplify
   // a deviation across its path by more than this factor is refused
-  // (ude_stability.hpp); infinity turns the check off. The default lets a
-  // recording's 1 mrad of noise grow to about 0.05 rad: held 200 degrees from
-  // its goal with that noise, a demo amplified 133-fold was left by 0.46 rad
-  // and one amplified 433-fold by 1.9 rad.
+  // (ude_stability.hpp); infinity turns the check off. The default accepts
+  // the embedded demo (about 45-fold), which Ude leaves by 0.36 rad, and
+  // refuses a demo held 190 or 200 degrees from its goal with 1 mrad of noise
+  // (122- and 429-fold; Ude left them by 1.3 and 2.0 rad).
   double ude_max_amplification = 50.0;
 
   void validate() const {
