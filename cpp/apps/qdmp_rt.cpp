@@ -201,14 +201,27 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
   if (ring) std::printf("qdmp-rt: the run has more cycles than the log keeps: the log holds the last %ld\n", kMaxLogRows);
   const LoopLog& log = loop.log();
   double position_gap = 0.0, orientation_gap = 0.0;
+  long at_velocity_limit = 0, at_position_limit = 0, limited = 0;
   for (Eigen::Index k = 0; k < log.rows(); ++k) {
     position_gap = std::max(position_gap, (log.position.row(k) - log.y_dmp.row(k)).norm());
     orientation_gap =
         std::max(orientation_gap, quat::error(log.q_dmp.row(k).transpose(), log.orientation.row(k).transpose()).norm());
+    at_velocity_limit += (log.limit_flags[k] & 1) != 0;
+    at_position_limit += (log.limit_flags[k] & 2) != 0;
+    limited += (log.limit_flags[k] & 3) != 0;
   }
   std::printf("qdmp-rt: %s, %ld cycles of %.3f ms\n", what, stats.cycles, config.period * 1e3);
   std::printf("tracking: flange position gap to the reference max %.3e m, orientation gap to the DMP max %.3e rad\n",
               position_gap, orientation_gap);
+  std::printf("limits: %ld of %ld logged cycles held a joint at a position limit, %ld at a velocity limit\n",
+              at_position_limit, static_cast<long>(log.rows()), at_velocity_limit);
+  // Past these the arm did not do what the DMP asked: said, not only logged.
+  constexpr double kPositionGapWarning = 5e-3, kOrientationGapWarning = 0.05;  // m, rad
+  if (position_gap > kPositionGapWarning || orientation_gap > kOrientationGapWarning)
+    std::fprintf(stderr,
+                 "qdmp-rt: warning: the arm fell behind the DMP by up to %.3g m and %.3g rad (joint limits held it on "
+                 "%ld cycles): see the log's limits column\n",
+                 position_gap, orientation_gap, limited);
   std::printf("timing: %s\n", stats.summary().c_str());
   if (!o.log_path.empty()) {
     try {

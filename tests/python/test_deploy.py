@@ -123,6 +123,8 @@ def test_qdmp_rt_runs_a_model_saved_in_python(kind, tmp_path):
     robot_q = rows[:, [header.index(c) for c in ("qw", "qx", "qy", "qz")]]
     assert np.linalg.norm(quat.error(q_dmp, robot_q), axis=1).max() < 1e-3
     assert rows[:, -1].max() == 0  # no joint limit was touched
+    assert f"limits: 0 of {len(rows)} logged cycles held a joint at a position limit, 0 at a velocity limit" in run.stdout
+    assert "warning" not in run.stderr
 
 
 def test_qdmp_rt_reports_bad_models_and_options(tmp_path, small_demo):
@@ -261,6 +263,11 @@ def test_qdmp_rt_keeps_the_limits_for_a_lagging_servo(tmp_path, servo):
                           "--servo", servo, "--log", str(log)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     header, rows = _rt_log(log)
+    held = int(((rows[:, -1].astype(int) & 3) != 0).sum())
+    assert f"limits: {int(((rows[:, -1].astype(int) & 2) != 0).sum())} of {len(rows)} logged cycles held a joint at a " \
+           "position limit" in run.stdout
+    if "warning: the arm fell behind the DMP" in run.stderr:
+        assert f"joint limits held it on {held} cycles" in run.stderr
     joints = rows[:, [header.index(f"q{i}") for i in range(1, 8)]]
     coast = 1.0 / np.expm1(1e-3 / float(servo))
     at_rest = joints + coast * np.diff(joints, axis=0, prepend=joints[:1])
