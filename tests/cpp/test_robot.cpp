@@ -285,9 +285,9 @@ TEST(Robot, InverseKinematicsAnswersInsideTheLimitsFromASeedOutsideThem) {
 
 // LimitedVelocityIk: away from the limits it is the damped pseudo-inverse
 // plus the avoidance step; where the pseudo-inverse would carry a joint past
-// its limit, that joint is held at its bound and the other six keep the task
-// (J qdot = twist to the damping's share), where apply_limits alone clamps
-// the joint and loses the task. Every result respects every bound.
+// its position limit, that joint is held at its bound and the other six keep
+// the task (J qdot = twist to the damping's share), where apply_limits alone
+// clamps the joint and loses the task. Every result respects every bound.
 TEST(Robot, TheVelocityIkKeepsTheTaskWhileAJointIsHeldAtItsLimit) {
   KinematicChain arm = lwr4p();
   const JointLimits& limits = arm.limits();
@@ -327,14 +327,17 @@ TEST(Robot, TheVelocityIkKeepsTheTaskWhileAJointIsHeldAtItsLimit) {
       continue;
     }
     EXPECT_NE(report.flags(), 0u) << "trial " << trial;
-    EXPECT_LE((J * qdot - twist).norm(), (J * clamped - twist).norm() + 1e-12) << "trial " << trial;
+    if (!report.velocity_scaled && !plain_report.velocity_scaled)
+      EXPECT_LE((J * qdot - twist).norm(), (J * clamped - twist).norm() + 1e-12) << "trial " << trial;
     int at_bound = 0, held = -1;  // one joint held: the six others have the task to themselves
     for (int i = 0; i < 7; ++i) {
       double lo, hi;
       joint_bounds(q, limits, dt, i, lo, hi);
       if (std::abs(qdot[i] - lo) < 1e-12 || std::abs(qdot[i] - hi) < 1e-12) ++at_bound, held = i;
     }
-    if (at_bound != 1) continue;  // the twist needs more than the arm has inside its limits
+    // More than one joint at a bound, or the command scaled down to the
+    // velocity limits: the twist needs more than the arm has.
+    if (at_bound != 1 || report.velocity_scaled) continue;
     Eigen::MatrixXd others(6, 6);
     for (int i = 0, c = 0; i < 7; ++i)
       if (i != held) others.col(c++) = J.col(i);

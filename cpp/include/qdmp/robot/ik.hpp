@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -124,6 +125,24 @@ inline void joint_bounds(const JointVector& q, const JointLimits& limits, double
   if (lo > hi) lo = hi = q[i] > limits.upper[i] ? -v : v;
 }
 
+// The velocities that keep joint i within [lower, upper] this period
+// (q_i + qdot dt), where that is tighter than its velocity limit (a bound
+// past it is left open: scaling the command down to the velocity limits
+// keeps the joint inside); a joint outside its range and more than a step
+// away moves back at its velocity limit (lo == hi).
+inline void position_bounds(const JointVector& q, const JointLimits& limits, double dt, Eigen::Index i, double& lo,
+                            double& hi) {
+  const double v = limits.velocity[i];
+  lo = (limits.lower[i] - q[i]) / dt;
+  hi = (limits.upper[i] - q[i]) / dt;
+  if (lo > hi) {
+    lo = hi = q[i] > limits.upper[i] ? -v : v;
+    return;
+  }
+  if (lo <= -v) lo = -std::numeric_limits<double>::infinity();
+  if (hi >= v) hi = std::numeric_limits<double>::infinity();
+}
+
 // Makes qdot respect both limits: first scales it uniformly (keeping its
 // direction) so that no joint exceeds its velocity limit, then clamps each
 // joint to the velocities that keep q + qdot dt within [lower, upper] without
@@ -161,15 +180,18 @@ inline LimitReport apply_limits(const JointVector& q, JointVector& qdot, const J
   return report;
 }
 
-// Velocity IK with the joint limits as constraints (saturation in the null
-// space, after Flacco, De Luca and Khatib, 2012): the twist is solved by the
-// damped pseudo-inverse, plus LimitAvoidance's null-space step; while a joint
-// leaves the velocities joint_bounds allows, the one furthest out (relative
-// to its velocity limit) is held at its bound and the twist is solved again
-// by the other joints for what it leaves. So a redundant arm keeps its task
-// while one joint sits at a limit, wherever that is feasible inside the
-// limits; where it is not (too few joints left), apply_limits has the last
-// word and the limits always win. `at_rest` is where the limits are checked
+// Velocity IK with the position limits as constraints (saturation in the
+// null space, after Flacco, De Luca and Khatib, 2012): the twist is solved by
+// the damped pseudo-inverse, plus LimitAvoidance's null-space step; while a
+// joint would pass a position limit this period, the one furthest out
+// (relative to its velocity limit) is held at the velocity that reaches the
+// limit and the twist is solved again by the other joints for what it
+// leaves. So a redundant arm keeps its task while one joint sits at a limit,
+// wherever that is feasible inside the limits. apply_limits then has the last
+// word: a command past the velocity limits is scaled down as a whole, which
+// slows the task but keeps its direction (holding joints at their velocity
+// limits instead sent the flange off course: 0.51 m against 0.10 m on a
+// recording too fast for the arm), and the limits always win. `at_rest` is where the limits are checked
 // (the joints, or where a lagging servo comes to rest); `q` where the
 // avoidance step is taken. Allocates nothing once allocate(dof) has run.
 class LimitedVelocityIk {
@@ -199,7 +221,7 @@ class LimitedVelocityIk {
       for (Eigen::Index i = 0; i < q.size(); ++i) {
         if (free_[i] == 0.0) continue;
         double lo, hi;
-        joint_bounds(at_rest, limits, dt, i, lo, hi);
+        position_bounds(at_rest, limits, dt, i, lo, hi);
         const double excess = std::max(lo - qdot[i], qdot[i] - hi) / limits.velocity[i];
         if (excess > worst_excess) {
           worst = i;
@@ -208,9 +230,7 @@ class LimitedVelocityIk {
         }
       }
       if (worst < 0 || !(worst_excess > kNegligibleExcess)) break;
-      const bool at_velocity_limit = std::abs(worst_bound) == limits.velocity[worst];
-      report.velocity_scaled = report.velocity_scaled || at_velocity_limit;
-      report.position_clamped = report.position_clamped || !at_velocity_limit;
+      report.position_clamped = true;
       free_[worst] = 0.0;
       held_[worst] = worst_bound;
     }
