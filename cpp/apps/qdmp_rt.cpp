@@ -239,6 +239,24 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
   return 0;
 }
 
+// The joints at the run's start pose; where the IK finds none, the message
+// shows the pose and the options that change it.
+qdmp::robot::JointVector start_joints(qdmp::robot::KinematicChain& arm, const qdmp::robot::Pose& pose,
+                                      const qdmp::robot::JointVector& seed) {
+  try {
+    return qdmp::robot::inverse_kinematics(arm, pose, seed);
+  } catch (const qdmp::InvalidArgument&) {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "the start pose (position %.4g, %.4g, %.4g m; orientation [w, x, y, z] %.4g, %.4g, %.4g, %.4g) is "
+                  "not reachable by inverse kinematics from the seed nor from 64 other starts: give --position "
+                  "(orientation models: the flange position held) or --q-init (a seed near that pose)",
+                  pose.position.x(), pose.position.y(), pose.position.z(), pose.orientation[0], pose.orientation[1],
+                  pose.orientation[2], pose.orientation[3]);
+    throw qdmp::InvalidArgument("start", text);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -254,13 +272,13 @@ int main(int argc, char** argv) {
       const Demo demo = kinesthetic_demo(experiment_demo_spec());
       OrientationDMP dmp(60, Gains{60.0, 15.0, kDefaultAlphaX}, o.formulation);
       dmp.fit(demo.t, demo.q);
-      const JointVector q_start = inverse_kinematics(arm, Pose{held_position, dmp.model().q0}, q_seed);
+      const JointVector q_start = start_joints(arm, Pose{held_position, dmp.model().q0}, q_seed);
       const std::string what = std::string("the paper's experiment, ") + formulation_name(o.formulation) + " formulation";
       return run(dmp, o, arm, q_start, what.c_str());
     }
     AnyDMP model = load_model(o.model_path);
     if (auto* orientation = std::get_if<OrientationDMP>(&model)) {
-      const JointVector q_start = inverse_kinematics(arm, Pose{held_position, orientation->model().q0}, q_seed);
+      const JointVector q_start = start_joints(arm, Pose{held_position, orientation->model().q0}, q_seed);
       const std::string what = o.model_path + " (orientation, " + formulation_name(orientation->model().formulation) +
                                "; flange position held)";
       return run(*orientation, o, arm, q_start, what.c_str());
@@ -273,7 +291,7 @@ int main(int argc, char** argv) {
                                                 "-D positions; the arm needs 3-D positions");
       const CartesianModel& m = cartesian->model();
       const Eigen::Vector3d y0 = m.position.y0.head<3>();
-      const JointVector q_start = inverse_kinematics(arm, Pose{y0, m.orientation.q0}, q_seed);
+      const JointVector q_start = start_joints(arm, Pose{y0, m.orientation.q0}, q_seed);
       const std::string what = o.model_path + " (cartesian, " + formulation_name(m.orientation.formulation) + ")";
       return run(*cartesian, o, arm, q_start, what.c_str());
     }

@@ -114,12 +114,21 @@ def test_qdmp_rt_runs_a_model_saved_in_python(kind, tmp_path):
     assert "tracking:" in run.stdout and "timing:" in run.stdout
     header, rows = _rt_log(log)
     assert header[:8] == ["t", "q1", "q2", "q3", "q4", "q5", "q6", "q7"]
-    assert header[-3:] == ["compute_s", "lateness_s", "limits"]
+    assert header[-6:] == ["x_dmp", "y_dmp", "z_dmp", "compute_s", "lateness_s", "limits"]
+    documented = open(os.path.join(os.path.dirname(__file__), "..", "..", "docs", "guide.md"), encoding="utf-8").read()
+    for column in header:
+        assert f"`{column}`" in documented or f"{column}," in documented or f", {column}`" in documented \
+            or column in ("q1", "q2", "q3", "q4", "q5", "q6", "q7"), column
     tr = dmp.rollout(dt=1e-3, duration=2.0)
     q_dmp = rows[:, [header.index(c) for c in ("qw_dmp", "qx_dmp", "qy_dmp", "qz_dmp")]]
     assert rows.shape[0] == len(tr.t)
     assert np.abs(rows[:, 0] - tr.t).max() <= 1e-12
     assert np.linalg.norm(quat.error(tr.q, q_dmp), axis=1).max() <= 1e-12
+    y_dmp = rows[:, [header.index(c) for c in ("x_dmp", "y_dmp", "z_dmp")]]
+    if kind == "cartesian":
+        assert np.abs(y_dmp - tr.y).max() <= 1e-12
+    else:
+        assert np.abs(y_dmp - y_dmp[0]).max() == 0.0  # the held position
     robot_q = rows[:, [header.index(c) for c in ("qw", "qx", "qy", "qz")]]
     assert np.linalg.norm(quat.error(q_dmp, robot_q), axis=1).max() < 1e-3
     assert rows[:, -1].max() == 0  # no joint limit was touched
@@ -139,7 +148,10 @@ def test_qdmp_rt_reports_bad_models_and_options(tmp_path, small_demo):
                           (["--duration", "abc"], "--duration needs a finite number"),
                           (["--q-init", "1,2"], "--q-init has 2 values but the arm has 7 joints"),
                           (["--urdf", "arm.urdf"], "--urdf needs --base and --tip"),
-                          (["--bogus"], "unknown option --bogus")):
+                          (["--bogus"], "unknown option --bogus"),
+                          (["--position", "3,0,0"], "start: the start pose (position 3, 0, 0 m; orientation [w, x, y, z] "),
+                          (["--position", "3,0,0"], "give --position (orientation models: the flange position held) or "
+                                                    "--q-init")):
         run = subprocess.run([rt, *args, "--free-run", "--duration", "0.01"] if args[0] != "--duration" else [rt, *args],
                              capture_output=True, text=True)
         assert run.returncode in (1, 2), (args, run.stdout)

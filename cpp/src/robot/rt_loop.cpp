@@ -149,7 +149,8 @@ void LoopLog::write_csv(const std::string& path) const {
     text += cell;
   };
   for (Eigen::Index j = 0; j < q.cols(); ++j) text += ",q" + std::to_string(j + 1);
-  text += ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,compute_s,lateness_s,limits\n";
+  text += ",x,y,z,qw,qx,qy,qz,qw_dmp,qx_dmp,qy_dmp,qz_dmp,wx_dmp,wy_dmp,wz_dmp,x_dmp,y_dmp,z_dmp,compute_s,lateness_s,"
+          "limits\n";
   for (Eigen::Index k = 0; k < rows(); ++k) {
     add("%.17g", t[k]);
     for (Eigen::Index j = 0; j < q.cols(); ++j) add(",%.17g", q(k, j));
@@ -157,6 +158,7 @@ void LoopLog::write_csv(const std::string& path) const {
     for (int c = 0; c < 4; ++c) add(",%.17g", orientation(k, c));
     for (int c = 0; c < 4; ++c) add(",%.17g", q_dmp(k, c));
     for (int c = 0; c < 3; ++c) add(",%.17g", omega_dmp(k, c));
+    for (int c = 0; c < 3; ++c) add(",%.17g", y_dmp(k, c));
     add(",%.3e", compute[k]);
     add(",%.3e", lateness[k]);
     text += "," + std::to_string(static_cast<int>(limit_flags[k])) + "\n";
