@@ -321,11 +321,9 @@ class OrientationSystem
     Vec3 e0 = model_.e0;
     if (start.goal || start.q0) {
       if (start.align_goal) {
-        const quat::GoalLift lift = quat::lift_toward_goal(goal, q0, model_.e0, ude());
+        const quat::GoalLift lift = lifted(goal, q0);
         goal = lift.goal;
-        // The trained goal and start give the demo's own turn: its e0 exactly, not recomputed.
-        const bool trained = (goal.array() == model_.goal.array()).all() && (q0.array() == model_.q0.array()).all();
-        e0 = trained ? model_.e0 : lift.error;
+        e0 = lift.error;
       } else {
         e0 = start_error(goal, q0);
       }
@@ -371,7 +369,7 @@ class OrientationSystem
     const Quat goal = quat::checked_unit(goal_in, "goal");
     Vec3 trained, scaled;
     scaling_factors(model_.e0, model_.e0, model_.scaled, trained);
-    scaling_factors(quat::lift_toward_goal(goal, model_.q0, model_.e0, ude()).error, model_.e0, model_.scaled, scaled);
+    scaling_factors(lifted(goal, model_.q0).error, model_.e0, model_.scaled, scaled);
     return scaled.cwiseQuotient(trained);
   }
 
@@ -632,6 +630,16 @@ class OrientationSystem
   // The run's start error toward a goal that moved a little (the goal filter).
   Vec3 start_error_near(const Quat& goal) const {
     return ude() ? quat::error(goal, q0_) : quat::error_near(goal, q0_, e0_);
+  }
+
+  // A run's goal (with the sign for its turn) and start error from q0 to a
+  // goal given as a rotation: quat::lift_toward_goal, and for the trained
+  // pair the model's own e0 exactly, not recomputed. start() and goal_scale()
+  // both take it from here.
+  quat::GoalLift lifted(const Quat& goal, const Quat& q0) const {
+    const quat::GoalLift lift = quat::lift_toward_goal(goal, q0, model_.e0, ude());
+    const bool trained = (lift.goal.array() == model_.goal.array()).all() && (q0.array() == model_.q0.array()).all();
+    return trained ? quat::GoalLift{model_.goal, model_.e0} : lift;
   }
 
   Vec3 scale_toward(const Vec3& e0) const {
