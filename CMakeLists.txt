@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 # The version of qdmp is written here and only here: pyproject.toml reads it
 # (scikit-build-core's regex provider), the C++ headers get it through the
 # generated qdmp/version.hpp and Python through qdmp._core.__version__.
-project(qdmp VERSION 0.2.0 LANGUAGES CXX)
+project(qdmp VERSION 0.3.0 LANGUAGES CXX)
 
 # One build for everything: the header library, the robot library and its
 # program, the Python module (when built by scikit-build-core), the gtest
@@ -17,6 +17,7 @@ endif()
 option(QDMP_BUILD_PYTHON "Build the pybind11 module qdmp._core" ${qdmp_python_default})
 option(QDMP_BUILD_ROBOT "Build qdmp::robot (KDL, urdfdom) and qdmp-rt" ON)
 option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
+option(QDMP_BUILD_ROLLOUT "Build and install qdmp-rollout, the example program that rolls out any model" ON)
 option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
 option(QDMP_SANITIZE "Sanitizer build: leave out the tests that replace malloc, replay the fuzz regressions" OFF)
 
@@ -44,8 +45,7 @@ add_library(qdmp::core ALIAS qdmp_core)
 set_target_properties(qdmp_core PROPERTIES EXPORT_NAME core)
 target_include_directories(qdmp_core INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(qdmp_core INTERFACE cxx_std_17)
 set(qdmp_export_targets qdmp_core)
@@ -91,32 +91,51 @@ if(QDMP_BUILD_PYTHON)
   qdmp_warnings(_core)
 endif()
 
-if(DEFINED SKBUILD)
-  # The wheel: the Python module and qdmp-rt on the environment's PATH.
-  install(TARGETS _core DESTINATION qdmp)
-  if(QDMP_BUILD_ROBOT)
-    install(TARGETS qdmp-rt DESTINATION ${SKBUILD_SCRIPTS_DIR})
-  endif()
-else()
-  # The C++ package: headers, the robot library, qdmp-rt and the CMake
-  # config for find_package(qdmp) -> qdmp::core, qdmp::robot.
-  install(DIRECTORY cpp/include/qdmp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/qdmp/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/qdmp)
-  install(TARGETS ${qdmp_export_targets} EXPORT qdmpTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  if(QDMP_BUILD_ROBOT)
-    install(TARGETS qdmp-rt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  endif()
-  set(qdmp_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/qdmp)
-  install(EXPORT qdmpTargets NAMESPACE qdmp:: DESTINATION ${qdmp_cmake_dir})
-  include(CMakePackageConfigHelpers)
-  configure_package_config_file(cmake/qdmpConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake
-    INSTALL_DESTINATION ${qdmp_cmake_dir})
-  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
-    DESTINATION ${qdmp_cmake_dir})
+# qdmp-rollout: the installed example program (examples/cpp/rollout_model.cpp):
+# rolls out any saved model, CSV out. (make test's gtest build leaves it out:
+# the tests run the wheel's.)
+set(qdmp_programs)
+if(QDMP_BUILD_ROLLOUT)
+  add_executable(qdmp-rollout examples/cpp/rollout_model.cpp)
+  target_link_libraries(qdmp-rollout PRIVATE qdmp::core)
+  qdmp_warnings(qdmp-rollout)
+  list(APPEND qdmp_programs qdmp-rollout)
 endif()
+
+# The C++ package: headers, the robot library, the programs and the CMake
+# config for find_package(qdmp) -> qdmp::core, qdmp::robot. In the wheel it
+# sits in the Python package's folder (python -m qdmp --cmake-dir prints it),
+# the programs on the environment's PATH; otherwise under the install prefix.
+if(DEFINED SKBUILD)
+  install(TARGETS _core DESTINATION qdmp)
+  set(qdmp_include_dir qdmp/include)
+  set(qdmp_lib_dir qdmp/lib)
+  set(qdmp_bin_dir ${SKBUILD_SCRIPTS_DIR})
+else()
+  set(qdmp_include_dir ${CMAKE_INSTALL_INCLUDEDIR})
+  set(qdmp_lib_dir ${CMAKE_INSTALL_LIBDIR})
+  set(qdmp_bin_dir ${CMAKE_INSTALL_BINDIR})
+endif()
+target_include_directories(qdmp_core INTERFACE $<INSTALL_INTERFACE:${qdmp_include_dir}>)
+install(DIRECTORY cpp/include/qdmp DESTINATION ${qdmp_include_dir})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/qdmp/version.hpp DESTINATION ${qdmp_include_dir}/qdmp)
+install(TARGETS ${qdmp_export_targets} EXPORT qdmpTargets
+  ARCHIVE DESTINATION ${qdmp_lib_dir} LIBRARY DESTINATION ${qdmp_lib_dir})
+if(QDMP_BUILD_ROBOT)
+  list(APPEND qdmp_programs qdmp-rt)
+endif()
+if(qdmp_programs)
+  install(TARGETS ${qdmp_programs} RUNTIME DESTINATION ${qdmp_bin_dir})
+endif()
+set(qdmp_cmake_dir ${qdmp_lib_dir}/cmake/qdmp)
+install(EXPORT qdmpTargets NAMESPACE qdmp:: DESTINATION ${qdmp_cmake_dir})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/qdmpConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake
+  INSTALL_DESTINATION ${qdmp_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/qdmpConfigVersion.cmake
+  DESTINATION ${qdmp_cmake_dir})
 
 if(QDMP_BUILD_TESTS)
   enable_testing()
@@ -170,7 +189,7 @@ if(QDMP_BUILD_TESTS)
   target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core)
   add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
   # The README's C++ quick start, built and run so that it stays true.
-  add_executable(qdmp_quickstart cpp/apps/quickstart.cpp)
+  add_executable(qdmp_quickstart examples/cpp/quickstart.cpp)
   target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)
   qdmp_warnings(qdmp_quickstart)
   add_test(NAME readme_quickstart COMMAND qdmp_quickstart)

@@ -10,10 +10,10 @@ CMAKE := $(VENV)/bin/cmake
 CPP_BUILD := build/cpp
 JOBS ?= 2
 APT_PACKAGES := g++ make git python3 python3-venv python3-dev libeigen3-dev nlohmann-json3-dev liborocos-kdl-dev \
-  liburdfdom-dev libgtest-dev libbenchmark-dev
+  liburdfdom-dev libgtest-dev libbenchmark-dev doxygen
 BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 
-.PHONY: demo test test-cpp test-consumer consumer-build test-core-only test-python pytest-run stubs test-sanitize fuzz bench system-deps venv \
+.PHONY: demo test docs test-cpp test-consumer consumer-build test-core-only test-python pytest-run stubs test-sanitize fuzz bench system-deps venv \
   install clean
 
 demo: install
@@ -32,21 +32,26 @@ CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/
 # `make bench` rebuilds at -O3.
 test-cpp: system-deps venv
 	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
-	  -DQDMP_BUILD_TESTS=ON
+	  -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_ROLLOUT=OFF
 	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
-# The installed C++ package (headers, qdmp::robot, qdmp-rt, CMake config) in
-# build/prefix, and a program outside the tree built against it with
-# find_package(qdmp); the Python tests run it on models saved from Python.
+# C++ programs outside the tree (tests/consumer and examples/cpp) built as a
+# user builds theirs: against the C++ package of the venv's wheel, found with
+# find_package(qdmp) on CMAKE_PREFIX_PATH=$(python -m qdmp --cmake-dir); the
+# Python tests run them on models saved from Python.
 test-consumer: test-cpp
 	@$(MAKE) --no-print-directory consumer-build
 
-consumer-build:
-	$(CMAKE) --install $(CPP_BUILD) --prefix build/prefix > /dev/null
+consumer-build: install
 	$(CMAKE_CONFIGURE) -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_PREFIX_PATH=$(abspath build/prefix)
+	  -DCMAKE_PREFIX_PATH=$$($(PY) -m qdmp --cmake-dir)
 	$(CMAKE) --build build/consumer -j$(JOBS)
+
+# The C++ API reference, from the header comments (Doxygen, from Debian), in
+# build/docs/cpp/html; any Doxygen warning fails it.
+docs: system-deps
+	mkdir -p build/docs/cpp && doxygen docs/cpp/Doxyfile
 
 # qdmp without its robot part (no KDL, no urdfdom): the Python module, which
 # includes every core header, still builds; the Python tests import it. (The

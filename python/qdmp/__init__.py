@@ -23,6 +23,18 @@ from .io import FORMAT_NAME, FORMAT_VERSION, load, save
 __version__: str = _core.__version__  # written once, in CMakeLists.txt
 
 
+def cmake_dir() -> str:
+    """The folder to put on ``CMAKE_PREFIX_PATH`` so that ``find_package(qdmp)`` finds the C++ package
+    (headers, ``qdmp::core``, ``qdmp::robot``) the wheel installed beside this module."""
+    import os
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    if not os.path.isfile(os.path.join(here, "lib", "cmake", "qdmp", "qdmpConfig.cmake")):
+        raise RuntimeError(f"{here}: holds no C++ package (lib/cmake/qdmp): this qdmp was not installed by pip "
+                           "from its wheel")
+    return here
+
+
 def __getattr__(name: str) -> Any:
     # qdmp.robot is imported on first use: a qdmp built without its robot part
     # (KDL, urdfdom) still imports, and qdmp.robot then says what is missing.
@@ -36,5 +48,5 @@ def __getattr__(name: str) -> Any:
 __all__ = [
     "quat", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
     "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "save", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
-    "load_demo", "OrientationSample", "PositionSample", "CartesianSample", "__version__",
+    "load_demo", "cmake_dir", "OrientationSample", "PositionSample", "CartesianSample", "__version__",
 ]

@@ -68,8 +68,9 @@ _UNIT_NORM_TOLERANCE = 1e-2  # as the fit's: a quaternion within it of norm 1 is
 
 
 def read_poses(path: str, topic: str, frame: Optional[str],
-               child_frame: Optional[str]) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str]:
-    """``(t, y, q, where)`` of the poses on ``topic``: t (N,) from 0, y (N, 3), q (N, 4) [w, x, y, z]."""
+               child_frame: Optional[str]) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str, float]:
+    """``(t, y, q, where, t0)`` of the poses on ``topic``: t (N,) s from 0, y (N, 3), q (N, 4) [w, x, y, z],
+    t0 the first stamp in seconds (subtracted from the others as integer nanoseconds)."""
     try:
         from rosbags.highlevel import AnyReader
     except ImportError:
@@ -89,7 +90,7 @@ def read_poses(path: str, topic: str, frame: Optional[str],
 
 
 def _read(paths: List[Path], path: str, topic: str, frame: Optional[str], child_frame: Optional[str],
-          any_reader: Any, where: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+          any_reader: Any, where: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray, str, float]:
     # ROS 2 bags of older distributions carry no message definitions: those of
     # geometry_msgs have not changed since, so one distribution's serve.
     with any_reader(paths, default_typestore=typestore()) as reader:
@@ -154,4 +155,4 @@ def _read(paths: List[Path], path: str, topic: str, frame: Optional[str], child_
         k = int(np.argmax(bad))
         raise ValueError(f"{where}: message {k} is not a pose (position {y[k].tolist()}, quaternion {q[k].tolist()}, "
                          "not of unit norm): the bag is damaged or the topic carries something else")
-    return times, y, q, where
+    return times, y, q, where, nanoseconds[0] * 1e-9

@@ -13,7 +13,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 __all__ = ["real_array", "finite_number", "quaternions", "quaternion_order", "poses", "vectors", "vector",
-           "time_vector", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
+           "time_vector", "seconds_per", "TIME_UNITS", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")  # qdmp's (and the paper's) order; scipy's and Eigen's coeffs()
 POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")  # the (N, 7) pose layout of pytransform3d
@@ -106,11 +106,24 @@ def optional_vector(name: str, value: Any, size: int) -> Optional[np.ndarray]:
     return None if value is None else vector(name, value, size)
 
 
-def time_vector(name: str, value: Any) -> np.ndarray:
+# Seconds per unit of the time stamps a user may give (``time_unit=``, ``--time-unit``).
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+
+
+def seconds_per(time_unit: Any) -> float:
+    """The seconds in one ``time_unit`` (s, ms, us, ns)."""
+    if not isinstance(time_unit, str) or time_unit not in TIME_UNITS:
+        raise ValueError(f"time_unit: must be one of {', '.join(map(repr, TIME_UNITS))}, got {time_unit!r}")
+    return TIME_UNITS[time_unit]
+
+
+def time_vector(name: str, value: Any, time_unit: str = "s") -> np.ndarray:
+    """Times (N,) in seconds, from stamps in ``time_unit``."""
+    scale = seconds_per(time_unit)
     arr = real_array(name, value)
     if arr.ndim != 1:
         raise ValueError(f"{name}: must be one-dimensional (N,), got shape {arr.shape} (several demos: a list of arrays)")
-    return arr
+    return arr if scale == 1.0 else arr * scale
 
 
 def finite_number(name: str, value: Any) -> float:

@@ -17,48 +17,15 @@ __all__ = ["main"]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .experiments import DEFAULT_SCENARIOS, SCENARIOS, Context, run_scenario
-    from .report import write_report
+    from .experiments import reproduce
 
-    names = args.only or list(DEFAULT_SCENARIOS)
-    unknown = [n for n in names if n not in SCENARIOS]
-    if unknown:
-        print(f"qdmp reproduce: unknown scenario {', '.join(unknown)}; choose from {', '.join(SCENARIOS)}",
-              file=sys.stderr)
-        return 2
-    os.makedirs(args.out, exist_ok=True)
-    ctx = Context(out=args.out)
-    done = []
     start = time.perf_counter()
-    for name in names:
-        t0 = time.perf_counter()
-        try:
-            outcome = run_scenario(name, ctx)
-        except RuntimeError as exc:
-            print(f"[{name}] skipped: {exc}", flush=True)
-            continue
-        seconds = time.perf_counter() - t0
-        done.append((name, SCENARIOS[name].__doc__ or name, outcome, seconds))
-        print(f"[{name}] {len(outcome.records)} records, {len(outcome.figures)} figures, {seconds:.2f} s", flush=True)
-    records = [r for _, _, o, _ in done for r in o.records]
-    for r in records:
-        r.setdefault("integrator", "rk4")  # every scenario runs qdmp's default scheme
-    _files.write_text(os.path.join(args.out, "metrics.json"), json.dumps(records, indent=1))
-    note = ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
-            "turns along the way, filtered recording noise, a recording that starts while already moving; "
-            f"{len(ctx.demo.t)} samples over {ctx.demo.t[-1]:.2f} s. Every run is integrated with qdmp's default "
-            "scheme, the classical Runge-Kutta method of order 4 (for Ude's formulation in the chart of its own "
-            "e_Q below |e_Q| = 3 pi / 2, in the chart of its error from -Qg beyond, on the group under "
-            "spatial coupling), at the "
-            "demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution (7e-7 rad for "
-            "the classic formulation to the fig. 6 goal; tests/cpp/test_integrator.cpp). Every fit uses qdmp's default regression, least squares over all "
-            "kernels (ridge 1e-9); the paper's locally weighted regression is regression='lwr' (its accuracy at "
-            "equal kernel count: bench/README.md).")
-    write_report(os.path.join(args.out, "report.md"), done, note)
-    from .report import claims
-
-    for claim, measured, verdict in claims(records):
-        print(f"  {verdict:>15}: {claim}")
+    demo = _demo(args.demo, args) if args.demo else None
+    if demo is None and (args.topic or args.time_column or args.time_unit != "s"):
+        raise ValueError("demo: --topic, --time-column and --time-unit go with --demo FILE")
+    result = reproduce(args.out, demo, name=args.demo, only=args.only, log=lambda line: print(line, flush=True))
+    for claim, _, verdict in result.claims:
+        print(f"  {verdict.split(' (')[0]:>15}: {claim}" + (f" ({verdict.split(' (', 1)[1]}" if " (" in verdict else ""))
     print(f"wrote {args.out}/metrics.json, {args.out}/report.md and the figures in {time.perf_counter() - start:.1f} s")
     return 0
 
@@ -68,10 +35,12 @@ def _demo(path: str, args: argparse.Namespace) -> Any:
     from .data import from_rosbag, load_demo
 
     if args.topic is not None:
+        if args.time_column is not None or args.time_unit != "s":
+            raise ValueError("time_column: --time-column and --time-unit are for files; a bag's stamps are its own")
         return from_rosbag(path, args.topic, frame=args.frame, child_frame=args.child_frame)
     if args.frame is not None or args.child_frame is not None:
         raise ValueError("frame: --frame and --child-frame pick a transform of a ROS bag's --topic")
-    return load_demo(path)
+    return load_demo(path, time_column=args.time_column, time_unit=args.time_unit)
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -100,7 +69,8 @@ def _fit(args: argparse.Namespace) -> int:
     for path, d in zip(args.demo, demos):
         if d.ignored:
             print(f"{path}: left out the columns {', '.join(d.ignored)}")
-    print(f"fitted a {type(dmp).__name__} ({args.formulation}, {args.kernels} kernels) on {len(demos)} "
+    name = type(dmp).__name__
+    print(f"fitted {'an' if name[0] in 'AEIOU' else 'a'} {name} ({args.formulation}, {args.kernels} kernels) on {len(demos)} "
           f"demo{'s' if several else ''} ({samples} samples), tau = {tau:.3f} s (of the first); wrote {args.out}")
     return 0
 
@@ -137,14 +107,15 @@ def _rollout(args: argparse.Namespace) -> int:
     columns: List[Tuple[str, np.ndarray]]
     tr: Any
     if isinstance(dmp, CartesianDMP):
-        tr = dmp.rollout(dt=args.dt, tau=args.tau, y_goal=args.goal_position, q_goal=args.goal)
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, time_scale=args.time_scale, y_goal=args.goal_position,
+                         q_goal=args.goal)
         columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
                    ("qw,qx,qy,qz", tr.q), ("wx,wy,wz", tr.omega)]
     elif isinstance(dmp, OrientationDMP):
-        tr = dmp.rollout(dt=args.dt, tau=args.tau, goal=args.goal)
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, time_scale=args.time_scale, goal=args.goal)
         columns = [("t", tr.t), ("qw,qx,qy,qz", tr.q), ("wx,wy,wz", tr.omega)]
     else:
-        tr = dmp.rollout(dt=args.dt, tau=args.tau, goal=args.goal_position)
+        tr = dmp.rollout(dt=args.dt, tau=args.tau, time_scale=args.time_scale, goal=args.goal_position)
         columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
                    (_names("yd", tr.yd), tr.yd)]
     table = np.hstack([v.reshape(len(tr.t), -1) for _, v in columns]) + 0.0  # + 0.0: no "-0" in the file
@@ -158,7 +129,7 @@ def _rollout(args: argparse.Namespace) -> int:
         goal = None if isinstance(dmp, PositionDMP) else (dmp.q_goal if isinstance(dmp, CartesianDMP) else dmp.goal)
         title = f"Rollout of {os.path.basename(args.model)}" + (
             f" against {os.path.basename(args.demo)}" if args.demo else "")
-        plot.close(plot.trajectory(tr, demo, goal=goal, title=title, path=args.plot))
+        plot.close(plot.trajectory(tr, demo, dmp=dmp, goal=goal, title=title, path=args.plot))
         print(f"wrote {args.plot}")
         if args.plot_frames:
             plot.close(plot.frames(tr, demo, path=args.plot_frames))
@@ -205,15 +176,43 @@ def _joined_negative_values(argv: List[str]) -> List[str]:
     return out
 
 
+def _time_options(parser: argparse.ArgumentParser, prefix: str = "") -> None:
+    from ._validate import TIME_UNITS
+
+    parser.add_argument("--time-column", metavar="NAME", help=f"{prefix}the demo file's time column, where its header "
+                        "names several (rostopic echo -p: %%time or field.header.stamp) or none by a known name")
+    parser.add_argument("--time-unit", choices=tuple(TIME_UNITS), default="s",
+                        help=f"{prefix}the unit of the demo file's time stamps")
+
+
+class _CMakeDir(argparse.Action):
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        from . import cmake_dir
+
+        try:
+            print(cmake_dir())
+        except RuntimeError as exc:
+            parser.exit(2, f"qdmp: {exc}\n")
+        parser.exit(0)
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
     p = _Parser(prog="qdmp", description="Cartesian DMPs with a correct quaternion formulation.")
     p.add_argument("--version", action="version", version=f"qdmp {__version__}")
+    p.add_argument("--cmake-dir", action=_CMakeDir, nargs=0,
+                   help="print the folder to put on CMAKE_PREFIX_PATH for find_package(qdmp) and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("reproduce", help="run the paper's simulation study: figures, metrics.json, report.md")
     r.add_argument("--out", default="results", help="output folder")
     r.add_argument("--only", nargs="+", metavar="SCENARIO", help="run only these scenarios (default: all)")
+    r.add_argument("--demo", metavar="FILE", help="run the study on your own recording (any file qdmp fit reads) "
+                   "instead of the embedded demo: every scenario that applies to it")
+    r.add_argument("--topic", help="with --demo: its ROS bag topic")
+    r.add_argument("--frame", help="with --demo and --topic: the tf parent frame")
+    r.add_argument("--child-frame", help="with --demo and --topic: the tf child frame")
+    _time_options(r, "with --demo: ")
     r.set_defaults(func=_reproduce)
     f = sub.add_parser("fit", help="fit a DMP to one demo file or several (CSV, TSV, NPY or a ROS bag)")
     f.add_argument("demo", nargs="+", help="demo file(s): CSV/TSV with a header naming t, qw, qx, qy, qz and "
@@ -222,6 +221,7 @@ def _parser() -> argparse.ArgumentParser:
                    "(its start, goal and tau: the first's)")
     f.add_argument("--topic", help="the pose topic of a ROS 1/ROS 2 bag (PoseStamped, TransformStamped, "
                    "tf2_msgs/TFMessage, Pose, Odometry, ...); needs qdmp[ros]")
+    _time_options(f)
     f.add_argument("--frame", help="of a tf topic: the transform's parent frame (header.frame_id)")
     f.add_argument("--child-frame", help="of a tf topic: the transform's child frame (child_frame_id)")
     f.add_argument("--out", required=True, help="model file to write (JSON; required)")
@@ -239,12 +239,15 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--goal", type=_numbers("w,x,y,z", 4), help="new orientation goal w,x,y,z (default: the trained one)")
     o.add_argument("--goal-position", type=_numbers("x,y,z"), metavar="X,Y,Z",
                    help="new position goal x,y,z (default: the trained one)")
-    o.add_argument("--tau", type=float, help="new duration tau [s] (default: the trained one)")
+    o.add_argument("--tau", type=float, help="the run's duration tau [s] (default: the trained one, the demo's)")
+    o.add_argument("--time-scale", type=float, metavar="FACTOR",
+                   help="the run's duration relative to the trained one (2: twice as slow); instead of --tau")
     o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
     o.add_argument("--out", required=True, help="CSV file to write (required)")
     o.add_argument("--plot", metavar="PNG", help="also draw the rollout: positions, quaternions and e_Q")
     o.add_argument("--demo", help="with --plot: a demo file (as for fit) drawn under the rollout")
     o.add_argument("--topic", help="with --demo: its ROS bag topic")
+    _time_options(o, "with --demo: ")
     o.add_argument("--frame", help="with --demo and --topic: the tf parent frame")
     o.add_argument("--child-frame", help="with --demo and --topic: the tf child frame")
     o.add_argument("--plot-frames", metavar="PNG", help="with --plot: also the 3D path with orientation frames "

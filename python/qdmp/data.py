@@ -12,11 +12,20 @@ Demo files, one sample a row (docs/guide.md):
   ``qx``, ``qy``, ``qz`` and optionally ``x``, ``y``, ``z``. Common other
   names are understood (``time``, ``stamp``, ``w``, ``quat_w``,
   ``orientation.w``, ``pos_x``, ``position.x``, ``translation.x``, a unit such
-  as ``t [s]``); columns with other names are left out and named in
-  ``Demo.ignored``.
+  as ``t [s]``, ``rostopic echo -p``'s ``%time`` and ``field.*``); columns
+  with other names are left out and named in ``Demo.ignored``. Without a
+  header line, the columns are the NPY layouts below.
 * NPY: an (N, 5) array ``[t, qw, qx, qy, qz]`` or (N, 8) ``[t, x, y, z, qw,
   qx, qy, qz]`` (the time, then the pose in pytransform3d's layout).
+* MATLAB ``.mat`` (v5..v7.2, through scipy): variables, or the fields of one
+  struct, holding the time, the quaternions ``[w, x, y, z]`` and optionally
+  the positions, in rows or in columns (docs/guide.md).
+* pandas DataFrames (columns named as in a CSV header; or the time as the index).
 * ROS bags: :func:`from_rosbag`.
+
+Every source gives times in seconds from 0: ``time_unit`` (``"s"``, ``"ms"``,
+``"us"``, ``"ns"``) says what the stamps are in, and the first stamp, in
+seconds, is kept in ``Demo.time_offset``.
 """
 
 from __future__ import annotations
@@ -34,9 +43,9 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from . import _core, _files
-from ._validate import real_array
+from ._validate import real_array, seconds_per
 
-__all__ = ["Demo", "default_demo", "load_demo", "save_demo", "from_rosbag", "lasa_tangents", "angular_velocity",
+__all__ = ["Demo", "default_demo", "load_demo", "from_dataframe", "save_demo", "from_rosbag", "lasa_tangents", "angular_velocity",
            "DEMO_COLUMNS", "COLUMN_NAMES"]
 
 DEMO_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")  # the columns save_demo writes, NPY's (N, 8) layout
@@ -59,13 +68,15 @@ _COLUMN_OF = {alias: column for column, aliases in COLUMN_NAMES.items() for alia
 
 @dataclass(frozen=True)
 class Demo:
-    """A demonstration: times ``t`` (N,), quaternions ``q`` (N, 4) [w, x, y, z],
-    positions ``y`` (N, 3) or None; ``ignored``: the file's columns left out."""
+    """A demonstration: times ``t`` (N,) in seconds from 0, quaternions ``q`` (N, 4) [w, x, y, z],
+    positions ``y`` (N, 3) or None; ``ignored``: the file's columns left out;
+    ``time_offset``: the recording's first stamp in seconds (``t + time_offset`` are its own times)."""
 
     t: np.ndarray
     q: np.ndarray
     y: Optional[np.ndarray] = None
     ignored: Tuple[str, ...] = field(default=())
+    time_offset: float = 0.0
 
     @property
     def poses(self) -> np.ndarray:
@@ -141,56 +152,80 @@ def _column(name: str) -> Optional[str]:
     return _COLUMN_OF.get("_".join(parts[-2:])) if len(parts) > 2 else None
 
 
-def _columns(where: str, header: List[str]) -> Tuple[Dict[str, int], List[str]]:
-    """Index of each demo column in ``header``, and the names left out."""
+def _columns(where: str, header: List[str], time_column: Optional[str] = None) -> Tuple[Dict[str, int], List[str]]:
+    """Index of each demo column in ``header``, and the names left out; ``time_column``: the
+    header name of the time column, when the header names more than one (or none by its name)."""
+    names = [name.strip() for name in header]
+    if time_column is not None:
+        if not isinstance(time_column, str) or time_column.strip() not in names:
+            raise ValueError(f"time_column: {time_column!r} is not a column of {where} (its columns: "
+                             f"{', '.join(names)})")
+        time_index = names.index(time_column.strip())
     found: Dict[str, int] = {}
     ignored = []
-    for k, name in enumerate(header):
+    for k, name in enumerate(names):
         column = _column(name)
+        if time_column is not None:
+            column = "t" if k == time_index else (None if column == "t" else column)
         if column is None:
-            ignored.append(name.strip())
+            ignored.append(name)
         elif column in found:
-            raise ValueError(f"{where}: columns {header[found[column]].strip()!r} and {name.strip()!r} both name "
-                             f"{column}")
+            hint = (": pick the time column with time_column= (the CLI's --time-column)" if column == "t" else "")
+            raise ValueError(f"{where}: columns {names[found[column]]!r} and {name!r} both name {column}{hint}")
         else:
             found[column] = k
     missing = [c for c in ("t", "qw", "qx", "qy", "qz") if c not in found]
     if missing:
-        raise ValueError(f"{where}: no column for {', '.join(missing)} in the header {','.join(h.strip() for h in header)!r}"
-                         f" (needs t, qw, qx, qy, qz and optionally x, y, z, in any order)")
+        hint = " (time_column= names the time column)" if "t" in missing else ""
+        raise ValueError(f"{where}: no column for {', '.join(missing)} in the header {','.join(names)!r}"
+                         f" (needs t, qw, qx, qy, qz and optionally x, y, z, in any order){hint}")
     positions = [c for c in "xyz" if c in found]
     if positions and len(positions) != 3:
         raise ValueError(f"{where}: has position column(s) {', '.join(positions)} but not all of x, y, z")
     return found, ignored
 
 
-def _validated_demo(where: str, t: np.ndarray, q: np.ndarray, y: Optional[np.ndarray], ignored: List[str]) -> Demo:
+def _wanted(found: Dict[str, int]) -> List[int]:
+    """The indices of t, qw, qx, qy, qz (and x, y, z) in that order."""
+    return [found[c] for c in ("t", "qw", "qx", "qy", "qz")] + ([found[c] for c in "xyz"] if "x" in found else [])
+
+
+def _validated_demo(where: str, t: np.ndarray, q: np.ndarray, y: Optional[np.ndarray], ignored: List[str],
+                    seconds: float = 1.0, offset: Optional[float] = None) -> Demo:
+    """The demo of a source's columns: ``t`` in units of ``seconds`` s, shifted to start at 0 (``offset``:
+    the first stamp in s where the source subtracted it itself); checked as ``fit`` checks a demo's times."""
     table = np.hstack([t[:, None], q] + ([y] if y is not None else []))
     if table.shape[0] < _core.MIN_DEMO_SAMPLES:
         raise ValueError(f"{where}: needs at least {_core.MIN_DEMO_SAMPLES} samples, got {table.shape[0]}")
     if not np.all(np.isfinite(table)):
         row = int(np.argwhere(~np.isfinite(table))[0][0])
         raise ValueError(f"{where}: contains NaN or Inf in row {row}")
-    return Demo(t=np.ascontiguousarray(t), q=np.ascontiguousarray(q),
-                y=None if y is None else np.ascontiguousarray(y), ignored=tuple(ignored))
+    stamps = t * seconds
+    if offset is None:
+        offset = float(stamps[0])
+        stamps = stamps - offset
+    _core.check_time(stamps, f"{where}: t")
+    return Demo(t=np.ascontiguousarray(stamps), q=np.ascontiguousarray(q),
+                y=None if y is None else np.ascontiguousarray(y), ignored=tuple(ignored), time_offset=offset)
 
 
 def _unit_rows(q: np.ndarray) -> bool:
     return bool(np.all(np.abs(np.linalg.norm(q, axis=1) - 1.0) < 0.05))
 
 
-def _from_npy(table: np.ndarray, where: str) -> Demo:
+def _from_npy(table: np.ndarray, where: str, seconds: float = 1.0) -> Demo:
+    """A table in the NPY layouts (also a header-less CSV's and a single MATLAB matrix's)."""
     if table.ndim != 2 or table.shape[1] not in (5, 8):
         raise ValueError(f"{where}: must have 5 columns (t, qw, qx, qy, qz) or 8 (t, x, y, z, qw, qx, qy, qz), "
                          f"got shape {table.shape}")
     if table.shape[1] == 5:
-        return _validated_demo(where, table[:, 0], table[:, 1:5], None, [])
+        return _validated_demo(where, table[:, 0], table[:, 1:5], None, [], seconds)
     q = table[:, 4:8]
     if np.all(np.isfinite(table)) and not _unit_rows(q) and _unit_rows(table[:, 1:5]):
         raise ValueError(f"{where}: columns 4-7 are not unit quaternions but columns 1-4 are: this looks like "
                          "the layout t, qw, qx, qy, qz, x, y, z of qdmp 0.2; an (N, 8) NPY demo is "
                          "t, x, y, z, qw, qx, qy, qz (reorder it with table[:, [0, 5, 6, 7, 1, 2, 3, 4]])")
-    return _validated_demo(where, table[:, 0], q, table[:, 1:4], [])
+    return _validated_demo(where, table[:, 0], q, table[:, 1:4], [], seconds)
 
 
 def _delimiter(line: str) -> str:
@@ -213,24 +248,40 @@ def _number(cell: str) -> float:
     return float(cell)
 
 
-def _from_text(path: str) -> Demo:
+def _numbers(cells: List[str]) -> bool:
+    return bool(cells) and all(_NUMBER.fullmatch(c) for c in cells)
+
+
+def _from_text(path: str, time_column: Optional[str], seconds: float) -> Demo:
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:  # -sig: a BOM (Excel's CSV) is not a column name
             text = f.read()
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: is not UTF-8 text ({exc.reason} at byte {exc.start}): a demo is CSV/TSV text "
-                         "or NPY") from None
+        raise ValueError(f"{path}: is not UTF-8 text ({exc.reason} at byte {exc.start}): a demo is CSV/TSV text, "
+                         "NPY or MATLAB .mat") from None
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise ValueError(f"{path}: is empty (or its first line is): a demo file starts with a header line")
     rows = list(csv.reader(lines, delimiter=_delimiter(lines[0])))
-    header = rows[0]
-    found, ignored = _columns(path, header)
-    body = [(k, r) for k, r in enumerate(rows[1:], start=2) if r and any(c.strip() for c in r)]
+    headerless = _numbers(rows[0])
+    if headerless and time_column is not None:
+        raise ValueError(f"time_column: {path} has no header line (its first line is numbers), so no column names")
+    header = [f"column {k + 1}" for k in range(len(rows[0]))] if headerless else rows[0]
+    if headerless and len(header) not in (5, 8):
+        raise ValueError(f"{path}: has no header line (its first line is numbers) and {len(header)} columns: a "
+                         "header-less demo has 5 columns (t, qw, qx, qy, qz) or 8 (t, x, y, z, qw, qx, qy, qz); "
+                         "otherwise name the columns in a header line")
+    ignored: List[str] = []
+    if headerless:  # the NPY layouts: every column, in its order
+        wanted = list(range(len(header)))
+    else:
+        found, ignored = _columns(path, header, time_column)
+        wanted = _wanted(found)
+    first = 1 if headerless else 2
+    body = [(k, r) for k, r in enumerate(rows[0 if headerless else 1:], start=first) if r and any(c.strip() for c in r)]
     for k, r in body:
         if len(r) != len(header):
             raise ValueError(f"{path}: line {k} has {len(r)} fields, expected {len(header)}")
-    wanted = [found[c] for c in ("t", "qw", "qx", "qy", "qz")] + ([found[c] for c in "xyz"] if "x" in found else [])
     table = np.empty((len(body), len(wanted)))
     for i, (k, r) in enumerate(body):
         for j, col in enumerate(wanted):
@@ -238,27 +289,81 @@ def _from_text(path: str) -> Demo:
                 table[i, j] = _number(r[col])
             except ValueError:
                 raise ValueError(f"{path}: line {k}, column {header[col].strip()!r}: {r[col]!r} is not a number") from None
+    if headerless:
+        return _from_npy(table, path, seconds)
     y = table[:, 5:8] if table.shape[1] == 8 else None
-    return _validated_demo(path, table[:, 0], table[:, 1:5], y, ignored)
+    return _validated_demo(path, table[:, 0], table[:, 1:5], y, ignored, seconds)
 
 
-def load_demo(path: Union[str, os.PathLike]) -> Demo:
-    """Reads a CSV/TSV (with a header) or NPY demo (see the module's doc);
-    ValueError naming the file and what is wrong with it."""
-    path = os.fspath(path)
+def _is_frame(source: Any) -> bool:
+    return hasattr(source, "columns") and hasattr(source, "to_numpy") and hasattr(source, "index")
+
+
+def from_dataframe(frame: Any, *, time_column: Optional[str] = None, time_unit: str = "s") -> Demo:
+    """A demo from a pandas DataFrame: columns named as in a CSV header (any order), the time a column or
+    the index (a named index such as ``t`` or ``time``, or a datetime/timedelta index, read exactly in s)."""
+    if not _is_frame(frame):
+        raise ValueError(f"frame: must be a pandas DataFrame, got {type(frame).__name__}")
+    seconds = seconds_per(time_unit)
+    where = "DataFrame"
+    names = [str(c) for c in frame.columns]
+    index = frame.index
+    index_name = None if index.name is None else str(index.name)
+    index_is_time = (time_column is not None and time_column == index_name and time_column not in names) or (
+        time_column is None and not any(_column(n) == "t" for n in names)
+        and (index.dtype.kind in "mM" or (index_name is not None and _column(index_name) == "t")))
+    header = ([index_name or "index"] if index_is_time else []) + names
+    found, ignored = _columns(where, header, header[0] if index_is_time else time_column)
+    columns = []
+    offset = None
+    for k in _wanted(found):
+        if index_is_time and k == 0:
+            values = np.asarray(index)
+        else:
+            values = frame.iloc[:, k - (1 if index_is_time else 0)].to_numpy()
+        if values.dtype.kind in "mM":  # datetimes and timedeltas: exact nanoseconds, whatever time_unit says
+            exact = "datetime64[ns]" if values.dtype.kind == "M" else "timedelta64[ns]"
+            nanoseconds = values.astype(exact).astype(np.int64)
+            offset = float(nanoseconds[0]) * 1e-9
+            values = (nanoseconds - nanoseconds[0]) * (1e-9 / seconds)
+        try:
+            columns.append(np.asarray(values, dtype=np.float64))
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: column {header[k]!r} is not numeric (dtype {values.dtype})") from None
+    table = np.column_stack(columns)
+    y = table[:, 5:8] if table.shape[1] == 8 else None
+    return _validated_demo(where, table[:, 0], table[:, 1:5], y, ignored, seconds, offset)
+
+
+def load_demo(source: Any, *, time_column: Optional[str] = None, time_unit: str = "s") -> Demo:
+    """Reads a demo: a CSV/TSV file (with a header, or header-less in the NPY layout), NPY, MATLAB
+    ``.mat``, or a pandas DataFrame (see the module's doc). ``time_unit``: what the stamps are in
+    (``"s"``, ``"ms"``, ``"us"``, ``"ns"``); ``time_column``: the time column's name in a header (a MATLAB
+    variable or field) that names more than one; the demo's ``t`` starts at 0, the first stamp is
+    ``time_offset``. ValueError naming the file and what is wrong with it."""
+    seconds = seconds_per(time_unit)
+    if _is_frame(source):
+        return from_dataframe(source, time_column=time_column, time_unit=time_unit)
+    path = os.fspath(source)
     _require_regular_file(path)
     if path.endswith(".npy"):
+        if time_column is not None:
+            raise ValueError(f"time_column: {path} is NPY, whose first column is the time (no column names)")
         try:
             table = np.load(path, allow_pickle=False)
         except ValueError as exc:
             raise ValueError(f"{path}: not a numeric NPY array ({exc})") from None
         if not (np.issubdtype(table.dtype, np.integer) or np.issubdtype(table.dtype, np.floating)):
             raise ValueError(f"{path}: must hold real numbers, got dtype {table.dtype}")
-        return _from_npy(np.asarray(table, dtype=np.float64), path)
+        return _from_npy(np.asarray(table, dtype=np.float64), path, seconds)
+    if path.endswith(".mat"):
+        from ._matlab import read_mat
+
+        return read_mat(path, time_column, seconds)
     if path.endswith((".bag", ".db3", ".mcap")) or os.path.isdir(path):
         raise ValueError(f"{path}: is a ROS bag: give the topic (qdmp.data.from_rosbag(path, topic), "
                          "qdmp fit --topic NAME)")
-    return _from_text(path)
+    return _from_text(path, time_column, seconds)
 
 
 def _require_regular_file(path: str) -> None:
@@ -278,13 +383,14 @@ def from_rosbag(path: Union[str, os.PathLike], topic: str, *, frame: Optional[st
     ``tf2_msgs/TFMessage`` (``/tf``: the transforms with ``frame``
     (``header.frame_id``) and ``child_frame`` (``child_frame_id``); both are
     required when the topic holds more than one). Times are the header stamps
-    where the message has them, else the bag's receive times; ``t`` starts at 0.
+    where the message has them, else the bag's receive times; ``t`` starts at 0 (the first stamp:
+    ``time_offset``).
     ValueError names the topics the bag holds when ``topic`` is not one.
     """
     from ._rosbag import read_poses
 
-    t, y, q, where = read_poses(os.fspath(path), topic, frame, child_frame)
-    return _validated_demo(where, t, q, y, [])
+    t, y, q, where, offset = read_poses(os.fspath(path), topic, frame, child_frame)
+    return _validated_demo(where, t, q, y, [], offset=offset)
 
 
 def save_demo(demo: Demo, path: Union[str, os.PathLike]) -> None:

@@ -148,6 +148,18 @@ def _checked(inputs: List[Tuple[str, Any, Callable[[str, Any], Any]]]) -> List[A
     return [None if value is None else check(name, value) for name, value, check in inputs]
 
 
+def _trained_tau(dmp: Any) -> float:
+    """The trained tau (the demo's duration), of a single DMP or of a Cartesian one's parts."""
+    model = dmp._core.model
+    return float(model.position.tau if hasattr(model, "position") else model.tau)
+
+
+def _run_times(demo: Any, dmp: Any) -> np.ndarray:
+    """A demo's times from 0, stretched to the run's tau."""
+    t = time_vector("demo.t", demo.t)
+    return (t - t[0]) * (dmp.tau / _trained_tau(dmp))
+
+
 def _rows(name: str, value: Any, rows: int) -> np.ndarray:
     """Samples (N, D), a 1-D (N,) taken as one column."""
     arr = real_array(name, value)
@@ -352,8 +364,8 @@ class _DMP:
     # -- the current run ---------------------------------------------------
     @property
     def tau(self) -> float:
-        """The current run's nominal tau: the trained one after ``fit``, or
-        what ``reset``/``rollout`` set (tau adaptation changes ``sample.tau``)."""
+        """The current run's nominal tau, its duration in seconds: the trained one (the demo's) after ``fit``,
+        or what ``reset``/``rollout`` set (tau adaptation changes ``sample.tau``)."""
         self._require_fitted()
         return float(self._core.tau)
 
@@ -375,6 +387,19 @@ class _DMP:
         ``inputs`` are (name, value, checker), in the order the core takes them."""
         self._require_fitted()
         return self._core.step(positive("dt", dt), *_checked(list(inputs)))
+
+    def _run_tau(self, tau: Any, time_scale: Any) -> Optional[float]:
+        """The run's tau: ``tau``, its duration in seconds, or ``time_scale`` times the trained one
+        (2: twice as slow); None for the trained tau."""
+        tau = _optional_positive("tau", tau)
+        scale = _optional_positive("time_scale", time_scale)
+        if scale is None:
+            return tau
+        if tau is not None:
+            raise ValueError(f"time_scale: give tau (the run's duration, s) or time_scale (a factor of the trained "
+                             f"duration), not both: got tau={tau:g}, time_scale={scale:g}")
+        self._require_fitted()
+        return scale * _trained_tau(self)
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
@@ -447,7 +472,8 @@ class OrientationDMP(_DMP):
     def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
             scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol,
-            ude_max_amplification: float = _FIT.ude_max_amplification, order: str = "wxyz") -> "OrientationDMP":
+            ude_max_amplification: float = _FIT.ude_max_amplification, order: str = "wxyz",
+            time_unit: str = "s") -> "OrientationDMP":
         """Learns the forcing term from one demonstration or several; then ``reset()``.
 
         Several demos: ``t``, ``q`` (and ``omega``, ``domega``) as lists with
@@ -458,7 +484,9 @@ class OrientationDMP(_DMP):
         initial velocity are the first demo's. Errors name the demo:
         ``demos[2].q: ...``.
 
-        ``t`` (N,) strictly increasing seconds; ``q`` (N, 4) unit quaternions
+        ``t`` (N,) strictly increasing times in ``time_unit`` (``"s"``, the
+        default, ``"ms"``, ``"us"`` or ``"ns"``; velocities given stay per
+        second); ``q`` (N, 4) unit quaternions
         [w, x, y, z] (``order="xyzw"``: scipy's order [x, y, z, w]) or a
         scipy ``Rotation`` of N rotations (normalised, and made
         sign-continuous, q_k . q_{k-1} >= 0);
@@ -497,7 +525,7 @@ class OrientationDMP(_DMP):
         t_list, q_list, w_list, dw_list = [], [], [], []
         for (t_name, t_i), (q_name, q_i), (w_name, w_i), (dw_name, dw_i) in zip(
                 ts, series["q"], series["omega"], series["domega"]):
-            t_arr = time_vector(t_name, t_i)
+            t_arr = time_vector(t_name, t_i, time_unit)
             n = t_arr.shape[0]
             t_list.append(t_arr)
             q_list.append(_stack(q_name, q_i, n, 4, order))
@@ -514,7 +542,7 @@ class OrientationDMP(_DMP):
         self._require_fitted()
         return np.array(self._core.goal)
 
-    def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, omega0: Any = None,
+    def reset(self, q0: Any = None, goal: Any = None, tau: Any = None, *, time_scale: Any = None, omega0: Any = None,
               align_goal: bool = True, demo_velocity: bool = False, order: str = "wxyz") -> None:
         """Starts an online run (see :meth:`step`). Unset values take the trained ones.
 
@@ -525,8 +553,11 @@ class OrientationDMP(_DMP):
         sign as given; docs/conventions.md), ``q0`` is moved to the trained start's
         hemisphere, and ``set_goal`` moves a goal to the hemisphere of the
         run's; a new goal scales each error
-        component by ``S_g`` (paper section 3.2), a new tau stretches the run
-        in time. ``omega0``: initial angular velocity (rest by default);
+        component by ``S_g`` (paper section 3.2). Time: ``tau`` is the
+        run's duration in seconds (the trained one is the demo's,
+        ``model.tau``); ``time_scale`` sets it relative to that instead
+        (``time_scale=2``: twice as slow, whatever the demo's length); give
+        one of them. ``omega0``: initial angular velocity (rest by default);
         ``demo_velocity=True`` starts with the demo's own (``model.omega0``),
         scaled by ``S_g`` for a new goal and by ``model.tau / tau`` in time:
         a demo recorded while already moving is then followed from its start.
@@ -535,7 +566,7 @@ class OrientationDMP(_DMP):
         self._require_fitted()
         order = quaternion_order(order)
         self._core.reset(q0=_optional_quaternion("q0", q0, order), goal=_optional_quaternion("goal", goal, order),
-                         omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
+                         omega0=optional_vector("omega0", omega0, 3), tau=self._run_tau(tau, time_scale),
                          align_goal=bool(align_goal), demo_velocity=bool(demo_velocity))
 
     def set_goal(self, goal: Any, filter_gain: float = 0.0, *, order: str = "wxyz") -> None:
@@ -567,13 +598,14 @@ class OrientationDMP(_DMP):
                                    ("e_c", e_c, _vector3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
-                q0: Any = None, goal: Any = None, *, omega0: Any = None, align_goal: bool = True,
-                demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
+                q0: Any = None, goal: Any = None, *, time_scale: Any = None, omega0: Any = None,
+                align_goal: bool = True, demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
                 filter_gain: float = 0.0, order: str = "wxyz") -> OrientationTrajectory:
         """A whole run in one call, integrated at ``dt`` in C++.
 
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
-        trained one or ``tau``), both ends included. Starts at rest unless
+        trained one, ``tau`` in seconds, or ``time_scale`` times the trained
+        one; see :meth:`reset`), both ends included. Starts at rest unless
         ``omega0`` is given or ``demo_velocity=True`` (see :meth:`reset`). ``goal_change=(t_switch, goal)`` switches the goal
         at t_switch exactly (the step across it is split there; at a sample's time, right after that
         sample), through the filter (25)
@@ -584,7 +616,7 @@ class OrientationDMP(_DMP):
         return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0, order),
                              goal=_optional_quaternion("goal", goal, order),
                              omega0=optional_vector("omega0", omega0, 3),
-                             tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
+                             tau=self._run_tau(tau, time_scale), align_goal=bool(align_goal),
                              demo_velocity=bool(demo_velocity),
                              switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None, order),
                              filter_gain=_filter_gain(filter_gain))
@@ -599,6 +631,18 @@ class OrientationDMP(_DMP):
         if g is None:
             raise ValueError("goal: is required, got None")
         return np.array(self._core.goal_scale(g))
+
+    def scaled_demo(self, demo: Any) -> Any:
+        """``demo`` as the current run should reproduce it (for a run from the trained start): its times from
+        0 stretched by ``tau / model.tau``, its error to the trained goal scaled by S_g for the run's goal,
+        ``q_ref = exp(-S_g e_d / 2) * goal`` (section 2), as qdmp reproduce compares a run. A ``qdmp.data.Demo``."""
+        from . import quat
+        from .data import Demo
+
+        self._require_fitted()
+        q = quat.make_continuous(_stack("demo.q", demo.q, len(demo.t), 4))
+        e = quat.error(self.model.goal, q) * self.goal_scale(self.goal)
+        return Demo(t=_run_times(demo, self), q=quat.from_error(self.goal, e))
 
     def forcing(self, x: float) -> np.ndarray:
         """The learned forcing term F(x) of eq. (2), (3,)."""
@@ -626,7 +670,7 @@ class PositionDMP(_Positions, _DMP):
 
     def fit(self, t: Any, y: Any, yd: Any = None, ydd: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
-            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol) -> "PositionDMP":
+            scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol, time_unit: str = "s") -> "PositionDMP":
         """Learns eq. (5) from one demo or several: ``t`` (N,), ``y`` (N, D) or
         (N,); ``yd``, ``ydd`` like ``y`` or None to estimate them by
         second-order differences. Several demos, options: as
@@ -638,7 +682,7 @@ class PositionDMP(_Positions, _DMP):
         t_list, y_list, d1_list, d2_list = [], [], [], []
         for (t_name, t_i), (y_name, y_i), (d1_name, d1_i), (d2_name, d2_i) in zip(
                 ts, series["y"], series["yd"], series["ydd"]):
-            t_arr = time_vector(t_name, t_i)
+            t_arr = time_vector(t_name, t_i, time_unit)
             y_arr = _rows(y_name, y_i, t_arr.shape[0])
             t_list.append(t_arr)
             y_list.append(y_arr)
@@ -662,13 +706,34 @@ class PositionDMP(_Positions, _DMP):
         self._require_fitted()
         return np.array(self._core.goal)
 
-    def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, yd0: Any = None,
+    def reset(self, y0: Any = None, goal: Any = None, tau: Any = None, *, time_scale: Any = None, yd0: Any = None,
               demo_velocity: bool = False) -> None:
         """Starts an online run; unset values take the trained ones (``yd0``: rest;
         ``demo_velocity=True``: the demo's own, scaled as in :meth:`OrientationDMP.reset`)."""
         self._require_fitted()
         self._core.reset(y0=self._vector("y0", y0), goal=self._vector("goal", goal), yd0=self._vector("yd0", yd0),
-                         tau=_optional_positive("tau", tau), demo_velocity=bool(demo_velocity))
+                         tau=self._run_tau(tau, time_scale), demo_velocity=bool(demo_velocity))
+
+    def goal_scale(self, goal: Any) -> np.ndarray:
+        """S_g for a run from the trained start to ``goal``: per component ``(g' - y0) / (g - y0)``; where the
+        degenerate-scaling policy leaves a component unscaled, 1 for a motion at least as large as the demo's
+        and the ratio of their sizes below that (docs/conventions.md), (D,)."""
+        self._require_fitted()
+        g = self._vector("goal", goal)
+        if g is None:
+            raise ValueError("goal: is required, got None")
+        return np.array(self._core.goal_scale(g))
+
+    def scaled_demo(self, demo: Any) -> Any:
+        """``demo`` as the current run should reproduce it (for a run from the trained start): times from 0
+        stretched by ``tau / model.tau``, ``y_ref = y0 + S_g (y_d - y0)``. A ``qdmp.data.Demo`` (its ``q``: None)."""
+        from .data import Demo
+
+        self._require_fitted()
+        t = _run_times(demo, self)
+        y = _rows("demo.y", demo.y, len(t))
+        y0 = np.asarray(self.model.y0)
+        return Demo(t=t, q=None, y=y0 + (y - y0) * self.goal_scale(self.goal))
 
     def set_goal(self, goal: Any, filter_gain: float = 0.0) -> None:
         """Changes the goal during a run: at once (``filter_gain=0``) or through
@@ -692,13 +757,13 @@ class PositionDMP(_Positions, _DMP):
                                    ("y_c", y_c, self._vector))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
-                y0: Any = None, goal: Any = None, *, yd0: Any = None, demo_velocity: bool = False,
+                y0: Any = None, goal: Any = None, *, time_scale: Any = None, yd0: Any = None, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> PositionTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`)."""
         self._require_fitted()
         switch_time, parts = _switch_time(goal_change)
         return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0), goal=self._vector("goal", goal),
-                             yd0=self._vector("yd0", yd0), tau=_optional_positive("tau", tau),
+                             yd0=self._vector("yd0", yd0), tau=self._run_tau(tau, time_scale),
                              demo_velocity=bool(demo_velocity),
                              switch_goal=self._vector("goal_change", parts[0] if parts else None),
                              filter_gain=_filter_gain(filter_gain))
@@ -738,7 +803,7 @@ class CartesianDMP(_Positions, _DMP):
     def fit(self, t: Any, y: Any, q: Any = None, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
             ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
             scaling_rtol: float = _FIT.scaling_rtol, ude_max_amplification: float = _FIT.ude_max_amplification,
-            order: str = "wxyz") -> "CartesianDMP":
+            order: str = "wxyz", time_unit: str = "s") -> "CartesianDMP":
         """Learns both parts from one demo or several: ``t`` (N,), ``y`` (N, D),
         ``q`` (N, 4) (or a scipy ``Rotation``; ``order`` as in
         :meth:`OrientationDMP.fit`); or ``fit(t, poses)`` with ``q`` left out
@@ -750,7 +815,7 @@ class CartesianDMP(_Positions, _DMP):
         _, ts, series = _demos(t, y=y, q=q)
         t_list, y_list, q_list = [], [], []
         for (t_name, t_i), (y_name, y_i), (q_name, q_i) in zip(ts, series["y"], series["q"]):
-            t_arr = time_vector(t_name, t_i)
+            t_arr = time_vector(t_name, t_i, time_unit)
             t_list.append(t_arr)
             if q is None:
                 name = y_name.replace(".y", ".poses") if y_name.startswith("demos[") else "poses"
@@ -779,7 +844,7 @@ class CartesianDMP(_Positions, _DMP):
         return np.array(self._core.q_goal)
 
     def reset(self, y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, tau: Any = None, *,
-              yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
+              time_scale: Any = None, yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
               order: str = "wxyz") -> None:
         """Starts an online run; unset values take the trained ones (see the single DMPs' ``reset``)."""
         self._require_fitted()
@@ -788,8 +853,34 @@ class CartesianDMP(_Positions, _DMP):
                          yd0=self._vector("yd0", yd0), q0=_optional_quaternion("q0", q0, order),
                          q_goal=_optional_quaternion("q_goal", q_goal, order),
                          omega0=optional_vector("omega0", omega0, 3),
-                         tau=_optional_positive("tau", tau), align_goal=bool(align_goal),
+                         tau=self._run_tau(tau, time_scale), align_goal=bool(align_goal),
                          demo_velocity=bool(demo_velocity))
+
+    def goal_scale(self, y_goal: Any, q_goal: Any, *, order: str = "wxyz") -> Tuple[np.ndarray, np.ndarray]:
+        """S_g of each part for a run from the trained start to ``(y_goal, q_goal)``: ``(S_y (D,), S_q (3,))``,
+        as :meth:`PositionDMP.goal_scale` and :meth:`OrientationDMP.goal_scale`."""
+        self._require_fitted()
+        y = self._vector("y_goal", y_goal)
+        q = _optional_quaternion("q_goal", q_goal, quaternion_order(order))
+        if y is None or q is None:
+            raise ValueError("y_goal: y_goal and q_goal are both required")
+        s_y, s_q = self._core.goal_scale(y, q)
+        return np.array(s_y), np.array(s_q)
+
+    def scaled_demo(self, demo: Any) -> Any:
+        """``demo`` as the current run should reproduce it: both parts as in
+        :meth:`PositionDMP.scaled_demo` and :meth:`OrientationDMP.scaled_demo`."""
+        from . import quat
+        from .data import Demo
+
+        self._require_fitted()
+        t = _run_times(demo, self)
+        y = _rows("demo.y", demo.y, len(t))
+        q = quat.make_continuous(_stack("demo.q", demo.q, len(t), 4))
+        s_y, s_q = self.goal_scale(self.y_goal, self.q_goal)
+        y0 = np.asarray(self.model.position.y0)
+        e = quat.error(self.model.orientation.goal, q) * s_q
+        return Demo(t=t, q=quat.from_error(self.q_goal, e), y=y0 + (y - y0) * s_y)
 
     def set_goal(self, y_goal: Any = None, q_goal: Any = None, filter_gain: float = 0.0, *,
                  order: str = "wxyz") -> None:
@@ -821,8 +912,8 @@ class CartesianDMP(_Positions, _DMP):
                                    ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
-                y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *, yd0: Any = None,
-                omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
+                y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *,
+                time_scale: Any = None, yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0,
                 order: str = "wxyz") -> CartesianTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`).
@@ -837,7 +928,7 @@ class CartesianDMP(_Positions, _DMP):
                              y_goal=self._vector("y_goal", y_goal), yd0=self._vector("yd0", yd0),
                              q0=_optional_quaternion("q0", q0, order),
                              q_goal=_optional_quaternion("q_goal", q_goal, order),
-                             omega0=optional_vector("omega0", omega0, 3), tau=_optional_positive("tau", tau),
+                             omega0=optional_vector("omega0", omega0, 3), tau=self._run_tau(tau, time_scale),
                              align_goal=bool(align_goal), demo_velocity=bool(demo_velocity),
                              switch_y_goal=self._vector("goal_change", y_switch),
                              switch_q_goal=_optional_quaternion("goal_change", q_switch, order),

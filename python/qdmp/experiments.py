@@ -7,21 +7,23 @@ Every scenario returns records (one per formulation and setting, the rows of
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import quat, sim
+from . import _files, quat, sim
 from .data import Demo, angular_velocity, default_demo, lasa_tangents
 from .dmp import DEFAULT_ALPHA_X, OrientationDMP
 from .metrics import deviation, excess_reversals, orientation_gap, per_component_scale
 from .plot import FORMULATION_LABELS, STYLE, plot_components, plot_lasa, plot_phase_stop, plot_sensitivity
 from .report import verdict_note
 
-__all__ = ["PAPER", "Context", "Outcome", "SCENARIOS", "DEFAULT_SCENARIOS", "run_scenario"]
+__all__ = ["PAPER", "Context", "Outcome", "SCENARIOS", "DEFAULT_SCENARIOS", "USER_DEMO_LEAVES_OUT", "run_scenario",
+           "reproduce", "Reproduction", "uniform_demo"]
 
 # The paper's numbers (sections 2, 4 and 5).
 PAPER = {
@@ -43,14 +45,35 @@ TAU_GAIN = 100.0
 
 @dataclass
 class Context:
+    """What the scenarios run on: ``demo`` (the embedded one by default; ``user_demo`` names a user's own,
+    whose goals for cases 2 and fig. 6 are then derived from it instead of the paper's), the output folder."""
+
     out: str
     demo: Demo = field(default_factory=default_demo)
     plots: bool = True
     lasa_shapes: Optional[int] = None  # the sensitivity scenario on the first few LASA shapes only (tests)
+    user_demo: Optional[str] = None  # the source of a user's demo (a file name), None for the embedded one
 
     @property
     def dt(self) -> float:
         return float(self.demo.t[1] - self.demo.t[0])
+
+    @property
+    def case2_goal(self) -> np.ndarray:
+        """Case 2's new goal: the paper's Q'_g, or for a user's demo its goal turned 0.5 rad about an axis
+        perpendicular to its e_Q0 (the rule the sensitivity scenario checks the claim with)."""
+        if self.user_demo is None:
+            return PAPER["case2_goal"] / np.linalg.norm(PAPER["case2_goal"])
+        from .sensitivity import perpendicular_goal
+
+        return perpendicular_goal(self.demo.q, 0.5)
+
+    @property
+    def newgoal_goal(self) -> np.ndarray:
+        """Fig. 6's goal: the paper's, or for a user's demo its goal rotated by exp([0.25, -0.15, 0.2])."""
+        if self.user_demo is None:
+            return PAPER["fig6_goal"] / np.linalg.norm(PAPER["fig6_goal"])
+        return quat.mul(quat.exp([0.25, -0.15, 0.2]), self.demo.q[-1])
 
     @property
     def goal(self) -> np.ndarray:
@@ -161,7 +184,7 @@ def start_velocity(ctx: Context) -> Outcome:
 def case2(ctx: Context) -> Outcome:
     """Paper fig. 2: alpha_z = 15, to the original goal and to Q'_g."""
     records, curves = [], [("demonstration", ctx.demo.t, ctx.e_demo, STYLE["demo"])]
-    goal2 = PAPER["case2_goal"] / np.linalg.norm(PAPER["case2_goal"])
+    goal2 = ctx.case2_goal
     for f in FORMULATIONS:
         dmp = _study_dmp(f, CASE2, ctx.demo.t, ctx.demo.q)
         for name, goal in (("original goal", dmp.model.goal), ("new goal", goal2)):
@@ -211,7 +234,7 @@ def tau2(ctx: Context) -> Outcome:
 
 def newgoal(ctx: Context) -> Outcome:
     """Paper fig. 6: the goal Q'_g = [0.3635, 0.6599, -0.5918, 0.2867]."""
-    goal6 = PAPER["fig6_goal"] / np.linalg.norm(PAPER["fig6_goal"])
+    goal6 = ctx.newgoal_goal
     # The pairs that should coincide (the demo and the run to its own goal, the
     # scaled demo and the run to the new goal) are drawn as a wide pale band
     # with a thin line on it, so that neither hides the other.
@@ -228,7 +251,8 @@ def newgoal(ctx: Context) -> Outcome:
         records.append(_record("newgoal", f, CASE1, dmp.model.tau, e, reference, tr.q[-1], goal6, tr.omega,
                                _omega_of(reference, ctx.dt),
                                component_scale=[round(float(v), 4) for v in measured],
-                               expected_scale=[round(float(v), 4) for v in s_g]))
+                               expected_scale=[round(float(v), 4) for v in s_g],
+                               paper_scale=None if ctx.user_demo else PAPER["fig6_scale"].tolist()))
         curves.append((_label(f) + ", new goal", tr.t, e, STYLE[f]))
         if f == "error":
             curves.insert(1, ("demonstration scaled by S_g (band)", ctx.demo.t, reference,
@@ -361,7 +385,7 @@ def sensitivity(ctx: Context) -> Outcome:
 
     timings = []
     start = time.perf_counter()
-    cases = sweeps.demo_cases(ctx.demo, ctx.lasa_shapes)
+    cases, left_out = sweeps.demo_cases(ctx.demo, ctx.lasa_shapes, own_control=ctx.user_demo is not None)
     timings.append(("demos", time.perf_counter() - start))
     runs, checks = [], []
     for data in ("embedded", "control", "lasa"):
@@ -374,9 +398,13 @@ def sensitivity(ctx: Context) -> Outcome:
         timings.append((f"{data} ({len(group)} demo{'s' if len(group) > 1 else ''}, "
                         f"{sum(1 for r in runs if r['data'] == data)} runs)", time.perf_counter() - start))
     records = sweeps.summarise(runs)
+    for data, reason in left_out.items():
+        records.append({"scenario": f"sensitivity:{data}", "skipped": reason})
     for claim in sweeps.CLAIMS:
         for data in ("embedded", "control", "lasa"):
             values = [(c, v[claim]) for c, v in checks if c.data == data]
+            if not values:
+                continue
             decided = [bool(v) for _, v in values if v is not None]
             records.append({"scenario": "sensitivity_claims", "claim": claim, "data": data,
                             "holds": None if not decided else float(np.mean(decided)), "demos": len(values),
@@ -395,6 +423,7 @@ def sensitivity(ctx: Context) -> Outcome:
              "max_dev_rad and omega_reversals are medians over the shapes, worst_* the worst shape; a goal turned "
              "perpendicular to a small e_Q0 meets large S_g components (the goal-scaling degeneracy of DMPs).",
              "Time: " + "; ".join(f"{label} {seconds:.1f} s" for label, seconds in timings) + "."]
+    notes += [f"Left out: the {data} demos ({reason})." for data, reason in left_out.items()]
     return Outcome(records, figures, notes)
 
 
@@ -406,7 +435,120 @@ DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p",
                      "sensitivity")
 
 
+# The scenarios that do not run on a user's demo, and why.
+USER_DEMO_LEAVES_OUT = {
+    "lwr4p": "it runs the paper's experiment (section 5: its own start and goal on the simulated LWR4+), not a "
+             "recording; run yours on the arm with `qdmp-rt --model`",
+    "lasa": "it compares the formulations on the 30 LASA shapes, whatever the demo; it runs with the embedded demo",
+}
+
+
 def run_scenario(name: str, ctx: Context) -> Outcome:
     if name not in SCENARIOS:
         raise ValueError(f"scenario: unknown {name!r}; choose from {', '.join(SCENARIOS)}")
     return SCENARIOS[name](ctx)
+
+
+def uniform_demo(demo: Demo) -> Tuple[Demo, Optional[float]]:
+    """``demo`` on a uniform grid of its median interval (quaternions interpolated along the geodesic,
+    positions linearly), as the study's rollouts are sampled; and the step, or None where it already was."""
+    t = demo.t - demo.t[0]
+    h = float(np.median(np.diff(t)))
+    if np.abs(np.diff(t) - h).max() <= 1e-9 * h:
+        return Demo(t=t, q=demo.q, y=demo.y, time_offset=demo.time_offset), None
+    grid = np.arange(int(np.floor(t[-1] / h + 1e-9)) + 1) * h
+    k = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 2)
+    s = ((grid - t[k]) / (t[k + 1] - t[k]))[:, None]
+    q = quat.make_continuous(demo.q)
+    q_grid = quat.from_error(q[k], -s * quat.error(q[k + 1], q[k]))  # exp(s e / 2) q_k: the geodesic from q_k
+    y = None if demo.y is None else demo.y[k] + s * (demo.y[k + 1] - demo.y[k])
+    return Demo(t=grid, q=q_grid, y=y, time_offset=demo.time_offset), h
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` did: the scenarios run (name, docstring, Outcome, seconds), those left out
+    with the reason, every record (``metrics.json``) and the claims ``(claim, measured, verdict)``."""
+
+    scenarios: List[Tuple[str, str, Outcome, float]]
+    skipped: Dict[str, str]
+    records: List[Dict[str, Any]]
+    claims: List[Tuple[str, str, str]]
+
+
+def reproduce(out: str = "results", demo: Optional[Demo] = None, *, name: Optional[str] = None,
+              only: Optional[List[str]] = None, plots: bool = True, lasa_shapes: Optional[int] = None,
+              log: Callable[[str], None] = print) -> Reproduction:
+    """The paper's simulation study, written to ``out`` (``report.md``, ``metrics.json``, the figures), as
+    ``qdmp reproduce`` runs it: on the embedded demo, or on ``demo`` (a ``qdmp.data.Demo``, e.g. from
+    ``qdmp.load_demo``; ``name``: its source, for the report). A user's demo runs every scenario that
+    applies to it (not those of :data:`USER_DEMO_LEAVES_OUT`), resampled to a uniform step of its median
+    interval where it is not uniform; the goals of case 2 and fig. 6 are then derived from the demo. A
+    scenario that cannot run (the LASA extra missing) is left out with the reason, in the report, in
+    ``metrics.json`` (a record ``{"scenario": name, "skipped": reason}``) and in the verdict of every
+    claim whose check it would have been. ``only``: run just these scenarios."""
+    from .report import claims, write_report
+
+    names = list(only or DEFAULT_SCENARIOS)
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        raise ValueError(f"only: unknown scenario {', '.join(unknown)}; choose from {', '.join(SCENARIOS)}")
+    skipped: Dict[str, str] = {}
+    step = None
+    if demo is None:
+        ctx = Context(out=out, plots=plots, lasa_shapes=lasa_shapes)
+    else:
+        if not isinstance(demo, Demo):
+            raise ValueError(f"demo: must be a qdmp.data.Demo (qdmp.load_demo), got {type(demo).__name__}")
+        uniform, step = uniform_demo(demo)
+        ctx = Context(out=out, demo=uniform, plots=plots, lasa_shapes=lasa_shapes, user_demo=name or "your demo")
+        for n in names:
+            if n in USER_DEMO_LEAVES_OUT:
+                skipped[n] = USER_DEMO_LEAVES_OUT[n]
+        names = [n for n in names if n not in skipped]
+    os.makedirs(out, exist_ok=True)
+    done: List[Tuple[str, str, Outcome, float]] = []
+    for n in names:
+        start = time.perf_counter()
+        try:
+            outcome = run_scenario(n, ctx)
+        except RuntimeError as exc:  # an optional dependency missing: said where it is read
+            skipped[n] = str(exc)
+            log(f"[{n}] left out: {exc}")
+            continue
+        seconds = time.perf_counter() - start
+        done.append((n, SCENARIOS[n].__doc__ or n, outcome, seconds))
+        log(f"[{n}] {len(outcome.records)} records, {len(outcome.figures)} figures, {seconds:.2f} s")
+    for n, reason in skipped.items():
+        if n in USER_DEMO_LEAVES_OUT and ctx.user_demo is not None:
+            log(f"[{n}] left out: {reason}")
+    records = [r for _, _, o, _ in done for r in o.records]
+    for r in records:
+        if "formulation" in r:
+            r.setdefault("integrator", "rk4")  # every scenario runs qdmp's default scheme
+    records += [{"scenario": n, "skipped": reason} for n, reason in skipped.items()]
+    _files.write_text(os.path.join(out, "metrics.json"), json.dumps(records, indent=1))
+    write_report(os.path.join(out, "report.md"), done, _demo_note(ctx, step), skipped,
+                 demo_label="this demo" if ctx.user_demo else "embedded")
+    return Reproduction(done, skipped, records, claims(records))
+
+
+def _demo_note(ctx: Context, step: Optional[float]) -> str:
+    d = ctx.demo
+    scheme = ("Every run is integrated with qdmp's default scheme, the classical Runge-Kutta method of order 4, at "
+              "the demo's sampling step; at dt = 1 ms it is within 1e-8 rad of the dt -> 0 solution (7e-7 rad for the "
+              "classic formulation to the fig. 6 goal; tests/cpp/test_integrator.cpp). Every fit uses qdmp's default "
+              "regression, least squares over all kernels (ridge 1e-9); the paper's locally weighted regression is "
+              "regression='lwr' (its accuracy at equal kernel count: bench/README.md).")
+    if ctx.user_demo is None:
+        return ("The embedded default demo (docs/demo.md): the paper's case-1 start and goal, a rotation axis that "
+                "turns along the way, filtered recording noise, a recording that starts while already moving; "
+                f"{len(d.t)} samples over {d.t[-1]:.2f} s. " + scheme)
+    e0 = float(np.linalg.norm(quat.error(d.q[-1], d.q[0])))
+    resampled = "" if step is None else (f" (resampled to a uniform step of {step:.4g} s, its median interval, "
+                                         "for the comparison)")
+    return (f"The user's demo {ctx.user_demo}: {len(d.t)} samples over {d.t[-1]:.3f} s{resampled}, |e_Q0| = "
+            f"{e0:.2f} rad from its start to its goal. The goals of case 2 and fig. 6 are derived from it (its goal "
+            "turned 0.5 rad about an axis perpendicular to e_Q0; its goal rotated by exp([0.25, -0.15, 0.2])), not "
+            "the paper's, which belong to the paper's demo; the control demo of the sensitivity scenario has this "
+            "demo's start, goal and duration. " + scheme)

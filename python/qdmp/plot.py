@@ -1,7 +1,8 @@
 """Figures (matplotlib): a demo against its rollout for users, and the reproduction's figures.
 
-``trajectory(rollout, demo)`` draws positions, quaternion components and the
-error e_Q, the demo dashed under the DMP; ``frames(rollout, demo)`` the path in
+``trajectory(rollout, demo, dmp=dmp)`` draws positions, quaternion components
+and the error e_Q, the demo (stretched and scaled to the run) dashed under
+the DMP, one colour per component; ``frames(rollout, demo)`` the path in
 3D with orientation frames (pytransform3d). Both return the matplotlib
 ``Figure`` and write it to ``path`` when one is given.
 """
@@ -57,19 +58,36 @@ def _series(obj: Any, name: str) -> Optional[np.ndarray]:
     return None if value is None else np.asarray(value)
 
 
-def trajectory(rollout: Any, demo: Any = None, *, goal: Any = None, title: Optional[str] = None,
+def _aligned(source: Any, goal: np.ndarray) -> Optional[np.ndarray]:
+    """The quaternions of ``source`` with one sign along the curve, ending in the goal's hemisphere."""
+    from . import quat
+
+    q = _series(source, "q")
+    if q is None:
+        return None
+    q = quat.make_continuous(q)
+    return q if q[-1] @ goal >= 0.0 else -q
+
+
+def trajectory(rollout: Any, demo: Any = None, *, dmp: Any = None, goal: Any = None, title: Optional[str] = None,
                path: Optional[str] = None) -> Any:
-    """The rollout (solid) against the demo (dashed, same colour per component):
+    """The rollout (solid) against the demo (dashed, the same colour per component):
     positions (when there are any), quaternion components [w, x, y, z] and the
-    error ``e_Q = 2 log(goal conj(q))`` (when there are orientations).
+    error ``e_Q = 2 log(goal conj(q))`` (when there are orientations); times from 0.
 
     ``rollout``, ``demo``: any object with ``t`` and ``y`` and/or ``q`` (a
-    trajectory of ``rollout()``, a ``qdmp.data.Demo``). ``goal``: of e_Q,
-    by default the rollout's last orientation. Returns the Figure.
+    trajectory of ``rollout()``, a ``qdmp.data.Demo``; a raw recording's
+    quaternions are made sign-continuous). ``dmp``: the DMP of the rollout,
+    after it: the demo is then drawn as that run should reproduce it,
+    stretched to its tau and scaled to its goal (``dmp.scaled_demo``), as
+    ``qdmp reproduce`` compares them. ``goal``: of e_Q, by default the
+    rollout's last orientation. Returns the Figure.
     """
     from . import quat
 
     plt = _pyplot()
+    if demo is not None and dmp is not None:
+        demo = dmp.scaled_demo(demo)
     y, q = _series(rollout, "y"), _series(rollout, "q")
     if y is None and q is None:
         raise ValueError("rollout: has neither positions (y) nor orientations (q)")
@@ -78,19 +96,17 @@ def trajectory(rollout: Any, demo: Any = None, *, goal: Any = None, title: Optio
     g = None if q is None else quat.normalize(goal if goal is not None else q[-1])
     for ax, panel in zip(axes[:, 0], panels):
         # The demo is drawn last, dashed: where the rollout follows it, both show.
-        for source, style in ((rollout, dict(linewidth=1.6)), (demo, dict(linestyle="--", linewidth=1.4, color="k"))):
+        for source, style in ((rollout, dict(linewidth=1.6)), (demo, dict(linestyle="--", linewidth=1.4))):
             if source is None:
                 continue
-            t = np.asarray(source.t)
+            t = np.asarray(source.t, dtype=float)
+            t = t - t[0]
             if panel == "position":
                 values, names, unit = _series(source, "y"), ("x", "y", "z"), "m"
             elif panel == "quaternion":
-                values, names, unit = _series(source, "q"), ("w", "x", "y", "z"), ""
-                if values is not None:  # one sign along the curve, ending in the goal's hemisphere
-                    values = quat.make_continuous(values)
-                    values = values if values[-1] @ g >= 0.0 else -values
-            else:
-                qs = _series(source, "q")
+                values, names, unit = _aligned(source, g), ("w", "x", "y", "z"), ""
+            else:  # of the aligned quaternions: a recording's sign flip is no jump in e_Q
+                qs = _aligned(source, g)
                 values, names, unit = (None if qs is None else quat.error(g, qs)), ("x", "y", "z"), "rad"
             if values is None:
                 continue
@@ -106,8 +122,8 @@ def trajectory(rollout: Any, demo: Any = None, *, goal: Any = None, title: Optio
     kinds = [plt.Line2D([], [], color="grey", linewidth=1.6)]
     labels = ["DMP rollout (solid, a colour per component)"]
     if demo is not None:
-        kinds.append(plt.Line2D([], [], color="k", linestyle="--", linewidth=1.4))
-        labels.append("demonstration (dashed)")
+        kinds.append(plt.Line2D([], [], color="grey", linestyle="--", linewidth=1.4))
+        labels.append("demonstration (dashed)" if dmp is None else "demonstration, stretched and scaled to the run")
     fig.suptitle(title or "DMP rollout" + (" against the demonstration" if demo is not None else ""), y=0.995)
     fig.legend(kinds, labels, loc="upper center", bbox_to_anchor=(0.5, 0.965), ncol=len(labels), fontsize=9,
                frameon=False)

@@ -48,14 +48,35 @@ def _verdict(ok: bool, partly: bool = False) -> str:
 
 
 def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
-    """(claim, what qdmp measured, verdict) for each claim of the paper whose scenario ran."""
-    return [(claim, measured, verdict) for _, claim, measured, verdict in _claims(records)]
+    """(claim, what qdmp measured, verdict) for each claim of the paper whose scenario ran; the verdict of a
+    claim the sensitivity scenario also checks on other demos says where that check did not run."""
+    return [(claim, measured, verdict + _unchecked(key, records)) for key, claim, measured, verdict in _claims(records)]
+
+
+def _unchecked(key: str, records: List[Record]) -> str:
+    """"" where the claim ``key`` was also checked on the control demo and the LASA shapes, else what was not."""
+    from .sensitivity import CLAIMS
+
+    if key not in CLAIMS:
+        return ""
+    checked = {r["data"] for r in records if r.get("scenario") == "sensitivity_claims" and r.get("claim") == key}
+    skipped = {r["scenario"]: r["skipped"] for r in records if "skipped" in r}
+    if "control" not in checked:
+        why = skipped.get("sensitivity", "the sensitivity scenario, which checks it there, did not run")
+        return f" (on this demo only: not checked on the control demo and the LASA shapes; {why})"
+    if "lasa" not in checked:
+        return f" (not checked on the LASA shapes: {skipped.get('sensitivity:lasa', 'they did not run')})"
+    return ""
+
+
+# The scenario whose figure a claim of _claims belongs to, where its key is not the scenario's name.
+_SCENARIO_OF = {"case2_new_goal": "case2", "alpha_z": "sensitivity"}
 
 
 def verdict_note(records: List[Record], scenario: str) -> str:
     """For a figure's title: "" when every claim drawn from ``scenario``'s records
     is reproduced, else which verdict it got (" — claim not reproduced")."""
-    verdicts = [v for name, _, _, v in _claims(records) if name == scenario]
+    verdicts = [v for key, _, _, v in _claims(records) if _SCENARIO_OF.get(key, key) == scenario]
     for verdict in ("not reproduced", "partly"):
         if verdict in verdicts:
             return f" — paper's claim {verdict}" if verdict == "not reproduced" else " — paper's claim partly reproduced"
@@ -63,7 +84,8 @@ def verdict_note(records: List[Record], scenario: str) -> str:
 
 
 def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
-    """(scenario, claim, what qdmp measured, verdict)."""
+    """(key, claim, what qdmp measured, verdict); the key is the claim's in sensitivity.CLAIMS where it has one,
+    else its scenario's name."""
     out: List[Tuple[str, str, str, str]] = []
     e1, u1 = _find(records, scenario="case1", formulation="error"), _find(records, scenario="case1", formulation="ude")
     if e1 and u1:
@@ -87,7 +109,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
     e2n = _find(records, scenario="case2", formulation="error", target="new goal")
     if u2n and e2n:
         ratio = u2n["max_dev_rad"] / e2n["max_dev_rad"]
-        out.append(("case2", "Case 2: to the new goal Q'_g the classic formulation oscillates again (fig. 2)",
+        out.append(("case2_new_goal", "Case 2: to the new goal Q'_g the classic formulation oscillates again (fig. 2)",
                     f"max deviation from S_g e_Q,d: Ude {u2n['max_dev_rad']:.3f} rad, proposed "
                     f"{e2n['max_dev_rad']:.3f} rad ({ratio:.1f}x); extra omega reversals: Ude "
                     f"{u2n['omega_reversals']}, proposed {e2n['omega_reversals']}",
@@ -95,11 +117,18 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
     e6 = _find(records, scenario="newgoal", formulation="error")
     if e6:
         scale = np.array(e6["component_scale"])
-        err = float(np.abs(scale - [1.8, 0.5, 0.4]).max())
-        out.append(("newgoal", "The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
-                    f"measured per-component scale {scale.tolist()} (S_g of the embedded demo "
-                    f"{e6['expected_scale']}); largest difference from the paper's rounded values {err:.3f}",
-                    _verdict(err < SCALE_TOLERANCE, err < 2 * SCALE_TOLERANCE)))
+        if e6.get("paper_scale") is not None:
+            err = float(np.abs(scale - e6["paper_scale"]).max())
+            out.append(("newgoal", "The new goal of fig. 6 scales the error trajectory by diag(1.8, 0.5, 0.4)",
+                        f"measured per-component scale {scale.tolist()} (S_g of the embedded demo "
+                        f"{e6['expected_scale']}); largest difference from the paper's rounded values {err:.3f}",
+                        _verdict(err < SCALE_TOLERANCE, err < 2 * SCALE_TOLERANCE)))
+        else:
+            err = float(np.abs(scale - e6["expected_scale"]).max())
+            out.append(("newgoal", "A new goal scales the proposed formulation's error trajectory by S_g per "
+                        "component (fig. 6)",
+                        f"measured per-component scale {scale.tolist()} against S_g {e6['expected_scale']}; largest "
+                        f"difference {err:.3f}", _verdict(err < SCALE_TOLERANCE, err < 2 * SCALE_TOLERANCE)))
     t2 = _find(records, scenario="tau2", formulation="error")
     if t2:
         out.append(("tau2", "tau = 2 stretches the motion in time (fig. 5)",
@@ -129,7 +158,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
                                                     r.get("formulation")) == ("sensitivity", "alpha_z", "embedded", "ude")}
     if all(a in ude_alpha and ude_alpha[a]["max_dev_rad"] is not None for a in (15.0, 120.0, 250.0)):
         low, high, top = ude_alpha[15.0], ude_alpha[120.0], ude_alpha[250.0]
-        out.append(("sensitivity", "For larger alpha_z/tau, beta_z/tau the classic formulation's oscillations become "
+        out.append(("alpha_z", "For larger alpha_z/tau, beta_z/tau the classic formulation's oscillations become "
                     "more intense (section 4)",
                     "Ude's max deviation from the demo at alpha_z = 15, 60, 120, 250: "
                     + ", ".join(f"{ude_alpha[a]['max_dev_rad']:.3f}" for a in (15.0, 60.0, 120.0, 250.0) if a in ude_alpha)
@@ -144,7 +173,7 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
     return out
 
 
-def claims_on_demos(records: List[Record]) -> List[Tuple[str, str, str, str, str, str]]:
+def claims_on_demos(records: List[Record], demo_label: str = "embedded") -> List[Tuple[str, str, str, str, str, str]]:
     """(claim, the demo property that drives it, embedded, control, LASA, reading) from the
     sensitivity scenario's claim checks: whether each claim holds on each demo (LASA: the share of shapes)."""
     from .sensitivity import CLAIMS
@@ -164,20 +193,30 @@ def claims_on_demos(records: List[Record]) -> List[Tuple[str, str, str, str, str
             return "holds" if r["holds"] else "does not hold"
 
         embedded, control, lasa = row
-        holds = [r is not None and r["holds"] is not None and r["holds"] >= 0.5 for r in row]
+        ran = [r is not None and r["holds"] is not None for r in row]
+        holds = [ran[k] and row[k]["holds"] >= 0.5 for k in range(3)]  # type: ignore[index]
         if all(holds):
             reading = "holds on every demo set"
+        elif all(h for h, r in zip(holds, ran) if r) and any(holds):
+            reading = "holds on every demo set that ran"
         elif holds[0] and not holds[1] and not holds[2]:
-            reading = "holds only on the embedded demo, which was built for it (docs/demo.md)"
+            reading = ("holds only on the embedded demo, which was built for it (docs/demo.md)" if demo_label == "embedded"
+                       else f"holds only on {demo_label}")
         elif not any(holds):
             reading = "does not hold on these demos"
         else:
             reading = "depends on the demo"
         if claim == "case1":
             driver += "; " + ", ".join(f"{name} {r['max_error_norm_rad']:.2f} rad" for name, r in
-                                       zip(("embedded", "control", "LASA median"), row) if r is not None)
+                                       zip((demo_label, "control", "LASA median"), row) if r is not None)
         out.append((text, driver, cell(embedded, False), cell(control, False), cell(lasa, True), reading))
     return out
+
+
+def _part_name(name: str) -> str:
+    """"sensitivity:lasa" (a part of a scenario) as "sensitivity (its lasa demos)"."""
+    scenario, _, part = name.partition(":")
+    return f"{scenario} (its {part} demos)" if part else scenario
 
 
 def _cell(text: str) -> str:
@@ -211,9 +250,13 @@ def _table(rows: List[Record], columns: Tuple[str, ...]) -> List[str]:
     return lines
 
 
-def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_note: str) -> None:
-    """``scenarios``: (name, docstring, Outcome, seconds) in run order."""
+def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_note: str,
+                 skipped: Optional[Dict[str, str]] = None, demo_label: str = "embedded") -> None:
+    """``scenarios``: (name, docstring, Outcome, seconds) in run order; ``skipped``: the scenarios left out,
+    with the reason; ``demo_label``: the column of the study's demo in the table of claims on several demos."""
+    skipped = skipped or {}
     records = [r for _, _, o, _ in scenarios for r in o.records]
+    records += [{"scenario": name, "skipped": reason} for name, reason in skipped.items()]
     lines = ["# qdmp reproduction of the paper's simulation study", "",
              "Generated by `qdmp reproduce`. Every number below was measured in this run.", "", demo_note, "",
              "Deviation: the largest (max) and RMS distance, in rad, between the DMP's error trajectory "
@@ -222,15 +265,21 @@ def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_n
              "the demo's own (5% hysteresis).", ""]
     lines += ["## Claims of the paper", "", "| claim | measured | verdict |", "|---|---|---|"]
     for claim, measured, verdict in claims(records):
-        lines.append(f"| {_cell(claim)} | {_cell(measured)} | **{verdict}** |")
-    wide = claims_on_demos(records)
+        head, _, caveat = verdict.partition(" (")
+        lines.append(f"| {_cell(claim)} | {_cell(measured)} | **{head}**{_cell(' (' + caveat) if caveat else ''} |")
+    left_out = dict(skipped, **{r["scenario"]: r["skipped"] for r in records if "skipped" in r})
+    if left_out:
+        lines += ["", "## Left out", "", "These scenarios (or parts) did not run, so their claims are missing above "
+                  "or say what was not checked:", ""]
+        lines += [f"- {_part_name(name)}: {reason}" for name, reason in left_out.items()]
+    wide = claims_on_demos(records, demo_label)
     if wide:
         lines += ["", "## Claims on more than one demo", "",
-                  "Each claim checked, with the criteria of the table above, on the embedded demo, the control demo "
-                  "(the same start and goal without the wind-up, starting at rest) and the 30 LASA shapes on S^3 "
-                  "(the share of shapes where it holds), from the runs of the sensitivity scenario (deviation on "
-                  "SO(3)).", "",
-                  "| claim | what drives it | embedded | control | LASA | reading |", "|---|---|---|---|---|---|"]
+                  f"Each claim checked, with the criteria of the table above, on the {demo_label} demo, the control "
+                  "demo (the same start and goal without a wind-up, starting at rest) and the 30 LASA shapes on S^3 "
+                  "(the share of shapes where it holds; - where they did not run), from the runs of the sensitivity "
+                  "scenario (deviation on SO(3)).", "",
+                  f"| claim | what drives it | {demo_label} | control | LASA | reading |", "|---|---|---|---|---|---|"]
         lines += [f"| {' | '.join(_cell(c) for c in row)} |" for row in wide]
     for name, doc, outcome, seconds in scenarios:
         lines += ["", f"## {name}", "", doc.strip().splitlines()[0], "", f"(ran in {seconds:.2f} s)", ""]

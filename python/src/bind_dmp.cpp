@@ -104,16 +104,18 @@ void bind_model_common(py::class_<Model>& c) {
       .def_readonly("scaled", &Model::scaled);
 }
 
-// "Name(t=..., x=..., tau=..., q=[...], ...)": every field of a sample, vectors
-// printed by numpy (6 digits), so that a sample reads at a glance.
-std::string sample_repr(const py::object& self, const char* name, const std::vector<const char*>& fields) {
-  const py::object to_text = py::module_::import("numpy").attr("array2string");
+// "Name(t=..., x=..., tau=..., q=[...], ...)": the fields of a sample or a
+// model, vectors printed by numpy (6 digits), so that either reads at a glance.
+std::string fields_repr(const py::object& self, const char* name, const std::vector<const char*>& fields) {
+  const py::module_ numpy = py::module_::import("numpy");
+  const py::object to_text = numpy.attr("array2string");
   std::string out = std::string(name) + "(";
   for (size_t k = 0; k < fields.size(); ++k) {
     const py::object value = self.attr(fields[k]);
-    const py::object text = py::isinstance<py::float_>(value)
-                                ? py::object(py::str("{:.6g}").format(value))
-                                : to_text(value, py::arg("precision") = 6, py::arg("separator") = ", ");
+    const py::object text = py::isinstance<py::float_>(value) ? py::object(py::str("{:.6g}").format(value))
+                            : py::isinstance(value, numpy.attr("ndarray"))
+                                ? to_text(value, py::arg("precision") = 6, py::arg("separator") = ", ")
+                                : py::object(py::str(value));
     out += (k ? ", " : "") + std::string(fields[k]) + "=" + py::cast<std::string>(py::str(text));
   }
   return out + ")";
@@ -125,7 +127,7 @@ py::class_<Sample> bind_sample(py::module_& m, const char* name, std::vector<con
   c.def_readonly("t", &Sample::t).def_readonly("x", &Sample::x).def_readonly("tau", &Sample::tau);
   std::vector<const char*> fields{"t", "x", "tau"};
   fields.insert(fields.end(), vectors.begin(), vectors.end());
-  c.def("__repr__", [name, fields](const py::object& self) { return sample_repr(self, name, fields); });
+  c.def("__repr__", [name, fields](const py::object& self) { return fields_repr(self, name, fields); });
   return c;
 }
 
@@ -204,6 +206,9 @@ void bind_position(py::module_& m) {
   py::class_<PositionModel> model(m, "PositionModel");
   bind_model_common(model);
   model.def_readonly("y0", &PositionModel::y0).def_readonly("yd0", &PositionModel::yd0);
+  model.def("__repr__", [](const py::object& self) {
+    return fields_repr(self, "PositionModel", {"n_kernels", "tau", "y0", "goal"});
+  });
   bind_sample<PositionSample>(m, "PositionSample", {"y", "yd", "ydd"})
       .def_readonly("y", &PositionSample::y)
       .def_readonly("yd", &PositionSample::yd)
@@ -211,6 +216,8 @@ void bind_position(py::module_& m) {
 
   bind_runner<PositionDMP>(m, "PositionDMP")
       .def(py::init<int, const Gains&, LinearGate>(), py::arg("n_kernels"), py::arg("gains"), py::arg("gate"))
+      .def("goal_scale", [](const PositionDMP& d, const Eigen::VectorXd& goal) { return d.system().goal_scale(goal); },
+           py::arg("goal"))
       .def("fit",
            [](PositionDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
               const std::optional<std::vector<RowMatrix>>& yd, const std::optional<std::vector<RowMatrix>>& ydd,
@@ -258,7 +265,10 @@ void bind_orientation(py::module_& m) {
   model.def_readonly("formulation", &OrientationModel::formulation)
       .def_readonly("q0", &OrientationModel::q0)
       .def_readonly("omega0", &OrientationModel::omega0)
-      .def_readonly("e0", &OrientationModel::e0, "The demo's start error 2 log(goal conj(q0)) with its whole turns.");
+      .def_readonly("e0", &OrientationModel::e0, "The demo's start error 2 log(goal conj(q0)) with its whole turns.")
+      .def("__repr__", [](const py::object& self) {
+        return fields_repr(self, "OrientationModel", {"formulation", "n_kernels", "tau", "q0", "goal", "e0"});
+      });
   bind_sample<OrientationSample>(m, "OrientationSample", {"q", "omega", "domega"})
       .def_readonly("q", &OrientationSample::q)
       .def_readonly("omega", &OrientationSample::omega)
@@ -320,7 +330,10 @@ void bind_orientation(py::module_& m) {
 void bind_cartesian(py::module_& m) {
   py::class_<CartesianModel>(m, "CartesianModel")
       .def_readonly("position", &CartesianModel::position)
-      .def_readonly("orientation", &CartesianModel::orientation);
+      .def_readonly("orientation", &CartesianModel::orientation)
+      .def("__repr__", [](const py::object& self) {
+        return fields_repr(self, "CartesianModel", {"position", "orientation"});
+      });
   bind_sample<CartesianSample>(m, "CartesianSample", {"y", "yd", "ydd", "q", "omega", "domega"})
       .def_readonly("y", &CartesianSample::y)
       .def_readonly("yd", &CartesianSample::yd)
@@ -332,6 +345,12 @@ void bind_cartesian(py::module_& m) {
   bind_runner<CartesianDMP>(m, "CartesianDMP")
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
+      .def("goal_scale",
+           [](const CartesianDMP& d, const Eigen::VectorXd& y_goal, const Quat& q_goal) {
+             return py::make_tuple(d.system().position().goal_scale(y_goal),
+                                   d.system().orientation().goal_scale(q_goal));
+           },
+           py::arg("y_goal"), py::arg("q_goal"))
       .def("fit",
            [](CartesianDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
               const std::vector<QuatStack>& q, const FitOptions& options) {
@@ -415,6 +434,10 @@ void bind_model_files(py::module_& m) {
 }
 
 void bind_demo(py::module_& m) {
+  m.def("check_time", [](const Eigen::VectorXd& t, const std::string& argument) { check_time(t, argument.c_str()); },
+        py::arg("t"), py::arg("argument") = "t",
+        "Raises ValueError naming `argument` unless t is a demonstration's time vector in seconds "
+        "(strictly increasing, a plausible span and sampling interval).");
   m.def("angular_velocity",
         [](const Eigen::VectorXd& t, const QuatStack& q) {
           check_time(t);

@@ -312,14 +312,27 @@ TEST(DemoTiming, AMisStampedSampleIsRefusedNamingItAndRealJitterIsNot) {
   }
   EXPECT_NO_THROW(OrientationDMP(10).fit(jittered, q));
   EXPECT_NO_THROW(PositionDMP(10).fit(two_rates, y));
-  // Times in another unit than seconds: refused naming t, not q or y.
-  for (const double unit : {1e300, 1e-300, 1e-9, 1e8}) {
+  // Times in another unit than seconds: refused naming t, not q or y, and the
+  // unit the stamps are likely in where one brings them into range.
+  const std::vector<std::pair<double, std::string>> units = {
+      {1e300, ""}, {1e-300, ""}, {1e-9, ""}, {1e8, ""}, {1e3, "milliseconds (ms)"}, {1e5, "microseconds (us)"},
+      {1e9, "nanoseconds (ns)"}};
+  for (const auto& [unit, named] : units) {
     try {
       OrientationDMP(10).fit(t * unit, q);
       FAIL() << "a demo of " << t[n - 1] * unit << " s was accepted";
     } catch (const InvalidArgument& e) {
-      EXPECT_EQ(std::string(e.what()).rfind("t: spans ", 0), 0u) << e.what();
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind("t: samples are ", 0), 0u) << what;
+      if (!named.empty()) EXPECT_NE(what.find("these look like " + named), std::string::npos) << what;
     }
+  }
+  // A few samples close together but plausibly apart: the span is what is wrong.
+  try {
+    OrientationDMP(10).fit(Eigen::Vector3d(0.0, 2e-5, 4e-5), q.topRows(3));
+    FAIL() << "a demo of 40 us was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("t: spans 4e-05 s", 0), 0u) << e.what();
   }
 }
 

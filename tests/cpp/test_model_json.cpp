@@ -109,6 +109,47 @@ TEST(ModelJson, FilesOfFormatVersion2StillLoadWithoutE0) {
   }
 }
 
+TEST(ModelJson, FilesOfFormatVersion4StillLoadWithoutTheWriter) {
+  const std::string folder = std::string(QDMP_TEST_DATA) + "/format_v4/";
+  const PositionDMP p = load_model_as<PositionDMP>(folder + "position.json");
+  EXPECT_EQ(p.integrator(), Integrator::SemiImplicitEuler);
+  EXPECT_NO_THROW(load_model_as<OrientationDMP>(folder + "orientation.json"));
+  EXPECT_NO_THROW(load_model_as<CartesianDMP>(folder + "cartesian.json"));
+  Json doc = Json::parse(read_model_file(folder + "orientation.json"));
+  doc["writer"] = "qdmp 0.2.0";
+  try {
+    dmp_from_json(doc.dump(), "v4.json");
+    FAIL() << "a version-4 file with a writer was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("'writer' is not a field of format version 4"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ModelJson, AFileRecordsItsWriter) {
+  Models m;
+  Json doc = Json::parse(to_json(m.orientation));
+  EXPECT_EQ(doc["writer"], std::string("qdmp ") + kVersion);
+  for (const Json& bad : {Json(3), Json(""), Json(nullptr)}) {
+    doc["writer"] = bad;
+    EXPECT_THROW(dmp_from_json(doc.dump(), "m.json"), InvalidArgument) << bad.dump();
+  }
+  doc.erase("writer");
+  EXPECT_THROW(dmp_from_json(doc.dump(), "m.json"), InvalidArgument);
+}
+
+TEST(ModelJson, LoadingAsTheWrongKindNamesBothKinds) {
+  Models m;
+  const std::string path = testing::TempDir() + "/qdmp_kind.json";
+  save_model(m.orientation, path);
+  try {
+    load_model_as<PositionDMP>(path);
+    FAIL() << "an orientation model loaded as a position DMP";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("holds a model of kind orientation, not of the kind asked for, position"),
+              std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelJson, MalformedFilesNameTheField) {
   Models m;
   const Json good = Json::parse(to_json(m.orientation));

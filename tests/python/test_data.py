@@ -191,6 +191,8 @@ def test_poses_of_a_bag_topic(tmp_path, demo, kind, msgtype):
     assert np.array_equal(back.q, demo.q) and np.array_equal(back.y, demo.y)
     expected_t = 2.0 * demo.t if msgtype == "geometry_msgs/msg/Pose" else demo.t  # no header: receive times
     assert back.t[0] == 0.0 and np.abs(back.t - expected_t).max() < 1e-15 + 1e-9
+    first = 1_700_000_000_250_000_000 + (3_000_000 if msgtype == "geometry_msgs/msg/Pose" else 0)
+    assert back.time_offset == first * 1e-9  # the first stamp, kept
 
 
 def test_a_bag_names_its_topics_and_the_file_inside_a_ros2_bag_opens_it(tmp_path, demo):

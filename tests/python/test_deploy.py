@@ -38,9 +38,7 @@ def _tool(env: str) -> str:
 
 
 def _qdmp_rt() -> str:
-    found = shutil.which("qdmp-rt", path=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
-    assert found, "qdmp-rt is not on the environment's PATH: `pip install .` puts it next to `qdmp`"
-    return found
+    return _program("qdmp-rt")
 
 
 def _models(demo):
@@ -61,29 +59,64 @@ def _columns(tr):
     return np.column_stack([tr.t, tr.y, tr.yd, tr.q, tr.omega])
 
 
+def _program(name: str) -> str:
+    """A program the wheel installs next to ``python`` (qdmp-rollout, qdmp-rt)."""
+    found = shutil.which(name, path=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
+    assert found, f"{name} is not on the environment's PATH: `pip install .` puts it next to `qdmp`"
+    return found
+
+
+def _example(name: str) -> str:
+    """An example program of examples/cpp, built against the wheel by make test."""
+    return os.path.join(os.path.dirname(_tool("QDMP_CONSUMER")), "examples", name)
+
+
+def _rollout_csv(program: str, model, out) -> np.ndarray:
+    run = subprocess.run([program, str(model), "--dt", "0.001", "--out", str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return np.loadtxt(out, delimiter=",", skiprows=1)
+
+
 @pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
 def test_a_model_saved_in_python_rolls_out_identically_in_a_cpp_program(kind, small_demo, tmp_path):
-    consumer = _tool("QDMP_CONSUMER")
     dmp = _models(small_demo)[kind]
-    path, out = tmp_path / "model.json", tmp_path / "rollout.csv"
+    path = tmp_path / "model.json"
     dmp.save(path)
-    subprocess.run([consumer, str(path), "0.001", str(out)], check=True, capture_output=True, text=True)
-    cpp = np.loadtxt(out, delimiter=",")
     python = _columns(dmp.rollout(dt=1e-3))
-    assert cpp.shape == python.shape
-    assert np.abs(cpp - python).max() <= 1e-12
+    # the installed qdmp-rollout, and the same source built against the wheel with find_package
+    for program in (_program("qdmp-rollout"), _example("rollout_model")):
+        cpp = _rollout_csv(program, path, tmp_path / "rollout.csv")
+        assert cpp.shape == python.shape
+        assert np.abs(cpp - python).max() <= 1e-12
+
+
+def test_qdmp_rollout_writes_a_header_and_refuses_bad_arguments(small_demo, tmp_path):
+    path = tmp_path / "model.json"
+    _models(small_demo)["cartesian"].save(path)
+    run = subprocess.run([_program("qdmp-rollout"), str(path)], capture_output=True, text=True, check=True)
+    assert run.stdout.splitlines()[0] == "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz"
+    for args, message in (([str(path), "--dt", "-1"], "--dt: must be a positive number"),
+                          ([str(tmp_path / "missing.json")], "missing.json"), ([], "usage")):
+        run = subprocess.run([_program("qdmp-rollout"), *args], capture_output=True, text=True)
+        assert run.returncode != 0 and message in run.stderr, run.stderr
+
+
+def test_the_cpp_quick_start_example_runs():
+    run = subprocess.run([_example("quickstart")], capture_output=True, text=True, check=True)
+    assert "rollout: 1001 samples" in run.stdout
 
 
 @pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
 def test_a_model_saved_in_cpp_rolls_out_identically_in_python(kind, tmp_path):
     consumer = _tool("QDMP_CONSUMER")
-    path, out = tmp_path / "model.json", tmp_path / "rollout.csv"
-    subprocess.run([consumer, "--fit", kind, str(path), "0.002", str(out)], check=True, capture_output=True, text=True)
+    path = tmp_path / "model.json"
+    subprocess.run([consumer, kind, str(path)], check=True, capture_output=True, text=True)
     dmp = qdmp.load(path)
     assert type(dmp).__name__ == {"position": "PositionDMP", "orientation": "OrientationDMP",
                                   "cartesian": "CartesianDMP"}[kind]
     assert dmp.stop == "phase" and dmp.stop_gain == 20.0
-    assert np.abs(np.loadtxt(out, delimiter=",") - _columns(dmp.rollout(dt=2e-3))).max() <= 1e-12
+    cpp = _rollout_csv(_program("qdmp-rollout"), path, tmp_path / "rollout.csv")
+    assert np.abs(cpp - _columns(dmp.rollout(dt=1e-3))).max() <= 1e-12
     # and Python writes the same text back
     assert qdmp.io.to_json(dmp) == path.read_text()
 

@@ -34,6 +34,24 @@ def _pos():
     return qdmp.PositionDMP(10).fit(d.t, d.y)
 
 
+def _without_writer(dmp):
+    """The model file's dict as a format before 5 had it: without the writer."""
+    return {k: v for k, v in qdmp.io.to_dict(dmp).items() if k != "writer"}
+
+
+def _pos_fit(t):
+    qdmp.PositionDMP(10).fit(t, _demo().y)
+
+
+def _text_demo_path(text, name="demo.csv"):
+    import tempfile
+
+    path = os.path.join(tempfile.mkdtemp(), name)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+    return path
+
+
 def _load_text_demo(text, name="demo.csv"):
     import tempfile
 
@@ -42,6 +60,34 @@ def _load_text_demo(text, name="demo.csv"):
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
         qdmp.load_demo(path)
+
+
+def _mat(variables, raw=None):
+    import tempfile
+
+    from scipy.io import savemat
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "rec.mat")
+        if raw is None:
+            savemat(path, variables)
+        else:
+            with open(path, "wb") as f:
+                f.write(raw)
+        qdmp.load_demo(path)
+
+
+def _frame(**changes):
+    import pandas as pd
+
+    d = _demo()
+    columns = {"t": d.t, "qw": d.q[:, 0], "qx": d.q[:, 1], "qy": d.q[:, 2], "qz": d.q[:, 3]}
+    columns.update(changes)
+    qdmp.load_demo(pd.DataFrame(columns))
+
+
+_ROSTOPIC = ("%time,field.header.stamp,field.pose.orientation.x,field.pose.orientation.y,field.pose.orientation.z,"
+             "field.pose.orientation.w\n" + "".join(f"{k}000001,{k}000000,0,0,0,1\n" for k in range(1, 6)))
 
 
 def _rosbag_without(topic):
@@ -124,28 +170,28 @@ CASES = {
     "t-nan": lambda: qdmp.OrientationDMP().fit([0, np.nan, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-order": lambda: qdmp.OrientationDMP().fit([0, 2, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-span": lambda: qdmp.OrientationDMP().fit([1, 1, 1], np.tile([1.0, 0, 0, 0], (3, 1))),
-    "t-span-range": lambda: qdmp.OrientationDMP().fit(np.linspace(0.0, 1e300, 10), np.tile([1.0, 0, 0, 0], (10, 1))),
+    "t-span-range": lambda: qdmp.OrientationDMP().fit([0.0, 2e-5, 4e-5], np.tile([1.0, 0, 0, 0], (3, 1))),
     "t-interval": lambda: qdmp.OrientationDMP().fit(np.r_[np.arange(5) * 0.01, 0.040001, np.arange(6, 10) * 0.01],
                                                     np.tile([1.0, 0, 0, 0], (10, 1))),
     "t-short": lambda: qdmp.OrientationDMP().fit([0, 1], np.tile([1.0, 0, 0, 0], (2, 1))),
     "t-empty": lambda: qdmp.OrientationDMP().fit([], np.zeros((0, 4))),
     "t-shape": lambda: qdmp.OrientationDMP().fit(np.zeros((3, 2)), np.tile([1.0, 0, 0, 0], (3, 1))),
-    "q-shape": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.ones((3, 3))),
-    "q-rows": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.0, 0, 0, 0], (4, 1))),
-    "q-norm": lambda: qdmp.OrientationDMP().fit([0, 1, 2], np.tile([1.5, 0, 0, 0], (3, 1))),
+    "q-shape": lambda: qdmp.OrientationDMP().fit([0, 0.1, 0.2], np.ones((3, 3))),
+    "q-rows": lambda: qdmp.OrientationDMP().fit([0, 0.1, 0.2], np.tile([1.0, 0, 0, 0], (4, 1))),
+    "q-norm": lambda: qdmp.OrientationDMP().fit([0, 0.1, 0.2], np.tile([1.5, 0, 0, 0], (3, 1))),
     "q-full-turn": lambda: qdmp.OrientationDMP(formulation="ude").fit(
         np.linspace(0, 1, 50), quat.exp(np.outer(np.linspace(3.3, 0.0, 50), [0.0, 0.0, 1.0]))),
     "q-ude-unstable": lambda: qdmp.OrientationDMP(formulation="ude").fit(
         np.linspace(0, 1, 50), quat.exp(np.outer(np.r_[np.full(25, 2.6), np.linspace(2.6, 0.0, 25)], [0.0, 0.0, 1.0]))),
     "ude_max_amplification": lambda: qdmp.OrientationDMP().fit(
-        [0, 1, 2], np.tile([1.0, 0, 0, 0], (3, 1)), ude_max_amplification=0.0),
+        [0, 0.1, 0.2], np.tile([1.0, 0, 0, 0], (3, 1)), ude_max_amplification=0.0),
     "demos-index": lambda: qdmp.OrientationDMP().fit(
-        [[0, 1, 2]] * 4, [np.tile([1.0, 0, 0, 0], (3, 1))] * 3 + [np.array([[1.0, 0, 0, 0], [2.0, 0, 0, 0], [1, 0, 0, 0]])]),
-    "demos-count": lambda: qdmp.OrientationDMP().fit([[0, 1, 2], [0, 1, 2]], [np.tile([1.0, 0, 0, 0], (3, 1))]),
-    "demos-columns": lambda: qdmp.PositionDMP().fit([[0, 1, 2], [0, 1, 2]], [np.zeros((3, 2)), np.zeros((3, 3))]),
+        [[0, 0.1, 0.2]] * 4, [np.tile([1.0, 0, 0, 0], (3, 1))] * 3 + [np.array([[1.0, 0, 0, 0], [2.0, 0, 0, 0], [1, 0, 0, 0]])]),
+    "demos-count": lambda: qdmp.OrientationDMP().fit([[0, 0.1, 0.2], [0, 0.1, 0.2]], [np.tile([1.0, 0, 0, 0], (3, 1))]),
+    "demos-columns": lambda: qdmp.PositionDMP().fit([[0, 0.1, 0.2], [0, 0.1, 0.2]], [np.zeros((3, 2)), np.zeros((3, 3))]),
     "model-e0": lambda: qdmp.io.from_dict({**qdmp.io.to_dict(_fitted()), "e0": [0.0, 0.0, 0.1]}),
-    "q-nan": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [[1, 0, 0, 0], [np.inf, 0, 0, 0], [1, 0, 0, 0]]),
-    "q-dtype": lambda: qdmp.OrientationDMP().fit([0, 1, 2], [["a", "b", "c", "d"]] * 3),
+    "q-nan": lambda: qdmp.OrientationDMP().fit([0, 0.1, 0.2], [[1, 0, 0, 0], [np.inf, 0, 0, 0], [1, 0, 0, 0]]),
+    "q-dtype": lambda: qdmp.OrientationDMP().fit([0, 0.1, 0.2], [["a", "b", "c", "d"]] * 3),
     "omega-pair": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, omega=np.zeros((101, 3))),
     "omega-shape": lambda: qdmp.OrientationDMP().fit(_demo().t, _demo().q, omega=np.zeros((101, 2)),
                                                      domega=np.zeros((101, 2))),
@@ -205,7 +251,20 @@ CASES = {
     "load-rotation-weight-v1": lambda: qdmp.io.from_dict(
         dict(qdmp.io.to_dict(qdmp.load(os.path.join(os.path.dirname(__file__), "..", "data", "format_v1",
                                                    "cartesian.json"))), version=1, rotation_weight=0.5)),
-    "load-integrator-v3": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), version=3)),
+    "load-integrator-v3": lambda: qdmp.io.from_dict(dict(_without_writer(_fitted()), version=3)),
+    "load-writer": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), writer=2)),
+    "load-writer-v4": lambda: qdmp.io.from_dict(dict(qdmp.io.to_dict(_fitted()), version=4)),
+    "t-unit": lambda: _pos_fit(np.arange(101.0)),
+    "time-unit": lambda: qdmp.PositionDMP(10).fit(_demo().t, _demo().y, time_unit="min"),
+    "time-scale-both": lambda: _pos().rollout(tau=2.0, time_scale=2.0),
+    "time-scale": lambda: _pos().rollout(time_scale=-1.0),
+    "demo-two-times": lambda: _load_text_demo(_ROSTOPIC),
+    "demo-time-column": lambda: qdmp.load_demo(_text_demo_path(_ROSTOPIC), time_column="stamp"),
+    "demo-headerless": lambda: _load_text_demo("".join(f"{k},1,0,0,0,{k}\n" for k in range(5))),
+    "mat-damaged": lambda: _mat({}, raw=b"MATLAB 5.0 MAT-file" + bytes(200)),
+    "mat-no-time": lambda: _mat({"stamp_ms": np.arange(5.0), "q": np.tile([1.0, 0, 0, 0], (5, 1))}),
+    "mat-no-quaternions": lambda: _mat({"t": np.arange(5.0) * 0.01, "p": np.zeros((5, 3))}),
+    "frame-not-numeric": lambda: _frame(qw=["x"] * 101),
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
     "load-key-twice": lambda: qdmp.io.from_json(qdmp.io.to_json(_fitted()).replace('"tau":', '"tau": 2.0, "tau":', 1)),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),

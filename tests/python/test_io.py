@@ -1,6 +1,7 @@
 """Model files: round trips and rejection of corrupt, truncated or unknown files."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ def _rewrite(path, change):
 def test_file_is_versioned_json(saved):
     d = json.loads(saved.read_text())
     assert d["format"] == qdmp.FORMAT_NAME and d["version"] == qdmp.FORMAT_VERSION
+    assert d["writer"] == f"qdmp {qdmp.__version__}"  # the file records what wrote it
     assert d["kind"] == "orientation" and d["formulation"] == "error"
     assert np.array(d["weights"]).shape == (10, 3)
 
@@ -124,3 +126,29 @@ def test_a_model_reloads_with_the_integrator_it_was_saved_with(tmp_path, kind, i
     assert back.integrator == integrator
     field = "y" if kind == "position" else "q"
     assert np.array_equal(getattr(back.rollout(dt=0.01), field), getattr(dmp.rollout(dt=0.01), field))
+
+
+def test_models_print_their_fields(small_demo):
+    o = qdmp.OrientationDMP(10).fit(small_demo.t, small_demo.q)
+    text = repr(o.model)
+    assert text.startswith("OrientationModel(formulation=") and "n_kernels=10" in text and "tau=" in text
+    assert "q0=[" in text and "goal=[" in text and "object at 0x" not in text
+    c = qdmp.CartesianDMP(10).fit(small_demo.t, small_demo.y, small_demo.q)
+    text = repr(c.model)
+    assert text.startswith("CartesianModel(position=PositionModel(n_kernels=10") and "orientation=OrientationModel(" in text
+    assert "y0=[" in repr(qdmp.PositionDMP(10).fit(small_demo.t, small_demo.y).model)
+
+
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+def test_files_of_format_version_4_load_and_roll_out_as_they_did(kind):
+    """Written before files recorded their writer (format 4); rolled out at 10 ms when written."""
+    data = os.path.join(os.path.dirname(__file__), "..", "data", "format_v4")
+    dmp = qdmp.load(os.path.join(data, f"{kind}.json"))
+    expected = np.load(os.path.join(data, "rollouts.npz"))
+    tr = dmp.rollout(dt=0.01)
+    if kind != "orientation":
+        assert np.abs(tr.y - expected[kind[0] + "_y"]).max() <= 1e-12
+    if kind != "position":
+        assert np.abs(tr.q - expected[kind[0] + "_q"]).max() <= 1e-12
+    assert qdmp.io.to_dict(dmp)["version"] == qdmp.FORMAT_VERSION and "writer" not in json.load(
+        open(os.path.join(data, f"{kind}.json"), encoding="utf-8"))

@@ -61,3 +61,52 @@ def test_frames_draws_the_path_with_orientation_frames(tmp_path, fitted):
     plot.close(fig)
     with pytest.raises(ValueError, match="needs 3-D positions"):
         plot.frames(qdmp.OrientationDMP(10).fit(demo.t, demo.q).rollout(dt=0.01))
+
+
+def test_the_demo_is_stretched_and_scaled_to_the_run_in_the_rollouts_colours(fitted):
+    demo, dmp = fitted
+    y_goal = dmp.model.position.goal + [0.05, -0.02, 0.03]
+    q_goal = qdmp.quat.mul(qdmp.quat.exp([0.0, 0.0, 0.2]), dmp.model.orientation.goal)
+    tr = dmp.rollout(dt=0.01, y_goal=y_goal, q_goal=q_goal, time_scale=2.0)
+    fig = plot.trajectory(tr, demo, dmp=dmp, goal=q_goal)
+    for ax in fig.get_axes():
+        lines = _lines(ax)
+        half = len(lines) // 2
+        for run, drawn in zip(lines[:half], lines[half:]):
+            assert run.get_color() == drawn.get_color() and drawn.get_linestyle() == "--"
+            assert drawn.get_xdata()[-1] == pytest.approx(tr.t[-1])  # stretched to the run's tau
+    positions = _lines(fig.get_axes()[0])
+    for c in range(3):  # the scaled demo ends at the run's goal, where the rollout ends
+        assert positions[3 + c].get_ydata()[-1] == pytest.approx(y_goal[c], abs=1e-9)
+        assert positions[c].get_ydata()[-1] == pytest.approx(y_goal[c], abs=2e-3)
+    error = _lines(fig.get_axes()[2])
+    assert max(abs(line.get_ydata()[-1]) for line in error[3:]) < 1e-9  # e_Q of the scaled demo ends at 0
+    plot.close(fig)
+    scaled = dmp.scaled_demo(demo)
+    s_y, s_q = dmp.goal_scale(y_goal, q_goal)
+    assert np.allclose(scaled.y - dmp.model.position.y0, (demo.y - dmp.model.position.y0) * s_y)
+    assert np.allclose(qdmp.quat.error(q_goal, scaled.q), qdmp.quat.error(dmp.model.orientation.goal, demo.q) * s_q)
+
+
+def test_a_raw_recording_is_drawn_from_zero_without_sign_jumps(fitted):
+    demo, _ = fitted
+    flipped = demo.q.copy()
+    flipped[::7] *= -1.0  # a recorder that flips the sign now and then
+    raw = qdmp.data.Demo(t=demo.t + 1.7e9, q=flipped, y=demo.y)
+    o = qdmp.OrientationDMP(20).fit(demo.t, demo.q)
+    fig = plot.trajectory(o.rollout(dt=0.01), raw)
+    for ax in fig.get_axes():
+        for line in _lines(ax):
+            assert line.get_xdata()[0] == 0.0
+            assert np.abs(np.diff(line.get_ydata())).max() < 0.2
+    plot.close(fig)
+
+
+def test_goal_scale_of_the_position_dmp_follows_the_degenerate_scaling_policy(fitted):
+    demo, _ = fitted
+    p = qdmp.PositionDMP(20).fit(demo.t, demo.y)
+    g0, y0 = p.model.goal, p.model.y0
+    assert np.allclose(p.goal_scale(g0), 1.0)
+    assert np.allclose(p.goal_scale(y0 + 2 * (g0 - y0)), 2.0)
+    with pytest.raises(ValueError, match=r"goal: must have shape \(3,\)"):
+        p.goal_scale([0.0, 1.0])

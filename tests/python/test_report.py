@@ -10,8 +10,13 @@ from qdmp import experiments
 from qdmp.report import claims, write_report
 
 
+def _verdict(verdict):
+    """The verdict without what was left unchecked ("reproduced (on this demo only: ...)")."""
+    return verdict.split(" (")[0]
+
+
 def _verdicts(records):
-    return {claim.split(":")[0].split(" (")[0]: verdict for claim, _, verdict in claims(records)}
+    return {claim.split(":")[0].split(" (")[0]: _verdict(verdict) for claim, _, verdict in claims(records)}
 
 
 def _case1(ude_dev, ude_rev, err_dev=0.02, err_rev=0):
@@ -33,9 +38,15 @@ def test_case1_verdict(ude_dev, ude_rev, verdict):
                                             ([1.2, 0.5, 0.4], "not reproduced")])
 def test_fig6_scaling_verdict(scale, verdict):
     rec = {"scenario": "newgoal", "formulation": "error", "component_scale": scale, "expected_scale": scale,
-           "max_dev_rad": 0.01}
+           "max_dev_rad": 0.01, "paper_scale": [1.8, 0.5, 0.4]}
     (claim, measured, got), = [c for c in claims([rec]) if "fig. 6" in c[0]]
-    assert got == verdict and str(scale[0]) in measured
+    assert _verdict(got) == verdict and str(scale[0]) in measured
+    # on a user's demo the goal is not the paper's: the measured scale is held against its S_g
+    user = dict(rec, paper_scale=None, expected_scale=[1.2, 0.5, 0.4])
+    (claim, measured, got), = [c for c in claims([user]) if "fig. 6" in c[0]]
+    assert "by S_g per component" in claim
+    assert _verdict(got) == ("reproduced" if abs(scale[0] - 1.2) < 0.05 else "partly" if abs(scale[0] - 1.2) < 0.1
+                             else "not reproduced")
 
 
 @pytest.mark.parametrize("tau_max, final, verdict", [(36.0, 1e-6, "reproduced"), (5.0, 1e-6, "not reproduced"),
@@ -43,7 +54,7 @@ def test_fig6_scaling_verdict(scale, verdict):
 def test_phase_stop_verdict(tau_max, final, verdict):
     rec = {"scenario": "phase_stop", "formulation": "error", "tau_max": tau_max, "final_error_rad": final,
            "robot_final_error_rad": final}
-    assert [v for c, _, v in claims([rec]) if "trapezoidal" in c] == [verdict]
+    assert [v for c, _, v in claims([rec]) if "trapezoidal" in c] == [verdict]  # no check on other demos
 
 
 def test_the_lwr4p_claim_says_why_it_is_not_reproduced():
@@ -99,10 +110,14 @@ def test_the_claims_table_covers_every_scenario_and_the_report_is_written(outcom
     records = [r for o in outcomes.values() for r in o.records]
     table = claims(records)
     assert len(table) == 8
-    assert all(v in ("reproduced", "partly", "not reproduced") for _, _, v in table)
+    assert all(_verdict(v) in ("reproduced", "partly", "not reproduced") for _, _, v in table)
+    # without the sensitivity scenario, every claim it checks on other demos says it was not checked there
+    for claim, _, verdict in table:
+        if "trapezoidal" not in claim and "Experiment" not in claim:
+            assert "on this demo only: not checked on the control demo and the LASA shapes" in verdict, claim
     path = tmp_path / "report.md"
     write_report(str(path), [(name, name, o, 0.1) for name, o in outcomes.items()], "the embedded demo")
     text = path.read_text()
     assert "## Claims of the paper" in text
-    assert sum(text.count(f"| **{v}** |") for v in ("reproduced", "partly", "not reproduced")) == len(table)
+    assert sum(text.count(f"| **{v}") for v in ("reproduced", "partly", "not reproduced")) == len(table)
     assert os.path.getsize(path) > 1000

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -32,23 +33,56 @@ constexpr double kMinIntervalFraction = 0.01;
 constexpr double kMinDemoSpan = 1e-4;
 constexpr double kMaxDemoSpan = 1e7;
 
+// The range of a demonstration's median sampling interval, in seconds: robots
+// and trackers record at 2 Hz to 100 kHz. Outside it the times are almost
+// surely in another unit (a 1 kHz recording stamped in ms is 1 "s" apart) or
+// sample indices, and a fit in the wrong unit learns a motion a thousand times
+// too slow or too fast.
+constexpr double kMinSampleInterval = 1e-5;
+constexpr double kMaxSampleInterval = 0.5;
+
+// The message for a median interval outside kMinSampleInterval..kMaxSampleInterval:
+// the unit the times are likely in, by the factor that brings the interval into range.
+inline std::string implausible_interval(double median) {
+  std::string text = "samples are " + number_text(median) + " s apart (the median interval: " +
+                     number_text(1.0 / median) + " Hz), outside what robots record at (2 Hz..100 kHz, " +
+                     "intervals 1e-05..0.5 s): times are seconds";
+  const char* units[] = {"milliseconds (ms)", "microseconds (us)", "nanoseconds (ns)"};
+  double factor = 1e-3;
+  for (const char* unit : units) {
+    const double h = median * factor;
+    if (h >= kMinSampleInterval && h <= kMaxSampleInterval) {
+      text += "; these look like " + std::string(unit) + ": give the unit (Python time_unit=, the CLI's --time-unit) "
+              "or divide them by " + number_text(1.0 / factor);
+      break;
+    }
+    factor *= 1e-3;
+  }
+  if (median > kMaxSampleInterval && median == std::floor(median)) text += " (sample indices need the sampling rate)";
+  if (median < kMinSampleInterval) text += "; if they are already seconds, the recording is not a robot's (or the unit given is too large)";
+  return text;
+}
+
 // Throws unless t is finite, strictly increasing, has at least
-// kMinDemoSamples entries, spans kMinDemoSpan..kMaxDemoSpan seconds and has
-// no interval shorter than kMinIntervalFraction of the median one.
+// kMinDemoSamples entries, spans kMinDemoSpan..kMaxDemoSpan seconds, has a
+// median interval within kMinSampleInterval..kMaxSampleInterval and no
+// interval shorter than kMinIntervalFraction of the median one.
 inline void check_time(const Eigen::VectorXd& t, const char* argument = "t") {
   if (!(t.size() >= kMinDemoSamples)) fail(argument, "needs at least " + std::to_string(kMinDemoSamples) + " samples, got " + std::to_string(t.size()));
   require_all_finite(t, argument);
   for (Eigen::Index k = 1; k < t.size(); ++k)
     if (!(t[k] > t[k - 1])) fail(argument, "must be strictly increasing, but t[" + std::to_string(k) + "] = " + number_text(t[k]) + " <= t[" + std::to_string(k - 1) + "] = " + number_text(t[k - 1]));
-  const double span = t[t.size() - 1] - t[0];
-  if (!(span >= kMinDemoSpan && span <= kMaxDemoSpan))
-    fail(argument, "spans " + number_text(span) + " s, outside 0.0001..1e+07 s: times are seconds (convert ms, us or ns "
-                   "stamps; sample indices need the sampling rate)");
   std::vector<double> intervals(static_cast<std::size_t>(t.size() - 1));
   for (Eigen::Index k = 1; k < t.size(); ++k) intervals[static_cast<std::size_t>(k - 1)] = t[k] - t[k - 1];
   auto middle = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
   std::nth_element(intervals.begin(), middle, intervals.end());
   const double median = *middle;
+  if (!(median >= kMinSampleInterval && median <= kMaxSampleInterval)) fail(argument, implausible_interval(median));
+  // (After the interval, which names the likely unit: only a few fast samples remain to refuse here.)
+  const double span = t[t.size() - 1] - t[0];
+  if (!(span >= kMinDemoSpan && span <= kMaxDemoSpan))
+    fail(argument, "spans " + number_text(span) + " s, outside 0.0001..1e+07 s: times are seconds (convert ms, us or ns "
+                   "stamps; sample indices need the sampling rate)");
   for (Eigen::Index k = 1; k < t.size(); ++k) {
     const double h = t[k] - t[k - 1];
     if (h < kMinIntervalFraction * median)

@@ -2,8 +2,8 @@
 // versioned JSON, read strictly and written atomically. One format for C++
 // and Python (qdmp.save / qdmp.load call these functions).
 //
-// Version 4 (this qdmp writes it):
-//   {"format": "qdmp-model", "version": 4, "kind": "position"|"orientation"|"cartesian",
+// Version 5 (qdmp 0.3 writes it; docs/model-format.md maps each version to the qdmp that wrote it):
+//   {"format": "qdmp-model", "version": 5, "writer": "qdmp 0.3.0", "kind": "position"|"orientation"|"cartesian",
 //    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
 //    "integrator": "rk4"|"euler",
 //    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
@@ -12,7 +12,7 @@
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
 // and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
 // and the orientation's unwrapped start error "e0" (with its whole turns).
-// Version 3 is the same without "integrator" (then "rk4", the scheme its
+// Version 4 is the same without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
 // writers defaulted to); version 2 (qdmp 0.2) also without "e0" (then 2 log(goal conj(q0)));
 // version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
 // (a demo velocity of zero). Both still load.
@@ -36,19 +36,26 @@
 #include "qdmp/errors.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/safe_file.hpp"
+#include "qdmp/version.hpp"
 #include "qdmp/orientation_dmp.hpp"
 #include "qdmp/position_dmp.hpp"
 
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
-constexpr int kModelFormatVersion = 4;
+constexpr int kModelFormatVersion = 5;
 
 using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP>;
 
 inline const char* kind_name(const AnyDMP& dmp) {
   static const char* names[] = {"position", "orientation", "cartesian"};
   return names[dmp.index()];
+}
+
+// The model file's kind of a DMP type.
+template <class Dmp>
+const char* kind_name() {
+  return kind_name(AnyDMP(std::in_place_type<Dmp>));
 }
 
 namespace model_json {
@@ -84,6 +91,7 @@ inline void write_settings(Json& out, const char* kind, const Gains& gains, Line
                            const Modulation& m, Integrator integrator) {
   out["format"] = kModelFormat;
   out["version"] = kModelFormatVersion;
+  out["writer"] = std::string("qdmp ") + kVersion;
   out["kind"] = kind;
   out["n_kernels"] = n_kernels;
   out["alpha_z"] = gains.alpha_z;
@@ -238,7 +246,7 @@ inline std::vector<std::string> keys(std::initializer_list<std::initializer_list
   for (const auto& group : groups) out.insert(out.end(), group.begin(), group.end());
   return out;
 }
-const std::initializer_list<const char*> kSettingKeys = {"format", "version", "kind", "n_kernels", "alpha_z",
+const std::initializer_list<const char*> kSettingKeys = {"format", "version", "writer", "kind", "n_kernels", "alpha_z",
                                                          "beta_z", "alpha_x", "gate", "stop", "stop_gain",
                                                          "coupling", "coupling_gain", "integrator"};
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
@@ -271,6 +279,13 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
     r.fail_field("rotation_weight", s.version < 2 ? "is not a field of format version 1"
                                                   : "is a field of Cartesian models only");
   if (with_formulation) s.formulation = r.choice("formulation", {"error", "ude"}) == 1 ? Formulation::Ude : Formulation::Error;
+  if (s.version >= 5) {
+    const Json& writer = r.field("writer");
+    if (!(writer.is_string() && !writer.get_ref<const std::string&>().empty()))
+      r.fail_field("writer", "must name the program that wrote the file, such as \"qdmp 0.3.0\"");
+  } else if (r.has("writer")) {
+    r.fail_field("writer", "is not a field of format version " + std::to_string(s.version));
+  }
   if (s.version >= 4)
     s.integrator = r.choice("integrator", {"rk4", "euler"}) == 1 ? Integrator::SemiImplicitEuler : Integrator::RungeKutta4;
   else if (r.has("integrator"))
@@ -463,7 +478,8 @@ template <class Dmp>
 Dmp load_model_as(const std::string& path) {
   AnyDMP any = load_model(path);
   if (Dmp* d = std::get_if<Dmp>(&any)) return std::move(*d);
-  throw InvalidArgument(path, std::string("holds a ") + kind_name(any) + " model, not the kind asked for");
+  throw InvalidArgument(path, std::string("holds a model of kind ") + kind_name(any) + ", not of the kind asked for, " +
+                                  kind_name<Dmp>() + " (load_model reads any kind)");
 }
 
 // Writes a trained DMP's model file (safe_file.hpp: only a regular or a new

@@ -178,6 +178,20 @@ class PositionSystem
     require_all_bounded(v, argument);
   }
 
+  // S_g for a run from the trained start to `goal`: per component
+  // (g'_k - y0_k) / (g_k - y0_k), and unscaled_factor for a component the
+  // degenerate-scaling policy leaves unscaled (options.hpp).
+  Eigen::VectorXd goal_scale(const Eigen::VectorXd& goal) const {
+    require_trained();
+    check_vector(goal, "goal");
+    const Eigen::VectorXd trained_displacement = model_.goal - model_.y0;
+    const Eigen::VectorXd displacement = goal - model_.y0;
+    Eigen::VectorXd trained(dims()), scaled(dims());
+    scaling_factors(trained_displacement, trained_displacement, model_.scaled, trained);
+    scaling_factors(displacement, trained_displacement, model_.scaled, scaled);
+    return scaled.cwiseQuotient(trained);
+  }
+
   void check(const PositionInput& in) const {
     if (in.y_robot) check_vector(*in.y_robot, "y_robot");
     if (in.z_c) check_vector(*in.z_c, "z_c");

@@ -11,7 +11,7 @@ import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'check_time', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
 class Formulation:
     """
     Members:
@@ -336,6 +336,8 @@ class FitOptions:
     def ude_max_amplification(self) -> float:
         ...
 class PositionModel:
+    def __repr__(self) -> str:
+        ...
     @property
     def gains(self) -> Gains:
         ...
@@ -395,6 +397,8 @@ class PositionDMP:
         """
         One demo or several: lists with one array per demo (derivatives: lists too, or None).
         """
+    def goal_scale(self, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
     def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, demo_velocity: bool = False) -> None:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
@@ -462,6 +466,8 @@ class PositionDMP:
     def trained(self) -> bool:
         ...
 class OrientationModel:
+    def __repr__(self) -> str:
+        ...
     @property
     def e0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
@@ -600,6 +606,8 @@ class OrientationDMP:
     def trained(self) -> bool:
         ...
 class CartesianModel:
+    def __repr__(self) -> str:
+        ...
     @property
     def orientation(self) -> OrientationModel:
         ...
@@ -647,6 +655,8 @@ class CartesianDMP:
         """
         One demo or several: lists with one array per demo.
         """
+    def goal_scale(self, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]]:
+        ...
     def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False) -> None:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
@@ -725,6 +735,10 @@ class FileError(OSError):
     pass
 def angular_velocity(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
     ...
+def check_time(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], argument: str = 't') -> None:
+    """
+    Raises ValueError naming `argument` unless t is a demonstration's time vector in seconds (strictly increasing, a plausible span and sampling interval).
+    """
 def from_json(text: str, where: str = 'model') -> PositionDMP | OrientationDMP | CartesianDMP:
     """
     The DMP of a model file's text; ValueError naming `where` for anything else.
@@ -769,5 +783,5 @@ MAX_MODEL_FILE_BYTES: int = 67108864
 MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3
 MODEL_FORMAT: str = 'qdmp-model'
-MODEL_FORMAT_VERSION: int = 4
-__version__: str = '0.2.0'
+MODEL_FORMAT_VERSION: int = 5
+__version__: str = '0.3.0'
