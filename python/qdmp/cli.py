@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -17,7 +16,7 @@ __all__ = ["main"]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .experiments import reproduce
+    from .paper import reproduce
 
     start = time.perf_counter()
     demo = _demo(args.demo, args) if args.demo else None

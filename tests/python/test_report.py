@@ -6,8 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from qdmp import experiments
-from qdmp.report import claims, write_report
+from qdmp.paper import scenarios
+from qdmp.paper.report import claims, write_report
 
 
 def _verdict(verdict):
@@ -70,9 +70,9 @@ def test_no_records_no_claims():
 
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory):
-    ctx = experiments.Context(out=str(tmp_path_factory.mktemp("reproduce")), plots=False)
+    ctx = scenarios.Context(out=str(tmp_path_factory.mktemp("reproduce")), plots=False)
     # The sensitivity scenario has its own tests (test_sensitivity.py), on fewer LASA shapes.
-    return {name: experiments.run_scenario(name, ctx) for name in experiments.DEFAULT_SCENARIOS
+    return {name: scenarios.run_scenario(name, ctx) for name in scenarios.DEFAULT_SCENARIOS
             if name != "sensitivity"}
 
 

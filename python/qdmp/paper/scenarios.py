@@ -15,12 +15,13 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import _files, quat, sim
-from .data import Demo, angular_velocity, default_demo, lasa_tangents
-from .dmp import DEFAULT_ALPHA_X, OrientationDMP
-from .metrics import deviation, excess_reversals, orientation_gap, per_component_scale
-from .plot import FORMULATION_LABELS, STYLE, plot_components, plot_lasa, plot_phase_stop, plot_sensitivity
-from .report import verdict_note
+from qdmp import _files, quat, sim
+from qdmp.data import Demo, angular_velocity, default_demo, lasa_tangents
+from qdmp.dmp import DEFAULT_ALPHA_X, OrientationDMP
+from qdmp.metrics import deviation, excess_reversals, orientation_gap, per_component_scale
+
+from .figures import FORMULATION_LABELS, STYLE, plot_components, plot_lasa, plot_phase_stop, plot_sensitivity
+from .report import CLAIMS, verdict_note
 
 __all__ = ["PAPER", "Context", "Outcome", "SCENARIOS", "DEFAULT_SCENARIOS", "USER_DEMO_LEAVES_OUT", "run_scenario",
            "reproduce", "Reproduction", "uniform_demo"]
@@ -269,9 +270,10 @@ def newgoal(ctx: Context) -> Outcome:
 def phase_stop(ctx: Context) -> Outcome:
     """Paper figs. 7, 8: tau adaptation (27) with the robot (29) under a trapezoidal disturbance."""
     dmp = OrientationDMP(formulation="error", **CASE1).fit(ctx.demo.t, ctx.demo.q)
-    r = sim.run(dmp, dt=ctx.dt, duration=6.0, disturbance=DISTURBANCE, stop="tau", gain=TAU_GAIN)
+    duration = 6.0 * dmp.model.tau  # six demo durations (6 s for the paper's 1 s demo): time to wait and finish
+    r = sim.run(dmp, dt=ctx.dt, duration=duration, disturbance=DISTURBANCE, stop="tau", gain=TAU_GAIN)
     e_dmp, e_robot = quat.error(dmp.model.goal, r.q_dmp), quat.error(dmp.model.goal, r.q_robot)
-    free = dmp.rollout(dt=ctx.dt, duration=6.0)
+    free = dmp.rollout(dt=ctx.dt, duration=duration)
     rec = _record("phase_stop", "error", CASE1, dmp.model.tau, e_dmp[: len(ctx.e_demo)], free.error(dmp.model.goal)[: len(ctx.e_demo)],
                   r.q_dmp[-1], dmp.model.goal, None, None, robot_final_error_rad=float(np.linalg.norm(e_robot[-1])),
                   stop="tau", stop_gain=TAU_GAIN, disturbance_amplitude=list(DISTURBANCE.amplitude))
@@ -294,7 +296,7 @@ def phase_stop(ctx: Context) -> Outcome:
 
 def lwr4p(ctx: Context) -> Outcome:
     """Paper section 5, figs. 9, 10: both formulations on the simulated LWR4+ through the 1 kHz loop."""
-    from .robot import EXPERIMENT_SEED, LWR4p, experiment_demo, experiment_start, run_loop
+    from qdmp.robot import EXPERIMENT_SEED, LWR4p, experiment_demo, experiment_start, run_loop
 
     demo = experiment_demo()
     goal = demo.q[-1]
@@ -400,7 +402,7 @@ def sensitivity(ctx: Context) -> Outcome:
     records = sweeps.summarise(runs)
     for data, reason in left_out.items():
         records.append({"scenario": f"sensitivity:{data}", "skipped": reason})
-    for claim in sweeps.CLAIMS:
+    for claim in CLAIMS:
         for data in ("embedded", "control", "lasa"):
             values = [(c, v[claim]) for c, v in checks if c.data == data]
             if not values:

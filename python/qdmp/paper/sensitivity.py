@@ -16,12 +16,15 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
-from . import quat
-from .data import angular_velocity, default_demo, lasa_tangents
-from .dmp import DEFAULT_ALPHA_X, OrientationDMP
-from .metrics import excess_reversals, orientation_gap, per_component_scale
+from qdmp import quat
+from qdmp.data import angular_velocity, default_demo, lasa_tangents
+from qdmp.dmp import DEFAULT_ALPHA_X, OrientationDMP
+from qdmp.metrics import excess_reversals, orientation_gap, per_component_scale
 
-__all__ = ["SWEEPS", "CLAIMS", "DemoCase", "demo_cases", "lasa_cases", "perpendicular_goal", "sweep", "claim_checks",
+from .report import (FOLLOW_TOLERANCE, SCALE_TOLERANCE, STRETCH_TOLERANCE, deviates_and_oscillates,
+                     follows_calmly, worse_with_gain)
+
+__all__ = ["SWEEPS", "DemoCase", "demo_cases", "lasa_cases", "perpendicular_goal", "sweep", "claim_checks",
            "summarise"]
 
 FORMULATIONS = ("error", "ude")
@@ -35,24 +38,6 @@ SWEEPS: Dict[str, Tuple[float, ...]] = {
 }
 BASE_ALPHA_Z = 60.0  # the paper's case 1: every sweep but alpha_z runs at it
 LOW_ALPHA_Z = 15.0  # the paper's case 2
-
-# The paper's claims that a demo's properties can decide, and the property named for each.
-CLAIMS: Dict[str, Tuple[str, str]] = {
-    "case1": ("Case 1 (alpha_z = 60): the classic formulation oscillates and deviates, the proposed one follows",
-              "max |e_Q| along the demo (the classic log map folds past pi)"),
-    "case2": ("Case 2 (alpha_z = 15): the classic formulation follows the demo to its own goal",
-              "low gains, the demo's own goal"),
-    "case2_new_goal": ("Case 2: to a new goal the classic formulation oscillates again",
-                       "a goal off the demo's (here 0.5 rad about an axis perpendicular to e_Q0)"),
-    "newgoal": ("A new goal scales the proposed formulation's e_Q by S_g per component",
-                "the goal's displacement (S_g)"),
-    "tau2": ("tau = 2 stretches the motion in time", "none: a property of the DMP"),
-    "alpha_z": ("Larger alpha_z makes the classic formulation's oscillations more intense",
-                "alpha_z (Ude's deviation at 120 against 15)"),
-    "follow": ("The proposed formulation follows the (scaled) demo",
-               "none (largest deviation at alpha_z 15 and 60, own and new goal < 0.15 rad)"),
-}
-
 
 @dataclass(frozen=True)
 class DemoCase:
@@ -203,7 +188,7 @@ def sweep(case: DemoCase) -> List[Dict[str, Any]]:
 
 
 def claim_checks(records: List[Dict[str, Any]]) -> Dict[str, Optional[bool]]:
-    """Whether each claim of :data:`CLAIMS` holds on the demo of ``records`` (those of :func:`sweep`
+    """Whether each claim of :data:`qdmp.paper.report.CLAIMS` holds on the demo of ``records`` (those of :func:`sweep`
     on one demo), with the same criteria as the report's verdicts; None where a run was refused."""
     def get(name: str, value: float, formulation: str, start: Optional[str] = None) -> Optional[Dict[str, Any]]:
         for r in records:
@@ -213,9 +198,6 @@ def claim_checks(records: List[Dict[str, Any]]) -> Dict[str, Optional[bool]]:
 
     def pair(name: str, value: float, start: Optional[str] = None) -> Tuple[Any, Any]:
         return get(name, value, "error", start), get(name, value, "ude", start)
-
-    from .report import (FOLLOW_TOLERANCE, SCALE_TOLERANCE, STRETCH_TOLERANCE, deviates_and_oscillates,
-                         follows_calmly, worse_with_gain)
 
     def both(check: Any, a: Optional[Dict[str, Any]], b: Optional[Dict[str, Any]]) -> Optional[bool]:
         return None if a is None or b is None else check(a, b)

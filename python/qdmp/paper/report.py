@@ -6,10 +6,28 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import _files
+from qdmp import _files  # the safe writer every file of qdmp goes through
 
-__all__ = ["claims", "claims_on_demos", "verdict_note", "write_report", "deviates_and_oscillates", "follows_calmly",
+__all__ = ["CLAIMS", "claims", "claims_on_demos", "verdict_note", "write_report", "deviates_and_oscillates", "follows_calmly",
            "worse_with_gain", "STRETCH_TOLERANCE", "FOLLOW_TOLERANCE", "SCALE_TOLERANCE"]
+
+# The paper's claims that a demo's properties can decide, and the property named for each.
+CLAIMS: Dict[str, Tuple[str, str]] = {
+    "case1": ("Case 1 (alpha_z = 60): the classic formulation oscillates and deviates, the proposed one follows",
+              "max |e_Q| along the demo (the classic log map folds past pi)"),
+    "case2": ("Case 2 (alpha_z = 15): the classic formulation follows the demo to its own goal",
+              "low gains, the demo's own goal"),
+    "case2_new_goal": ("Case 2: to a new goal the classic formulation oscillates again",
+                       "a goal off the demo's (here 0.5 rad about an axis perpendicular to e_Q0)"),
+    "newgoal": ("A new goal scales the proposed formulation's e_Q by S_g per component",
+                "the goal's displacement (S_g)"),
+    "tau2": ("tau = 2 stretches the motion in time", "none: a property of the DMP"),
+    "alpha_z": ("Larger alpha_z makes the classic formulation's oscillations more intense",
+                "alpha_z (Ude's deviation at 120 against 15)"),
+    "follow": ("The proposed formulation follows the (scaled) demo",
+               "none (largest deviation at alpha_z 15 and 60, own and new goal < 0.15 rad)"),
+}
+
 
 # The criteria of the claims, on records with max_dev_rad and omega_reversals; the
 # per-demo checks of the sensitivity scenario use the same ones.
@@ -55,8 +73,6 @@ def claims(records: List[Record]) -> List[Tuple[str, str, str]]:
 
 def _unchecked(key: str, records: List[Record]) -> str:
     """"" where the claim ``key`` was also checked on the control demo and the LASA shapes, else what was not."""
-    from .sensitivity import CLAIMS
-
     if key not in CLAIMS:
         return ""
     checked = {r["data"] for r in records if r.get("scenario") == "sensitivity_claims" and r.get("claim") == key}
@@ -84,7 +100,7 @@ def verdict_note(records: List[Record], scenario: str) -> str:
 
 
 def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
-    """(key, claim, what qdmp measured, verdict); the key is the claim's in sensitivity.CLAIMS where it has one,
+    """(key, claim, what qdmp measured, verdict); the key is the claim's in CLAIMS where it has one,
     else its scenario's name."""
     out: List[Tuple[str, str, str, str]] = []
     e1, u1 = _find(records, scenario="case1", formulation="error"), _find(records, scenario="case1", formulation="ude")
@@ -176,8 +192,6 @@ def _claims(records: List[Record]) -> List[Tuple[str, str, str, str]]:
 def claims_on_demos(records: List[Record], demo_label: str = "embedded") -> List[Tuple[str, str, str, str, str, str]]:
     """(claim, the demo property that drives it, embedded, control, LASA, reading) from the
     sensitivity scenario's claim checks: whether each claim holds on each demo (LASA: the share of shapes)."""
-    from .sensitivity import CLAIMS
-
     checks = {(r["claim"], r["data"]): r for r in records if r.get("scenario") == "sensitivity_claims"}
     out = []
     for claim, (text, driver) in CLAIMS.items():
