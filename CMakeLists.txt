@@ -50,6 +50,14 @@ target_link_libraries(qdmp_core INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_
 target_compile_features(qdmp_core INTERFACE cxx_std_17)
 set(qdmp_export_targets qdmp_core)
 
+# qdmp_paper: the paper's application in C++ (cpp/paper/qdmp/paper: the
+# embedded demo generator, the simulated robot under disturbance, the
+# experiment's setting), beside the library: compiled into the Python module,
+# qdmp-rt, the tests and benchmarks, never installed.
+add_library(qdmp_paper INTERFACE)
+target_include_directories(qdmp_paper INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/paper)
+target_link_libraries(qdmp_paper INTERFACE qdmp_core)
+
 # qdmp::robot: KDL kinematics, URDF loading (urdfdom) and the control loop.
 # Debian's orocos_kdl CMake config exports no imported target, so both
 # libraries are found by name.
@@ -69,7 +77,7 @@ if(QDMP_BUILD_ROBOT)
   qdmp_warnings(qdmp_robot)
 
   add_executable(qdmp-rt cpp/apps/qdmp_rt.cpp)
-  target_link_libraries(qdmp-rt PRIVATE qdmp::robot)
+  target_link_libraries(qdmp-rt PRIVATE qdmp::robot qdmp_paper)
   qdmp_warnings(qdmp-rt)
   list(APPEND qdmp_export_targets qdmp_robot)
 endif()
@@ -83,7 +91,7 @@ if(QDMP_BUILD_PYTHON)
     list(APPEND qdmp_binding_sources python/src/bind_robot.cpp)
   endif()
   pybind11_add_module(_core ${qdmp_binding_sources})
-  target_link_libraries(_core PRIVATE qdmp::core)
+  target_link_libraries(_core PRIVATE qdmp::core qdmp_paper)
   if(QDMP_BUILD_ROBOT)
     target_link_libraries(_core PRIVATE qdmp::robot)
     target_compile_definitions(_core PRIVATE QDMP_WITH_ROBOT=1)
@@ -164,7 +172,7 @@ if(QDMP_BUILD_TESTS)
   list(LENGTH qdmp_test_sources qdmp_test_count)
   math(EXPR qdmp_test_batch "(${qdmp_test_count} + 1) / 2")
   set_target_properties(qdmp_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${qdmp_test_batch})
-  target_link_libraries(qdmp_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+  target_link_libraries(qdmp_tests PRIVATE qdmp::core qdmp_paper GTest::gtest GTest::gtest_main)
   if(QDMP_BUILD_ROBOT)
     target_link_libraries(qdmp_tests PRIVATE qdmp::robot)
   endif()
@@ -174,7 +182,7 @@ if(QDMP_BUILD_TESTS)
   if(NOT QDMP_SANITIZE)
     # Its own binary: it replaces malloc to count every heap allocation.
     add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
-    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core GTest::gtest GTest::gtest_main)
+    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp_paper GTest::gtest GTest::gtest_main)
     if(QDMP_BUILD_ROBOT)
       target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::robot)
       target_compile_definitions(qdmp_allocation_tests PRIVATE QDMP_WITH_ROBOT=1)
@@ -186,7 +194,7 @@ if(QDMP_BUILD_TESTS)
   # every test build, so that the harness keeps compiling; under the
   # sanitizers in `make test-sanitize`).
   add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
-  target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core)
+  target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core qdmp_paper)
   add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
   # The README's C++ quick start, built and run so that it stays true.
   add_executable(qdmp_quickstart examples/cpp/quickstart.cpp)
@@ -205,9 +213,9 @@ endif()
 if(QDMP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(qdmp_bench bench/bench_core.cpp)
-  target_link_libraries(qdmp_bench PRIVATE qdmp::robot benchmark::benchmark)
+  target_link_libraries(qdmp_bench PRIVATE qdmp::robot qdmp_paper benchmark::benchmark)
   add_executable(qdmp_step_instructions bench/step_instructions.cpp)
-  target_link_libraries(qdmp_step_instructions PRIVATE qdmp::core)
+  target_link_libraries(qdmp_step_instructions PRIVATE qdmp::core qdmp_paper)
   add_executable(qdmp_step_instructions_cartesian bench/step_instructions_cartesian.cpp)
-  target_link_libraries(qdmp_step_instructions_cartesian PRIVATE qdmp::core)
+  target_link_libraries(qdmp_step_instructions_cartesian PRIVATE qdmp::core qdmp_paper)
 endif()

@@ -95,7 +95,7 @@ fuzz: system-deps
 	@$(MAKE) --no-print-directory system-deps APT_PACKAGES="clang libclang-rt-14-dev"
 	mkdir -p build/fuzz-corpus tests/fuzz/regressions
 	clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	  -I cpp/include -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
+	  -I cpp/include -I cpp/paper -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
 	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -len_control=0 -artifact_prefix=tests/fuzz/regressions/ \
 	  -print_final_stats=1 build/fuzz-corpus tests/fuzz/regressions
 

@@ -5,10 +5,10 @@
 
 #include <chrono>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/robot/experiment.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 
 using namespace qdmp;

@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/orientation_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
 
 int main(int argc, char** argv) {
   using namespace qdmp;

@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 
 int main(int argc, char** argv) {
   using namespace qdmp;

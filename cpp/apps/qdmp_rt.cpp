@@ -12,10 +12,10 @@
 #include <string>
 #include <variant>
 
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/model_json.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/robot/experiment.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/io/model_json.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 #include "qdmp/version.hpp"

@@ -8,7 +8,7 @@
 #include <string>
 #include <variant>
 
-#include "qdmp/model_json.hpp"
+#include "qdmp/io/model_json.hpp"
 #include "qdmp/version.hpp"
 
 namespace {

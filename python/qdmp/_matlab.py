@@ -16,7 +16,7 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from .data import _column, _from_npy, _normalised, _validated_demo
+from ._columns import column as _column, normalised as _normalised
 
 __all__ = ["read_mat", "QUATERNION_NAMES", "POSITION_NAMES"]
 
@@ -67,7 +67,12 @@ def _as_rows(name: str, value: np.ndarray, n: int, width: int, path: str) -> np.
                      f"the {n} time stamps")
 
 
-def read_mat(path: str, time_column: Optional[str], seconds: float) -> Any:
+Columns = Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]
+
+
+def read_mat(path: str, time_column: Optional[str]) -> Tuple[Optional[np.ndarray], Optional[Columns], List[str]]:
+    """The recording in ``path``: ``(table, None, [])`` for a single N x 5 or N x 8 matrix (the NPY layouts),
+    else ``(None, (t, q, y), ignored)`` with y None without positions; ValueError naming what is missing."""
     variables = _variables(path)
     if not variables:
         raise ValueError(f"{path}: holds no numeric variables")
@@ -83,8 +88,7 @@ def read_mat(path: str, time_column: Optional[str], seconds: float) -> Any:
         matrices = [v for v in variables.values() if v.ndim == 2 and min(v.shape) > 1]
         if len(variables) == 1 and len(matrices) == 1:
             table = matrices[0]
-            return _from_npy(table if table.shape[1] in (5, 8) or table.shape[0] not in (5, 8) else table.T, path,
-                             seconds)
+            return (table if table.shape[1] in (5, 8) or table.shape[0] not in (5, 8) else table.T), None, []
         raise ValueError(f"{path}: no time vector among its variables ({', '.join(variables)}): name it t or time, "
                          "or give time_column= (the CLI's --time-column)")
     if len(times) > 1:
@@ -99,7 +103,7 @@ def read_mat(path: str, time_column: Optional[str], seconds: float) -> Any:
                          f"[w, x, y, z] named one of {', '.join(QUATERNION_NAMES)}, or vectors qw, qx, qy, qz")
     y, _ = _block(variables, vectors, n, POSITION_NAMES, ("x", "y", "z"), 3, path, used)
     ignored = [k for k in variables if k not in used]
-    return _validated_demo(path, t, q, y, ignored, seconds)
+    return None, (t, q, y), ignored
 
 
 def _block(variables: Dict[str, np.ndarray], vectors: Dict[str, np.ndarray], n: int, matrix_names: Tuple[str, ...],

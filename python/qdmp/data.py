@@ -43,6 +43,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from . import _core, _files
+from ._columns import COLUMN_NAMES, column as _column
 from ._validate import real_array, seconds_per
 
 __all__ = ["Demo", "default_demo", "load_demo", "from_dataframe", "save_demo", "from_rosbag", "lasa_tangents", "angular_velocity",
@@ -50,20 +51,6 @@ __all__ = ["Demo", "default_demo", "load_demo", "from_dataframe", "save_demo", "
 
 DEMO_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")  # the columns save_demo writes, NPY's (N, 8) layout
 
-# Header names understood for each column, after normalisation (lower case,
-# separators as "_", a unit in brackets dropped); a name also matches by its
-# last two parts ("field.pose.position.x" -> "position_x").
-COLUMN_NAMES: Dict[str, Tuple[str, ...]] = {
-    "t": ("t", "time", "times", "timestamp", "stamp", "header_stamp", "time_s", "sec", "secs", "seconds"),
-    "x": ("x", "px", "pos_x", "position_x", "translation_x", "tx", "p_x"),
-    "y": ("y", "py", "pos_y", "position_y", "translation_y", "ty", "p_y"),
-    "z": ("z", "pz", "pos_z", "position_z", "translation_z", "tz", "p_z"),
-    "qw": ("qw", "w", "q_w", "quat_w", "quaternion_w", "orientation_w", "rotation_w", "ori_w"),
-    "qx": ("qx", "q_x", "quat_x", "quaternion_x", "orientation_x", "rotation_x", "ori_x"),
-    "qy": ("qy", "q_y", "quat_y", "quaternion_y", "orientation_y", "rotation_y", "ori_y"),
-    "qz": ("qz", "q_z", "quat_z", "quaternion_z", "orientation_z", "rotation_z", "ori_z"),
-}
-_COLUMN_OF = {alias: column for column, aliases in COLUMN_NAMES.items() for alias in aliases}
 
 
 @dataclass(frozen=True)
@@ -136,20 +123,6 @@ def lasa_tangents(limit: Optional[int] = None) -> List[Tuple[str, np.ndarray, np
         t = np.asarray(a.t, dtype=float).ravel()
         out.append((name, t - t[0], np.column_stack([a.pos[0], a.pos[1], b.pos[0]]) / 100.0))
     return out
-
-
-def _normalised(name: str) -> str:
-    name = re.sub(r"[\[(].*?[\])]", "", name.strip().lower())  # "t [s]", "time(s)"
-    return re.sub(r"[^a-z0-9]+", "_", name).strip("_")
-
-
-def _column(name: str) -> Optional[str]:
-    """The demo column a header name stands for, or None."""
-    key = _normalised(name)
-    if key in _COLUMN_OF:
-        return _COLUMN_OF[key]
-    parts = key.split("_")
-    return _COLUMN_OF.get("_".join(parts[-2:])) if len(parts) > 2 else None
 
 
 def _columns(where: str, header: List[str], time_column: Optional[str] = None) -> Tuple[Dict[str, int], List[str]]:
@@ -359,7 +332,11 @@ def load_demo(source: Any, *, time_column: Optional[str] = None, time_unit: str 
     if path.endswith(".mat"):
         from ._matlab import read_mat
 
-        return read_mat(path, time_column, seconds)
+        table, columns, ignored = read_mat(path, time_column)
+        if table is not None:
+            return _from_npy(table, path, seconds)
+        t, q, y = columns
+        return _validated_demo(path, t, q, y, ignored, seconds)
     if path.endswith((".bag", ".db3", ".mcap")) or os.path.isdir(path):
         raise ValueError(f"{path}: is a ROS bag: give the topic (qdmp.data.from_rosbag(path, topic), "
                          "qdmp fit --topic NAME)")

@@ -242,9 +242,7 @@ class _DMP:
         modulation and the integrator; it unpickles reset, at the start of a run."""
         if not self._core.trained:
             raise ValueError("dmp: is not trained: an untrained DMP has no model file to pickle; call fit() first")
-        from . import io
-
-        return io.from_json, (io.to_json(self),)
+        return _unpickled, (_core.to_json(self._core),)
 
     @staticmethod
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
@@ -933,3 +931,16 @@ class CartesianDMP(_Positions, _DMP):
                              switch_y_goal=self._vector("goal_change", y_switch),
                              switch_q_goal=_optional_quaternion("goal_change", q_switch, order),
                              filter_gain=_filter_gain(filter_gain))
+
+
+_WRAPPERS = {_core.OrientationDMP: OrientationDMP, _core.PositionDMP: PositionDMP, _core.CartesianDMP: CartesianDMP}
+
+
+def wrap(core: Any) -> Any:
+    """The Python DMP of a C++ one (a loaded model)."""
+    return _WRAPPERS[type(core)]._from_core(core)
+
+
+def _unpickled(text: str) -> Any:
+    """A DMP from its model file's text: pickle's constructor (``__reduce__``)."""
+    return wrap(_core.from_json(text, "pickle"))

@@ -1,5 +1,5 @@
 """Saving and loading trained DMPs: the versioned JSON model format of the C++
-core (``cpp/include/qdmp/model_json.hpp``, described in ``docs/model-format.md``),
+core (``cpp/include/qdmp/io/model_json.hpp``, described in ``docs/model-format.md``),
 so that a model saved here runs unchanged in ``qdmp-rt`` or any C++ program.
 
 ``load`` rejects anything but a valid model with ``ValueError`` naming the
@@ -15,7 +15,7 @@ import os
 from typing import Any, Dict, Union
 
 from . import _core
-from .dmp import CartesianDMP, OrientationDMP, PositionDMP
+from .dmp import CartesianDMP, OrientationDMP, PositionDMP, wrap
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "save", "load", "to_dict", "from_dict", "to_json", "from_json"]
 
@@ -24,18 +24,11 @@ FORMAT_VERSION: int = _core.MODEL_FORMAT_VERSION
 
 AnyDMP = Union[OrientationDMP, PositionDMP, CartesianDMP]
 
-_WRAPPERS = {_core.OrientationDMP: OrientationDMP, _core.PositionDMP: PositionDMP, _core.CartesianDMP: CartesianDMP}
-
-
 def _checked(dmp: Any) -> Any:
     if not isinstance(dmp, (OrientationDMP, PositionDMP, CartesianDMP)):
         raise ValueError(f"dmp: must be a qdmp DMP, got {type(dmp).__name__}")
     dmp._require_fitted()
     return dmp._core
-
-
-def _wrap(core: Any) -> AnyDMP:
-    return _WRAPPERS[type(core)]._from_core(core)  # type: ignore[return-value]
 
 
 def to_json(dmp: AnyDMP) -> str:
@@ -47,7 +40,7 @@ def from_json(text: str, where: str = "model") -> AnyDMP:
     """The DMP of a model file's text; ValueError (naming ``where``) for anything else."""
     if not isinstance(text, str):
         raise ValueError(f"{where}: must be JSON text (str), got {type(text).__name__}")
-    return _wrap(_core.from_json(text, where))
+    return wrap(_core.from_json(text, where))
 
 
 def to_dict(dmp: AnyDMP) -> Dict[str, Any]:

@@ -17,7 +17,7 @@ Functions that the paper defines for unit quaternions (``log``, ``error``,
 quaternion whose norm is farther than ``UNIT_NORM_TOLERANCE`` from 1, and
 every function rejects NaN and Inf. Every function takes single values or stacks (a single value broadcasts
 against a stack) and returns a single value or a stack accordingly. The maths
-is in C++ (``cpp/include/qdmp/quaternion.hpp``).
+is in C++ (``cpp/include/qdmp/lie/quaternion.hpp``).
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/model_json.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/io/model_json.hpp"
 #include "qdmp/version.hpp"
 
 namespace py = pybind11;

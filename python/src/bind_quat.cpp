@@ -4,7 +4,7 @@
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace py = pybind11;
 using namespace qdmp;

@@ -4,7 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include "qdmp/robot/experiment.hpp"
+#include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"

@@ -3,7 +3,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
-#include "qdmp/sim.hpp"
+#include "qdmp/paper/sim.hpp"
 
 namespace py = pybind11;
 using namespace qdmp;

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "qdmp/basis.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/dmp/basis.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace qdmp::test {
 

@@ -5,14 +5,14 @@
 #include <cstddef>
 #include <vector>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 #ifdef QDMP_WITH_ROBOT
-#include "qdmp/robot/experiment.hpp"
+#include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/rt_loop.hpp"
 #endif
-#include "qdmp/sim.hpp"
+#include "qdmp/paper/sim.hpp"
 
 // Every heap allocation of this binary goes through malloc, calloc or realloc
 // (operator new and Eigen's aligned_malloc call malloc), so counting them here

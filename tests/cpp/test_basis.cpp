@@ -7,10 +7,10 @@
 #include <random>
 
 #include "helpers.hpp"
-#include "qdmp/basis.hpp"
-#include "qdmp/finite_difference.hpp"
-#include "qdmp/inline_exp.hpp"
-#include "qdmp/phase.hpp"
+#include "qdmp/dmp/basis.hpp"
+#include "qdmp/lie/finite_difference.hpp"
+#include "qdmp/dmp/inline_exp.hpp"
+#include "qdmp/dmp/phase.hpp"
 
 using namespace qdmp;
 

@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "helpers.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 
 using namespace qdmp;
 using qdmp::test::max_step;

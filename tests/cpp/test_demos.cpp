@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "helpers.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/position_dmp.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
 
 namespace qdmp {
 namespace {

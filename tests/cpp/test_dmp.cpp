@@ -5,10 +5,10 @@
 #include <cstdio>
 
 #include "helpers.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/position_dmp.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
 
 using namespace qdmp;
 using qdmp::test::kFig6Goal;

@@ -7,10 +7,10 @@
 #include <random>
 
 #include "helpers.hpp"
-#include "qdmp/finite_difference.hpp"
-#include "qdmp/forcing_table.hpp"
-#include "qdmp/integrator.hpp"
-#include "qdmp/phase.hpp"
+#include "qdmp/lie/finite_difference.hpp"
+#include "qdmp/dmp/forcing_table.hpp"
+#include "qdmp/dmp/integrator.hpp"
+#include "qdmp/dmp/phase.hpp"
 
 using namespace qdmp;
 

@@ -10,8 +10,8 @@
 #include <string>
 
 #include "helpers.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 
 using namespace qdmp;
 using qdmp::test::kFig6Goal;

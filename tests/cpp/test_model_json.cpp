@@ -11,8 +11,8 @@
 #include <string>
 
 #include "helpers.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/model_json.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/io/model_json.hpp"
 
 using namespace qdmp;
 using Json = nlohmann::json;

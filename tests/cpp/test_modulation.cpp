@@ -6,10 +6,10 @@
 #include <cstdio>
 
 #include "helpers.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/position_dmp.hpp"
-#include "qdmp/sim.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
+#include "qdmp/paper/sim.hpp"
 
 using namespace qdmp;
 using qdmp::test::kFig6Goal;

@@ -7,8 +7,8 @@
 #include <future>
 #include <thread>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 
 using namespace qdmp;
 

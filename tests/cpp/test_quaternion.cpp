@@ -6,8 +6,8 @@
 #include <Eigen/LU>
 
 #include "helpers.hpp"
-#include "qdmp/finite_difference.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/finite_difference.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 using namespace qdmp;
 using qdmp::test::fixtures;

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "helpers.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/robot/experiment.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/robot/rt_loop.hpp"

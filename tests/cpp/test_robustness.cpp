@@ -6,9 +6,9 @@
 #include <limits>
 
 #include "helpers.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/sim.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/paper/sim.hpp"
 
 using namespace qdmp;
 

@@ -9,9 +9,9 @@
 #include <random>
 
 #include "helpers.hpp"
-#include "qdmp/model_json.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/ude_stability.hpp"
+#include "qdmp/io/model_json.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/ude_stability.hpp"
 
 namespace qdmp {
 namespace {

@@ -17,10 +17,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
-#include "qdmp/model_json.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
+#include "qdmp/io/model_json.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace {
 

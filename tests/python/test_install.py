@@ -22,8 +22,12 @@ def test_the_wheel_carries_the_cpp_package_and_the_cli_prints_where():
     prefix = run.stdout.strip()
     assert prefix == qdmp.cmake_dir() == os.path.dirname(os.path.abspath(qdmp.__file__))
     for part in ("lib/cmake/qdmp/qdmpConfig.cmake", "lib/cmake/qdmp/qdmpConfigVersion.cmake",
-                 "include/qdmp/dmp.hpp", "include/qdmp/model_json.hpp", "include/qdmp/version.hpp"):
+                 "include/qdmp/dmp/dmp.hpp", "include/qdmp/io/model_json.hpp", "include/qdmp/version.hpp"):
         assert os.path.isfile(os.path.join(prefix, part)), part
+    # the library only: the paper's application (cpp/paper) is not installed
+    assert not os.path.exists(os.path.join(prefix, "include", "qdmp", "paper"))
+    installed = [f for _, _, files in os.walk(os.path.join(prefix, "include")) for f in files]
+    assert not {"kinesthetic_demo.hpp", "sim.hpp", "experiment.hpp"} & set(installed)
     version = open(os.path.join(prefix, "include/qdmp/version.hpp"), encoding="utf-8").read()
     assert f'"{qdmp.__version__}"' in version
 

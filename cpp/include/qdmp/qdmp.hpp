@@ -1,23 +1,27 @@
-// Everything of the qdmp core (Eigen and nlohmann-json only) in one include.
+// Everything of the qdmp core (Eigen and nlohmann-json only) in one include,
+// layer by layer: the basics, the Lie-group maths (lie/), the DMP systems and
+// their runner (dmp/), the model file (io/). The robot part is qdmp/robot/.
 #pragma once
 
-#include "qdmp/basis.hpp"
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/demo_samples.hpp"
-#include "qdmp/dmp.hpp"
 #include "qdmp/errors.hpp"
-#include "qdmp/finite_difference.hpp"
-#include "qdmp/integrator.hpp"
-#include "qdmp/kinesthetic_demo.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/model_json.hpp"
-#include "qdmp/modulation.hpp"
-#include "qdmp/options.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/phase.hpp"
-#include "qdmp/position_dmp.hpp"
-#include "qdmp/quaternion.hpp"
-#include "qdmp/sim.hpp"
+#include "qdmp/ownership.hpp"
 #include "qdmp/types.hpp"
-#include "qdmp/ude_stability.hpp"
 #include "qdmp/version.hpp"
+
+#include "qdmp/lie/finite_difference.hpp"
+#include "qdmp/lie/quaternion.hpp"
+
+#include "qdmp/dmp/basis.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/demo_samples.hpp"
+#include "qdmp/dmp/dmp.hpp"
+#include "qdmp/dmp/integrator.hpp"
+#include "qdmp/dmp/modulation.hpp"
+#include "qdmp/dmp/options.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/phase.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
+#include "qdmp/dmp/ude_stability.hpp"
+
+#include "qdmp/io/model_json.hpp"

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/quaternion.hpp"
 #include "qdmp/robot/kinematics.hpp"
 
 namespace qdmp::robot {

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "qdmp/ownership.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace qdmp::robot {
 

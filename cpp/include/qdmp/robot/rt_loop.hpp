@@ -10,11 +10,11 @@
 #include <csignal>
 #include <string>
 
-#include "qdmp/cartesian_dmp.hpp"
-#include "qdmp/orientation_dmp.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
-#include "qdmp/safe_file.hpp"
+#include "qdmp/io/safe_file.hpp"
 
 namespace qdmp::robot {
 

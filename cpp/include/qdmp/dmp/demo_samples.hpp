@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace qdmp {
 

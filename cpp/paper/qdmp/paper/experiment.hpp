@@ -3,7 +3,7 @@
 // tests, the benchmarks and the Python bindings.
 #pragma once
 
-#include "qdmp/kinesthetic_demo.hpp"
+#include "qdmp/paper/kinesthetic_demo.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 

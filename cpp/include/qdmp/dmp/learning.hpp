@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "qdmp/basis.hpp"
+#include "qdmp/dmp/basis.hpp"
 #include "qdmp/errors.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/options.hpp"
+#include "qdmp/dmp/options.hpp"
 
 namespace qdmp {
 

@@ -38,12 +38,12 @@
 #include <vector>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/integrator.hpp"
+#include "qdmp/dmp/integrator.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/modulation.hpp"
-#include "qdmp/options.hpp"
+#include "qdmp/dmp/modulation.hpp"
+#include "qdmp/dmp/options.hpp"
 #include "qdmp/ownership.hpp"
-#include "qdmp/phase.hpp"
+#include "qdmp/dmp/phase.hpp"
 
 namespace qdmp {
 

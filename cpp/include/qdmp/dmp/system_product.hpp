@@ -11,8 +11,8 @@
 #include <algorithm>
 #include <utility>
 
-#include "qdmp/dmp.hpp"
-#include "qdmp/modulation.hpp"
+#include "qdmp/dmp/dmp.hpp"
+#include "qdmp/dmp/modulation.hpp"
 
 namespace qdmp {
 

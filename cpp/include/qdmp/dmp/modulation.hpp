@@ -5,8 +5,8 @@
 #include <string>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/options.hpp"
-#include "qdmp/phase.hpp"
+#include "qdmp/dmp/options.hpp"
+#include "qdmp/dmp/phase.hpp"
 
 namespace qdmp {
 

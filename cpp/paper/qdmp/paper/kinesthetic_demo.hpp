@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/lie/quaternion.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {

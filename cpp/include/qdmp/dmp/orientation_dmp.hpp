@@ -17,17 +17,17 @@
 #include <type_traits>
 #include <vector>
 
-#include "qdmp/basis.hpp"
-#include "qdmp/demo_samples.hpp"
-#include "qdmp/forcing_table.hpp"
-#include "qdmp/dmp.hpp"
-#include "qdmp/learning.hpp"
+#include "qdmp/dmp/basis.hpp"
+#include "qdmp/dmp/demo_samples.hpp"
+#include "qdmp/dmp/forcing_table.hpp"
+#include "qdmp/dmp/dmp.hpp"
+#include "qdmp/dmp/learning.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/modulation.hpp"
-#include "qdmp/options.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/dmp/modulation.hpp"
+#include "qdmp/dmp/options.hpp"
+#include "qdmp/lie/quaternion.hpp"
 #include "qdmp/types.hpp"
-#include "qdmp/ude_stability.hpp"
+#include "qdmp/dmp/ude_stability.hpp"
 
 namespace qdmp {
 

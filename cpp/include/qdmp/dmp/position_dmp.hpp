@@ -7,14 +7,14 @@
 #include <string>
 #include <vector>
 
-#include "qdmp/basis.hpp"
-#include "qdmp/demo_samples.hpp"
-#include "qdmp/dmp.hpp"
-#include "qdmp/forcing_table.hpp"
-#include "qdmp/learning.hpp"
+#include "qdmp/dmp/basis.hpp"
+#include "qdmp/dmp/demo_samples.hpp"
+#include "qdmp/dmp/dmp.hpp"
+#include "qdmp/dmp/forcing_table.hpp"
+#include "qdmp/dmp/learning.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/modulation.hpp"
-#include "qdmp/options.hpp"
+#include "qdmp/dmp/modulation.hpp"
+#include "qdmp/dmp/options.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {

@@ -13,7 +13,7 @@
 #include <mutex>
 #include <vector>
 
-#include "qdmp/basis.hpp"
+#include "qdmp/dmp/basis.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {

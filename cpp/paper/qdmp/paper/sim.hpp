@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/quaternion.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/lie/quaternion.hpp"
 
 namespace qdmp {
 

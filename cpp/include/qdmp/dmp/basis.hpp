@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "qdmp/errors.hpp"
-#include "qdmp/inline_exp.hpp"
+#include "qdmp/dmp/inline_exp.hpp"
 #include "qdmp/limits.hpp"
 
 namespace qdmp {

@@ -6,10 +6,10 @@
 #include <optional>
 #include <vector>
 
-#include "qdmp/dmp.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/position_dmp.hpp"
-#include "qdmp/system_product.hpp"
+#include "qdmp/dmp/dmp.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
+#include "qdmp/dmp/system_product.hpp"
 
 namespace qdmp {
 

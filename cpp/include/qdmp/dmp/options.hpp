@@ -8,9 +8,9 @@
 #include <optional>
 #include <string>
 
-#include "qdmp/basis.hpp"
+#include "qdmp/dmp/basis.hpp"
 #include "qdmp/errors.hpp"
-#include "qdmp/phase.hpp"
+#include "qdmp/dmp/phase.hpp"
 
 namespace qdmp {
 

@@ -32,13 +32,13 @@
 #include <variant>
 #include <vector>
 
-#include "qdmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/cartesian_dmp.hpp"
 #include "qdmp/errors.hpp"
 #include "qdmp/limits.hpp"
-#include "qdmp/safe_file.hpp"
+#include "qdmp/io/safe_file.hpp"
 #include "qdmp/version.hpp"
-#include "qdmp/orientation_dmp.hpp"
-#include "qdmp/position_dmp.hpp"
+#include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/position_dmp.hpp"
 
 namespace qdmp {
 
