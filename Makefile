@@ -39,13 +39,15 @@ test-cpp: system-deps venv
 # C++ programs outside the tree (tests/consumer and examples/cpp) built as a
 # user builds theirs: against the C++ package of the venv's wheel, found with
 # find_package(qdmp) on CMAKE_PREFIX_PATH=$(python -m qdmp --cmake-dir); the
-# Python tests run them on models saved from Python.
+# Python tests run them on models saved from Python. At -O1, as the gtest
+# suites: the same IEEE arithmetic as -O3 (their rollouts equal the -O3
+# wheel's to the bit), compiled faster.
 test-consumer: test-cpp
 	@$(MAKE) --no-print-directory consumer-build
 
 consumer-build: install
 	$(CMAKE_CONFIGURE) -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_PREFIX_PATH=$$($(PY) -m qdmp --cmake-dir)
+	  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_PREFIX_PATH=$$($(PY) -m qdmp --cmake-dir)
 	$(CMAKE) --build build/consumer -j$(JOBS)
 
 # The C++ API reference, from the header comments (Doxygen, from Debian), in
