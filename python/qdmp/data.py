@@ -7,7 +7,7 @@ moving.
 
 Demo files, one sample a row (docs/guide.md):
 
-* CSV or TSV (any delimiter of ``,``, tab, ``;``; a UTF-8 byte-order mark is
+* CSV or TSV (any delimiter of ``,``, tab, ``;`` or spaces; a UTF-8 byte-order mark is
   fine) with a header line naming the columns, in any order: ``t``, ``qw``,
   ``qx``, ``qy``, ``qz`` and optionally ``x``, ``y``, ``z``. Common other
   names are understood (``time``, ``stamp``, ``w``, ``quat_w``,
@@ -201,11 +201,14 @@ def _from_npy(table: np.ndarray, where: str, seconds: float = 1.0) -> Demo:
     return _validated_demo(where, table[:, 0], q, table[:, 1:4], [], seconds)
 
 
-def _delimiter(line: str) -> str:
+def _delimiter(line: str) -> Optional[str]:
+    """The field separator of a table by its first line; None for runs of spaces (numpy.savetxt's default)."""
     if "\t" in line:
         return "\t"
     if ";" in line and "," not in line:
         return ";"
+    if "," not in line and len(line.split()) > 1:
+        return None
     return ","
 
 
@@ -235,7 +238,8 @@ def _from_text(path: str, time_column: Optional[str], seconds: float) -> Demo:
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise ValueError(f"{path}: is empty (or its first line is): a demo file starts with a header line")
-    rows = list(csv.reader(lines, delimiter=_delimiter(lines[0])))
+    delimiter = _delimiter(lines[0])
+    rows = [line.split() for line in lines] if delimiter is None else list(csv.reader(lines, delimiter=delimiter))
     headerless = _numbers(rows[0])
     if headerless and time_column is not None:
         raise ValueError(f"time_column: {path} has no header line (its first line is numbers), so no column names")

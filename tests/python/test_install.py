@@ -49,6 +49,20 @@ def test_a_consumer_configured_without_a_build_type_is_told_the_core_needs_optim
     assert release.returncode == 0 and "CMAKE_BUILD_TYPE" not in release.stderr, release.stderr
 
 
+def test_the_robot_component_is_found_too(tmp_path):
+    (tmp_path / "src").mkdir()
+    (tmp_path / "src" / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.18)\nproject(arm CXX)\n"
+        "find_package(qdmp 0.3 REQUIRED COMPONENTS core robot)\n"
+        "get_target_property(libs qdmp::robot INTERFACE_LINK_LIBRARIES)\nmessage(STATUS \"robot links: ${libs}\")\n")
+    cmake = os.path.join(os.path.dirname(sys.executable), "cmake")
+    run = subprocess.run([cmake if os.path.exists(cmake) else "cmake", "-S", str(tmp_path / "src"), "-B",
+                          str(tmp_path / "b"), "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_PREFIX_PATH={qdmp.cmake_dir()}"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "robot links: qdmp::core" in run.stdout and "orocos-kdl" in run.stdout
+
+
 def test_the_cpp_api_reference_builds_without_a_warning(tmp_path):
     doxygen = shutil.which("doxygen")
     if doxygen is None:

@@ -83,6 +83,17 @@ def test_the_sensitivity_scenario_runs_without_the_lasa_extra(tmp_path, recordin
     json.loads((tmp_path / "metrics.json").read_text())
 
 
+def test_a_demo_the_classic_formulation_refuses_leaves_its_scenarios_out_with_the_reason(tmp_path):
+    t = np.linspace(0.0, 1.0, 201)
+    s = t ** 3 * (10 - 15 * t + 6 * t ** 2)
+    screw = quat.exp(np.outer(np.pi * 1.2 * s, [0.0, 0.0, 1.0]))  # 432 deg about z: past a full turn
+    result = scenarios.reproduce(str(tmp_path), qdmp.data.Demo(t=t, q=screw), name="screw.csv",
+                                 only=["case1", "tau2"], plots=False, log=lambda line: None)
+    assert result.scenarios == [] and set(result.skipped) == {"case1", "tau2"}
+    assert "its DMP refuses this demo: q: turns" in result.skipped["case1"]
+    assert "## Left out" in (tmp_path / "report.md").read_text()
+
+
 def test_reproduce_refuses_what_is_not_a_demo(tmp_path):
     with pytest.raises(ValueError, match="demo: must be a qdmp.data.Demo"):
         scenarios.reproduce(str(tmp_path), np.zeros((10, 5)))

@@ -135,10 +135,11 @@ def test_a_rostopic_echo_csv_picks_its_time_column(tmp_path, demo, capsys):
 # -- header-less CSV -------------------------------------------------------------
 
 @pytest.mark.parametrize("positions", [True, False])
-def test_a_header_less_csv_is_read_in_the_documented_column_order(tmp_path, demo, positions):
+@pytest.mark.parametrize("delimiter", [",", "\t", " "])
+def test_a_header_less_csv_is_read_in_the_documented_column_order(tmp_path, demo, positions, delimiter):
     table = np.column_stack([demo.t, demo.y, demo.q] if positions else [demo.t, demo.q])
-    path = tmp_path / "plain.csv"
-    np.savetxt(path, table, delimiter=",", fmt="%.17g")
+    path = tmp_path / "plain.txt"
+    np.savetxt(path, table, delimiter=delimiter, fmt="%.17g")  # " ": numpy.savetxt's default
     back = load_demo(path)
     assert np.array_equal(back.t, demo.t) and np.array_equal(back.q, demo.q)
     assert (back.y is not None) == positions and (not positions or np.array_equal(back.y, demo.y))

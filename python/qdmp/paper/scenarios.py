@@ -484,7 +484,8 @@ def reproduce(out: str = "results", demo: Optional[Demo] = None, *, name: Option
     """The paper's simulation study, written to ``out`` (``report.md``, ``metrics.json``, the figures), as
     ``qdmp reproduce`` runs it: on the embedded demo, or on ``demo`` (a ``qdmp.data.Demo``, e.g. from
     ``qdmp.load_demo``; ``name``: its source, for the report). A user's demo runs every scenario that
-    applies to it (not those of :data:`USER_DEMO_LEAVES_OUT`), resampled to a uniform step of its median
+    applies to it (not those of :data:`USER_DEMO_LEAVES_OUT`, nor one whose DMP refuses the demo, as the
+    classic formulation refuses a motion of a full turn or more), resampled to a uniform step of its median
     interval where it is not uniform; the goals of case 2 and fig. 6 are then derived from the demo. A
     scenario that cannot run (the LASA extra missing) is left out with the reason, in the report, in
     ``metrics.json`` (a record ``{"scenario": name, "skipped": reason}``) and in the verdict of every
@@ -517,6 +518,13 @@ def reproduce(out: str = "results", demo: Optional[Demo] = None, *, name: Option
         except RuntimeError as exc:  # an optional dependency missing: said where it is read
             skipped[n] = str(exc)
             log(f"[{n}] left out: {exc}")
+            continue
+        except ValueError as exc:
+            if ctx.user_demo is None:  # the embedded demo fits every scenario: this is a defect, not a demo
+                raise
+            # A user's demo a scenario's DMP cannot take (Ude's (8) refuses a motion of a full turn or more).
+            skipped[n] = f"its DMP refuses this demo: {exc}"
+            log(f"[{n}] left out: {skipped[n]}")
             continue
         seconds = time.perf_counter() - start
         done.append((n, SCENARIOS[n].__doc__ or n, outcome, seconds))
