@@ -154,6 +154,15 @@ def _trained_tau(dmp: Any) -> float:
     return float(model.position.tau if hasattr(model, "position") else model.tau)
 
 
+def _continuous_toward(q: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """A recording's quaternions with one sign along the path, ending in the goal's hemisphere (as a fit
+    makes them: a recorder's sign flips are not motion)."""
+    from . import quat
+
+    q = quat.make_continuous(q)
+    return q if q[-1] @ goal >= 0.0 else -q
+
+
 def _run_times(demo: Any, dmp: Any) -> np.ndarray:
     """A demo's times from 0, stretched to the run's tau."""
     t = time_vector("demo.t", demo.t)
@@ -638,7 +647,7 @@ class OrientationDMP(_DMP):
         from .data import Demo
 
         self._require_fitted()
-        q = quat.make_continuous(_stack("demo.q", demo.q, len(demo.t), 4))
+        q = _continuous_toward(_stack("demo.q", demo.q, len(demo.t), 4), self.model.goal)
         e = quat.error(self.model.goal, q) * self.goal_scale(self.goal)
         return Demo(t=_run_times(demo, self), q=quat.from_error(self.goal, e))
 
@@ -874,7 +883,7 @@ class CartesianDMP(_Positions, _DMP):
         self._require_fitted()
         t = _run_times(demo, self)
         y = _rows("demo.y", demo.y, len(t))
-        q = quat.make_continuous(_stack("demo.q", demo.q, len(t), 4))
+        q = _continuous_toward(_stack("demo.q", demo.q, len(t), 4), self.model.orientation.goal)
         s_y, s_q = self.goal_scale(self.y_goal, self.q_goal)
         y0 = np.asarray(self.model.position.y0)
         e = quat.error(self.model.orientation.goal, q) * s_q

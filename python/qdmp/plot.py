@@ -90,8 +90,8 @@ def trajectory(rollout: Any, demo: Any = None, *, dmp: Any = None, goal: Any = N
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.6 * len(panels) + 0.8), sharex=True, squeeze=False)
     g = None if q is None else quat.normalize(goal if goal is not None else q[-1])
     for ax, panel in zip(axes[:, 0], panels):
-        # The demo is drawn last, dashed: where the rollout follows it, both show.
-        for source, style in ((rollout, dict(linewidth=1.6)), (demo, dict(linestyle="--", linewidth=1.4))):
+        # The demo is drawn last, dashed, wide and pale: where the rollout follows it, both show.
+        for source, style in ((rollout, dict(linewidth=1.4)), (demo, dict(linestyle="--", linewidth=2.6, alpha=0.5))):
             if source is None:
                 continue
             t = np.asarray(source.t, dtype=float)

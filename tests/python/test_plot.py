@@ -94,12 +94,15 @@ def test_a_raw_recording_is_drawn_from_zero_without_sign_jumps(fitted):
     flipped[::7] *= -1.0  # a recorder that flips the sign now and then
     raw = qdmp.data.Demo(t=demo.t + 1.7e9, q=flipped, y=demo.y)
     o = qdmp.OrientationDMP(20).fit(demo.t, demo.q)
-    fig = plot.trajectory(o.rollout(dt=0.01), raw)
-    for ax in fig.get_axes():
-        for line in _lines(ax):
-            assert line.get_xdata()[0] == 0.0
-            assert np.abs(np.diff(line.get_ydata())).max() < 0.2
-    plot.close(fig)
+    for dmp in (None, o):  # drawn as it is, and scaled to the run (the DMP's own: the recording itself)
+        fig = plot.trajectory(o.rollout(dt=0.01), raw, dmp=dmp, goal=o.model.goal)
+        for ax in fig.get_axes():
+            for line in _lines(ax):
+                assert line.get_xdata()[0] == 0.0
+                assert np.abs(np.diff(line.get_ydata())).max() < 0.2
+        error = _lines(fig.get_axes()[1])
+        assert max(abs(line.get_ydata()[-1]) for line in error[3:]) < 1e-9  # the recording ends at its goal
+        plot.close(fig)
 
 
 def test_goal_scale_of_the_position_dmp_follows_the_degenerate_scaling_policy(fitted):
