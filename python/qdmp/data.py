@@ -321,6 +321,9 @@ def load_demo(source: Any, *, time_column: Optional[str] = None, time_unit: str 
     seconds = seconds_per(time_unit)
     if _is_frame(source):
         return from_dataframe(source, time_column=time_column, time_unit=time_unit)
+    if not isinstance(source, (str, os.PathLike)):
+        raise ValueError(f"source: must be a file path or a pandas DataFrame, got {type(source).__name__} "
+                         "(arrays go to fit directly; another table library: convert it with .to_pandas())")
     path = os.fspath(source)
     _require_regular_file(path)
     if path.endswith(".npy"):

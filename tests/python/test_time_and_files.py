@@ -223,3 +223,5 @@ def test_dataframes_by_column_names_or_with_the_time_as_index(tmp_path, demo):
         load_demo(frame.assign(qw=["x"] * len(demo.t)))
     with pytest.raises(ValueError, match="frame: must be a pandas DataFrame"):
         qdmp.data.from_dataframe(np.zeros((3, 5)))
+    with pytest.raises(ValueError, match="source: must be a file path or a pandas DataFrame, got ndarray"):
+        load_demo(np.zeros((3, 5)))
