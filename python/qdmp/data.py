@@ -379,8 +379,9 @@ def from_rosbag(path: Union[str, os.PathLike], topic: str, *, frame: Optional[st
 
 def save_demo(demo: Demo, path: Union[str, os.PathLike]) -> None:
     """Writes a demo as CSV (header ``t,x,y,z,qw,qx,qy,qz``, or ``t,qw,qx,qy,qz``
-    without positions) or NPY (the layouts :func:`load_demo` reads), by the extension."""
-    columns = [demo.t[:, None]] + ([demo.y] if demo.y is not None else []) + [demo.q]
+    without positions) or NPY (the layouts :func:`load_demo` reads), by the extension; the times are the
+    recording's own, ``t + time_offset``, so that loading the file gives the demo back."""
+    columns = [(demo.t + demo.time_offset)[:, None]] + ([demo.y] if demo.y is not None else []) + [demo.q]
     table = np.hstack(columns)
     path = os.fspath(path)
     if path.endswith(".npy"):

@@ -94,6 +94,11 @@ def test_every_source_starts_at_zero_and_keeps_the_offset(tmp_path, demo):
     assert back.time_offset == pytest.approx(EPOCH, abs=1e-3) and back.t[-1] == pytest.approx(demo.t[-1], abs=1e-6)
     with pytest.raises(ValueError, match=r"ms.csv: t: samples are 5 s apart .*milliseconds"):
         load_demo(tmp_path / "ms.csv")
+    # saved again, the stamps are the recording's own: loaded, the same demo and offset
+    again = load_demo(tmp_path / "abs.csv")
+    save_demo(again, tmp_path / "again.csv")
+    twice = load_demo(tmp_path / "again.csv")
+    assert twice.time_offset == again.time_offset and np.abs(twice.t - again.t).max() < 1e-6
 
 
 ROSTOPIC_HEADER = ("%time,field.header.seq,field.header.stamp,field.header.frame_id,field.pose.position.x,"
