@@ -265,6 +265,7 @@ CASES = {
     "mat-no-time": lambda: _mat({"stamp_ms": np.arange(5.0), "q": np.tile([1.0, 0, 0, 0], (5, 1))}),
     "mat-no-quaternions": lambda: _mat({"t": np.arange(5.0) * 0.01, "p": np.zeros((5, 3))}),
     "frame-not-numeric": lambda: _frame(qw=["x"] * 101),
+    "demo-source": lambda: qdmp.load_demo(np.zeros((5, 5))),
     "load-field": lambda: qdmp.io.from_dict({"format": "qdmp-model", "version": 1, "kind": "orientation"}),
     "load-key-twice": lambda: qdmp.io.from_json(qdmp.io.to_json(_fitted()).replace('"tau":', '"tau": 2.0, "tau":', 1)),
     "quat-shape": lambda: quat.log(np.zeros((2, 3))),
