@@ -93,11 +93,13 @@ test-sanitize: system-deps venv
 # ASan and UBSan, for FUZZ_SECONDS (inputs up to 4 KiB); the
 # corpus is kept in build/fuzz-corpus, crashes land in tests/fuzz/regressions/.
 FUZZ_SECONDS ?= 60
-fuzz: system-deps
+fuzz: system-deps venv
 	@$(MAKE) --no-print-directory system-deps APT_PACKAGES="clang libclang-rt-14-dev"
 	mkdir -p build/fuzz-corpus tests/fuzz/regressions
+	$(CMAKE) -S . -B build/fuzz-config -DQDMP_BUILD_ROBOT=OFF -DQDMP_BUILD_ROLLOUT=OFF > /dev/null  # qdmp/version.hpp
 	clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	  -I cpp/include -I cpp/paper -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp -o build/fuzz_dmp
+	  -I cpp/include -I cpp/paper -I build/fuzz-config/include -I /usr/include/eigen3 tests/fuzz/fuzz_dmp.cpp \
+	  -o build/fuzz_dmp
 	build/fuzz_dmp -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -len_control=0 -artifact_prefix=tests/fuzz/regressions/ \
 	  -print_final_stats=1 build/fuzz-corpus tests/fuzz/regressions
 
