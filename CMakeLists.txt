@@ -162,7 +162,8 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_integrator.cpp
     tests/cpp/test_step_paths.cpp
     tests/cpp/test_turns.cpp
-    tests/cpp/test_demos.cpp)
+    tests/cpp/test_demos.cpp
+    tests/cpp/test_rhythmic.cpp)
   if(QDMP_BUILD_ROBOT)
     list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
   endif()
@@ -218,4 +219,6 @@ if(QDMP_BUILD_BENCH)
   target_link_libraries(qdmp_step_instructions PRIVATE qdmp::core qdmp_paper)
   add_executable(qdmp_step_instructions_cartesian bench/step_instructions_cartesian.cpp)
   target_link_libraries(qdmp_step_instructions_cartesian PRIVATE qdmp::core qdmp_paper)
+  add_executable(qdmp_step_instructions_rhythmic bench/step_instructions_rhythmic.cpp)
+  target_link_libraries(qdmp_step_instructions_rhythmic PRIVATE qdmp::core)
 endif()

@@ -35,8 +35,8 @@ const char* kHelp =
     "\n"
     "options:\n"
     "  --model FILE.json         run a saved model (orientation: the flange position is held;\n"
-    "                            cartesian: 3-D positions and orientation), starting from the IK\n"
-    "                            solution of the model's start pose\n"
+    "                            cartesian: 3-D positions and orientation; discrete or rhythmic),\n"
+    "                            starting from the IK solution of the model's start pose\n"
     "  --position x,y,z          orientation models: the flange position held, m (default: where the\n"
     "                            IK seed puts the flange)\n"
     "  --urdf FILE --base LINK --tip LINK\n"
@@ -44,7 +44,7 @@ const char* kHelp =
     "  --q-init q1,...,qn        IK seed, rad (default: the experiment's seed on the LWR4+, else the\n"
     "                            middle of each joint's range)\n"
     "  --formulation error|ude   orientation DMP formulation of the embedded experiment (default error)\n"
-    "  --duration SECONDS        run length (default: the model's tau)\n"
+    "  --duration SECONDS        run length (default: the model's tau; rhythmic: 5 periods)\n"
     "  --period SECONDS          control period (default 0.001)\n"
     "  --free-run                do not sleep between cycles (timing only measures compute)\n"
     "  --no-realtime             do not try mlockall / SCHED_FIFO\n"
@@ -185,7 +185,9 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
   LoopConfig config = o.config;
   config.servo_time_constant = o.servo;  // the limits allow for the simulated servo's lag
   dmp.reset();
-  config.duration = o.duration ? *o.duration : dmp.tau();
+  // A discrete run lasts its tau; a rhythmic one (tau = period / 2 pi) its rollout's periods.
+  const double whole = Dmp::kPeriodic ? kRhythmicRolloutCycles * 2.0 * kPi * dmp.tau() : dmp.tau();
+  config.duration = o.duration ? *o.duration : whole;
   // A run longer than the log keeps its last kMaxLogRows cycles.
   const bool ring = rollout_samples(config.period, config.duration) > kMaxLogRows;
   if (ring) config.log_capacity = kMaxLogRows;
@@ -295,7 +297,23 @@ int main(int argc, char** argv) {
       const std::string what = o.model_path + " (cartesian, " + formulation_name(m.orientation.formulation) + ")";
       return run(*cartesian, o, arm, q_start, what.c_str());
     }
-    throw InvalidArgument(o.model_path, "holds a position model; qdmp-rt runs orientation or Cartesian models");
+    if (auto* rhythmic = std::get_if<RhythmicOrientationDMP>(&model)) {
+      const JointVector q_start = start_joints(arm, Pose{held_position, rhythmic->model().q0}, q_seed);
+      return run(*rhythmic, o, arm, q_start, (o.model_path + " (rhythmic orientation; flange position held)").c_str());
+    }
+    if (auto* rhythmic = std::get_if<RhythmicCartesianDMP>(&model)) {
+      if (o.position) throw InvalidArgument("position", "a Cartesian model has its own positions; --position is for "
+                                                        "orientation models");
+      if (rhythmic->system().dims() != 3)
+        throw InvalidArgument(o.model_path, "holds a rhythmic Cartesian model of " +
+                                                std::to_string(rhythmic->system().dims()) +
+                                                "-D positions; the arm needs 3-D positions");
+      const RhythmicCartesianModel& m = rhythmic->model();
+      const JointVector q_start = start_joints(arm, Pose{m.position.y0.head<3>(), m.orientation.q0}, q_seed);
+      return run(*rhythmic, o, arm, q_start, (o.model_path + " (rhythmic cartesian)").c_str());
+    }
+    throw InvalidArgument(o.model_path, std::string("holds a ") + kind_name(model) +
+                                            " model; qdmp-rt runs orientation or Cartesian models, discrete or rhythmic");
   } catch (const InvalidArgument& e) {
     std::fprintf(stderr, "qdmp-rt: %s\n", e.what());
     return 2;

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_dmp.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
 #ifdef QDMP_WITH_ROBOT
 #include "qdmp/paper/experiment.hpp"
@@ -118,6 +120,40 @@ TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
   EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) cart.step(1e-3, cin); }), 0);
 }
 
+// Rhythmic steps with every modulation on and the filter moving anchor,
+// amplitude and period.
+TEST(Allocation, RhythmicStepsAllocateNothing) {
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(801, 0.0, 4.0);
+  RowMatrix y(801, 3);
+  QuatStack q(801, 4);
+  for (Eigen::Index k = 0; k < 801; ++k) {
+    const double a = 2.0 * kPi * t[k];
+    y.row(k) << 0.1 * std::sin(a), 0.05 * std::sin(2.0 * a), 0.02 * std::cos(a);
+    q.row(k) = quat::exp(Vec3(0.2 * std::sin(a), 0.1 * std::cos(a), 0.05)).transpose();
+  }
+  for (Stop stop : {Stop::None, Stop::Phase, Stop::Tau}) {
+    RhythmicPositionDMP position;
+    position.fit(t, y);
+    position.set_modulation(everything_on(stop));
+    position.reset();
+    position.set_goal({Eigen::Vector3d(0.1, 0.0, 0.0), Eigen::Vector3d(1.5, 1.0, 0.5), 0.8}, 5.0);
+    const Eigen::VectorXd robot = Eigen::Vector3d(0.05, 0.0, 0.0), zc = Eigen::Vector3d(0.1, 0, 0),
+                          yc = Eigen::Vector3d(0, 0.1, 0);
+    PositionInput pin{&robot, &zc, &yc};
+    EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) position.step(1e-3, pin); }), 0) << int(stop);
+
+    RhythmicOrientationDMP orientation;
+    orientation.fit(t, q);
+    orientation.set_modulation(everything_on(stop));
+    orientation.reset();
+    orientation.set_goal({quat::exp(Vec3(0.0, 0.0, 0.2)), Vec3(1.5, 1.0, 0.5), 0.8}, 5.0);
+    const Quat qr = quat::exp(Vec3(0.1, 0.2, 0.3));
+    const Vec3 ozc(0.1, 0, 0), oec(0, 0.1, 0);
+    OrientationInput oin{&qr, &ozc, &oec};
+    EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) orientation.step(1e-3, oin); }), 0) << int(stop);
+  }
+}
+
 TEST(Allocation, SimulatedRobotLoopAllocatesNothing) {
   const Demo demo = kinesthetic_demo();
   OrientationDMP dmp(60, Gains{}, Formulation::Error);
@@ -167,6 +203,29 @@ TEST(Allocation, ControlLoopCycleAllocatesNothing) {
   loop.prepare();
   EXPECT_EQ(allocations_in([&] {
               for (Eigen::Index k = 0; k < loop.cycles(); ++k) loop.cycle(k);
+            }),
+            0);
+
+  // A rhythmic Cartesian DMP: a small figure eight with a rocking tool about the seed's pose.
+  const Pose seed = arm.forward(nominal);
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(1201, 0.0, 4.8);
+  RowMatrix y(t.size(), 3);
+  QuatStack q(t.size(), 4);
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    const double a = 2.0 * kPi * t[k] / 1.2;
+    y.row(k) = (seed.position + Eigen::Vector3d(0.03 * std::sin(a), 0.02 * std::sin(2.0 * a), 0.0)).transpose();
+    q.row(k) = quat::mul(quat::exp(Vec3(0.05 * std::sin(a), 0.04 * std::cos(a), 0.0)), seed.orientation).transpose();
+  }
+  RhythmicCartesianDMP rhythmic;
+  rhythmic.fit(t, y, q);
+  rhythmic.reset();
+  const RhythmicCartesianModel m = rhythmic.model();
+  SimulatedArm rhythmic_robot(inverse_kinematics(arm, Pose{m.position.y0, m.orientation.q0}, nominal));
+  config.duration = 2.0;
+  ControlLoop rhythmic_loop(arm, rhythmic_robot, rhythmic, config);
+  rhythmic_loop.prepare();
+  EXPECT_EQ(allocations_in([&] {
+              for (Eigen::Index k = 0; k < rhythmic_loop.cycles(); ++k) rhythmic_loop.cycle(k);
             }),
             0);
 }

@@ -1,5 +1,5 @@
 // libFuzzer target: arbitrary bytes become a demo, gains, options and a run
-// of the DMPs and the quaternion maths; online inputs (measured poses,
+// of the DMPs (discrete and rhythmic) and the quaternion maths; online inputs (measured poses,
 // coupling terms, goals, dt) injected into a run, each rejected one leaving
 // the state unchanged; huge and tiny finite values among them; model files,
 // valid ones mutated and raw bytes, and paths that are no regular file. Built with ASan and UBSan by
@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
 #include "qdmp/io/model_json.hpp"
 #include "qdmp/lie/quaternion.hpp"
@@ -114,6 +115,27 @@ void run(Bytes& in) {
   } catch (const qdmp::InvalidArgument&) {
   } catch (const qdmp::Diverged&) {
   }
+  // The rhythmic kinds on the same recording: the period estimated or given,
+  // the cycle changed online, never a non-finite sample.
+  try {
+    RhythmicFitOptions options;
+    if (in.byte() % 2) options.period = in.value(0.5);
+    RhythmicCartesianDMP dmp(kernels, g);
+    dmp.fit(t, y, q, options);
+    const double dt = in.value(0.01);
+    dmp.reset();
+    RhythmicCartesianTarget target = dmp.system().target();
+    target.position.amplitude = Eigen::Vector3d(in.value(2.0), in.value(2.0), in.value(2.0));
+    target.orientation.amplitude = Vec3(in.value(2.0), in.value(2.0), in.value(2.0));
+    target.position.period = target.orientation.period = in.value(1.0);
+    for (int k = 0; k < 40; ++k) {
+      if (k == 10) dmp.set_goal(target, in.value(20.0));
+      const CartesianSample& s = dmp.step(dt);
+      if (!(s.q.allFinite() && s.omega.allFinite() && s.y.allFinite() && s.ydd.allFinite())) std::abort();
+    }
+  } catch (const qdmp::InvalidArgument&) {
+  } catch (const qdmp::Diverged&) {
+  }
 }
 
 // A quaternion that is valid most of the time, anything sometimes (NaN, 0, far from unit).
@@ -186,13 +208,25 @@ void run_online(Bytes& in) {
 // Model files: a valid one with bytes changed, or raw bytes.
 void run_loader(Bytes& in) {
   using namespace qdmp;
-  static const std::string valid = [] {
+  static const std::string discrete = [] {
     const Demo demo = kinesthetic_demo(DemoSpec{});
     CartesianDMP dmp(4);
     dmp.fit(demo.t, demo.y, demo.q);
     return to_json(dmp);
   }();
-  std::string text = valid;
+  static const std::string rhythmic = [] {
+    const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(201, 0.0, 2.0);
+    RowMatrix y(201, 3);
+    QuatStack q(201, 4);
+    for (Eigen::Index k = 0; k < 201; ++k) {
+      y.row(k) << std::sin(2.0 * kPi * t[k]), 0.0, 0.0;
+      q.row(k) = quat::exp(Vec3(0.2 * std::cos(2.0 * kPi * t[k]), 0.0, 0.0)).transpose();
+    }
+    RhythmicCartesianDMP dmp(4);
+    dmp.fit(t, y, q);
+    return to_json(dmp);
+  }();
+  std::string text = in.byte() % 2 ? rhythmic : discrete;
   if (in.byte() % 4 == 0) {
     text = in.rest();
   } else {

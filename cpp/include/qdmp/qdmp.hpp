@@ -21,7 +21,10 @@
 #include "qdmp/dmp/options.hpp"
 #include "qdmp/dmp/orientation_dmp.hpp"
 #include "qdmp/dmp/phase.hpp"
+#include "qdmp/dmp/period.hpp"
+#include "qdmp/dmp/periodic_basis.hpp"
 #include "qdmp/dmp/position_dmp.hpp"
+#include "qdmp/dmp/rhythmic_dmp.hpp"
 #include "qdmp/dmp/ude_stability.hpp"
 
 #include "qdmp/io/model_json.hpp"

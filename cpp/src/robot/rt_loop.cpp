@@ -166,17 +166,6 @@ void LoopLog::write_csv(const std::string& path) const {
   write_file_safely(path, text);
 }
 
-ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, OrientationDMP& dmp, const LoopConfig& config)
-    : chain_(chain), robot_(robot), orientation_dmp_(&dmp) {
-  init(config);
-}
-
-ControlLoop::ControlLoop(KinematicChain& chain, RobotInterface& robot, CartesianDMP& dmp, const LoopConfig& config)
-    : chain_(chain), robot_(robot), cartesian_dmp_(&dmp) {
-  require(dmp.system().dims() == 3, "dmp", "a Cartesian DMP driving the arm needs 3-D positions");
-  init(config);
-}
-
 void ControlLoop::init(const LoopConfig& config) {
   config.validate();
   if (robot_.dof() != chain_.dof())
@@ -222,20 +211,7 @@ bool ControlLoop::cycle(Eigen::Index k) {
 
   Eigen::Vector3d v_ref = Eigen::Vector3d::Zero();
   Vec3 omega_ref;
-  if (cartesian_dmp_) {
-    const CartesianSample& s = cartesian_dmp_->sample();
-    reference_.position = s.y.head<3>();
-    v_ref = s.yd.head<3>();
-    reference_.orientation = s.q;
-    omega_ref = s.omega;
-    log_.t[log_.slot(k)] = s.t;
-  } else {
-    const OrientationSample& s = orientation_dmp_->sample();
-    reference_.position = hold_position_;
-    reference_.orientation = s.q;
-    omega_ref = s.omega;
-    log_.t[log_.slot(k)] = s.t;
-  }
+  if (!dmp_->reference(log_.t[log_.slot(k)], reference_, v_ref, omega_ref)) reference_.position = hold_position_;
   const bool dmp_finite = reference_.position.allFinite() && v_ref.allFinite() &&
                           reference_.orientation.allFinite() && omega_ref.allFinite();
   if (!dmp_finite && stop_reason_.empty()) stop_reason_ = "the DMP's output is not finite";
@@ -275,15 +251,7 @@ bool ControlLoop::cycle(Eigen::Index k) {
   if (!stop_reason_.empty()) return false;
   const Quat* robot_orientation = config_.feed_robot_to_dmp ? &measured_.orientation : nullptr;
   try {
-    if (cartesian_dmp_) {
-      CartesianInput in;
-      in.orientation.q_robot = robot_orientation;
-      cartesian_dmp_->step(config_.period, in);
-    } else {
-      OrientationInput in;
-      in.q_robot = robot_orientation;
-      orientation_dmp_->step(config_.period, in);
-    }
+    dmp_->step(config_.period, robot_orientation);
   } catch (const std::exception& e) {
     stop_reason_ = std::string("the DMP's step failed (") + e.what() + ")";  // the next cycle commands zero
   }
@@ -294,7 +262,7 @@ TimingStats ControlLoop::run() {
   // The loop owns its chain and DMP for the whole run: another thread's call
   // into either throws ConcurrentUse (ownership.hpp) instead of racing.
   const Hold chain_hold(chain_.owner(), "chain");
-  const Hold dmp_hold(cartesian_dmp_ ? cartesian_dmp_->owner() : orientation_dmp_->owner(), "dmp");
+  const Hold dmp_hold(dmp_->owner(), "dmp");
   prepare();
   TimingStats stats;
   RealtimeScope rt(config_.wall_clock && config_.realtime, config_.priority);

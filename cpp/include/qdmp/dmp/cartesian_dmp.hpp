@@ -53,12 +53,14 @@ struct CartesianGoal {
 
 struct CartesianSample : SampleTime, PositionState, OrientationState {};
 
-
-class CartesianSystem;
-
 struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
   CartesianTrajectory() = default;
-  inline CartesianTrajectory(Eigen::Index n, const CartesianSystem& system);
+  template <class System>  // a Cartesian system: CartesianSystem, RhythmicCartesianSystem
+  CartesianTrajectory(Eigen::Index n, const System& system) {
+    TimeRows::resize(n);
+    PositionRows::resize(n, system.dims());
+    OrientationRows::resize(n);
+  }
   void store(Eigen::Index k, const CartesianSample& s) {
     TimeRows::store(k, s);
     PositionRows::store(k, s);
@@ -67,8 +69,8 @@ struct CartesianTrajectory : TimeRows, PositionRows, OrientationRows {
 };
 
 // The product of a position system (first) and an orientation system
-// (second) on one phase (system_product.hpp), with the model, fit, start,
-// goal and pose distance of the pair.
+// (second) on one phase (system_product.hpp), with the model, fit, start
+// and goal of the pair (the pose distance is the product's).
 class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, CartesianGoal, CartesianInput,
                                            CartesianSample, CartesianTrajectory>,
                         public SystemProduct<CartesianSystem, PositionSystem, OrientationSystem> {
@@ -144,29 +146,11 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     if (goal.q) second_.set_goal(*goal.q, filter_gain, second_part(s));
   }
 
-  // The pose distance of modulation.hpp: |dy|^2 + (rotation_weight |d theta|)^2.
-  template <class State>
-  double distance2(const State& s, const CartesianInput& in, const Modulation& m) const {
-    return first_.distance2(first_part(s), in.position, m) +
-           m.rotation_weight * m.rotation_weight * second_.distance2(second_part(s), in.orientation, m);
-  }
-
-  double distance2_rate(const CartesianInput& in, const Modulation& m, const CartesianSample& sample) const {
-    return first_.distance2_rate(in.position, m, sample) +
-           m.rotation_weight * m.rotation_weight * second_.distance2_rate(in.orientation, m, sample);
-  }
-
   template <class State>
   CartesianGoal goal(const State& s) const {
     return CartesianGoal{first_.goal(first_part(s)), second_.goal(second_part(s))};
   }
 };
-
-inline CartesianTrajectory::CartesianTrajectory(Eigen::Index n, const CartesianSystem& system) {
-  TimeRows::resize(n);
-  PositionRows::resize(n, system.dims());
-  OrientationRows::resize(n);
-}
 
 using CartesianDMP = DMP<CartesianSystem>;
 

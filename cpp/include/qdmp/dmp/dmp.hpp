@@ -24,6 +24,10 @@
 // The runner integrates the system's state together with log x, the phase,
 // whose rate -alpha_x / tau (1 + ...) may depend on the state (phase
 // stopping): one flow, one integrator, order 4 with every modulation.
+// A rhythmic system (kPeriodic, rhythmic_dmp.hpp) takes the phase angle phi
+// instead, which advances at phase_speed(s) / (tau (1 + ...)) (alpha_x = 1,
+// tau = period / 2 pi) and is wrapped into [0, 2 pi) after each step; its
+// Start gives `period` where a discrete one gives `tau`.
 // One thread at a time (ownership.hpp): a call from a second thread while
 // one is in progress throws ConcurrentUse. The names are the same in Python: `model` is the trained model (its tau,
 // start, goal, weights); tau, goal, phase and sample belong to the current run.
@@ -44,6 +48,7 @@
 #include "qdmp/dmp/options.hpp"
 #include "qdmp/ownership.hpp"
 #include "qdmp/dmp/phase.hpp"
+#include "qdmp/types.hpp"
 
 namespace qdmp {
 
@@ -84,6 +89,7 @@ enum class StepPath { Fast, Plain };
 // The types a transformation system declares for the runner.
 template <class ModelT, class StartT, class GoalT, class InputT, class SampleT, class TrajectoryT>
 struct SystemTypes {
+  static constexpr bool kPeriodic = false;  // a rhythmic system declares it true
   using Model = ModelT;
   using Start = StartT;
   using Goal = GoalT;
@@ -146,6 +152,7 @@ class DMP {
   using Sample = typename System::Sample;
   using Trajectory = typename System::Trajectory;
   using Switch = GoalSwitch<Goal>;
+  static constexpr bool kPeriodic = System::kPeriodic;  // a rhythmic DMP: the phase is an angle
 
   // The state the runner integrates, and its tangent: the system's, then log x.
   static constexpr int kStateSize =
@@ -214,7 +221,12 @@ class DMP {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
     double tau = system_.trained_tau();
-    if (start.tau) {
+    if constexpr (System::kPeriodic) {
+      if (start.period) {
+        require_period(*start.period, "period");
+        tau = *start.period / (2.0 * kPi);
+      }
+    } else if (start.tau) {
       require_positive(*start.tau, "tau");
       tau = *start.tau;
     }
@@ -284,7 +296,8 @@ class DMP {
     }
   }
 
-  // reset(start), then a rollout of `duration` (default: the run's tau).
+  // reset(start), then a rollout of `duration` (default: the run's tau; a
+  // rhythmic run's kRhythmicRolloutCycles periods).
   Trajectory rollout(double dt, std::optional<double> duration = std::nullopt, const Start& start = Start{},
                      const std::optional<Switch>& goal_switch = std::nullopt) {
     const Hold hold(owner_, "dmp");
@@ -294,7 +307,8 @@ class DMP {
       check_filter_gain(goal_switch->filter_gain);
     }
     reset(start);
-    const Eigen::Index n = rollout_samples(dt, duration ? *duration : tau_);
+    const double whole = System::kPeriodic ? kRhythmicRolloutCycles * 2.0 * kPi * tau_ : tau_;
+    const Eigen::Index n = rollout_samples(dt, duration ? *duration : whole);
     Trajectory out(n, system_);
     rollout_into(dt, n, [&](Eigen::Index k, const Sample& s) { out.store(k, s); }, goal_switch);
     return out;
@@ -328,7 +342,11 @@ class DMP {
     void derivative(const State& s, State& out) { dmp.derivative(s, in, out); }
     void project(State& s) const {
       dmp.system_.project(system_part(s));
-      s[s.size() - 1] = std::max(s[s.size() - 1], kLogPhaseFloor);
+      double& phase = s[s.size() - 1];
+      if constexpr (System::kPeriodic)
+        phase -= 2.0 * kPi * std::floor(phase / (2.0 * kPi));
+      else
+        phase = std::max(phase, kLogPhaseFloor);
     }
     void kick(State& v, double h) const { dmp.system_.kick(system_part(v), h, dmp.timing_.tau); }
   };
@@ -350,12 +368,17 @@ class DMP {
                   ? plain_timing_
                   : modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(system_part(s), in, modulation_));
     system_.derivative(system_part(s), phase_of(s[s.size() - 1]), timing_.tau, modulation_, in, system_part(out));
-    out[out.size() - 1] = -timing_.phase_rate;
+    if constexpr (System::kPeriodic)
+      out[out.size() - 1] = timing_.phase_rate * system_.phase_speed(system_part(s));
+    else
+      out[out.size() - 1] = -timing_.phase_rate;
   }
 
   // exp(log x), kept for the next call: the stages of a step ask for the
-  // same phase twice, and the step's end is the next step's start.
+  // same phase twice, and the step's end is the next step's start. A
+  // rhythmic system's phase is the angle itself.
   double phase_of(double log_x) {
+    if constexpr (System::kPeriodic) return log_x;
     if (log_x != phase_log_) {
       phase_log_ = log_x;
       phase_ = std::exp(log_x);

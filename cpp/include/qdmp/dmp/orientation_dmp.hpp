@@ -164,6 +164,21 @@ inline Vec3 robot_error(const Quat& q_robot, const Quat& q) {
   return quat::error(quat::same_hemisphere(q_robot, q), q);
 }
 
+// A measured orientation finite and unit within kUnitNormTolerance, coupling
+// terms bounded: the checks of an orientation input, for every orientation
+// system (this one and the rhythmic one).
+inline void check_orientation_input(const OrientationInput& in) {
+  if (in.q_robot) quat::checked_unit(*in.q_robot, "q_robot");
+  if (in.z_c) require_all_bounded(*in.z_c, "z_c");
+  if (in.e_c) require_all_bounded(*in.e_c, "e_c");
+}
+
+// d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot . omega
+// (J_r^-T(e) e = e); 0 without a robot orientation.
+inline double orientation_distance2_rate(const OrientationInput& in, const OrientationState& sample) {
+  return in.q_robot ? -2.0 * robot_error(*in.q_robot, sample.q).dot(sample.omega) : 0.0;
+}
+
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
 // omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
 // Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
@@ -388,12 +403,7 @@ class OrientationSystem
     return omega.allFinite() ? omega : Vec3::Zero();
   }
 
-  // A measured orientation: finite and unit within kUnitNormTolerance.
-  void check(const OrientationInput& in) const {
-    if (in.q_robot) quat::checked_unit(*in.q_robot, "q_robot");
-    if (in.z_c) require_all_bounded(*in.z_c, "z_c");
-    if (in.e_c) require_all_bounded(*in.e_c, "e_c");
-  }
+  void check(const OrientationInput& in) const { check_orientation_input(in); }
 
   // A new goal: at once (filter_gain == 0), or through the goal filter (25);
   // moved to the hemisphere of the run's goal unless the run's align_goal is
@@ -502,12 +512,8 @@ class OrientationSystem
     return robot_error(*in.q_robot, q).squaredNorm();
   }
 
-  // d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot . omega
-  // (J_r^-T(e) e = e).
   double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
-    if (!in.q_robot) return 0.0;
-    const Vec3 e_robot = robot_error(*in.q_robot, sample.q);
-    return -2.0 * e_robot.dot(sample.omega);
+    return orientation_distance2_rate(in, sample);
   }
   // The change of tau under (27): omega = (...) / tau in both formulations,
   // so domega loses rate omega (rate = tau' / tau).

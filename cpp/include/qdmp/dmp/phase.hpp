@@ -1,7 +1,10 @@
-// The canonical system (4): the phase x that replaces time in every DMP.
+// The canonical system (4): the phase x that replaces time in every DMP;
+// and a rhythmic DMP's phase angle phi, d phi / dt = 2 pi / period.
 #pragma once
 
 #include <cmath>
+
+#include "qdmp/errors.hpp"
 
 namespace qdmp {
 
@@ -25,5 +28,19 @@ inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
 // kLogPhaseFloor, ln(kPhaseFloor) rounded up.
 constexpr double kPhaseFloor = 1e-200;
 constexpr double kLogPhaseFloor = -460.5170185988091;  // exp of it is >= kPhaseFloor
+
+// A rhythmic DMP's period (s): 1 ms (a cycle per control period) to about
+// eleven days.
+constexpr double kMinPeriod = 1e-3;
+constexpr double kMaxPeriod = 1e6;
+
+inline void require_period(double period, const char* argument) {
+  if (!(std::isfinite(period) && period >= kMinPeriod && period <= kMaxPeriod))
+    fail(argument, "must be a period in seconds within [0.001, 1e+06], got " + number_text(period));
+}
+
+// A rhythmic rollout without a duration lasts this many periods: the start
+// from rest has settled into the cycle after about two.
+constexpr double kRhythmicRolloutCycles = 5.0;
 
 }  // namespace qdmp

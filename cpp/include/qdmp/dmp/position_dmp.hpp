@@ -69,6 +69,30 @@ struct PositionState {
 
 struct PositionSample : SampleTime, PositionState {};
 
+// The checks and the robot-to-DMP distance of a position input, for every
+// position system (this one and the rhythmic one).
+inline void check_position_vector(const Eigen::VectorXd& v, Eigen::Index dims, const char* argument) {
+  if (!(v.size() == dims)) fail(argument, "must have " + std::to_string(dims) + " entries, got " + std::to_string(v.size()));
+  require_all_bounded(v, argument);
+}
+
+inline void check_position_input(const PositionInput& in, Eigen::Index dims) {
+  if (in.y_robot) check_position_vector(*in.y_robot, dims, "y_robot");
+  if (in.z_c) check_position_vector(*in.z_c, dims, "z_c");
+  if (in.y_c) check_position_vector(*in.y_c, dims, "y_c");
+}
+
+// |y_robot - y|^2 for (26)/(27); 0 without a robot position.
+template <class Y>
+double position_distance2(const PositionInput& in, const Y& y) {
+  return in.y_robot ? (*in.y_robot - y).squaredNorm() : 0.0;
+}
+
+// Its rate at a sample, the robot held.
+inline double position_distance2_rate(const PositionInput& in, const PositionState& sample) {
+  return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
+}
+
 // The position part of a trajectory: one sample a row.
 struct PositionRows {
   RowMatrix y, yd, ydd;
@@ -83,11 +107,13 @@ struct PositionRows {
   }
 };
 
-class PositionSystem;
-
 struct PositionTrajectory : TimeRows, PositionRows {
   PositionTrajectory() = default;
-  inline PositionTrajectory(Eigen::Index n, const PositionSystem& system);
+  template <class System>  // a position system: PositionSystem, RhythmicPositionSystem
+  PositionTrajectory(Eigen::Index n, const System& system) {
+    TimeRows::resize(n);
+    PositionRows::resize(n, system.dims());
+  }
   void store(Eigen::Index k, const PositionSample& s) {
     TimeRows::store(k, s);
     PositionRows::store(k, s);
@@ -172,11 +198,7 @@ class PositionSystem
 
   void require_trained() const { require(model_.trained(), "dmp", "is not trained: call fit() first"); }
 
-  void check_vector(const Eigen::VectorXd& v, const char* argument) const {
-    if (!(v.size() == dims()))
-      fail(argument, "must have " + std::to_string(dims()) + " entries, got " + std::to_string(v.size()));
-    require_all_bounded(v, argument);
-  }
+  void check_vector(const Eigen::VectorXd& v, const char* argument) const { check_position_vector(v, dims(), argument); }
 
   // S_g for a run from the trained start to `goal`: per component
   // (g'_k - y0_k) / (g_k - y0_k), and unscaled_factor for a component the
@@ -192,11 +214,7 @@ class PositionSystem
     return scaled.cwiseQuotient(trained);
   }
 
-  void check(const PositionInput& in) const {
-    if (in.y_robot) check_vector(*in.y_robot, "y_robot");
-    if (in.z_c) check_vector(*in.z_c, "z_c");
-    if (in.y_c) check_vector(*in.y_c, "y_c");
-  }
+  void check(const PositionInput& in) const { check_position_input(in, dims()); }
 
   void check_start(const PositionStart& start) const {
     require_trained();
@@ -306,11 +324,10 @@ class PositionSystem
 
   template <class State>
   double distance2(const State& s, const PositionInput& in, const Modulation&) const {
-    return in.y_robot ? (*in.y_robot - s.head(dims())).squaredNorm() : 0.0;
+    return position_distance2(in, s.head(dims()));
   }
-  // d/dt |y_robot - y|^2 at the sample, the robot held.
   double distance2_rate(const PositionInput& in, const Modulation&, const PositionState& sample) const {
-    return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
+    return position_distance2_rate(in, sample);
   }
   // The change of tau under (27): yd = (z + c) / tau, so ydd loses rate yd (rate = tau' / tau).
   static void add_tau_change(double rate, PositionState& sample) { sample.ydd -= rate * sample.yd; }
@@ -378,11 +395,6 @@ class PositionSystem
   double tau_ = 1.0;            // of the last derivative()
   double coupling_gain_ = 0.0;  // of the last derivative(): the spatial coupling's, else 0
 };
-
-inline PositionTrajectory::PositionTrajectory(Eigen::Index n, const PositionSystem& system) {
-  TimeRows::resize(n);
-  PositionRows::resize(n, system.dims());
-}
 
 using PositionDMP = DMP<PositionSystem>;
 

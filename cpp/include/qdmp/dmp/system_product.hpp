@@ -2,8 +2,8 @@
 // half of the runner's system interface (dmp.hpp) written once for any pair.
 // The integrated state is the first system's, then the second's; an input
 // and a sample hold one part per system. A product such as CartesianSystem
-// derives from it and adds what belongs to the pair (its model, fit, start,
-// goal and pose distance); it names the parts of its input with
+// derives from it and adds what belongs to the pair (its model, fit, start
+// and goal); it names the parts of its input with
 // `static const First::Input& first_input(const Input&)` and `second_input`.
 #pragma once
 
@@ -78,6 +78,20 @@ class SystemProduct {
   }
 
   bool goal_moves() const { return first_.goal_moves() || second_.goal_moves(); }
+
+  // The robot-to-DMP distance of (26)/(27) over both parts, the second's
+  // weighted by rotation_weight: for a position and an orientation part the
+  // pose distance of modulation.hpp, |dy|^2 + (rotation_weight |d theta|)^2.
+  template <class State, class Input>
+  double distance2(const State& s, const Input& in, const Modulation& m) const {
+    return first_.distance2(first_part(s), Product::first_input(in), m) +
+           m.rotation_weight * m.rotation_weight * second_.distance2(second_part(s), Product::second_input(in), m);
+  }
+  template <class Input, class Sample>
+  double distance2_rate(const Input& in, const Modulation& m, const Sample& sample) const {
+    return first_.distance2_rate(Product::first_input(in), m, sample) +
+           m.rotation_weight * m.rotation_weight * second_.distance2_rate(Product::second_input(in), m, sample);
+  }
 
   template <class Input>
   double fastest_rate(double tau, const Modulation& m, const Input& in) const {

@@ -12,12 +12,15 @@
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
 // and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
 // and the orientation's unwrapped start error "e0" (with its whole turns).
+// The rhythmic kinds (version 5 on): "kind": "rhythmic_position"|"rhythmic_orientation"|"rhythmic_cartesian",
+// the settings without "alpha_x" and "gate" (their phase is an angle, their linear part always acts), and
+// "period" and the trained part(s) {"anchor", "y0" | "q0", "weights"} at the top level or under "position"
+// and "orientation" (rhythmic_cartesian, with "rotation_weight").
 // Version 4 is the same without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
 // writers defaulted to); version 2 (qdmp 0.2) also without "e0" (then 2 log(goal conj(q0)));
 // version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
 // (a demo velocity of zero). Both still load.
 #pragma once
-
 
 #include <algorithm>
 #include <cerrno>
@@ -25,6 +28,7 @@
 #include <cstring>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -39,16 +43,20 @@
 #include "qdmp/version.hpp"
 #include "qdmp/dmp/orientation_dmp.hpp"
 #include "qdmp/dmp/position_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_dmp.hpp"
 
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
 constexpr int kModelFormatVersion = 5;
 
-using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP>;
+using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP, RhythmicPositionDMP, RhythmicOrientationDMP,
+                            RhythmicCartesianDMP>;
 
 inline const char* kind_name(const AnyDMP& dmp) {
-  static const char* names[] = {"position", "orientation", "cartesian"};
+  static const char* names[] = {"position",          "orientation",          "cartesian",
+                                "rhythmic_position", "rhythmic_orientation", "rhythmic_cartesian"};
   return names[dmp.index()];
 }
 
@@ -87,8 +95,9 @@ inline Json scaled_json(const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
   return out;
 }
 
-inline void write_settings(Json& out, const char* kind, const Gains& gains, LinearGate gate, int n_kernels,
-                           const Modulation& m, Integrator integrator) {
+// The settings of every kind; a rhythmic kind has no alpha_x and no gate.
+inline void write_settings(Json& out, const char* kind, const Gains& gains, std::optional<LinearGate> gate,
+                           int n_kernels, const Modulation& m, Integrator integrator) {
   out["format"] = kModelFormat;
   out["version"] = kModelFormatVersion;
   out["writer"] = std::string("qdmp ") + kVersion;
@@ -96,8 +105,10 @@ inline void write_settings(Json& out, const char* kind, const Gains& gains, Line
   out["n_kernels"] = n_kernels;
   out["alpha_z"] = gains.alpha_z;
   out["beta_z"] = gains.beta_z;
-  out["alpha_x"] = gains.alpha_x;
-  out["gate"] = gate_name(gate);
+  if (gate) {
+    out["alpha_x"] = gains.alpha_x;
+    out["gate"] = gate_name(*gate);
+  }
   out["integrator"] = integrator_name(integrator);
   out["stop"] = stop_name(m.stop);
   out["stop_gain"] = m.stop_gain;
@@ -115,6 +126,14 @@ inline Json part_json(const OrientationModel& o) {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = o.scaled;
   return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"omega0", vector_json(o.omega0)}, {"e0", vector_json(o.e0)},
               {"goal", vector_json(o.goal)}, {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
+}
+
+inline Json part_json(const RhythmicPositionModel& p) {
+  return Json{{"anchor", vector_json(p.anchor)}, {"y0", vector_json(p.y0)}, {"weights", matrix_json(p.weights)}};
+}
+
+inline Json part_json(const RhythmicOrientationModel& o) {
+  return Json{{"anchor", vector_json(o.anchor)}, {"q0", vector_json(o.q0)}, {"weights", matrix_json(o.weights)}};
 }
 
 // ---- Reading: every field's presence, type and range, with its path ----
@@ -251,6 +270,11 @@ const std::initializer_list<const char*> kSettingKeys = {"format", "version", "w
                                                          "coupling", "coupling_gain", "integrator"};
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
 const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "e0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kRhythmicSettingKeys = {"format", "version", "writer", "kind", "n_kernels",
+                                                                 "alpha_z", "beta_z", "stop", "stop_gain", "coupling",
+                                                                 "coupling_gain", "integrator"};
+const std::initializer_list<const char*> kRhythmicPositionKeys = {"anchor", "y0", "weights"};
+const std::initializer_list<const char*> kRhythmicOrientationKeys = {"anchor", "q0", "weights"};
 
 struct Settings {
   int version = kModelFormatVersion;
@@ -262,12 +286,12 @@ struct Settings {
   Integrator integrator = Integrator::RungeKutta4;
 };
 
-inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight) {
+inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight, bool rhythmic = false) {
   Settings s;
   s.version = static_cast<int>(r.field("version").get<long long>());
   s.n_kernels = static_cast<int>(r.integer("n_kernels", 1, kMaxKernels));
-  s.gains = Gains{r.positive("alpha_z"), r.positive("beta_z"), r.positive("alpha_x")};
-  s.gate = r.choice("gate", {"none", "phase"}) == 1 ? LinearGate::Phase : LinearGate::None;
+  s.gains = Gains{r.positive("alpha_z"), r.positive("beta_z"), rhythmic ? kDefaultAlphaX : r.positive("alpha_x")};
+  if (!rhythmic) s.gate = r.choice("gate", {"none", "phase"}) == 1 ? LinearGate::Phase : LinearGate::None;
   const int stop = r.choice("stop", {"phase", "tau"}, true);
   s.modulation.stop = stop < 0 ? Stop::None : stop == 0 ? Stop::Phase : Stop::Tau;
   s.modulation.stop_gain = r.nonnegative("stop_gain");
@@ -344,6 +368,37 @@ inline OrientationModel read_orientation(const Reader& r, const Settings& s, boo
   return m;
 }
 
+// The rhythmic kinds' trained part, at the top level or nested (then
+// checked for unknown fields here) in a Cartesian one.
+inline RhythmicPositionModel read_rhythmic_position(const Reader& r, const Settings& s, double period, bool nested) {
+  if (nested) r.only(keys({kRhythmicPositionKeys}));
+  RhythmicPositionModel m;
+  m.gains = s.gains;
+  m.n_kernels = s.n_kernels;
+  m.period = period;
+  const Json& anchor = r.field("anchor");
+  if (!anchor.is_array() || anchor.empty() || static_cast<long long>(anchor.size()) > kMaxDimensions)
+    r.fail_field("anchor", "must be an array of 1.." + std::to_string(kMaxDimensions) + " numbers");
+  const long long dims = static_cast<long long>(anchor.size());
+  m.anchor = r.vector("anchor", dims);
+  m.y0 = r.vector("y0", dims);
+  m.weights = r.matrix("weights", s.n_kernels, dims);
+  return m;
+}
+
+inline RhythmicOrientationModel read_rhythmic_orientation(const Reader& r, const Settings& s, double period,
+                                                          bool nested) {
+  if (nested) r.only(keys({kRhythmicOrientationKeys}));
+  RhythmicOrientationModel m;
+  m.gains = s.gains;
+  m.n_kernels = s.n_kernels;
+  m.period = period;
+  m.anchor = r.vector("anchor", 4);
+  m.q0 = r.vector("q0", 4);
+  m.weights = r.matrix("weights", s.n_kernels, 3);
+  return m;
+}
+
 // The nesting depth of a JSON text (arrays and objects), strings skipped;
 // checked before parsing so that no input can exhaust the stack.
 inline int nesting_depth(const std::string& text) {
@@ -387,7 +442,20 @@ std::string to_json(const DMP<System>& dmp) {
   dmp.system().require_trained();
   const auto& m = dmp.model();
   Json out;
-  if constexpr (std::is_same_v<System, CartesianSystem>) {
+  if constexpr (std::is_same_v<System, RhythmicCartesianSystem>) {
+    write_settings(out, "rhythmic_cartesian", m.position.gains, std::nullopt, m.position.n_kernels, dmp.modulation(),
+                   dmp.integrator());
+    out["rotation_weight"] = dmp.modulation().rotation_weight;
+    out["period"] = m.position.period;
+    out["position"] = part_json(m.position);
+    out["orientation"] = part_json(m.orientation);
+  } else if constexpr (System::kPeriodic) {
+    constexpr bool orientation = std::is_same_v<System, RhythmicOrientationSystem>;
+    write_settings(out, orientation ? "rhythmic_orientation" : "rhythmic_position", m.gains, std::nullopt,
+                   m.n_kernels, dmp.modulation(), dmp.integrator());
+    out["period"] = m.period;
+    out.update(part_json(m));
+  } else if constexpr (std::is_same_v<System, CartesianSystem>) {
     write_settings(out, "cartesian", m.position.gains, m.position.gate, m.position.n_kernels, dmp.modulation(),
                    dmp.integrator());
     out["rotation_weight"] = dmp.modulation().rotation_weight;
@@ -446,7 +514,30 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
     r.fail_here("unknown format version " + v.dump() + " (this qdmp reads versions 1 to " +
                 std::to_string(kModelFormatVersion) + ")");
   const int version = static_cast<int>(v.get<long long>());
-  const int kind = r.choice("kind", {"position", "orientation", "cartesian"});
+  const int kind = r.choice("kind", {"position", "orientation", "cartesian", "rhythmic_position", "rhythmic_orientation",
+                                     "rhythmic_cartesian"});
+  if (kind >= 3 && version < 5) r.fail_field("kind", "is a rhythmic kind, which format version 5 introduced");
+  if (kind >= 3) r.integer("n_kernels", 2, kMaxKernels);  // a periodic basis has at least two kernels
+  if (kind == 3) {
+    r.only(keys({kRhythmicSettingKeys, {"period"}, kRhythmicPositionKeys}));
+    const Settings s = read_settings(r, false, false, true);
+    return restored(RhythmicPositionDMP(s.n_kernels, s.gains), read_rhythmic_position(r, s, r.positive("period"), false),
+                    s, where);
+  }
+  if (kind == 4) {
+    r.only(keys({kRhythmicSettingKeys, {"period"}, kRhythmicOrientationKeys}));
+    const Settings s = read_settings(r, false, false, true);
+    return restored(RhythmicOrientationDMP(s.n_kernels, s.gains),
+                    read_rhythmic_orientation(r, s, r.positive("period"), false), s, where);
+  }
+  if (kind == 5) {
+    r.only(keys({kRhythmicSettingKeys, {"period", "rotation_weight", "position", "orientation"}}));
+    const Settings s = read_settings(r, false, true, true);
+    const double period = r.positive("period");
+    const RhythmicCartesianModel m{read_rhythmic_position(r.object("position"), s, period, true),
+                                   read_rhythmic_orientation(r.object("orientation"), s, period, true)};
+    return restored(RhythmicCartesianDMP(s.n_kernels, s.gains), m, s, where);
+  }
   if (kind == 0) {
     r.only(keys({kSettingKeys, kPositionKeys}));
     const Settings s = read_settings(r, false, false);

@@ -8,10 +8,14 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <csignal>
+#include <memory>
 #include <string>
+#include <type_traits>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
 #include "qdmp/dmp/orientation_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_dmp.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/io/safe_file.hpp"
@@ -126,12 +130,69 @@ struct LoopLog {
   void write_csv(const std::string& path) const;  // throws FileError (safe_file.hpp)
 };
 
+// What the loop needs of a DMP: the reference of its current sample, a step
+// with the measured orientation, and its owner. An orientation kind
+// (OrientationDMP, RhythmicOrientationDMP) gives no position: the loop holds
+// the flange where it starts; a Cartesian kind (CartesianDMP,
+// RhythmicCartesianDMP, 3-D positions) gives both.
+class LoopDmp {
+ public:
+  virtual ~LoopDmp() = default;
+  // t, orientation and omega of the current sample, and position and
+  // velocity where the DMP has them (then true).
+  virtual bool reference(double& t, Pose& pose, Eigen::Vector3d& velocity, Vec3& omega) const = 0;
+  virtual void step(double period, const Quat* q_robot) = 0;
+  virtual Owner& owner() = 0;
+};
+
+template <class Dmp>
+class LoopDmpOf final : public LoopDmp {
+ public:
+  static constexpr bool kCartesian = std::is_same_v<typename Dmp::Sample, CartesianSample>;
+  static_assert(kCartesian || std::is_same_v<typename Dmp::Sample, OrientationSample>,
+                "the control loop drives an orientation or a Cartesian DMP");
+
+  explicit LoopDmpOf(Dmp& dmp) : dmp_(dmp) {
+    if constexpr (kCartesian)
+      require(dmp.system().dims() == 3, "dmp", "a Cartesian DMP driving the arm needs 3-D positions");
+  }
+  bool reference(double& t, Pose& pose, Eigen::Vector3d& velocity, Vec3& omega) const override {
+    const auto& s = dmp_.sample();
+    t = s.t;
+    pose.orientation = s.q;
+    omega = s.omega;
+    if constexpr (kCartesian) {
+      pose.position = s.y.template head<3>();
+      velocity = s.yd.template head<3>();
+    }
+    return kCartesian;
+  }
+  void step(double period, const Quat* q_robot) override {
+    if constexpr (kCartesian) {
+      CartesianInput in;
+      in.orientation.q_robot = q_robot;
+      dmp_.step(period, in);
+    } else {
+      OrientationInput in;
+      in.q_robot = q_robot;
+      dmp_.step(period, in);
+    }
+  }
+  Owner& owner() override { return dmp_.owner(); }
+
+ private:
+  Dmp& dmp_;
+};
+
 class ControlLoop {
  public:
-  // Orientation from the DMP; the flange position held where it starts.
-  ControlLoop(KinematicChain& chain, RobotInterface& robot, OrientationDMP& dmp, const LoopConfig& config);
-  // Position and orientation from a Cartesian DMP (3-D positions).
-  ControlLoop(KinematicChain& chain, RobotInterface& robot, CartesianDMP& dmp, const LoopConfig& config);
+  // The pose from the DMP (LoopDmp: an orientation kind holds the flange
+  // position where it starts; a Cartesian kind needs 3-D positions).
+  template <class Dmp>
+  ControlLoop(KinematicChain& chain, RobotInterface& robot, Dmp& dmp, const LoopConfig& config)
+      : chain_(chain), robot_(robot), dmp_(std::make_unique<LoopDmpOf<Dmp>>(dmp)) {
+    init(config);
+  }
 
   Eigen::Index cycles() const { return cycles_; }
   // Allocates the log and reads the start pose; run() calls it.
@@ -154,8 +215,7 @@ class ControlLoop {
 
   KinematicChain& chain_;
   RobotInterface& robot_;
-  OrientationDMP* orientation_dmp_ = nullptr;
-  CartesianDMP* cartesian_dmp_ = nullptr;
+  std::unique_ptr<LoopDmp> dmp_;
   LoopConfig config_;
   Eigen::Index cycles_ = 0;
   LoopLog log_;
