@@ -139,13 +139,15 @@ bench: install
 	$(PIP) install -q --no-build-isolation ".[bench]"
 	$(CMAKE) -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DQDMP_BUILD_BENCH=ON \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/ninja
-	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench qdmp_step_instructions qdmp_step_instructions_cartesian
+	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target qdmp_bench qdmp_step_instructions qdmp_step_instructions_cartesian \
+	  qdmp_step_instructions_rhythmic
 	$(CPP_BUILD)/qdmp_bench --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true \
 	  --benchmark_display_aggregates_only=true --benchmark_min_time=0.1 \
 	  --benchmark_out=build/bench_cpp.json --benchmark_out_format=json > /dev/null
 	$(PY) bench/summarize_cpp.py build/bench_cpp.json | tee bench/latest_cpp.txt
 	@command -v valgrind > /dev/null || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq valgrind)
 	$(PY) bench/count_instructions.py $(CPP_BUILD)/qdmp_step_instructions $(CPP_BUILD)/qdmp_step_instructions_cartesian \
+	  $(CPP_BUILD)/qdmp_step_instructions_rhythmic \
 	  | tee -a bench/latest_cpp.txt
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(PY) bench/compare.py
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(PY) bench/accuracy.py

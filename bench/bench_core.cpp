@@ -6,10 +6,12 @@
 #include <chrono>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
 #include "qdmp/dmp/orientation_dmp.hpp"
 #include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/rt_loop.hpp"
+#include "wiping.hpp"
 
 using namespace qdmp;
 
@@ -224,6 +226,33 @@ static void BM_step_cartesian(benchmark::State& s) {
   step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
 }
 BENCHMARK(BM_step_cartesian);
+
+// A rhythmic step (50 kernels, alpha_z 10, 1 ms) of the wiping recording of
+// wiping.hpp: 0 position (3-D), 1 orientation, 2 Cartesian.
+static void BM_step_rhythmic(benchmark::State& s) {
+  const bench::Wiping w;
+  const Eigen::VectorXd& t = w.t;
+  const RowMatrix& y = w.y;
+  const QuatStack& q = w.q;
+  if (s.range(0) == 0) {
+    RhythmicPositionDMP dmp;
+    dmp.fit(t, y);
+    dmp.reset();
+    step_loop(s, dmp, [&] { return dmp.step(1e-3).y[0]; });
+  } else if (s.range(0) == 1) {
+    RhythmicOrientationDMP dmp;
+    dmp.fit(t, q);
+    dmp.reset();
+    step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+  } else {
+    RhythmicCartesianDMP dmp;
+    dmp.fit(t, y, q);
+    dmp.reset();
+    step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+  }
+  s.SetLabel(s.range(0) == 0 ? "rhythmic position, 3-D" : s.range(0) == 1 ? "rhythmic orientation" : "rhythmic Cartesian");
+}
+BENCHMARK(BM_step_rhythmic)->DenseRange(0, 2);
 
 static void BM_rollout_1000(benchmark::State& s) {
   OrientationDMP dmp(60, Gains{}, s.range(0) ? Formulation::Ude : Formulation::Error);

@@ -4,11 +4,13 @@ Runs bench/step_instructions.cpp under `valgrind --tool=callgrind` for 1000
 and for 11000 steps and prints the difference over 10000 steps, for both
 orientation formulations and both integrators: the fit and the set-up cancel
 out. Given bench/step_instructions_cartesian.cpp's program too, it counts the
-Runge-Kutta step of a 3-D position DMP and of a Cartesian DMP the same way. Unlike
+Runge-Kutta step of a 3-D position DMP and of a Cartesian DMP the same way, and
+given bench/step_instructions_rhythmic.cpp's, the rhythmic kinds' steps. Unlike
 the times of bench_core.cpp, these counts repeat exactly whatever the load
 of the machine, so they compare two versions of the code across sessions.
 
-    python bench/count_instructions.py build/cpp/qdmp_step_instructions [build/cpp/qdmp_step_instructions_cartesian]
+    python bench/count_instructions.py build/cpp/qdmp_step_instructions [build/cpp/qdmp_step_instructions_cartesian
+        [build/cpp/qdmp_step_instructions_rhythmic]]
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from pathlib import Path
 
 CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler"), ("ude-beyond", "rk4")]
 CARTESIAN_CASES = [("position", "rk4"), ("position", "euler"), ("cartesian", "rk4")]
+# The rhythmic kinds, named apart from the discrete ones in the table.
+RHYTHMIC_CASES = [("position", "rk4"), ("orientation", "rk4"), ("orientation", "euler"), ("cartesian", "rk4")]
 # The instruction budgets of one step (bench/README.md).
 BUDGETS = {("error", "rk4"): 1600, ("ude", "rk4"): 2600, ("error", "euler"): 1000, ("ude", "euler"): 1000,
            ("position", "rk4"): 2000, ("position", "euler"): 1000, ("cartesian", "rk4"): 4200}
@@ -46,22 +50,23 @@ def per_step(program: Path, kind: str, integrator: str) -> float:
 
 
 def main() -> int:
-    if len(sys.argv) not in (2, 3):
-        print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
+    if len(sys.argv) not in (2, 3, 4):
+        print(__doc__.strip().splitlines()[-2].strip(), file=sys.stderr)
         return 2
-    programs = [(Path(sys.argv[1]), CASES)] + ([(Path(sys.argv[2]), CARTESIAN_CASES)] if len(sys.argv) == 3 else [])
+    programs = [(Path(p), cases, prefix) for p, cases, prefix in
+                zip(sys.argv[1:], (CASES, CARTESIAN_CASES, RHYTHMIC_CASES), ("", "", "rhythmic "))]
     if shutil.which("valgrind") is None:
         print("valgrind not found: instruction counts skipped")
         return 0
     print(f"Instructions of one step (callgrind, ({LONG} - {SHORT}) steps / {LONG - SHORT}; "
           "embedded demo, 60 kernels, 1 ms; error and ude: orientation; ude-beyond: toward the "
           "fig. 6 goal, |e_Q| > 3 pi / 2):")
-    for program, cases in programs:
+    for program, cases, prefix in programs:
         for kind, integrator in cases:
             count = per_step(program, kind, integrator)
-            budget = BUDGETS.get((kind, integrator))
+            budget = None if prefix else BUDGETS.get((kind, integrator))
             verdict = f"  budget {budget}: {'met' if count <= budget else 'MISSED'}" if budget else ""
-            print(f"  {kind:<10} {integrator:<6} {count:7.0f}{verdict}")
+            print(f"  {prefix + kind:<22} {integrator:<6} {count:7.0f}{verdict}")
     return 0
 
 

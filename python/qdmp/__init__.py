@@ -19,6 +19,7 @@ from .dmp import (
     PositionTrajectory,
 )
 from .io import FORMAT_NAME, FORMAT_VERSION, load, save
+from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP, RhythmicPositionDMP, estimate_period
 
 __version__: str = _core.__version__  # written once, in CMakeLists.txt
 
@@ -49,4 +50,5 @@ __all__ = [
     "quat", "sim", "OrientationDMP", "PositionDMP", "CartesianDMP", "OrientationTrajectory", "PositionTrajectory",
     "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "save", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
     "load_demo", "cmake_dir", "OrientationSample", "PositionSample", "CartesianSample", "__version__",
+    "RhythmicPositionDMP", "RhythmicOrientationDMP", "RhythmicCartesianDMP", "estimate_period",
 ]

@@ -51,6 +51,12 @@ def _fit(args: argparse.Namespace) -> int:
     if any(with_positions) and not all(with_positions) and not args.orientation_only:
         raise ValueError("demo: some files have position columns and some do not "
                          "(give --orientation-only to fit the orientations alone)")
+    if args.rhythmic:
+        return _fit_rhythmic(args, demos, cartesian)
+    if args.period is not None:
+        raise ValueError("period: --period goes with --rhythmic")
+    args.kernels = 60 if args.kernels is None else args.kernels
+    args.alpha_z = 60.0 if args.alpha_z is None else args.alpha_z
     kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
     limit = args.ude_max_amplification
     ts, qs = [d.t for d in demos], [d.q for d in demos]
@@ -74,6 +80,32 @@ def _fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit_rhythmic(args: argparse.Namespace, demos: List[Any], cartesian: bool) -> int:
+    from .rhythmic import DEFAULT_RHYTHMIC_ALPHA_Z, RhythmicCartesianDMP, RhythmicOrientationDMP
+
+    if args.formulation != "error":
+        raise ValueError("formulation: a rhythmic DMP has the error formulation only (docs/rhythmic.md)")
+    kind = RhythmicCartesianDMP if cartesian else RhythmicOrientationDMP
+    dmp: Any = kind(n_kernels=50 if args.kernels is None else args.kernels,
+                    alpha_z=DEFAULT_RHYTHMIC_ALPHA_Z if args.alpha_z is None else args.alpha_z)
+    ts, qs = [d.t for d in demos], [d.q for d in demos]
+    one = len(demos) == 1
+    if cartesian:
+        ys = [d.y for d in demos]
+        dmp.fit(ts[0] if one else ts, ys[0] if one else ys, qs[0] if one else qs, period=args.period)
+    else:
+        dmp.fit(ts[0] if one else ts, qs[0] if one else qs, period=args.period)
+    dmp.save(args.out)
+    for path, d in zip(args.demo, demos):
+        if d.ignored:
+            print(f"{path}: left out the columns {', '.join(d.ignored)}")
+    how = "given" if args.period is not None else "estimated"
+    samples = " + ".join(str(len(t)) for t in ts)
+    print(f"fitted a {kind.__name__} ({dmp.n_kernels} kernels) on {len(demos)} recording{'' if one else 's'} "
+          f"({samples} samples), period = {dmp.model.period:.4f} s ({how}, of the first); wrote {args.out}")
+    return 0
+
+
 def _numbers(what: str, count: Optional[int] = None) -> Any:
     """An argparse type: comma-separated numbers (``count`` of them when given)."""
     def parse(text: str) -> np.ndarray:
@@ -93,19 +125,38 @@ def _names(prefix: str, values: np.ndarray) -> str:
 
 def _rollout(args: argparse.Namespace) -> int:
     from . import CartesianDMP, OrientationDMP, PositionDMP, load
+    from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP, RhythmicPositionDMP
 
     dmp = load(args.model)
+    rhythmic = isinstance(dmp, (RhythmicPositionDMP, RhythmicOrientationDMP, RhythmicCartesianDMP))
+    for given, name in ((args.goal, "goal"), (args.goal_position, "goal_position"), (args.tau, "tau")):
+        if rhythmic and given is not None:
+            raise ValueError(f"{name}: a rhythmic model has an anchor and a period, not a goal or a tau "
+                             f"(--period, --time-scale, --cycles, --duration)")
+    for given, name in ((args.period, "period"), (args.cycles, "cycles"), (args.duration, "duration")):
+        if not rhythmic and given is not None:
+            raise ValueError(f"{name}: --{name} is for rhythmic models (--tau or --time-scale here)")
     if isinstance(dmp, OrientationDMP) and args.goal_position is not None:
         raise ValueError("goal_position: this model has no position part (it is an OrientationDMP)")
     if isinstance(dmp, PositionDMP) and args.goal is not None:
         raise ValueError("goal: this model has no orientation part (it is a PositionDMP); use --goal-position")
     if (args.demo or args.plot_frames) and not args.plot:
         raise ValueError("plot: --demo and --plot-frames go with --plot FILE")
-    if args.plot_frames and not isinstance(dmp, CartesianDMP):
+    if args.plot_frames and not isinstance(dmp, (CartesianDMP, RhythmicCartesianDMP)):
         raise ValueError("plot_frames: needs a Cartesian model (positions and orientations)")
     columns: List[Tuple[str, np.ndarray]]
     tr: Any
-    if isinstance(dmp, CartesianDMP):
+    if rhythmic:
+        tr = dmp.rollout(dt=args.dt, duration=args.duration, cycles=args.cycles, period=args.period,
+                         time_scale=args.time_scale)
+        columns = [("t", tr.t)]
+        if hasattr(tr, "y"):
+            columns += [("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y)]
+        if hasattr(tr, "q"):
+            columns += [("qw,qx,qy,qz", tr.q), ("wx,wy,wz", tr.omega)]
+        else:
+            columns += [(_names("yd", tr.yd), tr.yd)]
+    elif isinstance(dmp, CartesianDMP):
         tr = dmp.rollout(dt=args.dt, tau=args.tau, time_scale=args.time_scale, y_goal=args.goal_position,
                          q_goal=args.goal)
         columns = [("t", tr.t), ("x,y,z" if tr.y.shape[1] == 3 else _names("y", tr.y), tr.y),
@@ -125,10 +176,16 @@ def _rollout(args: argparse.Namespace) -> int:
         from . import plot
 
         demo = _demo(args.demo, args) if args.demo else None
-        goal = None if isinstance(dmp, PositionDMP) else (dmp.q_goal if isinstance(dmp, CartesianDMP) else dmp.goal)
+        goal = (None if isinstance(dmp, (PositionDMP, RhythmicPositionDMP)) else
+                dmp.q_goal if isinstance(dmp, CartesianDMP) else
+                dmp.q_anchor if isinstance(dmp, RhythmicCartesianDMP) else
+                dmp.anchor if rhythmic else dmp.goal)
         title = f"Rollout of {os.path.basename(args.model)}" + (
             f" against {os.path.basename(args.demo)}" if args.demo else "")
-        plot.close(plot.trajectory(tr, demo, dmp=dmp, goal=goal, title=title, path=args.plot))
+        if rhythmic and demo is not None:  # the recording's cycles folded on the run's last one
+            plot.close(plot.cycles(tr, demo, dmp=dmp, title=title, path=args.plot))
+        else:
+            plot.close(plot.trajectory(tr, demo, dmp=dmp, goal=goal, title=title, path=args.plot))
         print(f"wrote {args.plot}")
         if args.plot_frames:
             plot.close(plot.frames(tr, demo, path=args.plot_frames))
@@ -213,7 +270,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--child-frame", help="with --demo and --topic: the tf child frame")
     _time_options(r, "with --demo: ")
     r.set_defaults(func=_reproduce)
-    f = sub.add_parser("fit", help="fit a DMP to one demo file or several (CSV, TSV, NPY or a ROS bag)")
+    f = sub.add_parser("fit", help="fit a DMP (discrete or --rhythmic) to one demo file or several (CSV, TSV, NPY, "
+                       "MAT or a ROS bag)")
     f.add_argument("demo", nargs="+", help="demo file(s): CSV/TSV with a header naming t, qw, qx, qy, qz and "
                    "optionally x, y, z in any order; NPY (N, 5) [t, qw, qx, qy, qz] or (N, 8) [t, x, y, z, qw, qx, "
                    "qy, qz]; or a ROS bag with --topic. Several files are demos of one motion, learnt as one model "
@@ -226,8 +284,13 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--out", required=True, help="model file to write (JSON; required)")
     f.add_argument("--formulation", choices=("error", "ude"), default="error",
                    help="orientation formulation: the quaternion-error DMP or Ude et al.'s")
-    f.add_argument("--kernels", type=int, default=60, help=f"Gaussian kernels per component (1..{_core.MAX_KERNELS})")
-    f.add_argument("--alpha-z", type=float, default=60.0, help="alpha_z gain (beta_z = alpha_z / 4)")
+    f.add_argument("--kernels", type=int, help=f"kernels per component (1..{_core.MAX_KERNELS}; default 60, "
+                   "rhythmic 50)")
+    f.add_argument("--alpha-z", type=float, help="alpha_z gain, beta_z = alpha_z / 4 (default 60, rhythmic 10)")
+    f.add_argument("--rhythmic", action="store_true", help="fit a rhythmic DMP to a recording of a few cycles "
+                   "(docs/rhythmic.md): orientation, or Cartesian with position columns")
+    f.add_argument("--period", type=float, metavar="S", help="with --rhythmic: the period in seconds (default: "
+                   "estimated from the recording)")
     f.add_argument("--orientation-only", action="store_true", help="fit the orientations alone, leaving out positions")
     f.add_argument("--ude-max-amplification", type=float, default=_core.FitOptions().ude_max_amplification,
                    metavar="FACTOR", help="with --formulation ude: refuse a demo along which eq. (8) would amplify a "
@@ -241,9 +304,13 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--tau", type=float, help="the run's duration tau [s] (default: the trained one, the demo's)")
     o.add_argument("--time-scale", type=float, metavar="FACTOR",
                    help="the run's duration relative to the trained one (2: twice as slow); instead of --tau")
+    o.add_argument("--period", type=float, metavar="S", help="a rhythmic model's period [s] (default: the trained one)")
+    o.add_argument("--cycles", type=float, help="a rhythmic model's run in periods (default: 5)")
+    o.add_argument("--duration", type=float, metavar="S", help="a rhythmic model's run in seconds, instead of --cycles")
     o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
     o.add_argument("--out", required=True, help="CSV file to write (required)")
-    o.add_argument("--plot", metavar="PNG", help="also draw the rollout: positions, quaternions and e_Q")
+    o.add_argument("--plot", metavar="PNG", help="also draw the rollout: positions, quaternions and e_Q (a rhythmic "
+                   "model with --demo: its last cycle on the recording's cycles)")
     o.add_argument("--demo", help="with --plot: a demo file (as for fit) drawn under the rollout")
     o.add_argument("--topic", help="with --demo: its ROS bag topic")
     _time_options(o, "with --demo: ")

@@ -143,6 +143,28 @@ def _demos(t: Any, **series: Any) -> Tuple[int, list, Dict[str, list]]:
     return n, [(f"demos[{i}].t", item) for i, item in enumerate(ts)], out
 
 
+def _pose_demos(t: Any, y: Any, q: Any, order: str, time_unit: str) -> Tuple[list, list, list]:
+    """The demos of a Cartesian fit as lists of times, positions and quaternions: ``y`` (N, D) with ``q``
+    (N, 4), or ``y`` as poses (N, 7) with ``q`` None; lists of arrays for several demos."""
+    order = quaternion_order(order)
+    _, ts, series = _demos(t, y=y, q=q)
+    t_list, y_list, q_list = [], [], []
+    for (t_name, t_i), (y_name, y_i), (q_name, q_i) in zip(ts, series["y"], series["q"]):
+        t_arr = time_vector(t_name, t_i, time_unit)
+        t_list.append(t_arr)
+        if q is None:
+            name = y_name.replace(".y", ".poses") if y_name.startswith("demos[") else "poses"
+            y_arr, q_arr = poses(name, y_i, order)
+            if y_arr.shape[0] != t_arr.shape[0]:
+                raise ValueError(f"{name}: has {y_arr.shape[0]} rows, t has {t_arr.shape[0]}")
+            y_list.append(y_arr)
+            q_list.append(q_arr)
+            continue
+        y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
+        q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4, order))
+    return t_list, y_list, q_list
+
+
 def _checked(inputs: List[Tuple[str, Any, Callable[[str, Any], Any]]]) -> List[Any]:
     """Each (name, value, checker) as its checked array; None stays None."""
     return [None if value is None else check(name, value) for name, value, check in inputs]
@@ -398,15 +420,19 @@ class _DMP:
     def _run_tau(self, tau: Any, time_scale: Any) -> Optional[float]:
         """The run's tau: ``tau``, its duration in seconds, or ``time_scale`` times the trained one
         (2: twice as slow); None for the trained tau."""
-        tau = _optional_positive("tau", tau)
+        return self._run_time("tau", "the run's duration, s", tau, time_scale, lambda: _trained_tau(self))
+
+    def _run_time(self, name: str, what: str, value: Any, time_scale: Any, trained: Callable[[], float]) -> Optional[float]:
+        """``value`` (seconds), or ``time_scale`` times ``trained()``; None for the trained one."""
+        value = _optional_positive(name, value)
         scale = _optional_positive("time_scale", time_scale)
         if scale is None:
-            return tau
-        if tau is not None:
-            raise ValueError(f"time_scale: give tau (the run's duration, s) or time_scale (a factor of the trained "
-                             f"duration), not both: got tau={tau:g}, time_scale={scale:g}")
+            return value
+        if value is not None:
+            raise ValueError(f"time_scale: give {name} ({what}) or time_scale (a factor of the trained one), not "
+                             f"both: got {name}={value:g}, time_scale={scale:g}")
         self._require_fitted()
-        return scale * _trained_tau(self)
+        return scale * trained()
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
@@ -443,7 +469,69 @@ class _Positions:
         return optional_vector(name, value, self.dims)
 
 
-class OrientationDMP(_DMP):
+class _OrientationStep(_DMP):
+    """``step`` of the kinds driven by an orientation input (discrete and rhythmic)."""
+
+    def step(self, dt: float, q_robot: Any = None, z_c: Any = None, e_c: Any = None) -> _core.OrientationSample:
+        """Advances the run by ``dt`` and returns the new sample
+        (``t, x, tau, q, omega, domega``; a rhythmic DMP's ``x`` is its phase angle).
+
+        ``q_robot``: the robot's orientation ([w, x, y, z] or a scipy ``Rotation``), used by phase stopping (26),
+        tau adaptation (27) and the spatial coupling (28) chosen with
+        :meth:`set_modulation`. ``z_c``, ``e_c``: coupling terms of eq. (28)
+        added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
+        and ``eta``).
+        """
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
+            return self._core.step(dt, q_robot, z_c, e_c)
+        except TypeError:
+            return self._step_slow(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
+                                   ("e_c", e_c, _vector3))
+
+
+class _PositionStep(_Positions, _DMP):
+    """``step`` of the kinds driven by a position input (discrete and rhythmic)."""
+
+    def step(self, dt: float, y_robot: Any = None, z_c: Any = None, y_c: Any = None) -> _core.PositionSample:
+        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``; a rhythmic DMP's ``x`` is its
+        phase angle).
+        ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
+        ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
+            return self._core.step(dt, y_robot, z_c, y_c)
+        except TypeError:
+            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
+                                   ("y_c", y_c, self._vector))
+
+
+class _CartesianStep(_Positions, _DMP):
+    """``step`` of the kinds driven by a pose input (discrete and rhythmic)."""
+
+    def step(self, dt: float, y_robot: Any = None, q_robot: Any = None, *, z_c_position: Any = None,
+             y_c: Any = None, z_c_orientation: Any = None, e_c: Any = None) -> _core.CartesianSample:
+        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd, q, omega, domega``; a rhythmic
+        DMP's ``x`` is its phase angle).
+
+        ``y_robot``, ``q_robot``: the measured pose, for phase stopping, tau
+        adaptation and spatial coupling (the pose distance of the class doc).
+        Coupling terms of eq. (28): ``z_c_position``, ``y_c`` for the position
+        part, ``z_c_orientation``, ``e_c`` for the orientation part.
+        """
+        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
+            if type(dt) is bool:
+                raise TypeError
+            return self._core.step(dt, y_robot, q_robot, z_c_position, y_c, z_c_orientation, e_c)
+        except TypeError:
+            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
+                                   ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
+                                   ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
+
+
+class OrientationDMP(_OrientationStep):
     """An orientation DMP on unit quaternions [w, x, y, z].
 
     ``formulation="error"``: the quaternion-error DMP of the paper, eq. (14):
@@ -586,24 +674,6 @@ class OrientationDMP(_DMP):
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def step(self, dt: float, q_robot: Any = None, z_c: Any = None, e_c: Any = None) -> _core.OrientationSample:
-        """Advances the run by ``dt`` and returns the new sample
-        (``t, x, tau, q, omega, domega``).
-
-        ``q_robot``: the robot's orientation ([w, x, y, z] or a scipy ``Rotation``), used by phase stopping (26),
-        tau adaptation (27) and the spatial coupling (28) chosen with
-        :meth:`set_modulation`. ``z_c``, ``e_c``: coupling terms of eq. (28)
-        added to ``tau dz/dt`` and ``tau de_Q/dt`` (for Ude: to ``tau d eta/dt``
-        and ``eta``).
-        """
-        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
-            if type(dt) is bool:
-                raise TypeError
-            return self._core.step(dt, q_robot, z_c, e_c)
-        except TypeError:
-            return self._step_slow(dt, ("q_robot", q_robot, _optional_quaternion), ("z_c", z_c, _vector3),
-                                   ("e_c", e_c, _vector3))
-
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, time_scale: Any = None, omega0: Any = None,
                 align_goal: bool = True, demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
@@ -657,7 +727,7 @@ class OrientationDMP(_DMP):
         return np.array(self._core.forcing(float(x)))
 
 
-class PositionDMP(_Positions, _DMP):
+class PositionDMP(_PositionStep):
     """A position DMP, eqs. (1)-(5), in any number of dimensions D on one phase.
 
     Spatial scaling by ``(g - y0)`` per dimension, with the degenerate-scaling
@@ -751,18 +821,6 @@ class PositionDMP(_Positions, _DMP):
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def step(self, dt: float, y_robot: Any = None, z_c: Any = None, y_c: Any = None) -> _core.PositionSample:
-        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd``).
-        ``y_robot`` drives phase stopping / tau adaptation / spatial coupling;
-        ``z_c``, ``y_c`` are the coupling terms of eq. (28)."""
-        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
-            if type(dt) is bool:
-                raise TypeError
-            return self._core.step(dt, y_robot, z_c, y_c)
-        except TypeError:
-            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("z_c", z_c, self._vector),
-                                   ("y_c", y_c, self._vector))
-
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, time_scale: Any = None, yd0: Any = None, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> PositionTrajectory:
@@ -776,7 +834,7 @@ class PositionDMP(_Positions, _DMP):
                              filter_gain=_filter_gain(filter_gain))
 
 
-class CartesianDMP(_Positions, _DMP):
+class CartesianDMP(_CartesianStep):
     """Position (D-dimensional) and orientation DMPs sharing one phase.
 
     Every capability of the single DMPs, for both parts at once: new goals,
@@ -818,23 +876,7 @@ class CartesianDMP(_Positions, _DMP):
         layout; ``[x, y, z, qx, qy, qz, qw]`` with ``order="xyzw"``).
         Several demos: lists with one array per demo. Both parts are fitted
         before either is kept. Options: as :meth:`OrientationDMP.fit`."""
-        order = quaternion_order(order)
-        _, ts, series = _demos(t, y=y, q=q)
-        t_list, y_list, q_list = [], [], []
-        for (t_name, t_i), (y_name, y_i), (q_name, q_i) in zip(ts, series["y"], series["q"]):
-            t_arr = time_vector(t_name, t_i, time_unit)
-            t_list.append(t_arr)
-            if q is None:
-                name = y_name.replace(".y", ".poses") if y_name.startswith("demos[") else "poses"
-                y_arr, q_arr = poses(name, y_i, order)
-                if y_arr.shape[0] != t_arr.shape[0]:
-                    raise ValueError(f"{name}: has {y_arr.shape[0]} rows, t has {t_arr.shape[0]}")
-                y_list.append(y_arr)
-                q_list.append(q_arr)
-                continue
-            y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
-            q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4, order))
-        self._core.fit(t_list, y_list, q_list,
+        self._core.fit(*_pose_demos(t, y, q, order, time_unit),
                        self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification))
         return self
 
@@ -899,24 +941,6 @@ class CartesianDMP(_Positions, _DMP):
         self._core.set_goal(y_goal=self._vector("y_goal", y_goal),
                             q_goal=_optional_quaternion("q_goal", q_goal, quaternion_order(order)),
                             filter_gain=_filter_gain(filter_gain))
-
-    def step(self, dt: float, y_robot: Any = None, q_robot: Any = None, *, z_c_position: Any = None,
-             y_c: Any = None, z_c_orientation: Any = None, e_c: Any = None) -> _core.CartesianSample:
-        """Advances by ``dt``; returns the sample (``t, x, tau, y, yd, ydd, q, omega, domega``).
-
-        ``y_robot``, ``q_robot``: the measured pose, for phase stopping, tau
-        adaptation and spatial coupling (the pose distance of the class doc).
-        Coupling terms of eq. (28): ``z_c_position``, ``y_c`` for the position
-        part, ``z_c_orientation``, ``e_c`` for the orientation part.
-        """
-        try:  # the fast path converts nothing (a bool is an int to the binding); the core checks values and state
-            if type(dt) is bool:
-                raise TypeError
-            return self._core.step(dt, y_robot, q_robot, z_c_position, y_c, z_c_orientation, e_c)
-        except TypeError:
-            return self._step_slow(dt, ("y_robot", y_robot, self._vector), ("q_robot", q_robot, _optional_quaternion),
-                                   ("z_c_position", z_c_position, self._vector), ("y_c", y_c, self._vector),
-                                   ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *,

@@ -16,16 +16,20 @@ from typing import Any, Dict, Union
 
 from . import _core
 from .dmp import CartesianDMP, OrientationDMP, PositionDMP, wrap
+from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP, RhythmicPositionDMP
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "save", "load", "to_dict", "from_dict", "to_json", "from_json"]
 
 FORMAT_NAME: str = _core.MODEL_FORMAT
 FORMAT_VERSION: int = _core.MODEL_FORMAT_VERSION
 
-AnyDMP = Union[OrientationDMP, PositionDMP, CartesianDMP]
+AnyDMP = Union[OrientationDMP, PositionDMP, CartesianDMP, RhythmicPositionDMP, RhythmicOrientationDMP,
+               RhythmicCartesianDMP]
+
 
 def _checked(dmp: Any) -> Any:
-    if not isinstance(dmp, (OrientationDMP, PositionDMP, CartesianDMP)):
+    if not isinstance(dmp, (OrientationDMP, PositionDMP, CartesianDMP, RhythmicPositionDMP, RhythmicOrientationDMP,
+                            RhythmicCartesianDMP)):
         raise ValueError(f"dmp: must be a qdmp DMP, got {type(dmp).__name__}")
     dmp._require_fitted()
     return dmp._core

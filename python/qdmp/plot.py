@@ -1,8 +1,11 @@
-"""Figures (matplotlib): a rollout against its demo, and the path in 3D with orientation frames.
+"""Figures (matplotlib): a rollout against its demo, a rhythmic run on its recording's cycles, and the path in
+3D with orientation frames.
 
 ``trajectory(rollout, demo, dmp=dmp)`` draws positions, quaternion components
 and the error e_Q, the demo (stretched and scaled to the run) dashed under
-the DMP, one colour per component; ``frames(rollout, demo)`` the path in
+the DMP, one colour per component; ``cycles(rollout, demo, dmp=dmp)`` a
+rhythmic run's last cycle on the recording's cycles folded on the period;
+``frames(rollout, demo)`` the path in
 3D with orientation frames (pytransform3d). Both return the matplotlib
 ``Figure`` and write it to ``path`` when one is given.
 """
@@ -16,7 +19,7 @@ import numpy as np
 
 from . import _files
 
-__all__ = ["trajectory", "frames", "save", "close"]
+__all__ = ["trajectory", "cycles", "frames", "save", "close"]
 
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
@@ -122,6 +125,61 @@ def trajectory(rollout: Any, demo: Any = None, *, dmp: Any = None, goal: Any = N
     fig.suptitle(title or "DMP rollout" + (" against the demonstration" if demo is not None else ""), y=0.995)
     fig.legend(kinds, labels, loc="upper center", bbox_to_anchor=(0.5, 0.965), ncol=len(labels), fontsize=9,
                frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    return _finish(fig, path)
+
+
+def cycles(rollout: Any, demo: Any, *, dmp: Any, title: Optional[str] = None, path: Optional[str] = None) -> Any:
+    """A rhythmic run against its recording, folded on the period: every cycle of the recording (pale, as
+    ``dmp.scaled_demo`` gives it for the run) and the run's last whole cycle (solid), against the phase in
+    periods (0: the recording's first sample); positions and/or the error ``e = 2 log(Qa conj(q))`` from the
+    run's anchor, one colour per component. ``dmp``: the rhythmic DMP of the rollout, after it, unmodulated
+    during it. Returns the Figure."""
+    from . import quat
+
+    plt = _pyplot()
+    if not hasattr(dmp, "come_to_rest"):
+        raise ValueError(f"dmp: must be a rhythmic DMP, got {type(dmp).__name__}")
+    scaled = dmp.scaled_demo(demo)
+    period = float(dmp.period)
+    t_run = np.asarray(rollout.t, dtype=float) - float(rollout.t[0])
+    last = t_run >= t_run[-1] - period
+    if t_run[-1] < period:
+        raise ValueError("rollout: is shorter than one period")
+    anchor = getattr(dmp, "q_anchor", None)
+    anchor = dmp.anchor if anchor is None and _series(rollout, "q") is not None else anchor
+    panels = (["position"] if _series(rollout, "y") is not None else []) + (
+        ["error"] if _series(rollout, "q") is not None else [])
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.8 * len(panels) + 0.8), sharex=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], panels):
+        for source, times, mask, style in ((scaled, np.asarray(scaled.t, float), None,
+                                            dict(linewidth=2.4, alpha=0.35)),
+                                           (rollout, t_run, last, dict(linewidth=1.4))):
+            if panel == "position":
+                values = _series(source, "y")
+            else:
+                q = quat.make_continuous(_series(source, "q"))
+                values = quat.error(anchor, quat.same_hemisphere(q, anchor))
+            if values is None:
+                continue
+            phase = times / period
+            if mask is not None:
+                phase, values = phase[mask], values[mask]
+            folded = phase - np.floor(phase)
+            breaks = np.flatnonzero(np.diff(folded) < 0) + 1  # each cycle its own line
+            for segment in np.split(np.arange(len(folded)), breaks):
+                for c in range(values.shape[1]):
+                    ax.plot(folded[segment], values[segment, c], **dict(dict(color=_COLORS[c % len(_COLORS)]), **style))
+        ax.set_ylabel({"position": "position [m]", "error": "$e$ from the anchor [rad]"}[panel])
+        ax.grid(True, alpha=0.3)
+        names = ("x", "y", "z")
+        handles = [plt.Line2D([], [], color=_COLORS[c], linewidth=1.6) for c in range(len(names))]
+        ax.legend(handles, names, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9, frameon=False)
+    axes[-1, 0].set_xlabel(f"phase [periods of {period:.4g} s]")
+    kinds = [plt.Line2D([], [], color="grey", linewidth=1.6), plt.Line2D([], [], color="grey", linewidth=2.4, alpha=0.35)]
+    fig.suptitle(title or "Rhythmic DMP: the run's last cycle on the recording's cycles", y=0.995)
+    fig.legend(kinds, ["the run's last cycle", "the recording's cycles, folded"], loc="upper center",
+               bbox_to_anchor=(0.5, 0.965), ncol=2, fontsize=9, frameon=False)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     return _finish(fig, path)
 

@@ -20,6 +20,7 @@ import numpy as np
 from . import _core
 from ._validate import count, finite_number, positive, real_array, vector
 from .dmp import CartesianDMP, OrientationDMP
+from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP
 
 if not hasattr(_core, "robot"):
     raise ImportError("qdmp.robot: this qdmp was built without its robot part (KDL and urdfdom); install "
@@ -140,8 +141,10 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
              limit_avoidance_gain: float = 1.0) -> LoopResult:
     """Drives a simulated ``robot`` from joint angles ``q_joints0`` with ``dmp``.
 
-    An :class:`~qdmp.OrientationDMP` commands the orientation while the flange
-    position is held; a :class:`~qdmp.CartesianDMP` commands both.
+    An :class:`~qdmp.OrientationDMP` or :class:`~qdmp.RhythmicOrientationDMP`
+    commands the orientation while the flange position is held; a
+    :class:`~qdmp.CartesianDMP` or :class:`~qdmp.RhythmicCartesianDMP` commands
+    both. ``duration`` defaults to the DMP's tau (a rhythmic DMP: five periods).
     ``wall_clock=True`` sleeps to absolute 1 kHz deadlines
     (``clock_nanosleep``); ``realtime=True`` then also tries mlockall and
     SCHED_FIFO (reported in ``timing["realtime_message"]``). The pose log is a
@@ -167,12 +170,15 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     """
     if not isinstance(robot, KinematicChain):
         raise ValueError(f"robot: must be a qdmp.robot.KinematicChain (e.g. LWR4p()), got {type(robot).__name__}")
-    if not isinstance(dmp, (OrientationDMP, CartesianDMP)):
-        raise ValueError(f"dmp: must be a qdmp.OrientationDMP or CartesianDMP, got {type(dmp).__name__}")
+    kinds = (OrientationDMP, CartesianDMP, RhythmicOrientationDMP, RhythmicCartesianDMP)
+    if not isinstance(dmp, kinds):
+        raise ValueError(f"dmp: must be a qdmp.OrientationDMP, CartesianDMP, RhythmicOrientationDMP or "
+                         f"RhythmicCartesianDMP, got {type(dmp).__name__}")
     dmp._require_fitted()
     if reset:
         dmp.reset()
-    span = dmp.tau if duration is None else finite_number("duration", duration)
+    whole = _core.RHYTHMIC_ROLLOUT_CYCLES * dmp.period if isinstance(dmp, kinds[2:]) else dmp.tau
+    span = whole if duration is None else finite_number("duration", duration)
     config = _core.robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
                                     realtime=bool(realtime), damping=finite_number("damping", damping),
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
@@ -182,8 +188,7 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
                                     log_capacity=count("log_capacity", log_capacity, minimum=0),
                                     limit_avoidance_gain=finite_number("limit_avoidance_gain", limit_avoidance_gain))
     q0 = vector("q_joints0", q_joints0, robot.dof)
-    runner = _core.robot.run_cartesian if isinstance(dmp, CartesianDMP) else _core.robot.run_orientation
-    out = runner(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
+    out = _core.robot.run(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
     result = LoopResult(*out)
     if result.timing["stopped"]:
         warnings.warn(f"run_loop: {result.timing['stopped']}", RuntimeWarning, stacklevel=2)

@@ -1,4 +1,5 @@
-// Bindings of the DMPs (position, orientation, Cartesian): one template binds
+// Bindings of the DMPs (position, orientation, Cartesian, and the rhythmic
+// position and orientation): one template binds
 // what the runner has once; each kind adds its constructor, fit, start, goal
 // and step inputs. Rollouts run in C++ with the GIL released and their arrays
 // are moved, not copied, into numpy. Samples and models are returned as copies.
@@ -12,6 +13,8 @@
 #include <vector>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_cartesian_dmp.hpp"
+#include "qdmp/dmp/rhythmic_dmp.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
 #include "qdmp/io/model_json.hpp"
 #include "qdmp/version.hpp"
@@ -42,6 +45,16 @@ LinearGate gate_of(const CartesianModel& m) { return m.position.gate; }
 int kernels_of(const PositionModel& m) { return m.n_kernels; }
 int kernels_of(const OrientationModel& m) { return m.n_kernels; }
 int kernels_of(const CartesianModel& m) { return m.position.n_kernels; }
+// A rhythmic model has no gate (LinearGate::None: the linear part always acts).
+const Gains& gains_of(const RhythmicPositionModel& m) { return m.gains; }
+const Gains& gains_of(const RhythmicOrientationModel& m) { return m.gains; }
+LinearGate gate_of(const RhythmicPositionModel&) { return LinearGate::None; }
+LinearGate gate_of(const RhythmicOrientationModel&) { return LinearGate::None; }
+int kernels_of(const RhythmicPositionModel& m) { return m.n_kernels; }
+int kernels_of(const RhythmicOrientationModel& m) { return m.n_kernels; }
+const Gains& gains_of(const RhythmicCartesianModel& m) { return m.position.gains; }
+LinearGate gate_of(const RhythmicCartesianModel&) { return LinearGate::None; }
+int kernels_of(const RhythmicCartesianModel& m) { return m.position.n_kernels; }
 
 py::tuple as_tuple(PositionTrajectory&& tr) {
   return py::make_tuple(std::move(tr.t), std::move(tr.y), std::move(tr.yd), std::move(tr.ydd));
@@ -91,6 +104,49 @@ py::class_<Dmp> bind_runner(py::module_& m, const char* name) {
       .def("__copy__", [](const Dmp& d) { return Dmp(d); })
       .def("__deepcopy__", [](const Dmp& d, py::dict) { return Dmp(d); }, py::arg("memo"));
   return c;
+}
+
+// step(dt, inputs) of each kind of input: none converted (noconvert), so a
+// wrong type is a TypeError the Python layer turns into a named error.
+template <class Dmp>
+void bind_position_step(py::class_<Dmp>& c) {
+  c.def("step",
+        [](Dmp& d, double dt, OptVec y_robot, OptVec z_c, OptVec y_c) {
+          PositionInput in{y_robot ? &*y_robot : nullptr, z_c ? &*z_c : nullptr, y_c ? &*y_c : nullptr};
+          return d.step(dt, in);
+        },
+        py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(), py::arg("z_c").noconvert() = py::none(),
+        py::arg("y_c").noconvert() = py::none(), py::return_value_policy::copy);
+}
+
+template <class Dmp>
+void bind_orientation_step(py::class_<Dmp>& c) {
+  c.def("step",
+        [](Dmp& d, double dt, OptQuat q_robot, OptVec3 z_c, OptVec3 e_c) {
+          OrientationInput in{q_robot ? &*q_robot : nullptr, z_c ? &*z_c : nullptr, e_c ? &*e_c : nullptr};
+          return d.step(dt, in);
+        },
+        py::arg("dt").noconvert(), py::arg("q_robot").noconvert() = py::none(),
+        py::arg("z_c").noconvert() = py::none(), py::arg("e_c").noconvert() = py::none(),
+        py::return_value_policy::copy);
+}
+
+template <class Dmp>
+void bind_cartesian_step(py::class_<Dmp>& c) {
+  c.def("step",
+        [](Dmp& d, double dt, OptVec y_robot, OptQuat q_robot, OptVec z_c_position, OptVec y_c, OptVec3 z_c_orientation,
+           OptVec3 e_c) {
+          CartesianInput in;
+          in.position = PositionInput{y_robot ? &*y_robot : nullptr, z_c_position ? &*z_c_position : nullptr,
+                                      y_c ? &*y_c : nullptr};
+          in.orientation = OrientationInput{q_robot ? &*q_robot : nullptr,
+                                            z_c_orientation ? &*z_c_orientation : nullptr, e_c ? &*e_c : nullptr};
+          return d.step(dt, in);
+        },
+        py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(),
+        py::arg("q_robot").noconvert() = py::none(), py::arg("z_c_position").noconvert() = py::none(),
+        py::arg("y_c").noconvert() = py::none(), py::arg("z_c_orientation").noconvert() = py::none(),
+        py::arg("e_c").noconvert() = py::none(), py::return_value_policy::copy);
 }
 
 template <class Model>
@@ -214,7 +270,9 @@ void bind_position(py::module_& m) {
       .def_readonly("yd", &PositionSample::yd)
       .def_readonly("ydd", &PositionSample::ydd);
 
-  bind_runner<PositionDMP>(m, "PositionDMP")
+  auto position = bind_runner<PositionDMP>(m, "PositionDMP");
+  bind_position_step(position);
+  position
       .def(py::init<int, const Gains&, LinearGate>(), py::arg("n_kernels"), py::arg("gains"), py::arg("gate"))
       .def("goal_scale", [](const PositionDMP& d, const Eigen::VectorXd& goal) { return d.system().goal_scale(goal); },
            py::arg("goal"))
@@ -239,14 +297,6 @@ void bind_position(py::module_& m) {
            py::arg("y0") = py::none(), py::arg("goal") = py::none(), py::arg("yd0") = py::none(),
            py::arg("tau") = py::none(), py::arg("demo_velocity") = false)
       .def("set_goal", &PositionDMP::set_goal, py::arg("goal"), py::arg("filter_gain") = 0.0)
-      .def("step",
-           [](PositionDMP& d, double dt, OptVec y_robot, OptVec z_c, OptVec y_c) {
-             PositionInput in{y_robot ? &*y_robot : nullptr, z_c ? &*z_c : nullptr, y_c ? &*y_c : nullptr};
-             return d.step(dt, in);
-           },
-           py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(),
-           py::arg("z_c").noconvert() = py::none(), py::arg("y_c").noconvert() = py::none(),
-           py::return_value_policy::copy)
       .def("rollout",
            [](PositionDMP& d, double dt, OptDouble duration, OptVec y0, OptVec goal, OptVec yd0, OptDouble tau,
               bool demo_velocity, OptDouble switch_time, OptVec switch_goal, double filter_gain) {
@@ -274,7 +324,9 @@ void bind_orientation(py::module_& m) {
       .def_readonly("omega", &OrientationSample::omega)
       .def_readonly("domega", &OrientationSample::domega);
 
-  bind_runner<OrientationDMP>(m, "OrientationDMP")
+  auto orientation = bind_runner<OrientationDMP>(m, "OrientationDMP");
+  bind_orientation_step(orientation);
+  orientation
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
       .def("fit",
@@ -297,14 +349,6 @@ void bind_orientation(py::module_& m) {
            py::arg("q0") = py::none(), py::arg("goal") = py::none(), py::arg("omega0") = py::none(),
            py::arg("tau") = py::none(), py::arg("align_goal") = true, py::arg("demo_velocity") = false)
       .def("set_goal", &OrientationDMP::set_goal, py::arg("goal"), py::arg("filter_gain") = 0.0)
-      .def("step",
-           [](OrientationDMP& d, double dt, OptQuat q_robot, OptVec3 z_c, OptVec3 e_c) {
-             OrientationInput in{q_robot ? &*q_robot : nullptr, z_c ? &*z_c : nullptr, e_c ? &*e_c : nullptr};
-             return d.step(dt, in);
-           },
-           py::arg("dt").noconvert(), py::arg("q_robot").noconvert() = py::none(),
-           py::arg("z_c").noconvert() = py::none(), py::arg("e_c").noconvert() = py::none(),
-           py::return_value_policy::copy)
       .def("rollout",
            [](OrientationDMP& d, double dt, OptDouble duration, OptQuat q0, OptQuat goal, OptVec3 omega0, OptDouble tau,
               bool align_goal, bool demo_velocity, OptDouble switch_time, OptQuat switch_goal, double filter_gain) {
@@ -342,7 +386,9 @@ void bind_cartesian(py::module_& m) {
       .def_readonly("omega", &CartesianSample::omega)
       .def_readonly("domega", &CartesianSample::domega);
 
-  bind_runner<CartesianDMP>(m, "CartesianDMP")
+  auto cartesian = bind_runner<CartesianDMP>(m, "CartesianDMP");
+  bind_cartesian_step(cartesian);
+  cartesian
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
       .def("goal_scale",
@@ -379,20 +425,6 @@ void bind_cartesian(py::module_& m) {
              d.set_goal(CartesianGoal{y_goal, q_goal}, filter_gain);
            },
            py::arg("y_goal") = py::none(), py::arg("q_goal") = py::none(), py::arg("filter_gain") = 0.0)
-      .def("step",
-           [](CartesianDMP& d, double dt, OptVec y_robot, OptQuat q_robot, OptVec z_c_position, OptVec y_c,
-              OptVec3 z_c_orientation, OptVec3 e_c) {
-             CartesianInput in;
-             in.position = PositionInput{y_robot ? &*y_robot : nullptr, z_c_position ? &*z_c_position : nullptr,
-                                         y_c ? &*y_c : nullptr};
-             in.orientation = OrientationInput{q_robot ? &*q_robot : nullptr,
-                                               z_c_orientation ? &*z_c_orientation : nullptr, e_c ? &*e_c : nullptr};
-             return d.step(dt, in);
-           },
-           py::arg("dt").noconvert(), py::arg("y_robot").noconvert() = py::none(),
-           py::arg("q_robot").noconvert() = py::none(), py::arg("z_c_position").noconvert() = py::none(),
-           py::arg("y_c").noconvert() = py::none(), py::arg("z_c_orientation").noconvert() = py::none(),
-           py::arg("e_c").noconvert() = py::none(), py::return_value_policy::copy)
       .def("rollout",
            [](CartesianDMP& d, double dt, OptDouble duration, OptVec y0, OptVec y_goal, OptVec yd0, OptQuat q0,
               OptQuat q_goal, OptVec3 omega0, OptDouble tau, bool align_goal, bool demo_velocity,
@@ -410,6 +442,247 @@ void bind_cartesian(py::module_& m) {
            py::arg("switch_q_goal") = py::none(), py::arg("filter_gain") = 0.0);
 }
 
+// The rhythmic kinds: a target's unset fields keep the run's current target.
+template <class System, class Anchor, class Amplitude>
+typename System::Goal rhythmic_target(const System& system, const std::optional<Anchor>& anchor,
+                                      const std::optional<Amplitude>& amplitude, OptDouble period) {
+  typename System::Goal target = system.target();
+  if (anchor) target.anchor = *anchor;
+  if (amplitude) target.amplitude = *amplitude;
+  if (period) target.period = *period;
+  return target;
+}
+
+// A rollout's change: unset fields take the run's start values, else the trained ones.
+template <class System, class Anchor, class Amplitude>
+std::optional<typename System::Goal> rhythmic_change(const System& system, OptDouble time,
+                                                     const typename System::Start& start,
+                                                     const std::optional<Anchor>& anchor,
+                                                     const std::optional<Amplitude>& amplitude, OptDouble period) {
+  if (!time) return std::nullopt;
+  system.require_trained();
+  const auto& model = system.model();
+  const Amplitude ones = Amplitude::Ones(system.dims());
+  return typename System::Goal{anchor ? *anchor : start.anchor ? *start.anchor : model.anchor,
+                            amplitude ? *amplitude : start.amplitude ? *start.amplitude : ones,
+                            period ? *period : start.period ? *start.period : model.period};
+}
+
+template <class Model, class Start>
+void bind_rhythmic_model(py::module_& m, const char* name, const char* start_name, Start Model::*start) {
+  py::class_<Model>(m, name)
+      .def_readonly("gains", &Model::gains)
+      .def_readonly("n_kernels", &Model::n_kernels)
+      .def_readonly("weights", &Model::weights)
+      .def_readonly("period", &Model::period)
+      .def_readonly("anchor", &Model::anchor)
+      .def_readonly(start_name, start)
+      .def("__repr__", [name, start_name](const py::object& self) {
+        return fields_repr(self, name, {"n_kernels", "period", "anchor", start_name});
+      });
+}
+
+template <class Dmp>
+void bind_rhythmic_common(py::class_<Dmp>& c) {
+  c.def("modulate",
+        [](Dmp& d, const std::optional<typename Dmp::Goal::Anchor>& anchor,
+           const std::optional<typename Dmp::Goal::Amplitude>& amplitude, OptDouble period, double filter_gain) {
+          d.system().require_trained();
+          d.set_goal(rhythmic_target(d.system(), anchor, amplitude, period), filter_gain);
+        },
+        py::arg("anchor") = py::none(), py::arg("amplitude") = py::none(), py::arg("period") = py::none(),
+        py::arg("filter_gain") = 0.0)
+      .def_property_readonly("anchor", [](const Dmp& d) { return d.goal().anchor; }, "The current anchor.")
+      .def_property_readonly("amplitude", [](const Dmp& d) { return d.goal().amplitude; }, "The current amplitude.")
+      .def_property_readonly("period", [](const Dmp& d) { return d.goal().period; }, "The current period (s).")
+      .def_property_readonly("target", [](const Dmp& d) {
+        const auto& t = d.system().target();
+        return py::make_tuple(t.anchor, t.amplitude, t.period);
+      }, "(anchor, amplitude, period) the run is going to.")
+      .def("forcing",
+           [](const Dmp& d, double phi) {
+             d.system().require_trained();
+             Eigen::VectorXd f;
+             d.system().basis().forcing(phi, d.model().weights, f);
+             return f;
+           },
+           py::arg("phi"));
+}
+
+void bind_rhythmic(py::module_& m) {
+  const RhythmicFitOptions fo;
+  py::class_<RhythmicFitOptions>(m, "RhythmicFitOptions")
+      .def(py::init([](OptDouble period, double ridge) {
+             RhythmicFitOptions out;
+             out.period = period;
+             out.ridge = ridge;
+             out.validate();
+             return out;
+           }),
+           py::arg("period") = py::none(), py::arg("ridge") = fo.ridge)
+      .def_readonly("period", &RhythmicFitOptions::period)
+      .def_readonly("ridge", &RhythmicFitOptions::ridge);
+  m.attr("RHYTHMIC_ALPHA_Z") = kRhythmicAlphaZ;
+  m.attr("MAX_AMPLITUDE") = kMaxAmplitude;
+  m.attr("MIN_PERIOD") = kMinPeriod;
+  m.attr("MAX_PERIOD") = kMaxPeriod;
+  m.attr("RHYTHMIC_ROLLOUT_CYCLES") = kRhythmicRolloutCycles;
+  m.def("estimate_period",
+        [](const Eigen::VectorXd& t, const Eigen::MatrixXd& values, const std::string& argument) {
+          check_time(t);
+          check_samples(values, t.size(), values.cols(), argument.c_str());
+          return estimate_period(t, values, argument.c_str());
+        },
+        py::arg("t"), py::arg("values"), py::arg("argument") = "values",
+        "The period (s) of a recording of a few cycles (ValueError when it shows no repeating cycle).");
+
+  bind_rhythmic_model(m, "RhythmicPositionModel", "y0", &RhythmicPositionModel::y0);
+  auto position = bind_runner<RhythmicPositionDMP>(m, "RhythmicPositionDMP");
+  bind_position_step(position);
+  position.def(py::init<int, const Gains&>(), py::arg("n_kernels"), py::arg("gains"))
+      .def("fit",
+           [](RhythmicPositionDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
+              const RhythmicFitOptions& options) {
+             std::vector<PositionDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i) demos.push_back(PositionDemo{t[i], y.at(i), std::nullopt, std::nullopt});
+             py::gil_scoped_release release;
+             d.fit(demos, options);
+           },
+           py::arg("t"), py::arg("y"), py::arg("options"), "One recording or several: lists with one array each.")
+      .def_property_readonly("dims", [](const RhythmicPositionDMP& d) { return d.system().dims(); })
+      .def("reset",
+           [](RhythmicPositionDMP& d, OptVec y0, OptVec yd0, OptVec anchor, OptVec amplitude, OptDouble period) {
+             d.reset(RhythmicPositionStart{y0, yd0, anchor, amplitude, period});
+           },
+           py::arg("y0") = py::none(), py::arg("yd0") = py::none(), py::arg("anchor") = py::none(),
+           py::arg("amplitude") = py::none(), py::arg("period") = py::none())
+      .def("rollout",
+           [](RhythmicPositionDMP& d, double dt, OptDouble duration, OptVec y0, OptVec yd0, OptVec anchor,
+              OptVec amplitude, OptDouble period, OptDouble switch_time, OptVec switch_anchor, OptVec switch_amplitude,
+              OptDouble switch_period, double filter_gain) {
+             const RhythmicPositionStart start{y0, yd0, anchor, amplitude, period};
+             return rollout(d, dt, duration, start, switch_time,
+                            rhythmic_change(d.system(), switch_time, start, switch_anchor, switch_amplitude,
+                                            switch_period),
+                            filter_gain);
+           },
+           py::arg("dt"), py::arg("duration") = py::none(), py::arg("y0") = py::none(), py::arg("yd0") = py::none(),
+           py::arg("anchor") = py::none(), py::arg("amplitude") = py::none(), py::arg("period") = py::none(),
+           py::arg("switch_time") = py::none(), py::arg("switch_anchor") = py::none(),
+           py::arg("switch_amplitude") = py::none(), py::arg("switch_period") = py::none(),
+           py::arg("filter_gain") = 0.0);
+  bind_rhythmic_common(position);
+
+  bind_rhythmic_model(m, "RhythmicOrientationModel", "q0", &RhythmicOrientationModel::q0);
+  auto orientation = bind_runner<RhythmicOrientationDMP>(m, "RhythmicOrientationDMP");
+  bind_orientation_step(orientation);
+  orientation.def(py::init<int, const Gains&>(), py::arg("n_kernels"), py::arg("gains"))
+      .def("fit",
+           [](RhythmicOrientationDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<QuatStack>& q,
+              const RhythmicFitOptions& options) {
+             std::vector<OrientationDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i)
+               demos.push_back(OrientationDemo{t[i], q.at(i), std::nullopt, std::nullopt});
+             py::gil_scoped_release release;
+             d.fit(demos, options);
+           },
+           py::arg("t"), py::arg("q"), py::arg("options"), "One recording or several: lists with one array each.")
+      .def("reset",
+           [](RhythmicOrientationDMP& d, OptQuat q0, OptVec3 omega0, OptQuat anchor, OptVec3 amplitude,
+              OptDouble period) { d.reset(RhythmicOrientationStart{q0, anchor, omega0, amplitude, period}); },
+           py::arg("q0") = py::none(), py::arg("omega0") = py::none(), py::arg("anchor") = py::none(),
+           py::arg("amplitude") = py::none(), py::arg("period") = py::none())
+      .def("rollout",
+           [](RhythmicOrientationDMP& d, double dt, OptDouble duration, OptQuat q0, OptVec3 omega0, OptQuat anchor,
+              OptVec3 amplitude, OptDouble period, OptDouble switch_time, OptQuat switch_anchor,
+              OptVec3 switch_amplitude, OptDouble switch_period, double filter_gain) {
+             const RhythmicOrientationStart start{q0, anchor, omega0, amplitude, period};
+             return rollout(d, dt, duration, start, switch_time,
+                            rhythmic_change(d.system(), switch_time, start, switch_anchor, switch_amplitude,
+                                            switch_period),
+                            filter_gain);
+           },
+           py::arg("dt"), py::arg("duration") = py::none(), py::arg("q0") = py::none(),
+           py::arg("omega0") = py::none(), py::arg("anchor") = py::none(), py::arg("amplitude") = py::none(),
+           py::arg("period") = py::none(), py::arg("switch_time") = py::none(), py::arg("switch_anchor") = py::none(),
+           py::arg("switch_amplitude") = py::none(), py::arg("switch_period") = py::none(),
+           py::arg("filter_gain") = 0.0);
+  bind_rhythmic_common(orientation);
+
+  py::class_<RhythmicCartesianModel>(m, "RhythmicCartesianModel")
+      .def_readonly("position", &RhythmicCartesianModel::position)
+      .def_readonly("orientation", &RhythmicCartesianModel::orientation)
+      .def_property_readonly("period", [](const RhythmicCartesianModel& c) { return c.position.period; })
+      .def("__repr__", [](const py::object& self) {
+        return fields_repr(self, "RhythmicCartesianModel", {"period", "position", "orientation"});
+      });
+  auto cartesian = bind_runner<RhythmicCartesianDMP>(m, "RhythmicCartesianDMP");
+  bind_cartesian_step(cartesian);
+  cartesian
+      .def(py::init<int, const Gains&>(), py::arg("n_kernels"), py::arg("gains"))
+      .def("fit",
+           [](RhythmicCartesianDMP& d, const std::vector<Eigen::VectorXd>& t, const std::vector<RowMatrix>& y,
+              const std::vector<QuatStack>& q, const RhythmicFitOptions& options) {
+             std::vector<CartesianDemo> demos;
+             for (size_t i = 0; i < t.size(); ++i) demos.push_back(CartesianDemo{t[i], y.at(i), q.at(i)});
+             py::gil_scoped_release release;
+             d.fit(demos, options);
+           },
+           py::arg("t"), py::arg("y"), py::arg("q"), py::arg("options"),
+           "One recording or several: lists with one array each.")
+      .def_property_readonly("dims", [](const RhythmicCartesianDMP& d) { return d.system().dims(); })
+      .def_property_readonly("y_anchor", [](const RhythmicCartesianDMP& d) { return d.goal().position.anchor; })
+      .def_property_readonly("q_anchor", [](const RhythmicCartesianDMP& d) { return d.goal().orientation.anchor; })
+      .def_property_readonly("y_amplitude", [](const RhythmicCartesianDMP& d) { return d.goal().position.amplitude; })
+      .def_property_readonly("q_amplitude",
+                             [](const RhythmicCartesianDMP& d) { return d.goal().orientation.amplitude; })
+      .def_property_readonly("period", [](const RhythmicCartesianDMP& d) { return d.goal().position.period; })
+      .def("modulate",
+           [](RhythmicCartesianDMP& d, OptVec y_anchor, OptQuat q_anchor, OptVec y_amplitude, OptVec3 q_amplitude,
+              OptDouble period, double filter_gain) {
+             d.system().require_trained();
+             RhythmicCartesianTarget target = d.system().target();
+             target.position = rhythmic_target(d.system().position(), y_anchor, y_amplitude, period);
+             target.orientation = rhythmic_target(d.system().orientation(), q_anchor, q_amplitude, period);
+             d.set_goal(target, filter_gain);
+           },
+           py::arg("y_anchor") = py::none(), py::arg("q_anchor") = py::none(), py::arg("y_amplitude") = py::none(),
+           py::arg("q_amplitude") = py::none(), py::arg("period") = py::none(), py::arg("filter_gain") = 0.0)
+      .def("reset",
+           [](RhythmicCartesianDMP& d, OptVec y0, OptVec yd0, OptVec y_anchor, OptVec y_amplitude, OptQuat q0,
+              OptVec3 omega0, OptQuat q_anchor, OptVec3 q_amplitude, OptDouble period) {
+             d.reset(RhythmicCartesianStart{y0, yd0, y_anchor, y_amplitude, q0, q_anchor, omega0, q_amplitude, period});
+           },
+           py::arg("y0") = py::none(), py::arg("yd0") = py::none(), py::arg("y_anchor") = py::none(),
+           py::arg("y_amplitude") = py::none(), py::arg("q0") = py::none(), py::arg("omega0") = py::none(),
+           py::arg("q_anchor") = py::none(), py::arg("q_amplitude") = py::none(), py::arg("period") = py::none())
+      .def("rollout",
+           [](RhythmicCartesianDMP& d, double dt, OptDouble duration, OptVec y0, OptVec yd0, OptVec y_anchor,
+              OptVec y_amplitude, OptQuat q0, OptVec3 omega0, OptQuat q_anchor, OptVec3 q_amplitude, OptDouble period,
+              OptDouble switch_time, OptVec switch_y_anchor, OptQuat switch_q_anchor, OptVec switch_y_amplitude,
+              OptVec3 switch_q_amplitude, OptDouble switch_period, double filter_gain) {
+             const RhythmicCartesianStart start{y0, yd0, y_anchor, y_amplitude, q0, q_anchor, omega0, q_amplitude, period};
+             std::optional<RhythmicCartesianTarget> change;
+             if (switch_time) {
+               const auto position = rhythmic_change(d.system().position(), switch_time,
+                                                     RhythmicPositionStart{y0, yd0, y_anchor, y_amplitude, period},
+                                                     switch_y_anchor, switch_y_amplitude, switch_period);
+               const auto orientation = rhythmic_change(
+                   d.system().orientation(), switch_time, RhythmicOrientationStart{q0, q_anchor, omega0, q_amplitude, period},
+                   switch_q_anchor, switch_q_amplitude, switch_period);
+               change = RhythmicCartesianTarget{*position, *orientation};
+             }
+             return rollout(d, dt, duration, start, switch_time, change, filter_gain);
+           },
+           py::arg("dt"), py::arg("duration") = py::none(), py::arg("y0") = py::none(), py::arg("yd0") = py::none(),
+           py::arg("y_anchor") = py::none(), py::arg("y_amplitude") = py::none(), py::arg("q0") = py::none(),
+           py::arg("omega0") = py::none(), py::arg("q_anchor") = py::none(), py::arg("q_amplitude") = py::none(),
+           py::arg("period") = py::none(), py::arg("switch_time") = py::none(),
+           py::arg("switch_y_anchor") = py::none(), py::arg("switch_q_anchor") = py::none(),
+           py::arg("switch_y_amplitude") = py::none(), py::arg("switch_q_amplitude") = py::none(),
+           py::arg("switch_period") = py::none(), py::arg("filter_gain") = 0.0);
+}
+
 void bind_model_files(py::module_& m) {
   py::register_exception<FileError>(m, "FileError", PyExc_OSError);
   m.def("read_model_file", [](const std::string& path) { return py::bytes(read_model_file(path)); },
@@ -423,6 +696,9 @@ void bind_model_files(py::module_& m) {
   m.def("to_json", [](const PositionDMP& d) { return to_json(d); }, py::arg("dmp"));
   m.def("to_json", [](const OrientationDMP& d) { return to_json(d); }, py::arg("dmp"));
   m.def("to_json", [](const CartesianDMP& d) { return to_json(d); }, py::arg("dmp"));
+  m.def("to_json", [](const RhythmicPositionDMP& d) { return to_json(d); }, py::arg("dmp"));
+  m.def("to_json", [](const RhythmicOrientationDMP& d) { return to_json(d); }, py::arg("dmp"));
+  m.def("to_json", [](const RhythmicCartesianDMP& d) { return to_json(d); }, py::arg("dmp"));
   m.def("from_json", &dmp_from_json, py::arg("text"), py::arg("where") = "model",
         "The DMP of a model file's text; ValueError naming `where` for anything else.");
   m.def("save_model", [](const PositionDMP& d, const std::string& path) { save_model(d, path); }, py::arg("dmp"),
@@ -431,6 +707,12 @@ void bind_model_files(py::module_& m) {
         py::arg("path"));
   m.def("save_model", [](const CartesianDMP& d, const std::string& path) { save_model(d, path); }, py::arg("dmp"),
         py::arg("path"));
+  m.def("save_model", [](const RhythmicPositionDMP& d, const std::string& path) { save_model(d, path); },
+        py::arg("dmp"), py::arg("path"));
+  m.def("save_model", [](const RhythmicOrientationDMP& d, const std::string& path) { save_model(d, path); },
+        py::arg("dmp"), py::arg("path"));
+  m.def("save_model", [](const RhythmicCartesianDMP& d, const std::string& path) { save_model(d, path); },
+        py::arg("dmp"), py::arg("path"));
 }
 
 void bind_demo(py::module_& m) {
@@ -484,6 +766,7 @@ void bind_dmp(py::module_& m) {
   bind_position(m);
   bind_orientation(m);
   bind_cartesian(m);
+  bind_rhythmic(m);
   bind_model_files(m);
   bind_demo(m);
 }

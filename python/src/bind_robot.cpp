@@ -142,8 +142,13 @@ void bind_robot(py::module_& m) {
   });
   r.def("experiment_start", &experiment_start, py::arg("chain"), py::arg("q0"),
         "Joint angles with the flange at the experiment seed's position and orientation q0.");
-  r.def("run_orientation", &run<OrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
+  // One loop for every kind that gives an orientation (ControlLoop's LoopDmp).
+  r.def("run", &run<OrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"), py::arg("config"),
+        py::arg("servo_time_constant"));
+  r.def("run", &run<CartesianDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"), py::arg("config"),
+        py::arg("servo_time_constant"));
+  r.def("run", &run<RhythmicOrientationDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
         py::arg("config"), py::arg("servo_time_constant"));
-  r.def("run_cartesian", &run<CartesianDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
+  r.def("run", &run<RhythmicCartesianDMP>, py::arg("dmp"), py::arg("chain"), py::arg("q_joints0"),
         py::arg("config"), py::arg("servo_time_constant"));
 }

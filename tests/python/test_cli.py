@@ -152,7 +152,7 @@ def test_version_and_help_show_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["fit", "--help"])
     out = " ".join(capsys.readouterr().out.split())
-    assert "(default: 60)" in out and "(default: error)" in out
+    assert "default 60, rhythmic 50" in out and "(default: error)" in out
 
 
 def test_module_entry_point_runs():

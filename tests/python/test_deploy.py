@@ -48,6 +48,16 @@ def _models(demo):
                                            coupling_gain=4.0).fit(demo.t, demo.q),
         "cartesian": qdmp.CartesianDMP(30, formulation="error", stop="phase", stop_gain=10.0,
                                        rotation_weight=0.5).fit(demo.t, demo.y, demo.q),
+        **_rhythmic_models(),
+    }
+
+
+def _rhythmic_models():
+    t, y, q = _wiping(qdmp.robot.LWR4p())
+    return {
+        "rhythmic_position": qdmp.RhythmicPositionDMP(30, stop="phase", stop_gain=5.0).fit(t, y),
+        "rhythmic_orientation": qdmp.RhythmicOrientationDMP(30, coupling="spatial", coupling_gain=2.0).fit(t, q),
+        "rhythmic_cartesian": qdmp.RhythmicCartesianDMP(30, integrator="euler", rotation_weight=0.5).fit(t, y, q),
     }
 
 
@@ -77,7 +87,8 @@ def _rollout_csv(program: str, model, out) -> np.ndarray:
     return np.loadtxt(out, delimiter=",", skiprows=1)
 
 
-@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
+@pytest.mark.parametrize("kind", ["position", "orientation", "cartesian", "rhythmic_position", "rhythmic_orientation",
+                                  "rhythmic_cartesian"])
 def test_a_model_saved_in_python_rolls_out_identically_in_a_cpp_program(kind, small_demo, tmp_path):
     dmp = _models(small_demo)[kind]
     path = tmp_path / "model.json"
@@ -127,11 +138,25 @@ def _rt_log(path):
     return header, np.loadtxt(path, delimiter=",", skiprows=1)
 
 
-@pytest.mark.parametrize("kind", ["orientation", "cartesian"])
+def _wiping(arm):
+    """Four cycles of a wiping motion about the experiment's flange pose: a figure eight and a rocking tool."""
+    p0, q0 = arm.fk(qdmp.robot.EXPERIMENT_SEED)
+    t = np.arange(0, 4 * 1.5, 0.004)
+    a = 2 * np.pi * t / 1.5
+    y = p0 + np.c_[0.05 * np.sin(a), 0.03 * np.sin(2 * a), 0.0 * a]
+    q = quat.mul(quat.exp(0.5 * np.c_[0.15 * np.sin(a), 0.1 * np.cos(a), 0.05 * np.sin(2 * a)]), q0)
+    return t, y, q
+
+
+@pytest.mark.parametrize("kind", ["orientation", "cartesian", "rhythmic_orientation", "rhythmic_cartesian"])
 def test_qdmp_rt_runs_a_model_saved_in_python(kind, tmp_path):
     demo = qdmp.robot.experiment_demo()
     if kind == "orientation":
         dmp = qdmp.OrientationDMP(60, formulation="error").fit(demo.t, demo.q)
+    elif kind.startswith("rhythmic"):
+        t, y, q = _wiping(qdmp.robot.LWR4p())
+        dmp = (qdmp.RhythmicCartesianDMP().fit(t, y, q) if kind == "rhythmic_cartesian"
+               else qdmp.RhythmicOrientationDMP().fit(t, q))
     else:
         # A small reach around the experiment's flange position.
         arm = qdmp.robot.LWR4p()
@@ -158,7 +183,7 @@ def test_qdmp_rt_runs_a_model_saved_in_python(kind, tmp_path):
     assert np.abs(rows[:, 0] - tr.t).max() <= 1e-12
     assert np.linalg.norm(quat.error(tr.q, q_dmp), axis=1).max() <= 1e-12
     y_dmp = rows[:, [header.index(c) for c in ("x_dmp", "y_dmp", "z_dmp")]]
-    if kind == "cartesian":
+    if kind.endswith("cartesian"):
         assert np.abs(y_dmp - tr.y).max() <= 1e-12
     else:
         assert np.abs(y_dmp - y_dmp[0]).max() == 0.0  # the held position

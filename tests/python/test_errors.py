@@ -39,6 +39,18 @@ def _without_writer(dmp):
     return {k: v for k, v in qdmp.io.to_dict(dmp).items() if k != "writer"}
 
 
+def _cycles(cycles=4.0):
+    """Times and a 2-D figure eight of period 1 s."""
+    t = np.arange(int(cycles * 100) + 1) / 100.0
+    return t, np.c_[np.sin(2 * np.pi * t), 0.5 * np.sin(4 * np.pi * t)]
+
+
+def _rhythmic():
+    dmp = qdmp.RhythmicPositionDMP(20).fit(*_cycles())
+    dmp.reset()
+    return dmp
+
+
 def _pos_fit(t):
     qdmp.PositionDMP(10).fit(t, _demo().y)
 
@@ -285,6 +297,15 @@ CASES = {
     "order": lambda: _fitted().rollout(goal=[0.0, 0.0, 0.0, 1.0], order="zxyw"),
     "robot-joints": lambda: qdmp.robot.LWR4p().fk(np.zeros(6)),
     "robot-gain": lambda: qdmp.robot.run_loop(_fitted(), qdmp.robot.LWR4p(), np.zeros(7), orientation_gain=1e4),
+    "rhythmic-still": lambda: qdmp.RhythmicPositionDMP().fit(_cycles()[0], np.zeros((len(_cycles()[0]), 2))),
+    "rhythmic-no-cycle": lambda: qdmp.RhythmicPositionDMP().fit(_cycles(1.5)[0], _cycles(1.5)[1]),
+    "rhythmic-short": lambda: qdmp.RhythmicPositionDMP().fit(*_cycles(), period=10.0),
+    "rhythmic-period": lambda: _rhythmic().reset(period=1e9),
+    "rhythmic-amplitude": lambda: _rhythmic().modulate(amplitude=-1.0),
+    "rhythmic-wide": lambda: qdmp.RhythmicOrientationDMP().fit(
+        _cycles()[0], qdmp.quat.exp(np.c_[1.45 * np.sin(2 * np.pi * _cycles()[0]), 0 * _cycles()[0], 0 * _cycles()[0]])),
+    "rhythmic-change": lambda: _rhythmic().rollout(change=(1.0, {"speed": 2.0})),
+    "rhythmic-kind-version": lambda: qdmp.io.from_dict({**_without_writer(_rhythmic()), "version": 4}),
 }
 
 

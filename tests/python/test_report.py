@@ -80,6 +80,8 @@ def test_every_scenario_runs_and_writes_records(outcomes):
     for name, outcome in outcomes.items():
         assert outcome.records, name
         assert outcome.figures == []  # plots=False
+        if name == "rhythmic":  # not the paper's: its measures are checked in test_rhythmic.py
+            continue
         for r in outcome.records:
             assert r["scenario"] == name and r["formulation"] in ("error", "ude")
             numbers = [v for k, v in r.items() if k.endswith("_rad")]

@@ -11,7 +11,7 @@ import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'Regression', 'Stop', 'angular_velocity', 'check_time', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_AMPLITUDE', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_PERIOD', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MIN_PERIOD', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'RHYTHMIC_ALPHA_Z', 'RHYTHMIC_ROLLOUT_CYCLES', 'Regression', 'RhythmicCartesianDMP', 'RhythmicCartesianModel', 'RhythmicFitOptions', 'RhythmicOrientationDMP', 'RhythmicOrientationModel', 'RhythmicPositionDMP', 'RhythmicPositionModel', 'Stop', 'angular_velocity', 'check_time', 'estimate_period', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
 class Formulation:
     """
     Members:
@@ -731,6 +731,341 @@ class CartesianDMP:
         """
         The current position goal.
         """
+class RhythmicFitOptions:
+    def __init__(self, period: typing.SupportsFloat | typing.SupportsIndex | None = None, ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> None:
+        ...
+    @property
+    def period(self) -> float | None:
+        ...
+    @property
+    def ridge(self) -> float:
+        ...
+class RhythmicPositionModel:
+    def __repr__(self) -> str:
+        ...
+    @property
+    def anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def gains(self) -> Gains:
+        ...
+    @property
+    def n_kernels(self) -> int:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def y0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class RhythmicPositionDMP:
+    def __copy__(self) -> RhythmicPositionDMP:
+        ...
+    def __deepcopy__(self, memo: dict) -> RhythmicPositionDMP:
+        ...
+    def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains) -> None:
+        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], y: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]], options: RhythmicFitOptions) -> None:
+        """
+        One recording or several: lists with one array each.
+        """
+    def forcing(self, phi: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    def modulate(self, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
+        ...
+    def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
+        ...
+    def set_model(self, model: RhythmicPositionModel) -> None:
+        ...
+    def step(self, dt: float, y_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, z_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, y_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None) -> PositionSample:
+        ...
+    @property
+    def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The current amplitude.
+        """
+    @property
+    def anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The current anchor.
+        """
+    @property
+    def dims(self) -> int:
+        ...
+    @property
+    def gains(self) -> Gains:
+        ...
+    @property
+    def gate(self) -> LinearGate:
+        ...
+    @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
+    def model(self) -> RhythmicPositionModel:
+        """
+        The trained model (a copy).
+        """
+    @property
+    def modulation(self) -> Modulation:
+        """
+        The modulation settings (a copy; assign a new one to change them).
+        """
+    @modulation.setter
+    def modulation(self, arg1: Modulation) -> None:
+        ...
+    @property
+    def n_kernels(self) -> int:
+        ...
+    @property
+    def period(self) -> float:
+        """
+        The current period (s).
+        """
+    @property
+    def phase(self) -> float:
+        """
+        The current run's phase x.
+        """
+    @property
+    def sample(self) -> PositionSample:
+        """
+        The current sample (a copy).
+        """
+    @property
+    def target(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], float]:
+        """
+        (anchor, amplitude, period) the run is going to.
+        """
+    @property
+    def tau(self) -> float:
+        """
+        The current run's nominal tau.
+        """
+    @property
+    def trained(self) -> bool:
+        ...
+class RhythmicOrientationModel:
+    def __repr__(self) -> str:
+        ...
+    @property
+    def anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        ...
+    @property
+    def gains(self) -> Gains:
+        ...
+    @property
+    def n_kernels(self) -> int:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def q0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        ...
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+class RhythmicOrientationDMP:
+    def __copy__(self) -> RhythmicOrientationDMP:
+        ...
+    def __deepcopy__(self, memo: dict) -> RhythmicOrientationDMP:
+        ...
+    def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains) -> None:
+        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], q: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]], options: RhythmicFitOptions) -> None:
+        """
+        One recording or several: lists with one array each.
+        """
+    def forcing(self, phi: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    def modulate(self, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def reset(self, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
+        ...
+    def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, switch_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, switch_period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
+        ...
+    def set_model(self, model: RhythmicOrientationModel) -> None:
+        ...
+    def step(self, dt: float, q_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"] | None = None, z_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None, e_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None) -> OrientationSample:
+        ...
+    @property
+    def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        The current amplitude.
+        """
+    @property
+    def anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        The current anchor.
+        """
+    @property
+    def gains(self) -> Gains:
+        ...
+    @property
+    def gate(self) -> LinearGate:
+        ...
+    @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
+    def model(self) -> RhythmicOrientationModel:
+        """
+        The trained model (a copy).
+        """
+    @property
+    def modulation(self) -> Modulation:
+        """
+        The modulation settings (a copy; assign a new one to change them).
+        """
+    @modulation.setter
+    def modulation(self, arg1: Modulation) -> None:
+        ...
+    @property
+    def n_kernels(self) -> int:
+        ...
+    @property
+    def period(self) -> float:
+        """
+        The current period (s).
+        """
+    @property
+    def phase(self) -> float:
+        """
+        The current run's phase x.
+        """
+    @property
+    def sample(self) -> OrientationSample:
+        """
+        The current sample (a copy).
+        """
+    @property
+    def target(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"], float]:
+        """
+        (anchor, amplitude, period) the run is going to.
+        """
+    @property
+    def tau(self) -> float:
+        """
+        The current run's nominal tau.
+        """
+    @property
+    def trained(self) -> bool:
+        ...
+class RhythmicCartesianModel:
+    def __repr__(self) -> str:
+        ...
+    @property
+    def orientation(self) -> RhythmicOrientationModel:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def position(self) -> RhythmicPositionModel:
+        ...
+class RhythmicCartesianDMP:
+    def __copy__(self) -> RhythmicCartesianDMP:
+        ...
+    def __deepcopy__(self, memo: dict) -> RhythmicCartesianDMP:
+        ...
+    def __init__(self, n_kernels: typing.SupportsInt | typing.SupportsIndex, gains: Gains) -> None:
+        ...
+    def fit(self, t: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]], y: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]], q: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]], options: RhythmicFitOptions) -> None:
+        """
+        One recording or several: lists with one array each.
+        """
+    def modulate(self, y_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, y_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def reset(self, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, q_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
+        ...
+    def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, q_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, period: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_y_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_q_anchor: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, switch_y_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_q_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, switch_period: typing.SupportsFloat | typing.SupportsIndex | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
+        ...
+    def set_model(self, model: RhythmicCartesianModel) -> None:
+        ...
+    def step(self, dt: float, y_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, q_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"] | None = None, z_c_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, y_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, z_c_orientation: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None, e_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None) -> CartesianSample:
+        ...
+    @property
+    def dims(self) -> int:
+        ...
+    @property
+    def gains(self) -> Gains:
+        ...
+    @property
+    def gate(self) -> LinearGate:
+        ...
+    @property
+    def integrator(self) -> Integrator:
+        """
+        The scheme of step() and rollout(): RUNGE_KUTTA4 (default) or SEMI_IMPLICIT_EULER.
+        """
+    @integrator.setter
+    def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
+    def model(self) -> RhythmicCartesianModel:
+        """
+        The trained model (a copy).
+        """
+    @property
+    def modulation(self) -> Modulation:
+        """
+        The modulation settings (a copy; assign a new one to change them).
+        """
+    @modulation.setter
+    def modulation(self, arg1: Modulation) -> None:
+        ...
+    @property
+    def n_kernels(self) -> int:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def phase(self) -> float:
+        """
+        The current run's phase x.
+        """
+    @property
+    def q_amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def q_anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        ...
+    @property
+    def sample(self) -> CartesianSample:
+        """
+        The current sample (a copy).
+        """
+    @property
+    def tau(self) -> float:
+        """
+        The current run's nominal tau.
+        """
+    @property
+    def trained(self) -> bool:
+        ...
+    @property
+    def y_amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def y_anchor(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
 class FileError(OSError):
     pass
 def angular_velocity(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 4]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
@@ -739,7 +1074,11 @@ def check_time(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1
     """
     Raises ValueError naming `argument` unless t is a demonstration's time vector in seconds (strictly increasing, a plausible span and sampling interval).
     """
-def from_json(text: str, where: str = 'model') -> PositionDMP | OrientationDMP | CartesianDMP:
+def estimate_period(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], argument: str = 'values') -> float:
+    """
+    The period (s) of a recording of a few cycles (ValueError when it shows no repeating cycle).
+    """
+def from_json(text: str, where: str = 'model') -> PositionDMP | OrientationDMP | CartesianDMP | RhythmicPositionDMP | RhythmicOrientationDMP | RhythmicCartesianDMP:
     """
     The DMP of a model file's text; ValueError naming `where` for anything else.
     """
@@ -763,6 +1102,15 @@ def save_model(dmp: OrientationDMP, path: str) -> None:
 def save_model(dmp: CartesianDMP, path: str) -> None:
     ...
 @typing.overload
+def save_model(dmp: RhythmicPositionDMP, path: str) -> None:
+    ...
+@typing.overload
+def save_model(dmp: RhythmicOrientationDMP, path: str) -> None:
+    ...
+@typing.overload
+def save_model(dmp: RhythmicCartesianDMP, path: str) -> None:
+    ...
+@typing.overload
 def to_json(dmp: PositionDMP) -> str:
     ...
 @typing.overload
@@ -771,17 +1119,31 @@ def to_json(dmp: OrientationDMP) -> str:
 @typing.overload
 def to_json(dmp: CartesianDMP) -> str:
     ...
+@typing.overload
+def to_json(dmp: RhythmicPositionDMP) -> str:
+    ...
+@typing.overload
+def to_json(dmp: RhythmicOrientationDMP) -> str:
+    ...
+@typing.overload
+def to_json(dmp: RhythmicCartesianDMP) -> str:
+    ...
 def write_file(path: str, data: bytes) -> None:
     """
     Writes data to path: a regular or new file replaced atomically, a terminal or pipe written in place, anything else refused (OSError).
     """
 DEFAULT_ALPHA_X: float = 4.605170185988091
+MAX_AMPLITUDE: float = 100.0
 MAX_DEMOS: int = 10000
 MAX_DIMENSIONS: int = 1000
 MAX_KERNELS: int = 2000
 MAX_MODEL_FILE_BYTES: int = 67108864
+MAX_PERIOD: float = 1000000.0
 MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3
+MIN_PERIOD: float = 0.001
 MODEL_FORMAT: str = 'qdmp-model'
 MODEL_FORMAT_VERSION: int = 5
+RHYTHMIC_ALPHA_Z: float = 10.0
+RHYTHMIC_ROLLOUT_CYCLES: float = 5.0
 __version__: str = '0.3.0'

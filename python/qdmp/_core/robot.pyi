@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import qdmp._core
 import typing
-__all__: list[str] = ['EXPERIMENT_SEED', 'KinematicChain', 'LoopConfig', 'experiment_demo', 'experiment_start', 'run_cartesian', 'run_orientation']
+__all__: list[str] = ['EXPERIMENT_SEED', 'KinematicChain', 'LoopConfig', 'experiment_demo', 'experiment_start', 'run']
 class KinematicChain:
     @staticmethod
     def from_urdf(path: str, base_link: str, tip_link: str) -> KinematicChain:
@@ -49,8 +49,16 @@ def experiment_start(chain: KinematicChain, q0: typing.Annotated[numpy.typing.Ar
     """
     Joint angles with the flange at the experiment seed's position and orientation q0.
     """
-def run_cartesian(dmp: qdmp._core.CartesianDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
+@typing.overload
+def run(dmp: qdmp._core.OrientationDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
     ...
-def run_orientation(dmp: qdmp._core.OrientationDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
+@typing.overload
+def run(dmp: qdmp._core.CartesianDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
+    ...
+@typing.overload
+def run(dmp: qdmp._core.RhythmicOrientationDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
+    ...
+@typing.overload
+def run(dmp: qdmp._core.RhythmicCartesianDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
     ...
 EXPERIMENT_SEED: numpy.ndarray

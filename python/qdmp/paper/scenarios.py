@@ -429,12 +429,22 @@ def sensitivity(ctx: Context) -> Outcome:
     return Outcome(records, figures, notes)
 
 
+def rhythmic(ctx: Context) -> Outcome:
+    """Rhythmic DMPs, not a claim of the paper: a wiping recording, its period, the cycle followed, a change, a stop.
+
+    A wiping motion recorded for a few cycles, its estimated period, the cycle followed, a period and amplitude
+    change during the run, and a stop at the anchor (qdmp.paper.rhythmic_showcase)."""
+    from . import rhythmic_showcase
+
+    return Outcome(*rhythmic_showcase.run(ctx))
+
+
 SCENARIOS: Dict[str, Callable[[Context], Outcome]] = {
     "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lwr4p": lwr4p,
-    "lasa": lasa, "start_velocity": start_velocity, "sensitivity": sensitivity,
+    "lasa": lasa, "start_velocity": start_velocity, "sensitivity": sensitivity, "rhythmic": rhythmic,
 }
 DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa", "start_velocity",
-                     "sensitivity")
+                     "sensitivity", "rhythmic")
 
 
 # The scenarios that do not run on a user's demo, and why.
@@ -442,6 +452,8 @@ USER_DEMO_LEAVES_OUT = {
     "lwr4p": "it runs the paper's experiment (section 5: its own start and goal on the simulated LWR4+), not a "
              "recording; run yours on the arm with `qdmp-rt --model`",
     "lasa": "it compares the formulations on the 30 LASA shapes, whatever the demo; it runs with the embedded demo",
+    "rhythmic": "it shows the rhythmic DMPs on a generated recording of a few cycles, not a discrete motion; fit a "
+                "recording of yours with `qdmp fit --rhythmic`",
 }
 
 
