@@ -384,6 +384,14 @@ TEST(RhythmicOrientation, ANewAnchorMovesTheCycleSmoothly) {
     EXPECT_LT(quat::error(dmp.sample().q, before.q).norm(), 1e-3 * (before.omega.norm() + 1.0) * 1.01);
     for (int k = 0; k < 6000; ++k) dmp.step(1e-3);
   }
+  // An anchor given with the other sign is the same rotation: Q keeps its sign.
+  dmp.reset();
+  for (int k = 0; k < 500; ++k) dmp.step(1e-3);
+  const Quat q_before = dmp.sample().q;
+  dmp.set_goal({-new_anchor, Vec3::Ones(), dmp.model().period}, 0.0);
+  EXPECT_MATRIX_NEAR(dmp.sample().q, q_before, 1e-12);
+  dmp.step(1e-3);
+  EXPECT_GT(dmp.sample().q.dot(q_before), 0.99);
   // Long after, the cycle is the old one carried by the anchor's turn.
   RhythmicOrientationStart moved;
   moved.anchor = new_anchor;

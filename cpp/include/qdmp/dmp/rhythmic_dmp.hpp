@@ -665,7 +665,8 @@ class RhythmicOrientationSystem
   // formulation).
   template <class State>
   void set_goal(const RhythmicOrientationTarget& target, double filter_gain, State&& s) {
-    const Quat anchor = quat::checked_unit(target.anchor, "anchor");
+    // In the current anchor's hemisphere: the anchor turns by its shortest rotation and Q keeps its sign.
+    const Quat anchor = quat::same_hemisphere(quat::checked_unit(target.anchor, "anchor"), anchor_of(s));
     detail::check_amplitude(target.amplitude, 3);
     require_period(target.period, "period");
     target_ = {anchor, target.amplitude, target.period};
@@ -673,7 +674,7 @@ class RhythmicOrientationSystem
     if (filter_gain == 0.0)
       reach_target(s);
     else
-      anchor_offset_ = quat::error(quat::same_hemisphere(anchor, anchor_base_), anchor_base_);
+      anchor_offset_ = quat::error(anchor, anchor_base_);
   }
 
   template <class State, class Out>
@@ -731,7 +732,7 @@ class RhythmicOrientationSystem
     const double ds = s[12] - run_period_ / target_.period;
     if (anchor_offset_.squaredNorm() + (Vec3(s.template segment<3>(9)) - target_.amplitude).squaredNorm() + ds * ds < 1e-24) {
       filter_gain_ = 0.0;
-      reach_target(s);
+      settle(s);  // within 1e-12 of the targets: no state to re-express
     }
   }
 
@@ -804,10 +805,18 @@ class RhythmicOrientationSystem
       const Vec3 z_new = quat::edot_at(e_new, anchor_base_, held, omega) / inv_tau_ - coupling;
       if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // half a turn from the anchor (22) is singular: z kept
     }
+    settle(s);
+    velocity_ = (Vec3(s.template segment<3>(3)) + coupling) * inv_tau_;
+  }
+
+  // The anchor, amplitude and speed set to their targets.
+  template <class State>
+  void settle(State&& s) {
+    anchor_base_ = target_.anchor;
+    s.template segment<3>(6).setZero();
     s.template segment<3>(9) = target_.amplitude;
     s[12] = run_period_ / target_.period;
     speed_now_ = s[12];
-    velocity_ = (Vec3(s.template segment<3>(3)) + coupling) * inv_tau_;
   }
 
   void commit(const RhythmicOrientationModel& m) {
