@@ -11,3 +11,6 @@ target_link_libraries(quickstart PRIVATE qdmp::core)
 
 add_executable(rollout_model rollout_model.cpp)  # qdmp-rollout: any saved model, CSV out
 target_link_libraries(rollout_model PRIVATE qdmp::core)
+
+add_executable(rhythmic_wipe rhythmic_wipe.cpp)  # a rhythmic Cartesian DMP: fit, a change, a stop
+target_link_libraries(rhythmic_wipe PRIVATE qdmp::core)

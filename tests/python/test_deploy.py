@@ -16,6 +16,7 @@ tests are skipped with the reason.
 
 import glob
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -115,6 +116,13 @@ def test_qdmp_rollout_writes_a_header_and_refuses_bad_arguments(small_demo, tmp_
 def test_the_cpp_quick_start_example_runs():
     run = subprocess.run([_example("quickstart")], capture_output=True, text=True, check=True)
     assert "rollout: 1001 samples" in run.stdout
+
+
+def test_the_cpp_rhythmic_example_runs():
+    run = subprocess.run([_example("rhythmic_wipe")], capture_output=True, text=True, check=True)
+    assert "period estimated: 1.4000 s" in run.stdout
+    distance = float(re.search(r"after 7.0 s: ([0-9.e+-]+) m from the anchor", run.stdout).group(1))
+    assert distance < 1e-4
 
 
 @pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
