@@ -103,20 +103,27 @@ class PeriodicForcing {
       slope_.row(j) = df.transpose();
     }
     out_.setZero(weights.cols());
+    last_phi_ = NAN;
   }
 
-  void use_table(bool table) { table_ = table; }
+  void use_table(bool table) {
+    table_ = table;
+    last_phi_ = NAN;
+  }
 
-  // f(phi) for any phi (wrapped into one cycle).
+  // f(phi) for any phi (wrapped into one cycle). The last phase's value is
+  // kept: Runge-Kutta's two middle stages ask for the same phase.
   const Eigen::VectorXd& at(double phi) {
-    double u = phi / step_;
-    u -= points_ * std::floor(u / points_);
-    int j = static_cast<int>(u);
-    if (j >= points_) j = points_ - 1;
+    if (phi == last_phi_) return table_ ? out_ : plain_;
+    last_phi_ = phi;
     if (!table_) {
       basis_.forcing(phi, weights_, plain_);
       return plain_;
     }
+    double u = phi / step_;
+    u -= points_ * std::floor(u / points_);
+    int j = static_cast<int>(u);
+    if (j >= points_) j = points_ - 1;
     const double s = u - j, s2 = s * s, s3 = s2 * s;
     const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = (s3 - 2.0 * s2 + s) * step_;
     const double h01 = -2.0 * s3 + 3.0 * s2, h11 = (s3 - s2) * step_;
@@ -133,6 +140,7 @@ class PeriodicForcing {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> value_, slope_;
   Eigen::VectorXd out_, plain_;
   bool table_ = true;
+  double last_phi_ = NAN;  // the phase of out_ (or plain_)
 };
 
 }  // namespace qdmp
