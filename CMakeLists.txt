@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 # The version of qdmp is written here and only here: pyproject.toml reads it
 # (scikit-build-core's regex provider), the C++ headers get it through the
 # generated qdmp/version.hpp and Python through qdmp._core.__version__.
-project(qdmp VERSION 0.3.0 LANGUAGES CXX)
+project(qdmp VERSION 0.4.0 LANGUAGES CXX)
 
 # One build for everything: the header library, the robot library and its
 # program, the Python module (when built by scikit-build-core), the gtest
@@ -163,7 +163,8 @@ if(QDMP_BUILD_TESTS)
     tests/cpp/test_step_paths.cpp
     tests/cpp/test_turns.cpp
     tests/cpp/test_demos.cpp
-    tests/cpp/test_rhythmic.cpp)
+    tests/cpp/test_rhythmic.cpp
+    tests/cpp/test_shaping.cpp)
   if(QDMP_BUILD_ROBOT)
     list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
   endif()

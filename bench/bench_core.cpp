@@ -227,6 +227,46 @@ static void BM_step_cartesian(benchmark::State& s) {
 }
 BENCHMARK(BM_step_cartesian);
 
+// A Cartesian step with three 2 cm spheres centred on the demo's path.
+static void BM_step_cartesian_obstacles(benchmark::State& s) {
+  CartesianDMP dmp(60, Gains{}, Formulation::Error);
+  dmp.fit(demo().t, demo().y, demo().q);
+  std::vector<Obstacle> on_path;
+  for (double at : {0.3, 0.5, 0.7})
+    on_path.push_back(Obstacle::sphere(demo().y.row(static_cast<Eigen::Index>(at * (demo().y.rows() - 1))).transpose(), 0.02));
+  dmp.set_obstacles(on_path);
+  dmp.reset();
+  step_loop(s, dmp, [&] { return dmp.step(1e-3).q[0]; });
+}
+BENCHMARK(BM_step_cartesian_obstacles);
+
+// One via-point update between two cycles (60 kernels, a point 5 cm and 0.1 rad off the demo at 40 % of
+// it, moved by 1 cm each time so that every update changes the plan): 0 position, 1 orientation, 2 Cartesian.
+static void BM_via_point_update(benchmark::State& s) {
+  const Eigen::Index k = static_cast<Eigen::Index>(0.4 * (demo().t.size() - 1));
+  const double at = demo().t[k];
+  Eigen::VectorXd y = demo().y.row(k).transpose();
+  y[1] += 0.05;
+  const Quat q = quat::mul(quat::exp(Vec3(0.0, 0.0, 0.05)), Quat(demo().q.row(k).transpose()));
+  std::vector<ViaPoint> points = {ViaPoint{at, s.range(0) == 1 ? std::nullopt : std::optional<Eigen::VectorXd>(y),
+                                           s.range(0) == 0 ? std::nullopt : std::optional<Quat>(q)}};
+  PositionDMP position(60);
+  OrientationDMP orientation(60);
+  CartesianDMP cartesian(60);
+  if (s.range(0) == 0) position.fit(demo().t, demo().y);
+  if (s.range(0) == 1) orientation.fit(demo().t, demo().q);
+  if (s.range(0) == 2) cartesian.fit(demo().t, demo().y, demo().q);
+  long n = 0;
+  for (auto _ : s) {
+    points[0].time = at + (n++ % 2 ? 0.01 : -0.01);
+    if (s.range(0) == 0) position.set_via_points(points);
+    if (s.range(0) == 1) orientation.set_via_points(points);
+    if (s.range(0) == 2) cartesian.set_via_points(points);
+  }
+  s.SetLabel(s.range(0) == 0 ? "position" : s.range(0) == 1 ? "orientation" : "cartesian");
+}
+BENCHMARK(BM_via_point_update)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
+
 // A rhythmic step (50 kernels, alpha_z 10, 1 ms) of the wiping recording of
 // wiping.hpp: 0 position (3-D), 1 orientation, 2 Cartesian.
 static void BM_step_rhythmic(benchmark::State& s) {

@@ -23,13 +23,16 @@ import tempfile
 from pathlib import Path
 
 CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler"), ("ude-beyond", "rk4")]
-CARTESIAN_CASES = [("position", "rk4"), ("position", "euler"), ("cartesian", "rk4")]
+CARTESIAN_CASES = [("position", "rk4"), ("position", "euler"), ("cartesian", "rk4"), ("obstacles", "rk4")]
 # The rhythmic kinds, named apart from the discrete ones in the table.
 RHYTHMIC_CASES = [("position", "rk4"), ("orientation", "rk4"), ("orientation", "euler"), ("cartesian", "rk4")]
 # The instruction budgets of one step (bench/README.md).
 BUDGETS = {("error", "rk4"): 1600, ("ude", "rk4"): 2600, ("error", "euler"): 1000, ("ude", "euler"): 1000,
            ("position", "rk4"): 2000, ("position", "euler"): 1000, ("cartesian", "rk4"): 4200}
 SHORT, LONG = 1000, 11000
+# A Cartesian step with three obstacles on the path costs at most this much
+# more than the plain one.
+OBSTACLE_SHARE = 0.30
 
 
 def instructions(program: Path, steps: int, formulation: str, integrator: str) -> int:
@@ -61,11 +64,17 @@ def main() -> int:
     print(f"Instructions of one step (callgrind, ({LONG} - {SHORT}) steps / {LONG - SHORT}; "
           "embedded demo, 60 kernels, 1 ms; error and ude: orientation; ude-beyond: toward the "
           "fig. 6 goal, |e_Q| > 3 pi / 2):")
+    counts = {}
     for program, cases, prefix in programs:
         for kind, integrator in cases:
             count = per_step(program, kind, integrator)
+            counts[prefix + kind, integrator] = count
             budget = None if prefix else BUDGETS.get((kind, integrator))
             verdict = f"  budget {budget}: {'met' if count <= budget else 'MISSED'}" if budget else ""
+            if kind == "obstacles":
+                extra = count / counts["cartesian", integrator] - 1.0
+                verdict = (f"  3 spheres on the path: +{100 * extra:.0f} % of the plain Cartesian step, "
+                           f"target {100 * OBSTACLE_SHARE:.0f} %: {'met' if extra <= OBSTACLE_SHARE else 'MISSED'}")
             print(f"  {prefix + kind:<22} {integrator:<6} {count:7.0f}{verdict}")
     return 0
 

@@ -15,6 +15,9 @@ TARGETS_NS = {  # the targets of bench/README.md
     "BM_step_orientation/0/60/0/1": (200, "orientation step, error formulation, 60 kernels, euler"),
     "BM_step_orientation/1/60/0/1": (200, "orientation step, Ude, 60 kernels, euler"),
     "BM_loop_cycle": (5000, "1 kHz cycle: DMP step + FK + Jacobian + damped pinv"),
+    "BM_via_point_update/0": (50000, "one via-point update, position, 60 kernels"),
+    "BM_via_point_update/1": (50000, "one via-point update, orientation, 60 kernels"),
+    "BM_via_point_update/2": (50000, "one via-point update, Cartesian, 60 kernels"),
 }
 
 
@@ -72,6 +75,11 @@ def main(path: str) -> int:
             saved = 1.0 - medians[fast] / medians[plain]
             print(f"fast path ({name}): {medians[fast]:.1f} ns against the plain path's {medians[plain]:.1f} ns, "
                   f"saves {100 * saved:.0f} % (pays its way, >= 20 %: {'yes' if saved >= 0.2 else 'NO'})")
+    if "BM_step_cartesian_obstacles" in medians and "BM_step_cartesian" in medians:
+        extra = medians["BM_step_cartesian_obstacles"] / medians["BM_step_cartesian"] - 1.0
+        print(f"3 spheres on the path: a Cartesian step of {medians['BM_step_cartesian_obstacles']:.1f} ns against "
+              f"{medians['BM_step_cartesian']:.1f} ns, +{100 * extra:.0f} % (the 30 % target is checked on "
+              "instruction counts, bench/count_instructions.py)")
     # A step while the goal filter moves the goal, or under stopping with the robot measured: <= 2x a plain step.
     for modulated, base, name in (("BM_step_goal_filter/0", "BM_step_orientation/0/60/0/0", "error, goal filter"),
                                   ("BM_step_goal_filter/1", "BM_step_orientation/1/60/0/0", "ude, goal filter"),

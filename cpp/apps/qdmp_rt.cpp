@@ -14,6 +14,7 @@
 
 #include "qdmp/paper/kinesthetic_demo.hpp"
 #include "qdmp/io/model_json.hpp"
+#include "qdmp/io/scene_json.hpp"
 #include "qdmp/dmp/orientation_dmp.hpp"
 #include "qdmp/paper/experiment.hpp"
 #include "qdmp/robot/kinematics.hpp"
@@ -37,6 +38,8 @@ const char* kHelp =
     "  --model FILE.json         run a saved model (orientation: the flange position is held;\n"
     "                            cartesian: 3-D positions and orientation; discrete or rhythmic),\n"
     "                            starting from the IK solution of the model's start pose\n"
+    "  --scene FILE.json         obstacles, cones and velocity limits for the run (docs/shaping.md;\n"
+    "                            obstacles: Cartesian models; discrete models only)\n"
     "  --position x,y,z          orientation models: the flange position held, m (default: where the\n"
     "                            IK seed puts the flange)\n"
     "  --urdf FILE --base LINK --tip LINK\n"
@@ -97,7 +100,7 @@ struct Options {
   qdmp::robot::LoopConfig config;
   std::optional<double> duration;
   double servo = 0.0;
-  std::string log_path, model_path, urdf_path, base_link, tip_link;
+  std::string log_path, model_path, urdf_path, base_link, tip_link, scene_path;
   std::optional<Eigen::VectorXd> q_init;
   std::optional<Eigen::VectorXd> position;
 };
@@ -128,6 +131,8 @@ Options parse(int argc, char** argv) {
       o.servo = number(a, next), ++i;
     } else if (a == "--log") {
       o.log_path = required(a, next), ++i;
+    } else if (a == "--scene") {
+      o.scene_path = required(a, i + 1 < argc ? argv[++i] : nullptr);
     } else if (a == "--model") {
       o.model_path = required(a, next), ++i;
     } else if (a == "--urdf") {
@@ -177,11 +182,55 @@ qdmp::robot::JointVector seed(const Options& o, const qdmp::robot::KinematicChai
 volatile std::sig_atomic_t g_stop_request = 0;
 extern "C" void request_stop(int) { g_stop_request = 1; }
 
+// The scene's obstacles, cones and limits on a discrete DMP (each kind takes what it can).
+template <class Dmp>
+void apply_scene(Dmp& dmp, const qdmp::Scene& scene, const std::string& where) {
+  using namespace qdmp;
+  if constexpr (Dmp::kPeriodic) {
+    throw InvalidArgument(where, "is for discrete models: a rhythmic model takes no scene");
+  } else {
+    if constexpr (std::is_same_v<Dmp, CartesianDMP>) {
+      dmp.set_obstacles(scene.obstacles);
+    } else if (!scene.obstacles.empty()) {
+      throw InvalidArgument(where, "has obstacles, which need a Cartesian model (an orientation model holds the "
+                                   "flange's position)");
+    }
+    dmp.set_cones(scene.cones);
+    if (scene.limits) dmp.set_limits(*scene.limits);
+  }
+}
+
+// How the arm kept the scene: the flange's closest approach to each
+// obstacle's inflated volume, the tool axis's widest angle in each cone.
+void report_scene(const qdmp::Scene& scene, const qdmp::robot::LoopLog& log) {
+  using namespace qdmp;
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    const ObstacleField field(scene.obstacles[i], i);
+    double closest = 1e300;
+    for (Eigen::Index k = 0; k < log.rows(); ++k) closest = std::min(closest, field.distance(log.position.row(k).transpose()));
+    std::printf("scene: obstacle %zu: the flange came within %.4g m of its inflated volume%s\n", i, closest,
+                closest > 0.0 ? "" : " (INSIDE)");
+  }
+  for (size_t i = 0; i < scene.cones.size(); ++i) {
+    const ConeField field(scene.cones[i], i);
+    double widest = 0.0;
+    for (Eigen::Index k = 0; k < log.rows(); ++k)
+      widest = std::max(widest, field.angle(log.orientation.row(k).transpose()));
+    std::printf("scene: cone %zu: the tool axis came within %.4g rad of its side (widest %.4g of %.4g rad)\n", i,
+                scene.cones[i].max_angle - widest, widest, scene.cones[i].max_angle);
+  }
+}
+
 template <class Dmp>
 int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp::robot::JointVector& q_start,
         const char* what) {
   using namespace qdmp;
   using namespace qdmp::robot;
+  std::optional<Scene> scene;
+  if (!o.scene_path.empty()) {
+    scene = load_scene(o.scene_path);
+    apply_scene(dmp, *scene, o.scene_path);
+  }
   LoopConfig config = o.config;
   config.servo_time_constant = o.servo;  // the limits allow for the simulated servo's lag
   dmp.reset();
@@ -224,6 +273,7 @@ int run(Dmp& dmp, const Options& o, qdmp::robot::KinematicChain& arm, const qdmp
                  "qdmp-rt: warning: the arm fell behind the DMP by up to %.3g m and %.3g rad (joint limits held it on "
                  "%ld cycles): see the log's limits column\n",
                  position_gap, orientation_gap, limited);
+  if (scene) report_scene(*scene, log);
   std::printf("timing: %s\n", stats.summary().c_str());
   if (!o.log_path.empty()) {
     try {

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(qdmp_examples LANGUAGES CXX)
 
-find_package(qdmp 0.3 REQUIRED COMPONENTS core)
+find_package(qdmp 0.4 REQUIRED COMPONENTS core)
 
 add_executable(quickstart quickstart.cpp)  # the README's C++ quick start
 target_link_libraries(quickstart PRIVATE qdmp::core)

@@ -20,6 +20,7 @@ from .dmp import (
 )
 from .io import FORMAT_NAME, FORMAT_VERSION, load, save
 from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP, RhythmicPositionDMP, estimate_period
+from .shaping import OrientationCone, SphereObstacle, Superquadric
 
 __version__: str = _core.__version__  # written once, in CMakeLists.txt
 
@@ -51,4 +52,5 @@ __all__ = [
     "CartesianTrajectory", "DEFAULT_ALPHA_X", "load", "save", "FORMAT_NAME", "FORMAT_VERSION", "default_demo",
     "load_demo", "cmake_dir", "OrientationSample", "PositionSample", "CartesianSample", "__version__",
     "RhythmicPositionDMP", "RhythmicOrientationDMP", "RhythmicCartesianDMP", "estimate_period",
+    "SphereObstacle", "Superquadric", "OrientationCone",
 ]

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from .shaping import _Cones, _Obstacles, _Shaping
 from ._validate import (count, finite_number, optional_vector, poses, positive, quaternion_order, quaternions,
                         real_array, time_vector, vectors)
 
@@ -531,7 +532,7 @@ class _CartesianStep(_Positions, _DMP):
                                    ("z_c_orientation", z_c_orientation, _vector3), ("e_c", e_c, _vector3))
 
 
-class OrientationDMP(_OrientationStep):
+class OrientationDMP(_Shaping, _Cones, _OrientationStep):
     """An orientation DMP on unit quaternions [w, x, y, z].
 
     ``formulation="error"``: the quaternion-error DMP of the paper, eq. (14):
@@ -677,7 +678,8 @@ class OrientationDMP(_OrientationStep):
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, time_scale: Any = None, omega0: Any = None,
                 align_goal: bool = True, demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
-                filter_gain: float = 0.0, order: str = "wxyz") -> OrientationTrajectory:
+                filter_gain: float = 0.0, order: str = "wxyz", cones: Any = None,
+                via_points: Any = None) -> OrientationTrajectory:
         """A whole run in one call, integrated at ``dt`` in C++.
 
         Runs from t = 0 to ``duration`` (default: the run's tau, i.e. the
@@ -686,17 +688,19 @@ class OrientationDMP(_OrientationStep):
         ``omega0`` is given or ``demo_velocity=True`` (see :meth:`reset`). ``goal_change=(t_switch, goal)`` switches the goal
         at t_switch exactly (the step across it is split there; at a sample's time, right after that
         sample), through the filter (25)
-        when ``filter_gain > 0``. Quaternions: as in :meth:`reset`.
+        when ``filter_gain > 0``. Quaternions: as in :meth:`reset`. ``cones``, ``via_points``: for this
+        rollout only, instead of the DMP's own (:meth:`set_cones`, :meth:`set_via_points`).
         """
         order = quaternion_order(order)
         switch_time, parts = _switch_time(goal_change)
-        return self._rollout(dt, duration, switch_time, q0=_optional_quaternion("q0", q0, order),
+        return self._shaped(None, cones, via_points, lambda: self._rollout(
+                             dt, duration, switch_time, q0=_optional_quaternion("q0", q0, order),
                              goal=_optional_quaternion("goal", goal, order),
                              omega0=optional_vector("omega0", omega0, 3),
                              tau=self._run_tau(tau, time_scale), align_goal=bool(align_goal),
                              demo_velocity=bool(demo_velocity),
                              switch_goal=_optional_quaternion("goal_change", parts[0] if parts else None, order),
-                             filter_gain=_filter_gain(filter_gain))
+                             filter_gain=_filter_gain(filter_gain)), order)
 
     def goal_scale(self, goal: Any, *, order: str = "wxyz") -> np.ndarray:
         """S_g of the paper (section 2) for a run from the trained start to ``goal``:
@@ -727,7 +731,7 @@ class OrientationDMP(_OrientationStep):
         return np.array(self._core.forcing(float(x)))
 
 
-class PositionDMP(_PositionStep):
+class PositionDMP(_Shaping, _Obstacles, _PositionStep):
     """A position DMP, eqs. (1)-(5), in any number of dimensions D on one phase.
 
     Spatial scaling by ``(g - y0)`` per dimension, with the degenerate-scaling
@@ -823,18 +827,21 @@ class PositionDMP(_PositionStep):
 
     def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, time_scale: Any = None, yd0: Any = None, demo_velocity: bool = False,
-                goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0) -> PositionTrajectory:
-        """A whole run in one call (see :meth:`OrientationDMP.rollout`)."""
+                goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0, obstacles: Any = None,
+                via_points: Any = None) -> PositionTrajectory:
+        """A whole run in one call (see :meth:`OrientationDMP.rollout`). ``obstacles``, ``via_points``:
+        for this rollout only, instead of the DMP's own (:meth:`set_obstacles`, :meth:`set_via_points`)."""
         self._require_fitted()
         switch_time, parts = _switch_time(goal_change)
-        return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0), goal=self._vector("goal", goal),
+        return self._shaped(obstacles, None, via_points, lambda: self._rollout(
+                             dt, duration, switch_time, y0=self._vector("y0", y0), goal=self._vector("goal", goal),
                              yd0=self._vector("yd0", yd0), tau=self._run_tau(tau, time_scale),
                              demo_velocity=bool(demo_velocity),
                              switch_goal=self._vector("goal_change", parts[0] if parts else None),
-                             filter_gain=_filter_gain(filter_gain))
+                             filter_gain=_filter_gain(filter_gain)))
 
 
-class CartesianDMP(_CartesianStep):
+class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
     """Position (D-dimensional) and orientation DMPs sharing one phase.
 
     Every capability of the single DMPs, for both parts at once: new goals,
@@ -946,16 +953,19 @@ class CartesianDMP(_CartesianStep):
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *,
                 time_scale: Any = None, yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0,
-                order: str = "wxyz") -> CartesianTrajectory:
+                order: str = "wxyz", obstacles: Any = None, cones: Any = None,
+                via_points: Any = None) -> CartesianTrajectory:
         """A whole run in one call (see :meth:`OrientationDMP.rollout`).
-        ``goal_change=(t_switch, y_goal, q_goal)``, either goal may be None."""
+        ``goal_change=(t_switch, y_goal, q_goal)``, either goal may be None. ``obstacles``, ``cones``,
+        ``via_points``: for this rollout only, instead of the DMP's own."""
         self._require_fitted()
         order = quaternion_order(order)
         switch_time, parts = _switch_time(goal_change, "a triple (t_switch, y_goal, q_goal)")
         if switch_time is not None and parts[0] is None and parts[1] is None:
             raise ValueError("goal_change: needs y_goal, q_goal or both")
         y_switch, q_switch = parts if parts else (None, None)
-        return self._rollout(dt, duration, switch_time, y0=self._vector("y0", y0),
+        return self._shaped(obstacles, cones, via_points, lambda: self._rollout(
+                             dt, duration, switch_time, y0=self._vector("y0", y0),
                              y_goal=self._vector("y_goal", y_goal), yd0=self._vector("yd0", yd0),
                              q0=_optional_quaternion("q0", q0, order),
                              q_goal=_optional_quaternion("q_goal", q_goal, order),
@@ -963,7 +973,7 @@ class CartesianDMP(_CartesianStep):
                              align_goal=bool(align_goal), demo_velocity=bool(demo_velocity),
                              switch_y_goal=self._vector("goal_change", y_switch),
                              switch_q_goal=_optional_quaternion("goal_change", q_switch, order),
-                             filter_gain=_filter_gain(filter_gain))
+                             filter_gain=_filter_gain(filter_gain)), order)
 
 
 _WRAPPERS = {_core.OrientationDMP: OrientationDMP, _core.PositionDMP: PositionDMP, _core.CartesianDMP: CartesianDMP}

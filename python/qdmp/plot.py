@@ -13,13 +13,13 @@ rhythmic run's last cycle on the recording's cycles folded on the period;
 from __future__ import annotations
 
 import os
-from typing import Any, Optional
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
 from . import _files
 
-__all__ = ["trajectory", "cycles", "frames", "save", "close"]
+__all__ = ["trajectory", "cycles", "frames", "scene", "save", "close"]
 
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
@@ -184,10 +184,88 @@ def cycles(rollout: Any, demo: Any, *, dmp: Any, title: Optional[str] = None, pa
     return _finish(fig, path)
 
 
+def _superquadric_surface(obstacle: Any, grow: float = 0.0, n: int = 24) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points on an obstacle's surface (radii grown by ``grow``) on an n x n grid of directions: along each
+    ray from the centre, the point where ``sum |p_i / a_i|^e_i = 1`` (found by bisection)."""
+    theta, phi = np.meshgrid(np.linspace(0.0, np.pi, n), np.linspace(0.0, 2.0 * np.pi, n))
+    u = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1)
+    radii, exponents = obstacle.radii + grow, obstacle.exponents
+    low, high = np.zeros(theta.shape), np.full(theta.shape, float(np.sqrt(3.0) * radii.max()))
+    for _ in range(40):
+        mid = 0.5 * (low + high)
+        inside = np.sum(np.abs(mid[..., None] * u / radii) ** exponents, axis=-1) <= 1.0
+        low, high = np.where(inside, mid, low), np.where(inside, high, mid)
+    R = _rotation_matrix(obstacle.orientation)
+    p = (low[..., None] * u) @ R.T + obstacle.center
+    return p[..., 0], p[..., 1], p[..., 2]
+
+
+def _rotation_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _draw_scene(ax: Any, obstacles: Any, via_points: Any) -> List[np.ndarray]:
+    """Obstacles (the body shaded, its margin as a wire frame) and via-points (crosses) in a 3-D axes;
+    returns the points drawn, for the axes' limits."""
+    drawn = []
+    for i, o in enumerate(obstacles):
+        x, y, z = _superquadric_surface(o)
+        ax.plot_surface(x, y, z, color="tab:red", alpha=0.35, linewidth=0, label="obstacle" if i == 0 else None)
+        if o.margin > 0:
+            x, y, z = _superquadric_surface(o, o.margin, 16)
+            ax.plot_wireframe(x, y, z, color="tab:red", linewidth=0.3, alpha=0.5)
+        drawn.append(np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1))
+    points = [np.asarray(p[1], float) for p in via_points if len(p) >= 2 and p[1] is not None and np.size(p[1]) == 3]
+    if points:
+        v = np.array(points)
+        ax.scatter(v[:, 0], v[:, 1], v[:, 2], marker="x", s=80, color="tab:green", depthshade=False, label="via-point")
+        drawn.append(v)
+    return drawn
+
+
+def scene(rollout: Any, demo: Any = None, *, obstacles: Any = (), via_points: Any = (), title: Optional[str] = None,
+          path: Optional[str] = None) -> Any:
+    """The 3-D path of a position or Cartesian rollout, the demo's dashed, with the ``obstacles``
+    (qdmp.SphereObstacle / qdmp.Superquadric: the body shaded, its margin as a wire frame) and
+    ``via_points`` (the tuples given to ``set_via_points``: crosses at their positions). Returns the Figure."""
+    plt = _pyplot()
+    y = _series(rollout, "y")
+    if y is None or y.ndim != 2 or y.shape[1] != 3:
+        raise ValueError("rollout: needs 3-D positions y (a position or Cartesian rollout)")
+    fig = plt.figure(figsize=(7, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(y[:, 0], y[:, 1], y[:, 2], color="tab:blue", linewidth=2.0, label="DMP rollout")
+    everything = [y]
+    d = None if demo is None else _series(demo, "y")
+    if d is not None:
+        ax.plot(d[:, 0], d[:, 1], d[:, 2], color="black", linestyle="--", linewidth=1.2, label="demonstration")
+        everything.append(d)
+    everything += _draw_scene(ax, obstacles, via_points)
+    _equal_axes(ax, np.vstack(everything), 0.0)
+    ax.legend(loc="upper left", fontsize=9)
+    ax.set_title(title or "Path in space")
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def _equal_axes(ax: Any, points: np.ndarray, pad: float) -> None:
+    low, high = points.min(axis=0) - pad, points.max(axis=0) + pad
+    centre, half = (low + high) / 2.0, float((high - low).max()) / 2.0 or 1.0
+    for set_lim, c in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):
+        set_lim(centre[c] - half, centre[c] + half)  # equal scales: shapes are not distorted
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+
+
 def frames(rollout: Any, demo: Any = None, *, n_frames: int = 10, frame_size: Optional[float] = None,
-           title: Optional[str] = None, path: Optional[str] = None) -> Any:
+           title: Optional[str] = None, path: Optional[str] = None, obstacles: Any = (), via_points: Any = ()) -> Any:
     """The path in 3D with ``n_frames`` orientation frames (x red, y green,
-    z blue) along it, drawn by pytransform3d; the demo's path dashed.
+    z blue) along it, drawn by pytransform3d; the demo's path dashed; ``obstacles`` and
+    ``via_points`` as in :func:`scene`.
     Needs positions (a Cartesian rollout or a demo with ``y``) and pytransform3d
     (``pip install 'qdmp[plot]'``). ``frame_size``: the frames' axis length,
     by default a tenth of the path's extent. Returns the Figure."""
@@ -208,17 +286,12 @@ def frames(rollout: Any, demo: Any = None, *, n_frames: int = 10, frame_size: Op
     plot_trajectory(ax=ax, P=np.hstack([y, q]), n_frames=n_frames, s=size, show_direction=False,
                     label="DMP rollout", color="tab:blue")
     d = None if demo is None else _series(demo, "y")
+    everything = [y]
     if d is not None:
         ax.plot(d[:, 0], d[:, 1], d[:, 2], color="black", linestyle="--", linewidth=1.2, label="demonstration")
-    low, high = y.min(axis=0) - size, y.max(axis=0) + size
-    if d is not None:
-        low, high = np.minimum(low, d.min(axis=0) - size), np.maximum(high, d.max(axis=0) + size)
-    centre, half = (low + high) / 2.0, float((high - low).max()) / 2.0
-    for set_lim, c in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):
-        set_lim(centre[c] - half, centre[c] + half)  # equal scales: frames are not distorted
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+        everything.append(d)
+    everything += _draw_scene(ax, obstacles, via_points)
+    _equal_axes(ax, np.vstack(everything), size)
     ax.legend(loc="upper left", fontsize=9)
     ax.set_title(title or "Path and orientation frames (x red, y green, z blue)")
     fig.tight_layout()

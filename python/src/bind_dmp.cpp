@@ -149,6 +149,100 @@ void bind_cartesian_step(py::class_<Dmp>& c) {
         py::arg("e_c").noconvert() = py::none(), py::return_value_policy::copy);
 }
 
+// Shaping a run (shaping.hpp, via_points.hpp): what each discrete kind takes.
+template <class Dmp>
+void bind_limits(py::class_<Dmp>& c) {
+  c.def_property("limits", [](const Dmp& d) { return d.limits(); }, &Dmp::set_limits,
+                 "The velocity limits of the output (a copy; assign new ones to change them).");
+}
+const ObstacleSet& obstacle_set(const PositionSystem& s) { return s.obstacles(); }
+const ObstacleSet& obstacle_set(const CartesianSystem& s) { return s.position().obstacles(); }
+const ConeSet& cone_set(const OrientationSystem& s) { return s.cones(); }
+const ConeSet& cone_set(const CartesianSystem& s) { return s.orientation().cones(); }
+
+template <class Dmp>
+void bind_obstacles(py::class_<Dmp>& c) {
+  c.def("set_obstacles", &Dmp::set_obstacles, py::arg("obstacles"));
+  c.def_property_readonly("obstacles", [](const Dmp& d) {
+    std::vector<Obstacle> out;
+    for (const ObstacleField& f : obstacle_set(d.system()).fields()) out.push_back(f.source());
+    return out;
+  });
+}
+template <class Dmp>
+void bind_cones(py::class_<Dmp>& c) {
+  c.def("set_cones", &Dmp::set_cones, py::arg("cones"));
+  c.def_property_readonly("cones", [](const Dmp& d) {
+    std::vector<OrientationCone> out;
+    for (const ConeField& f : cone_set(d.system()).fields()) out.push_back(f.source());
+    return out;
+  });
+}
+template <class Dmp>
+void bind_via_points(py::class_<Dmp>& c) {
+  c.def("set_via_points", &Dmp::set_via_points, py::arg("points"));
+  c.def_property_readonly("via_points", [](const Dmp& d) { return d.system().via_points(); });
+}
+
+void bind_shaping(py::module_& m) {
+  const Obstacle o;
+  py::class_<Obstacle>(m, "Obstacle")
+      .def(py::init([](const Vec3& center, const Vec3& radii, const Vec3& exponents, const Quat& orientation,
+                       double margin, double reach, double gain) {
+             Obstacle out{center, radii, exponents, orientation, margin, reach, gain};
+             ObstacleField(out, 0);  // checked here, named as the first of a list
+             return out;
+           }),
+           py::arg("center"), py::arg("radii") = o.radii, py::arg("exponents") = o.exponents,
+           py::arg("orientation") = o.orientation, py::arg("margin") = o.margin, py::arg("reach") = o.reach,
+           py::arg("gain") = o.gain)
+      .def_readonly("center", &Obstacle::center)
+      .def_readonly("radii", &Obstacle::radii)
+      .def_readonly("exponents", &Obstacle::exponents)
+      .def_readonly("orientation", &Obstacle::orientation)
+      .def_readonly("margin", &Obstacle::margin)
+      .def_readonly("reach", &Obstacle::reach)
+      .def_readonly("gain", &Obstacle::gain)
+      .def("distance", [](const Obstacle& self, const Vec3& y) { return ObstacleField(self, 0).distance(y); },
+           py::arg("y"), "The distance of y from the inflated surface along the ray from the centre (< 0 inside).");
+  const OrientationCone cone;
+  py::class_<OrientationCone>(m, "OrientationCone")
+      .def(py::init([](const Vec3& tool_axis, const Vec3& world_axis, double max_angle, double reach, double gain) {
+             OrientationCone out{tool_axis, world_axis, max_angle, reach, gain};
+             return ConeField(out, 0).source();  // checked, the axes normalised
+           }),
+           py::arg("tool_axis"), py::arg("world_axis"), py::arg("max_angle"), py::arg("reach") = cone.reach,
+           py::arg("gain") = cone.gain)
+      .def_readonly("tool_axis", &OrientationCone::tool_axis)
+      .def_readonly("world_axis", &OrientationCone::world_axis)
+      .def_readonly("max_angle", &OrientationCone::max_angle)
+      .def_readonly("reach", &OrientationCone::reach)
+      .def_readonly("gain", &OrientationCone::gain)
+      .def("angle", [](const OrientationCone& self, const Quat& q) { return ConeField(self, 0).angle(q); },
+           py::arg("q"), "The angle of the tool axis at orientation q from the world axis (rad).");
+  const MotionLimits none;
+  py::class_<MotionLimits>(m, "MotionLimits")
+      .def(py::init([](double max_velocity, double max_angular_velocity, double max_acceleration,
+                       double max_angular_acceleration) {
+             MotionLimits out{max_velocity, max_angular_velocity, max_acceleration, max_angular_acceleration};
+             out.validate();
+             return out;
+           }),
+           py::arg("max_velocity") = none.max_velocity, py::arg("max_angular_velocity") = none.max_angular_velocity,
+           py::arg("max_acceleration") = none.max_acceleration,
+           py::arg("max_angular_acceleration") = none.max_angular_acceleration)
+      .def_readonly("max_velocity", &MotionLimits::max_velocity)
+      .def_readonly("max_angular_velocity", &MotionLimits::max_angular_velocity)
+      .def_readonly("max_acceleration", &MotionLimits::max_acceleration)
+      .def_readonly("max_angular_acceleration", &MotionLimits::max_angular_acceleration);
+  py::class_<ViaPoint>(m, "ViaPoint")
+      .def(py::init([](double time, OptVec y, OptQuat q) { return ViaPoint{time, y, q}; }), py::arg("time"),
+           py::arg("y") = py::none(), py::arg("q") = py::none())
+      .def_readonly("time", &ViaPoint::time)
+      .def_readonly("y", &ViaPoint::y)
+      .def_readonly("q", &ViaPoint::q);
+}
+
 template <class Model>
 void bind_model_common(py::class_<Model>& c) {
   c.def_readonly("gains", &Model::gains)
@@ -272,6 +366,9 @@ void bind_position(py::module_& m) {
 
   auto position = bind_runner<PositionDMP>(m, "PositionDMP");
   bind_position_step(position);
+  bind_limits(position);
+  bind_obstacles(position);
+  bind_via_points(position);
   position
       .def(py::init<int, const Gains&, LinearGate>(), py::arg("n_kernels"), py::arg("gains"), py::arg("gate"))
       .def("goal_scale", [](const PositionDMP& d, const Eigen::VectorXd& goal) { return d.system().goal_scale(goal); },
@@ -326,6 +423,9 @@ void bind_orientation(py::module_& m) {
 
   auto orientation = bind_runner<OrientationDMP>(m, "OrientationDMP");
   bind_orientation_step(orientation);
+  bind_limits(orientation);
+  bind_cones(orientation);
+  bind_via_points(orientation);
   orientation
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
@@ -388,6 +488,10 @@ void bind_cartesian(py::module_& m) {
 
   auto cartesian = bind_runner<CartesianDMP>(m, "CartesianDMP");
   bind_cartesian_step(cartesian);
+  bind_limits(cartesian);
+  bind_obstacles(cartesian);
+  bind_cones(cartesian);
+  bind_via_points(cartesian);
   cartesian
       .def(py::init<int, const Gains&, Formulation, LinearGate>(), py::arg("n_kernels"), py::arg("gains"),
            py::arg("formulation"), py::arg("gate"))
@@ -763,6 +867,7 @@ void bind_demo(py::module_& m) {
 void bind_dmp(py::module_& m) {
   m.attr("__version__") = kVersion;
   bind_options(m);
+  bind_shaping(m);
   bind_position(m);
   bind_orientation(m);
   bind_cartesian(m);

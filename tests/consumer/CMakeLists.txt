@@ -5,7 +5,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(qdmp_consumer LANGUAGES CXX)
 
-find_package(qdmp 0.3 REQUIRED COMPONENTS core)
+find_package(qdmp 0.4 REQUIRED COMPONENTS core)
 add_executable(qdmp_consumer main.cpp)
 target_link_libraries(qdmp_consumer PRIVATE qdmp::core)
 target_compile_options(qdmp_consumer PRIVATE -Wall -Wextra)

@@ -120,6 +120,38 @@ TEST(Allocation, PositionAndCartesianStepAllocateNothing) {
   EXPECT_EQ(allocations_in([&] { for (int k = 0; k < 2000; ++k) cart.step(1e-3, cin); }), 0);
 }
 
+// A Cartesian step with obstacles (moved before every step), a cone and
+// velocity limits, in both formulations.
+TEST(Allocation, ShapedCartesianStepAllocatesNothing) {
+  const Demo demo = kinesthetic_demo();
+  for (Formulation formulation : {Formulation::Error, Formulation::Ude}) {
+    CartesianDMP cart(60, Gains{}, formulation);
+    cart.fit(demo.t, demo.y, demo.q);
+    const Eigen::Index n = demo.y.rows();
+    const Eigen::Vector3d middle = demo.y.row(n / 2).transpose(), end = demo.y.row(n - 1).transpose();
+    std::vector<Obstacle> obstacles = {Obstacle::sphere(middle, 0.02), Obstacle::sphere(middle + Eigen::Vector3d(0.3, 0.3, 0.3), 0.02),
+                                       Obstacle::sphere(end + Eigen::Vector3d(0.0, 0.0, 0.5), 0.02)};
+    obstacles[1].exponents = Eigen::Vector3d(4.0, 4.0, 6.0);
+    cart.set_obstacles(obstacles);
+    OrientationCone cone;
+    cone.tool_axis = Vec3::UnitZ();
+    cone.world_axis = quat::to_rotation_matrix(Quat(demo.q.row(n - 1).transpose())) * Vec3::UnitZ();
+    cone.max_angle = 3.0;
+    cone.reach = 0.5;
+    cart.set_cones({cone});
+    cart.set_limits(MotionLimits{0.05, 0.3});
+    cart.reset();
+    EXPECT_EQ(allocations_in([&] {
+                for (int k = 0; k < 2000; ++k) {
+                  obstacles[0].center.x() += 1e-6;
+                  cart.set_obstacles(obstacles);
+                  cart.step(1e-3);
+                }
+              }),
+              0);
+  }
+}
+
 // Rhythmic steps with every modulation on and the filter moving anchor,
 // amplitude and period.
 TEST(Allocation, RhythmicStepsAllocateNothing) {

@@ -306,7 +306,38 @@ CASES = {
         _cycles()[0], qdmp.quat.exp(np.c_[1.45 * np.sin(2 * np.pi * _cycles()[0]), 0 * _cycles()[0], 0 * _cycles()[0]])),
     "rhythmic-change": lambda: _rhythmic().rollout(change=(1.0, {"speed": 2.0})),
     "rhythmic-kind-version": lambda: qdmp.io.from_dict({**_without_writer(_rhythmic()), "version": 4}),
+    "obstacle-goal": lambda: _line().set_obstacles([qdmp.SphereObstacle([0.5, 0.0, 0.01], 0.05)]),
+    "obstacle-shape": lambda: qdmp.Superquadric([0, 0, 0], [1, 1, 1], [1, 2, 2]),
+    "obstacle-list": lambda: _line().set_obstacles([qdmp.SphereObstacle([0.2, 0.3, 0.0], 0.01), (0.2, 0.0, 0.0)]),
+    "obstacle-dims": lambda: qdmp.PositionDMP(10).fit(_demo().t, _demo().y[:, :2]).set_obstacles(
+        [qdmp.SphereObstacle([5, 5, 5], 0.1)]),
+    "cone-goal": lambda: _fitted().set_cones([qdmp.OrientationCone([0, 0, 1], -_tool_z(_fitted().model.goal), 0.3)]),
+    "cone-shape": lambda: qdmp.OrientationCone([0, 0, 1], [0, 0, 1], max_angle=0.3, reach=0.5),
+    "limits": lambda: _pos().set_limits(max_velocity=0.0),
+    "via-ude": lambda: _fitted(formulation="ude").set_via_points([(0.5, [1, 0, 0, 0])]),
+    "via-form": lambda: _pos().set_via_points([(0.5, [0, 0, 0], None)]),
+    "via-time": lambda: _pos().set_via_points([(5.0, [0, 0, 0])]),
+    "via-same-time": lambda: _line().set_via_points([(0.5, [0.2, 0, 0]), (0.5, [0.3, 0, 0])]),
+    "shaping-version": lambda: qdmp.io.from_dict({**qdmp.io.to_dict(_limited()), "version": 5}),
 }
+
+
+def _line():
+    """A 3-D position DMP along x from 0 to 0.5 m."""
+    t = np.linspace(0.0, 1.0, 101)
+    s = t ** 3 * (10 - 15 * t + 6 * t * t)
+    return qdmp.PositionDMP(10).fit(t, np.c_[0.5 * s, 0 * s, 0 * s])
+
+
+def _tool_z(q):
+    w, x, y, z = q
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+def _limited():
+    dmp = _pos()
+    dmp.set_limits(max_velocity=1.0)
+    return dmp
 
 
 def _doc_rows():

@@ -40,10 +40,14 @@ def test_the_guide_goes_from_a_recording_to_the_robot(tmp_path, monkeypatch):
             if line.startswith("qdmp-rt"):  # the arm follows the recording, as the guide says
                 gap = re.search(r"orientation gap to the DMP max ([0-9.e+-]+) rad", run.stdout)
                 assert gap and float(gap.group(1)) < 0.01, run.stdout
+                if "--scene" in line:  # the flange kept clear of the scene's obstacle
+                    clear = re.search(r"scene: obstacle 0: the flange came within ([0-9.e+-]+) m", run.stdout)
+                    assert clear and float(clear.group(1)) > 0.0, run.stdout
     assert commands >= 9
     assert "## Claims of the paper" in (tmp_path / "study" / "report.md").read_text()
     for made in ("model.json", "model_from_bag.json", "model_ms.json", "rollout.png", "frames.png", "moved.png", "run.csv",
-                 "rollout_cpp.csv", "model_python.json", "rollout_python.png", "frames_python.png"):
+                 "rollout_cpp.csv", "model_python.json", "rollout_python.png", "frames_python.png", "around.png",
+                 "model_limited.json", "scene.json"):
         assert (tmp_path / made).stat().st_size > 0, made
     # The bag and the TSV hold the same motion; the C++ rollout is Python's.
     from_bag, from_tsv = qdmp.load("model_from_bag.json"), qdmp.load("model.json")

@@ -53,7 +53,7 @@ def test_the_robot_component_is_found_too(tmp_path):
     (tmp_path / "src").mkdir()
     (tmp_path / "src" / "CMakeLists.txt").write_text(
         "cmake_minimum_required(VERSION 3.18)\nproject(arm CXX)\n"
-        "find_package(qdmp 0.3 REQUIRED COMPONENTS core robot)\n"
+        "find_package(qdmp 0.4 REQUIRED COMPONENTS core robot)\n"
         "get_target_property(libs qdmp::robot INTERFACE_LINK_LIBRARIES)\nmessage(STATUS \"robot links: ${libs}\")\n")
     cmake = os.path.join(os.path.dirname(sys.executable), "cmake")
     run = subprocess.run([cmake if os.path.exists(cmake) else "cmake", "-S", str(tmp_path / "src"), "-B",

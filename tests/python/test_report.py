@@ -2,6 +2,7 @@
 each threshold, and every scenario run end to end (without figures)."""
 
 import os
+import re
 
 import numpy as np
 import pytest
@@ -80,7 +81,7 @@ def test_every_scenario_runs_and_writes_records(outcomes):
     for name, outcome in outcomes.items():
         assert outcome.records, name
         assert outcome.figures == []  # plots=False
-        if name == "rhythmic":  # not the paper's: its measures are checked in test_rhythmic.py
+        if name in ("rhythmic", "shaping"):  # not the paper's: their measures are checked in their own tests
             continue
         for r in outcome.records:
             assert r["scenario"] == name and r["formulation"] in ("error", "ude")
@@ -123,3 +124,20 @@ def test_the_claims_table_covers_every_scenario_and_the_report_is_written(outcom
     assert "## Claims of the paper" in text
     assert sum(text.count(f"| **{v}") for v in ("reproduced", "partly", "not reproduced")) == len(table)
     assert os.path.getsize(path) > 1000
+
+
+def test_the_shaping_showcase_meets_its_targets(outcomes):
+    """qdmp reproduce's shaping showcase (not a claim of the paper): its measures, against their targets."""
+    values = {r["measure"]: r["value"] for r in outcomes["shaping"].records}
+    targets = {r["measure"]: r["target"] for r in outcomes["shaping"].records}
+    cone = float(re.search(r"cone ([0-9.]+) deg", targets["cone: the demo's tool axis leaves it by"]).group(1))
+    assert values["sphere: closest approach outside its margin"] > 0
+    assert values["superquadric: closest approach outside its margin"] > 0
+    assert values["sphere on the path: the demo's run enters it by"] > 0
+    assert values["obstacles: goal reached within"] <= 1.0
+    assert values["cone: the demo's tool axis leaves it by"] == pytest.approx(30.0, abs=0.5)
+    assert values["cone: the run's widest tool-axis angle"] < cone
+    assert values["via-point: position missed by"] <= 0.1
+    assert values["via-point: orientation missed by"] <= 1.0
+    assert values["speed limit: peak speed / limit"] <= 1.01
+    assert values["speed limit: farthest from the unlimited path"] <= 1.0

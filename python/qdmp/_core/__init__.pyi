@@ -11,7 +11,7 @@ import typing
 from . import quat
 from . import sim
 from . import robot
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_AMPLITUDE', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_PERIOD', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MIN_PERIOD', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'RHYTHMIC_ALPHA_Z', 'RHYTHMIC_ROLLOUT_CYCLES', 'Regression', 'RhythmicCartesianDMP', 'RhythmicCartesianModel', 'RhythmicFitOptions', 'RhythmicOrientationDMP', 'RhythmicOrientationModel', 'RhythmicPositionDMP', 'RhythmicPositionModel', 'Stop', 'angular_velocity', 'check_time', 'estimate_period', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
+__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_AMPLITUDE', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_PERIOD', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MIN_PERIOD', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'MotionLimits', 'Obstacle', 'OrientationCone', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'RHYTHMIC_ALPHA_Z', 'RHYTHMIC_ROLLOUT_CYCLES', 'Regression', 'RhythmicCartesianDMP', 'RhythmicCartesianModel', 'RhythmicFitOptions', 'RhythmicOrientationDMP', 'RhythmicOrientationModel', 'RhythmicPositionDMP', 'RhythmicPositionModel', 'Stop', 'ViaPoint', 'angular_velocity', 'check_time', 'estimate_period', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'robot', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
 class Formulation:
     """
     Members:
@@ -335,6 +335,83 @@ class FitOptions:
     @property
     def ude_max_amplification(self) -> float:
         ...
+class Obstacle:
+    def __init__(self, center: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radii: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = ..., exponents: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = ..., orientation: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] = ..., margin: typing.SupportsFloat | typing.SupportsIndex = 0.01, reach: typing.SupportsFloat | typing.SupportsIndex = 0.1, gain: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        ...
+    def distance(self, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        The distance of y from the inflated surface along the ray from the centre (< 0 inside).
+        """
+    @property
+    def center(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def exponents(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def gain(self) -> float:
+        ...
+    @property
+    def margin(self) -> float:
+        ...
+    @property
+    def orientation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        ...
+    @property
+    def radii(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def reach(self) -> float:
+        ...
+class OrientationCone:
+    def __init__(self, tool_axis: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], world_axis: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], max_angle: typing.SupportsFloat | typing.SupportsIndex, reach: typing.SupportsFloat | typing.SupportsIndex = 0.15, gain: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        ...
+    def angle(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> float:
+        """
+        The angle of the tool axis at orientation q from the world axis (rad).
+        """
+    @property
+    def gain(self) -> float:
+        ...
+    @property
+    def max_angle(self) -> float:
+        ...
+    @property
+    def reach(self) -> float:
+        ...
+    @property
+    def tool_axis(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def world_axis(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+class MotionLimits:
+    def __init__(self, max_velocity: typing.SupportsFloat | typing.SupportsIndex = ..., max_angular_velocity: typing.SupportsFloat | typing.SupportsIndex = ..., max_acceleration: typing.SupportsFloat | typing.SupportsIndex = ..., max_angular_acceleration: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+        ...
+    @property
+    def max_acceleration(self) -> float:
+        ...
+    @property
+    def max_angular_acceleration(self) -> float:
+        ...
+    @property
+    def max_angular_velocity(self) -> float:
+        ...
+    @property
+    def max_velocity(self) -> float:
+        ...
+class ViaPoint:
+    def __init__(self, time: typing.SupportsFloat | typing.SupportsIndex, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None) -> None:
+        ...
+    @property
+    def q(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"] | None:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+    @property
+    def y(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None:
+        ...
 class PositionModel:
     def __repr__(self) -> str:
         ...
@@ -407,6 +484,10 @@ class PositionDMP:
         ...
     def set_model(self, model: PositionModel) -> None:
         ...
+    def set_obstacles(self, obstacles: collections.abc.Sequence[Obstacle]) -> None:
+        ...
+    def set_via_points(self, points: collections.abc.Sequence[ViaPoint]) -> None:
+        ...
     def step(self, dt: float, y_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, z_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, y_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None) -> PositionSample:
         ...
     @property
@@ -432,6 +513,14 @@ class PositionDMP:
     def integrator(self, arg1: Integrator) -> None:
         ...
     @property
+    def limits(self) -> MotionLimits:
+        """
+        The velocity limits of the output (a copy; assign new ones to change them).
+        """
+    @limits.setter
+    def limits(self, arg1: MotionLimits) -> None:
+        ...
+    @property
     def model(self) -> PositionModel:
         """
         The trained model (a copy).
@@ -446,6 +535,9 @@ class PositionDMP:
         ...
     @property
     def n_kernels(self) -> int:
+        ...
+    @property
+    def obstacles(self) -> list[Obstacle]:
         ...
     @property
     def phase(self) -> float:
@@ -464,6 +556,9 @@ class PositionDMP:
         """
     @property
     def trained(self) -> bool:
+        ...
+    @property
+    def via_points(self) -> list[ViaPoint]:
         ...
 class OrientationModel:
     def __repr__(self) -> str:
@@ -543,11 +638,18 @@ class OrientationDMP:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
         ...
+    def set_cones(self, cones: collections.abc.Sequence[OrientationCone]) -> None:
+        ...
     def set_goal(self, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def set_model(self, model: OrientationModel) -> None:
         ...
+    def set_via_points(self, points: collections.abc.Sequence[ViaPoint]) -> None:
+        ...
     def step(self, dt: float, q_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"] | None = None, z_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None, e_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None) -> OrientationSample:
+        ...
+    @property
+    def cones(self) -> list[OrientationCone]:
         ...
     @property
     def formulation(self) -> Formulation:
@@ -570,6 +672,14 @@ class OrientationDMP:
         """
     @integrator.setter
     def integrator(self, arg1: Integrator) -> None:
+        ...
+    @property
+    def limits(self) -> MotionLimits:
+        """
+        The velocity limits of the output (a copy; assign new ones to change them).
+        """
+    @limits.setter
+    def limits(self, arg1: MotionLimits) -> None:
         ...
     @property
     def model(self) -> OrientationModel:
@@ -604,6 +714,9 @@ class OrientationDMP:
         """
     @property
     def trained(self) -> bool:
+        ...
+    @property
+    def via_points(self) -> list[ViaPoint]:
         ...
 class CartesianModel:
     def __repr__(self) -> str:
@@ -661,11 +774,20 @@ class CartesianDMP:
         ...
     def rollout(self, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex | None = None, y0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, yd0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, omega0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] | None = None, tau: typing.SupportsFloat | typing.SupportsIndex | None = None, align_goal: bool = True, demo_velocity: bool = False, switch_time: typing.SupportsFloat | typing.SupportsIndex | None = None, switch_y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, switch_q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple:
         ...
+    def set_cones(self, cones: collections.abc.Sequence[OrientationCone]) -> None:
+        ...
     def set_goal(self, y_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, q_goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] | None = None, filter_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def set_model(self, model: CartesianModel) -> None:
         ...
+    def set_obstacles(self, obstacles: collections.abc.Sequence[Obstacle]) -> None:
+        ...
+    def set_via_points(self, points: collections.abc.Sequence[ViaPoint]) -> None:
+        ...
     def step(self, dt: float, y_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, q_robot: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"] | None = None, z_c_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, y_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"] | None = None, z_c_orientation: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None, e_c: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"] | None = None) -> CartesianSample:
+        ...
+    @property
+    def cones(self) -> list[OrientationCone]:
         ...
     @property
     def dims(self) -> int:
@@ -688,6 +810,14 @@ class CartesianDMP:
     def integrator(self, arg1: Integrator) -> None:
         ...
     @property
+    def limits(self) -> MotionLimits:
+        """
+        The velocity limits of the output (a copy; assign new ones to change them).
+        """
+    @limits.setter
+    def limits(self, arg1: MotionLimits) -> None:
+        ...
+    @property
     def model(self) -> CartesianModel:
         """
         The trained model (a copy).
@@ -702,6 +832,9 @@ class CartesianDMP:
         ...
     @property
     def n_kernels(self) -> int:
+        ...
+    @property
+    def obstacles(self) -> list[Obstacle]:
         ...
     @property
     def phase(self) -> float:
@@ -725,6 +858,9 @@ class CartesianDMP:
         """
     @property
     def trained(self) -> bool:
+        ...
+    @property
+    def via_points(self) -> list[ViaPoint]:
         ...
     @property
     def y_goal(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
@@ -1143,7 +1279,7 @@ MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3
 MIN_PERIOD: float = 0.001
 MODEL_FORMAT: str = 'qdmp-model'
-MODEL_FORMAT_VERSION: int = 5
+MODEL_FORMAT_VERSION: int = 6
 RHYTHMIC_ALPHA_Z: float = 10.0
 RHYTHMIC_ROLLOUT_CYCLES: float = 5.0
-__version__: str = '0.3.0'
+__version__: str = '0.4.0'

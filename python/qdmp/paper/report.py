@@ -254,7 +254,7 @@ SENSITIVITY_COLUMNS = ("sweep", "value", "start", "data", "formulation", "max_de
                        "worst_max_dev_rad", "worst_omega_reversals", "worst_shape", "refused")
 LASA_COLUMNS = ("scale", "goal", "alpha_z", "formulation", "demos", "median_max_dev_rad", "worst_max_dev_rad",
                 "worst_shape", "worst_max_abs_scale")
-RHYTHMIC_COLUMNS = ("measure", "value", "unit", "target")
+SHOWCASE_COLUMNS = ("measure", "value", "unit", "target")
 
 
 def _table(rows: List[Record], columns: Tuple[str, ...]) -> List[str]:
@@ -300,7 +300,7 @@ def write_report(path: str, scenarios: List[Tuple[str, str, Any, float]], demo_n
         lines += ["", f"## {name}", "", doc.strip().splitlines()[0], "", f"(ran in {seconds:.2f} s)", ""]
         shown = [r for r in outcome.records if r.get("scenario") != "sensitivity_claims"]
         lines += _table(shown, {"lasa": LASA_COLUMNS, "sensitivity": SENSITIVITY_COLUMNS,
-                                "rhythmic": RHYTHMIC_COLUMNS}.get(name, COLUMNS))
+                                "rhythmic": SHOWCASE_COLUMNS, "shaping": SHOWCASE_COLUMNS}.get(name, COLUMNS))
         for note in outcome.notes:
             lines += ["", note]
         for fig in outcome.figures:

@@ -439,12 +439,23 @@ def rhythmic(ctx: Context) -> Outcome:
     return Outcome(*rhythmic_showcase.run(ctx))
 
 
+def shaping(ctx: Context) -> Outcome:
+    """Shaping a run, not a claim of the paper: obstacles on the path, a cone, a via-point, a speed limit.
+
+    The embedded demo's Cartesian DMP around a sphere and a superquadric on its path, its tool axis in a cone
+    the demo leaves, through a via-point off the demo, under a speed limit (qdmp.paper.shaping_showcase)."""
+    from . import shaping_showcase
+
+    return Outcome(*shaping_showcase.run(ctx))
+
+
 SCENARIOS: Dict[str, Callable[[Context], Outcome]] = {
     "case1": case1, "case2": case2, "tau2": tau2, "newgoal": newgoal, "phase_stop": phase_stop, "lwr4p": lwr4p,
     "lasa": lasa, "start_velocity": start_velocity, "sensitivity": sensitivity, "rhythmic": rhythmic,
+    "shaping": shaping,
 }
 DEFAULT_SCENARIOS = ("case1", "case2", "tau2", "newgoal", "phase_stop", "lwr4p", "lasa", "start_velocity",
-                     "sensitivity", "rhythmic")
+                     "sensitivity", "rhythmic", "shaping")
 
 
 # The scenarios that do not run on a user's demo, and why.
@@ -454,6 +465,8 @@ USER_DEMO_LEAVES_OUT = {
     "lasa": "it compares the formulations on the 30 LASA shapes, whatever the demo; it runs with the embedded demo",
     "rhythmic": "it shows the rhythmic DMPs on a generated recording of a few cycles, not a discrete motion; fit a "
                 "recording of yours with `qdmp fit --rhythmic`",
+    "shaping": "it shows obstacles, cones, via-points and limits placed for the embedded demo's path; place yours "
+               "with dmp.set_obstacles, set_cones, set_via_points and set_limits (docs/shaping.md)",
 }
 
 

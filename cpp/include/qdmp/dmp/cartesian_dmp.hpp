@@ -104,6 +104,7 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation.fit(orientations, options);
     first_ = std::move(position);
     second_ = std::move(orientation);
+    via_points_.clear();
   }
 
   void set_model(const CartesianModel& m) {
@@ -118,6 +119,7 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     orientation.set_model(m.orientation);
     first_ = std::move(position);
     second_ = std::move(orientation);
+    via_points_.clear();
   }
 
   // The parts' models (a copy).
@@ -146,10 +148,51 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     if (goal.q) second_.set_goal(*goal.q, filter_gain, second_part(s));
   }
 
+  // The obstacles act on the position part, the cones on the orientation part (shaping.hpp).
+  template <class State>
+  void set_obstacles(const std::vector<Obstacle>& obstacles, const State& s) {
+    first_.set_obstacles(obstacles, first_part(s));
+  }
+  template <class State>
+  void set_cones(const std::vector<OrientationCone>& cones, const State& s) {
+    second_.set_cones(cones, second_part(s));
+  }
+
+  // Via-points of position, orientation or both (via_points.hpp): each part
+  // passes the points that give it a target.
+  template <class State>
+  void set_via_points(const std::vector<ViaPoint>& points, double tau, double x, const State& s) {
+    std::vector<ViaPoint> positions, orientations;
+    std::vector<size_t> position_index, orientation_index;
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (!points[i].y && !points[i].q)
+        fail(("via_points[" + std::to_string(i) + "]").c_str(), "needs a position y, an orientation q or both");
+      if (points[i].y) {
+        positions.push_back(ViaPoint{points[i].time, points[i].y, std::nullopt});
+        position_index.push_back(i);
+      }
+      if (points[i].q) {
+        orientations.push_back(ViaPoint{points[i].time, std::nullopt, points[i].q});
+        orientation_index.push_back(i);
+      }
+    }
+    // Both parts are planned before either keeps its plan.
+    first_.check_via_points(positions, position_index);
+    const std::vector<ViaPoint> checked = second_.checked_via_points(orientations, orientation_index);
+    const Eigen::MatrixXd position_change = first_.via_change(positions, position_index, tau, x, first_part(s));
+    const Eigen::MatrixXd orientation_change = second_.via_change(checked, orientation_index, tau, x, second_part(s));
+    first_.keep_via_points(positions, position_index, position_change);
+    second_.keep_via_points(checked, orientation_index, orientation_change);
+    via_points_ = points;
+  }
+  const std::vector<ViaPoint>& via_points() const { return via_points_; }
+
   template <class State>
   CartesianGoal goal(const State& s) const {
     return CartesianGoal{first_.goal(first_part(s)), second_.goal(second_part(s))};
   }
+ private:
+  std::vector<ViaPoint> via_points_;  // as given (each part keeps its own share)
 };
 
 using CartesianDMP = DMP<CartesianSystem>;

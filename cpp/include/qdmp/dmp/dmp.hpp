@@ -48,6 +48,8 @@
 #include "qdmp/dmp/options.hpp"
 #include "qdmp/ownership.hpp"
 #include "qdmp/dmp/phase.hpp"
+#include "qdmp/dmp/shaping.hpp"
+#include "qdmp/dmp/via_points.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {
@@ -215,6 +217,45 @@ class DMP {
   }
   const Modulation& modulation() const { return modulation_; }
 
+  // Limits on the output's velocity and acceleration (shaping.hpp), from
+  // the next step on: the run slows along its path to keep them.
+  void set_limits(const MotionLimits& limits) {
+    const Hold hold(owner_, "dmp");
+    limits.validate();
+    if constexpr (System::kPeriodic)
+      require(!limits.accelerations(), std::isfinite(limits.max_acceleration) ? "max_acceleration" : "max_angular_acceleration",
+              "is for the discrete DMPs: a rhythmic DMP takes velocity limits");
+    limits_ = limits;
+    rate_held_ = false;
+    plan_accelerations();
+  }
+  const MotionLimits& limits() const { return limits_; }
+
+  // Obstacles for the position, cones for the orientation (shaping.hpp),
+  // from the next step on, for the systems that have them; the DMP's current
+  // pose and its goal must lie clear of them. An empty list removes them.
+  void set_obstacles(const std::vector<Obstacle>& obstacles) {
+    const Hold hold(owner_, "dmp");
+    system_.set_obstacles(obstacles, system_part(state_));
+    evaluate(Input{});
+  }
+  void set_cones(const std::vector<OrientationCone>& cones) {
+    const Hold hold(owner_, "dmp");
+    system_.set_cones(cones, system_part(state_));
+    evaluate(Input{});
+  }
+
+  // Via-points (via_points.hpp), for the systems that have them: the current
+  // run passes them from its current state, and every later run from its
+  // start, by the least change of the forcing weights; an empty list
+  // restores the trained forcing term. Not for a rhythmic DMP.
+  void set_via_points(const std::vector<ViaPoint>& points) {
+    const Hold hold(owner_, "dmp");
+    system_.require_trained();
+    system_.set_via_points(points, tau_, std::exp(state_[state_.size() - 1]), system_part(state_));
+    evaluate(Input{});
+  }
+
   // Back to the start of a run; unset fields of `start` take the trained
   // values. The derivatives at the start are evaluated here, so step() is ready.
   void reset(const Start& start = Start{}) {
@@ -239,7 +280,11 @@ class DMP {
     diverged_ = false;
     rate_.setZero(n);
     work_.resize(n);
+    probe_state_.setZero(n);
+    probe_rate_.setZero(n);
+    planned_tau_ = 0.0;
     evaluate(Input{});
+    plan_accelerations();
   }
 
   // Switches the goal during a run, at once (filter_gain = 0) or through the
@@ -251,6 +296,7 @@ class DMP {
     check_filter_gain(filter_gain);
     system_.set_goal(goal, filter_gain, system_part(state_));
     evaluate(Input{});
+    plan_accelerations();
   }
 
   // Advances the run by dt and returns the new sample. Allocates nothing. The
@@ -323,6 +369,30 @@ class DMP {
   Goal goal() const { return system_.goal(system_part(state_)); }  // the current goal (it moves under the goal filter)
 
  private:
+  // The uniform slowing that keeps the accelerations of the run as planned
+  // now within the limits (shaping.hpp): a copy of this DMP without limits
+  // runs the rest of it (kAccelerationPlanTaus taus in kAccelerationPlanSteps
+  // steps a tau, no inputs), and its largest accelerations set planned_tau_
+  // = tau sqrt(peak / limit) where that is longer than tau.
+  void plan_accelerations() {
+    planned_tau_ = 0.0;
+    if constexpr (!System::kPeriodic) {
+      if (!limits_.accelerations() || !system_.model().trained()) return;
+      DMP nominal(*this);
+      nominal.limits_ = MotionLimits{};
+      const double h = tau_ / kAccelerationPlanSteps;
+      double linear = System::linear_acceleration(sample_), angular = System::angular_acceleration(sample_);
+      for (int k = 0; k < kAccelerationPlanTaus * kAccelerationPlanSteps; ++k) {
+        const Sample& s = nominal.step(h);
+        linear = std::max(linear, System::linear_acceleration(s));
+        angular = std::max(angular, System::angular_acceleration(s));
+      }
+      const double factor = std::max(std::sqrt(linear / limits_.max_acceleration),
+                                     std::sqrt(angular / limits_.max_angular_acceleration));
+      if (factor > 1.0) planned_tau_ = tau_ * factor;
+    }
+  }
+
   // Out of line: the step's common path stays small.
   [[noreturn]] EIGEN_DONT_INLINE void diverged() {
     diverged_ = true;
@@ -367,7 +437,22 @@ class DMP {
     timing_ = modulation_.stop == Stop::None
                   ? plain_timing_
                   : modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(system_part(s), in, modulation_));
-    system_.derivative(system_part(s), phase_of(s[s.size() - 1]), timing_.tau, modulation_, in, system_part(out));
+    const double x = phase_of(s[s.size() - 1]);
+    system_.derivative(system_part(s), x, timing_.tau, modulation_, in, system_part(out));
+    limited_ = false;
+    if (limits_.any()) {
+      // The limits lengthen tau where the output at this tau would pass one:
+      // the same path, slower (shaping.hpp); the acceleration limits' tau is planned.
+      double tau = planned_tau_;
+      if (limits_.velocities())
+        tau = std::max(tau, system_.limited_tau(system_part(s), system_part(out), timing_.tau, limits_));
+      if (tau > timing_.tau) {
+        timing_.phase_rate *= timing_.tau / tau;
+        timing_.tau = tau;
+        limited_ = true;
+        system_.derivative(system_part(s), x, tau, modulation_, in, system_part(out));
+      }
+    }
     if constexpr (System::kPeriodic)
       out[out.size() - 1] = timing_.phase_rate * system_.phase_speed(system_part(s));
     else
@@ -423,9 +508,22 @@ class DMP {
 
   void evaluate(const Input& in) {
     derivative(state_, in, rate_);
+    double tau_change = 0.0;
+    if (limited_) {
+      // d tau / dt of the limits, along the flow: the velocities (...) / tau
+      // lose tau' / tau of themselves (as under (27)). Then the derivative
+      // at the state again, for the sample.
+      const double tau = timing_.tau, h = kLimitProbe * tau;
+      probe_state_ = state_ + h * rate_;
+      derivative(probe_state_, in, probe_rate_);
+      tau_change = (timing_.tau - tau) / h;
+      derivative(state_, in, rate_);
+    }
     rate_held_ = in.empty();
     system_.write(system_part(state_), system_part(rate_), sample_);
-    if (modulation_.stop == Stop::Tau) {
+    if (limited_) {
+      system_.add_tau_change(tau_change / timing_.tau, sample_);
+    } else if (modulation_.stop == Stop::Tau) {
       // Under (27) every velocity is (...) / tau with a tau that changes:
       // d/dt v = (...)' / tau - v tau' / tau.
       const double rate = tau_rate(modulation_, tau_, system_.distance2_rate(in, modulation_, sample_));
@@ -451,6 +549,13 @@ class DMP {
   Timing plain_timing_;     // the timing without phase stopping or tau adaptation
   StepWorkspace<State> work_;
   double phase_log_ = 0.0, phase_ = 1.0;
+  MotionLimits limits_;
+  bool limited_ = false;  // the last derivative lengthened tau for the limits
+  double planned_tau_ = 0.0;  // the tau of the acceleration limits (plan_accelerations), 0: none
+  // The state a little along the flow and its derivative: for d tau / dt under the limits.
+  State probe_state_, probe_rate_;
+  // That little, in units of tau: 1e-7 tau s.
+  static constexpr double kLimitProbe = 1e-7;
 };
 
 }  // namespace qdmp

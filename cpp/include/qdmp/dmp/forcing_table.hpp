@@ -244,6 +244,25 @@ class ForcingTable {
     x_end_ = bounds_[k.piece_count()];
   }
 
+  // Adds `delta` (one kernel a row, zero outside rows first..last) to the
+  // weights: only the pieces where those kernels act change, so that a
+  // via-point's change of a few kernels (via_points.hpp) costs a part of
+  // build().
+  void add(const Weights& delta, int first, int last) {
+    weights_ += delta;
+    if (!tabulated()) return;
+    const KernelTable& k = *kernels_;
+    for (int j = 0; j < k.piece_count(); ++j) {
+      const int f = k.first(j), lo = std::max(f, first), hi = std::min(f + k.count(j) - 1, last);
+      if (lo > hi) continue;
+      const Eigen::Map<const Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>> phi(k.cardinal(j), kCoefficients,
+                                                                                        k.count(j));
+      Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic, Eigen::RowMajor>> out(
+          coefficients_.data() + size_t(j) * kCoefficients * dims_, kCoefficients, dims_);
+      out.noalias() += phi.middleCols(lo - f, hi - lo + 1).lazyProduct(delta.middleRows(lo, hi - lo + 1));
+    }
+  }
+
   bool tabulated() const { return pieces_ > 0; }
   int pieces_per_spacing() const { return pieces_; }
   // x where the table holds: (x_end, 1].

@@ -25,6 +25,8 @@
 #include "qdmp/limits.hpp"
 #include "qdmp/dmp/modulation.hpp"
 #include "qdmp/dmp/options.hpp"
+#include "qdmp/dmp/shaping.hpp"
+#include "qdmp/dmp/via_points.hpp"
 #include "qdmp/lie/quaternion.hpp"
 #include "qdmp/types.hpp"
 #include "qdmp/dmp/ude_stability.hpp"
@@ -350,6 +352,10 @@ class OrientationSystem
       omega0 = *start.omega0;
     }
     if (start.demo_velocity) omega0 = scaled_demo_velocity(e0, tau);
+    if (!cones_.empty()) {
+      cones_.check_start(q0);
+      cones_.check_goal(goal);
+    }
     Vec3 z = Vec3::Zero();
     if (!ude() && !omega0.isZero(0.0)) {
       // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
@@ -359,6 +365,7 @@ class OrientationSystem
     align_goal_ = start.align_goal;
     q0_ = q0;
     goal_target_ = goal;
+    cones_.aim(goal);
     filter_gain_ = 0.0;
     e0_ = e0;
     scale_ = scale_toward(e0_);
@@ -374,6 +381,57 @@ class OrientationSystem
       s.template head<3>() = e0;
       s.template segment<3>(3) = z;
     }
+    via_.apply(via_change(via_.points(), via_.index(), tau, 1.0, s), basis_, model_.weights, forcing_);
+    memo_.rewind();
+  }
+
+  // Via-points (via_points.hpp) of the error formulation: the current run
+  // passes their orientations from its current state (phase x), and every
+  // later run from its start; an empty list restores the trained forcing
+  // term. A point's time is that of the run not slowed. Each target's e_Q is
+  // the lift nearest the run's own e_Q there (its turns are kept).
+  template <class State>
+  void set_via_points(const std::vector<ViaPoint>& points, double tau, double x, const State& s) {
+    const std::vector<size_t> index = whole_list(points.size());
+    const std::vector<ViaPoint> checked = checked_via_points(points, index);
+    keep_via_points(checked, index, via_change(checked, index, tau, x, s));
+  }
+  const std::vector<ViaPoint>& via_points() const { return via_.points(); }
+
+  // The parts of set_via_points (PositionSystem's). The points checked,
+  // their orientations normalised.
+  std::vector<ViaPoint> checked_via_points(const std::vector<ViaPoint>& points, const std::vector<size_t>& index) const {
+    require_trained();
+    if (!points.empty() && ude())
+      fail("via_points", "need formulation='error': the classic formulation (8) is not linear in its weights (its "
+                         "state lives on S^3), so no least change of them passes a via-point");
+    std::vector<ViaPoint> checked = points;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const std::string name = "via_points[" + std::to_string(index[i]) + "]";
+      if (!points[i].q) fail((name + ".q").c_str(), "is needed: an orientation DMP passes orientations");
+      if (points[i].y) fail((name + ".y").c_str(), "must be absent: an orientation DMP has no position");
+      checked[i].q = quat::checked_unit(*points[i].q, (name + ".q").c_str());
+    }
+    return checked;
+  }
+  template <class State>
+  Eigen::MatrixXd via_change(const std::vector<ViaPoint>& points, const std::vector<size_t>& index, double tau,
+                             double x, const State& s) const {
+    if (points.empty()) return {};
+    require(!goal_moves(), "via_points",
+            "cannot be planned while the goal filter moves the goal: set them once it has arrived");
+    return plan_via_points(points, index, tau, x, basis_, model_.gains, model_.gate, model_.weights,
+                           Eigen::VectorXd(scale_), Eigen::VectorXd(s.template head<3>()),
+                           Eigen::VectorXd(s.template segment<3>(3)), "q",
+                           [&](size_t i, const Eigen::VectorXd& predicted) {
+                             return Eigen::VectorXd(quat::error_near(goal_base_, *points[i].q, Vec3(predicted)));
+                           });
+  }
+  void keep_via_points(const std::vector<ViaPoint>& points, const std::vector<size_t>& index,
+                       const Eigen::MatrixXd& change) {
+    via_.keep(points, index);
+    via_.apply(change, basis_, model_.weights, forcing_);
+    memo_.rewind();
   }
 
   // S_g of section 2 for a run from the trained start to `goal` (reached as
@@ -416,7 +474,9 @@ class OrientationSystem
   void set_goal(const Quat& goal_in, double filter_gain, State&& s) {
     Quat goal = quat::checked_unit(goal_in, "goal");
     if (align_goal_) goal = quat::same_hemisphere(goal, goal_base_);
+    if (!cones_.empty()) cones_.check_goal(goal);
     goal_target_ = goal;
+    cones_.aim(goal);
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0)
       move_goal_to(goal, s);
@@ -490,6 +550,10 @@ class OrientationSystem
     }
   }
 
+  // The accelerations an acceleration limit bounds (shaping.hpp), of a sample.
+  static double linear_acceleration(const OrientationState&) { return 0.0; }
+  static double angular_acceleration(const OrientationState& s) { return s.domega.norm(); }
+
   // Every value finite: their sum is (a NaN or an infinity carries through
   // it; only values near 1e308, diverged anyway, overflow it).
   static bool finite(const OrientationState& s) {
@@ -501,7 +565,33 @@ class OrientationSystem
   // The fastest rate of the system (1/s), for the substep rule.
   double fastest_rate(double tau, const Modulation& m, const OrientationInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.q_robot ? m.coupling_gain : 0.0;
-    return std::max(std::max(model_.gains.stiffest_rate(), coupling) / tau, filter_gain_);
+    // A cone's rate at the last derivative, in units of the accuracy rule's
+    // step ratio (as an obstacle's, PositionSystem::fastest_rate).
+    const double cone = cone_rate_ * (kMaxStepRatio / kBarrierStepRatio);
+    return std::max(std::max({model_.gains.stiffest_rate(), coupling, cone}) / tau, filter_gain_);
+  }
+
+  // The cones of the run (shaping.hpp): replaced at once; the current
+  // orientation and the goal must lie inside every one.
+  template <class State>
+  void set_cones(const std::vector<OrientationCone>& cones, const State& s) {
+    require_trained();
+    if (cones.empty()) {
+      cones_ = ConeSet{};
+      cone_rate_ = 0.0;
+      return;
+    }
+    cones_.set(cones, orientation(s), goal_target_, model_.gains.alpha_z * model_.gains.beta_z);
+  }
+  const ConeSet& cones() const { return cones_; }
+
+  // The tau at which |omega| keeps its limit, from the last derivative at
+  // tau (shaping.hpp; omega scales with tau / tau').
+  template <class State, class Tangent>
+  double limited_tau(const State& s, const Tangent&, double tau, const MotionLimits& limits) const {
+    if (!std::isfinite(limits.max_angular_velocity)) return 0.0;
+    const Vec3 omega = ude() ? velocity_ : quat::omega_from_edot(s.template head<3>(), velocity_);
+    return tau_for_velocity(omega.norm(), tau, limits.max_angular_velocity);
   }
 
   // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation.
@@ -552,6 +642,7 @@ class OrientationSystem
     else
       t.push = scale_.cwiseProduct(f);
     if (in.z_c) t.push += *in.z_c;
+    if (!cones_.empty()) add_cones<Equations>(s, goal, t.push);
     t.e_c = in.e_c;
     if (m.coupling == Coupling::Spatial && in.q_robot) {
       t.q_robot = in.q_robot;
@@ -577,6 +668,23 @@ class OrientationSystem
     Equations::follow_goal(p, goal_rate, out);
   }
 
+
+  // The cones' torque (shaping.hpp) at the stage's orientation, in tau^2
+  // domega/dt (Ude's push) or its e_Q (the error formulation's push:
+  // tau^2 d2e_Q/dt^2 = the torque's de_Q/dt, (22), as e_Q's rate of omega).
+  template <class Equations, class State>
+  void add_cones(const State& s, const Quat& goal, Vec3& push) {
+    const Vec3 p = s.template head<3>();
+    const Quat q = std::is_same_v<Equations, UdeEquations> ? UdeEquations::orientation(p, base_)
+                                                            : ErrorEquations::orientation(p, goal);
+    Vec3 torque = Vec3::Zero();
+    cone_rate_ = std::sqrt(cones_.add_torque(q, torque));
+    if (torque.isZero(0.0)) return;
+    if constexpr (std::is_same_v<Equations, UdeEquations>)
+      push += torque;
+    else
+      push += quat::edot_at(p, goal, q, torque);
+  }
 
   // The goal filter's goal re-centred after a step (project).
   template <class State>
@@ -656,6 +764,7 @@ class OrientationSystem
 
   void commit(const OrientationModel& m) {
     model_ = m;
+    via_.clear();
     forcing_.build(basis_, model_.weights);
     memo_.resize(3);
   }
@@ -801,6 +910,9 @@ class OrientationSystem
   Quat q_robot_ = quat::identity();
   quat::ErrorMotion motion_;
   bool plain_ = false;  // StepPath::Plain
+  ConeSet cones_;
+  double cone_rate_ = 0.0;
+  ViaPoints<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> via_;
 };
 
 using OrientationDMP = DMP<OrientationSystem>;

@@ -15,6 +15,8 @@
 #include "qdmp/limits.hpp"
 #include "qdmp/dmp/modulation.hpp"
 #include "qdmp/dmp/options.hpp"
+#include "qdmp/dmp/shaping.hpp"
+#include "qdmp/dmp/via_points.hpp"
 #include "qdmp/types.hpp"
 
 namespace qdmp {
@@ -91,6 +93,14 @@ double position_distance2(const PositionInput& in, const Y& y) {
 // Its rate at a sample, the robot held.
 inline double position_distance2_rate(const PositionInput& in, const PositionState& sample) {
   return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
+}
+
+// The tau at which a position system's output keeps the limits, from its
+// derivative k = [dy/dt, ...] at tau (shaping.hpp): the velocity scales
+// with tau / tau'.
+template <class Tangent>
+double position_limited_tau(const Tangent& k, Eigen::Index dims, double tau, const MotionLimits& limits) {
+  return tau_for_velocity(k.head(dims).norm(), tau, limits.max_velocity);
 }
 
 // The position part of a trajectory: one sample a row.
@@ -222,6 +232,10 @@ class PositionSystem
     if (start.goal) check_vector(*start.goal, "goal");
     if (start.yd0) check_vector(*start.yd0, "yd0");
     require(!(start.yd0 && start.demo_velocity), "yd0", "cannot be given with demo_velocity");
+    if (!obstacles_.empty()) {
+      obstacles_.check_start(start.y0 ? *start.y0 : model_.y0);
+      obstacles_.check_goal(start.goal ? *start.goal : model_.goal);
+    }
   }
 
   template <class State>
@@ -229,6 +243,7 @@ class PositionSystem
     check_start(start);
     y0_ = start.y0 ? *start.y0 : model_.y0;
     goal_target_ = start.goal ? *start.goal : model_.goal;
+    obstacles_.aim(goal_target_);
     filter_gain_ = 0.0;
     memo_.rewind();
     Eigen::VectorXd yd = Eigen::VectorXd::Zero(dims());
@@ -246,12 +261,63 @@ class PositionSystem
     s.head(d) = y0_;
     s.segment(d, d) = tau * yd;
     s.tail(d) = goal_target_;
+    via_.apply(via_change(via_.points(), via_.index(), tau, 1.0, s), basis_, model_.weights, forcing_);
+    memo_.rewind();
+  }
+
+  // Via-points (via_points.hpp), of any dimension: the current run passes
+  // them from its current state (phase x), and every later run from its
+  // start; an empty list restores the trained forcing term. A point's time
+  // is that of the run not slowed (its phase exp(-alpha_x t / tau)).
+  template <class State>
+  void set_via_points(const std::vector<ViaPoint>& points, double tau, double x, const State& s) {
+    const std::vector<size_t> index = whole_list(points.size());
+    check_via_points(points, index);
+    keep_via_points(points, index, via_change(points, index, tau, x, s));
+  }
+  const std::vector<ViaPoint>& via_points() const { return via_.points(); }
+
+  // The parts of set_via_points, for a product that plans both of its parts
+  // before either keeps its plan. index[i]: point i's index in the user's list.
+  void check_via_points(const std::vector<ViaPoint>& points, const std::vector<size_t>& index) const {
+    require_trained();
+    for (size_t i = 0; i < points.size(); ++i) {
+      const std::string name = "via_points[" + std::to_string(index[i]) + "]";
+      if (!points[i].y) fail((name + ".y").c_str(), "is needed: a position DMP passes positions");
+      if (points[i].q) fail((name + ".q").c_str(), "must be absent: a position DMP has no orientation");
+      check_vector(*points[i].y, (name + ".y").c_str());
+    }
+  }
+  // The change of the trained weights that passes the points from state s
+  // at phase x, the goal held (via_points.hpp); empty when none is ahead.
+  template <class State>
+  Eigen::MatrixXd via_change(const std::vector<ViaPoint>& points, const std::vector<size_t>& index, double tau,
+                             double x, const State& s) const {
+    if (points.empty()) return {};
+    require(!goal_moves(), "via_points",
+            "cannot be planned while the goal filter moves the goal: set them once it has arrived");
+    const Eigen::Index d = dims();
+    const Eigen::VectorXd goal = s.tail(d);
+    const double unscaled = unscaled_factor(goal - y0_, model_.goal - model_.y0, model_.scaled);
+    Eigen::VectorXd scale_g(d);
+    for (Eigen::Index k = 0; k < d; ++k) scale_g[k] = scale(goal[k], k, unscaled);
+    return plan_via_points(points, index, tau, x, basis_, model_.gains, model_.gate, model_.weights, scale_g,
+                           s.head(d) - goal, s.segment(d, d), "y",
+                           [&](size_t i, const Eigen::VectorXd&) { return Eigen::VectorXd(*points[i].y - goal); });
+  }
+  void keep_via_points(const std::vector<ViaPoint>& points, const std::vector<size_t>& index,
+                       const Eigen::MatrixXd& change) {
+    via_.keep(points, index);
+    via_.apply(change, basis_, model_.weights, forcing_);
+    memo_.rewind();
   }
 
   template <class State>
   void set_goal(const Eigen::VectorXd& goal, double filter_gain, State&& s) {
     check_vector(goal, "goal");
+    if (!obstacles_.empty()) obstacles_.check_goal(goal);
     goal_target_ = goal;
+    obstacles_.aim(goal_target_);
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0) s.tail(dims()) = goal;
   }
@@ -281,6 +347,11 @@ class PositionSystem
       for (Eigen::Index k = 0; k < d; ++k) out[k] += (*in.y_c)[k] * inv_tau;
     if (spatial)
       for (Eigen::Index k = 0; k < d; ++k) out[k] += m.coupling_gain * ((*in.y_robot)[k] - s[k]) * inv_tau;
+    if (!obstacles_.empty()) {  // the obstacles' repulsion, a coupling term of tau dz/dt (shaping.hpp)
+      Vec3 force = Vec3::Zero();
+      obstacle_rate_ = obstacles_.add_force(s.template head<3>(), s.template segment<3>(3), force);
+      out.template segment<3>(3) += force * inv_tau;
+    }
     tau_ = tau;
     coupling_gain_ = spatial ? m.coupling_gain : 0.0;
   }
@@ -311,6 +382,10 @@ class PositionSystem
     if (coupling_gain_ != 0.0) out.ydd -= (coupling_gain_ / tau_) * k.head(d);
   }
 
+  // The accelerations an acceleration limit bounds (shaping.hpp), of a sample.
+  static double linear_acceleration(const PositionState& s) { return s.ydd.norm(); }
+  static double angular_acceleration(const PositionState&) { return 0.0; }
+
   // Every value finite (OrientationSystem::finite).
   static bool finite(const PositionState& s) { return std::isfinite(s.y.sum() + s.yd.sum() + s.ydd.sum()); }
 
@@ -319,7 +394,36 @@ class PositionSystem
   // The fastest rate of the system (1/s), for the substep rule.
   double fastest_rate(double tau, const Modulation& m, const PositionInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.y_robot ? m.coupling_gain : 0.0;
-    return std::max(std::max(model_.gains.stiffest_rate(), coupling) / tau, filter_gain_);
+    // An obstacle's rate at the last derivative, in units of the accuracy
+    // rule's step ratio: a barrier needs its substeps short enough to be
+    // stable and to meet it gradually (kBarrierStepRatio), not as short as
+    // the DMP's own terms ask for accuracy.
+    const double obstacle = obstacle_rate_ * (kMaxStepRatio / kBarrierStepRatio);
+    return std::max(std::max({model_.gains.stiffest_rate(), coupling, obstacle}) / tau, filter_gain_);
+  }
+
+  // The obstacles of the run (shaping.hpp), for a 3-D position: replaced at
+  // once; the current position and the goal must lie outside every one.
+  template <class State>
+  void set_obstacles(const std::vector<Obstacle>& obstacles, const State& s) {
+    require_trained();
+    if (!obstacles.empty() && dims() != 3)
+      fail("obstacles", "need a 3-D position DMP, this one has " + std::to_string(dims()) + " dimensions");
+    if (obstacles.empty()) {
+      obstacles_ = ObstacleSet{};
+      obstacle_rate_ = 0.0;
+      return;
+    }
+    obstacles_.set(obstacles, s.template head<3>(), goal_target_, model_.gains.alpha_z * model_.gains.beta_z);
+  }
+  const ObstacleSet& obstacles() const { return obstacles_; }
+
+  // The tau at which the output keeps the limits, from the derivative `k`
+  // at tau (shaping.hpp): its velocity scales with tau / tau', its nominal
+  // acceleration with (tau / tau')^2.
+  template <class State, class Tangent>
+  double limited_tau(const State&, const Tangent& k, double tau, const MotionLimits& limits) const {
+    return position_limited_tau(k, dims(), tau, limits);
   }
 
   template <class State>
@@ -373,6 +477,8 @@ class PositionSystem
 
   void commit(const PositionModel& m) {
     model_ = m;
+    via_.clear();
+    if (dims() != 3) obstacles_ = ObstacleSet{};
     mixed_scaling_ = m.scaled.any() && !m.scaled.all();
     y0_.setZero(dims());
     goal_target_.setZero(dims());
@@ -394,6 +500,9 @@ class PositionSystem
   bool mixed_scaling_ = false;  // some components scaled, some not: unscaled_factor is needed
   double tau_ = 1.0;            // of the last derivative()
   double coupling_gain_ = 0.0;  // of the last derivative(): the spatial coupling's, else 0
+  ObstacleSet obstacles_;
+  double obstacle_rate_ = 0.0;
+  ViaPoints<RowMatrix> via_;
 };
 
 using PositionDMP = DMP<PositionSystem>;

@@ -421,6 +421,10 @@ class RhythmicPositionSystem
   static bool finite(const PositionState& s) { return std::isfinite(s.y.sum() + s.yd.sum() + s.ydd.sum()); }
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
+  template <class State, class Tangent>
+  double limited_tau(const State&, const Tangent& k, double tau, const MotionLimits& limits) const {
+    return position_limited_tau(k, dims(), tau, limits);
+  }
   double fastest_rate(double tau, const Modulation& m, const PositionInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.y_robot ? m.coupling_gain : 0.0;
     const double speed = std::max(speed_now_, run_period_ / target_.period);
@@ -762,6 +766,13 @@ class RhythmicOrientationSystem
   static bool finite(const OrientationState& s) { return std::isfinite(s.q.sum() + s.omega.sum() + s.domega.sum()); }
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
+  // |omega| of the last derivative at tau against its limit (shaping.hpp).
+  template <class State, class Tangent>
+  double limited_tau(const State& s, const Tangent&, double tau, const MotionLimits& limits) const {
+    if (!std::isfinite(limits.max_angular_velocity)) return 0.0;
+    return tau_for_velocity(quat::omega_from_edot(s.template head<3>(), velocity_).norm(), tau,
+                            limits.max_angular_velocity);
+  }
   double fastest_rate(double tau, const Modulation& m, const OrientationInput& in) const {
     const double coupling = m.coupling == Coupling::Spatial && in.q_robot ? m.coupling_gain : 0.0;
     const double speed = std::max(speed_now_, run_period_ / target_.period);

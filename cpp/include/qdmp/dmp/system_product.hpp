@@ -67,6 +67,15 @@ class SystemProduct {
   }
 
   template <class Sample>
+  static double linear_acceleration(const Sample& s) {
+    return std::max(First::linear_acceleration(s), Second::linear_acceleration(s));
+  }
+  template <class Sample>
+  static double angular_acceleration(const Sample& s) {
+    return std::max(First::angular_acceleration(s), Second::angular_acceleration(s));
+  }
+
+  template <class Sample>
   static void add_tau_change(double rate, Sample& sample) {
     First::add_tau_change(rate, sample);
     Second::add_tau_change(rate, sample);
@@ -91,6 +100,13 @@ class SystemProduct {
   double distance2_rate(const Input& in, const Modulation& m, const Sample& sample) const {
     return first_.distance2_rate(Product::first_input(in), m, sample) +
            m.rotation_weight * m.rotation_weight * second_.distance2_rate(Product::second_input(in), m, sample);
+  }
+
+  // The tau at which both parts keep the limits (shaping.hpp).
+  template <class State, class Tangent, class Limits>
+  double limited_tau(const State& s, const Tangent& k, double tau, const Limits& limits) const {
+    return std::max(first_.limited_tau(first_part(s), first_part(k), tau, limits),
+                    second_.limited_tau(second_part(s), second_part(k), tau, limits));
   }
 
   template <class Input>

@@ -2,8 +2,8 @@
 // versioned JSON, read strictly and written atomically. One format for C++
 // and Python (qdmp.save / qdmp.load call these functions).
 //
-// Version 5 (qdmp 0.3 writes it; docs/model-format.md maps each version to the qdmp that wrote it):
-//   {"format": "qdmp-model", "version": 5, "writer": "qdmp 0.3.0", "kind": "position"|"orientation"|"cartesian",
+// Version 6 (qdmp 0.4 writes it; docs/model-format.md maps each version to the qdmp that wrote it):
+//   {"format": "qdmp-model", "version": 6, "writer": "qdmp 0.4.0", "kind": "position"|"orientation"|"cartesian",
 //    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
 //    "integrator": "rk4"|"euler",
 //    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
@@ -11,12 +11,17 @@
 //    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
 // and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
-// and the orientation's unwrapped start error "e0" (with its whole turns).
+// and the orientation's unwrapped start error "e0" (with its whole turns);
+// for the discrete kinds, what of the shaping belongs to the task (shaping.hpp),
+// each only when set: "limits": {"max_velocity", "max_angular_velocity",
+// "max_acceleration", "max_angular_acceleration"} (a number, or null for no limit) and, orientation and cartesian, "cones":
+// [{"tool_axis", "world_axis", "max_angle", "reach", "gain"}, ...]. (The
+// obstacles belong to the run, the via-points to a run's goal: not saved.)
 // The rhythmic kinds (version 5 on): "kind": "rhythmic_position"|"rhythmic_orientation"|"rhythmic_cartesian",
 // the settings without "alpha_x" and "gate" (their phase is an angle, their linear part always acts), and
 // "period" and the trained part(s) {"anchor", "y0" | "q0", "weights"} at the top level or under "position"
 // and "orientation" (rhythmic_cartesian, with "rotation_weight").
-// Version 4 is the same without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
+// Version 5 is the same without "limits" and "cones"; version 4 also without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
 // writers defaulted to); version 2 (qdmp 0.2) also without "e0" (then 2 log(goal conj(q0)));
 // version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
 // (a demo velocity of zero). Both still load.
@@ -26,7 +31,9 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -49,7 +56,7 @@
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
-constexpr int kModelFormatVersion = 5;
+constexpr int kModelFormatVersion = 6;
 
 using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP, RhythmicPositionDMP, RhythmicOrientationDMP,
                             RhythmicCartesianDMP>;
@@ -114,6 +121,31 @@ inline void write_settings(Json& out, const char* kind, const Gains& gains, std:
   out["stop_gain"] = m.stop_gain;
   out["coupling"] = coupling_name(m.coupling);
   out["coupling_gain"] = m.coupling_gain;
+}
+
+// The task's shaping of a discrete DMP (above): its limits and, where it
+// has an orientation, its cones; nothing of what is not set.
+template <class Dmp>
+void write_shaping(Json& out, const Dmp& dmp) {
+  const MotionLimits& l = dmp.limits();
+  if (l.any()) {
+    const auto limit = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+    out["limits"] = Json{{"max_velocity", limit(l.max_velocity)}, {"max_angular_velocity", limit(l.max_angular_velocity)},
+                         {"max_acceleration", limit(l.max_acceleration)},
+                         {"max_angular_acceleration", limit(l.max_angular_acceleration)}};
+  }
+  const ConeSet* cones = nullptr;
+  if constexpr (std::is_same_v<Dmp, OrientationDMP>) cones = &dmp.system().cones();
+  if constexpr (std::is_same_v<Dmp, CartesianDMP>) cones = &dmp.system().orientation().cones();
+  if (cones && !cones->empty()) {
+    Json list = Json::array();
+    for (const ConeField& f : cones->fields()) {
+      const OrientationCone& c = f.source();
+      list.push_back(Json{{"tool_axis", vector_json(c.tool_axis)}, {"world_axis", vector_json(c.world_axis)},
+                          {"max_angle", c.max_angle}, {"reach", c.reach}, {"gain", c.gain}});
+    }
+    out["cones"] = list;
+  }
 }
 
 inline Json part_json(const PositionModel& p) {
@@ -268,6 +300,7 @@ inline std::vector<std::string> keys(std::initializer_list<std::initializer_list
 const std::initializer_list<const char*> kSettingKeys = {"format", "version", "writer", "kind", "n_kernels", "alpha_z",
                                                          "beta_z", "alpha_x", "gate", "stop", "stop_gain",
                                                          "coupling", "coupling_gain", "integrator"};
+const std::initializer_list<const char*> kShapingKeys = {"limits", "cones"};  // the discrete kinds, version 6 on
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
 const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "e0", "goal", "scaled", "weights"};
 const std::initializer_list<const char*> kRhythmicSettingKeys = {"format", "version", "writer", "kind", "n_kernels",
@@ -306,7 +339,7 @@ inline Settings read_settings(const Reader& r, bool with_formulation, bool with_
   if (s.version >= 5) {
     const Json& writer = r.field("writer");
     if (!(writer.is_string() && !writer.get_ref<const std::string&>().empty()))
-      r.fail_field("writer", "must name the program that wrote the file, such as \"qdmp 0.3.0\"");
+      r.fail_field("writer", "must name the program that wrote the file, such as \"qdmp 0.4.0\"");
   } else if (r.has("writer")) {
     r.fail_field("writer", "is not a field of format version " + std::to_string(s.version));
   }
@@ -420,13 +453,57 @@ inline int nesting_depth(const std::string& text) {
   return deepest;
 }
 
+// The limits and cones of a file (version 6 on), into the restored DMP.
+template <class Dmp>
+void read_shaping(const Reader& r, int version, Dmp& dmp) {
+  for (const char* key : {"limits", "cones"})
+    if (r.has(key) && version < 6) r.fail_field(key, "is not a field of format version " + std::to_string(version));
+  if (r.has("limits")) {
+    const Reader l = r.object("limits");
+    l.only({"max_velocity", "max_angular_velocity", "max_acceleration", "max_angular_acceleration"});
+    const auto limit = [&](const char* key) {
+      return !l.has(key) || l.field(key).is_null() ? std::numeric_limits<double>::infinity() : l.positive(key);
+    };
+    dmp.set_limits(MotionLimits{limit("max_velocity"), limit("max_angular_velocity"), limit("max_acceleration"),
+                                limit("max_angular_acceleration")});
+  }
+  if (!r.has("cones")) return;
+  if constexpr (std::is_same_v<Dmp, PositionDMP>) {
+    r.fail_field("cones", "is a field of orientation and Cartesian models only");
+  } else {
+    const Json& list = r.field("cones");
+    if (!list.is_array() || list.size() > 64) r.fail_field("cones", "must be an array of at most 64 cones");
+    std::vector<OrientationCone> cones;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const Reader c(list[i], r.where() + ".cones[" + std::to_string(i) + "]");
+      c.only({"tool_axis", "world_axis", "max_angle", "reach", "gain"});
+      cones.push_back(OrientationCone{c.vector("tool_axis", 3), c.vector("world_axis", 3), c.positive("max_angle"),
+                                      c.positive("reach"), c.positive("gain")});
+    }
+    dmp.set_cones(cones);
+  }
+}
+
+// A file's text within the size and nesting a file of qdmp may have
+// (checked before parsing, so that no input can exhaust memory or the stack).
+inline void check_json_text(const std::string& text, const std::string& where, const char* what) {
+  if (!(static_cast<std::int64_t>(text.size()) <= kMaxModelFileBytes))
+    throw InvalidArgument(where, "is larger than " + std::to_string(kMaxModelFileBytes) + " bytes");
+  if (nesting_depth(text) > kMaxModelNesting)
+    throw InvalidArgument(where, std::string("is nested deeper than ") + what + " can be (" +
+                                     std::to_string(kMaxModelNesting) + ")");
+}
+
 // A model restored into a DMP; a model the DMP rejects names the file.
 template <class Dmp, class Model>
-Dmp restored(Dmp dmp, const Model& model, const Settings& settings, const std::string& where) {
+Dmp restored(Dmp dmp, const Model& model, const Settings& settings, const std::string& where,
+             const Reader* shaping = nullptr) {
   try {
     dmp.set_model(model);
     dmp.set_modulation(settings.modulation);
     dmp.set_integrator(settings.integrator);
+    if constexpr (!Dmp::kPeriodic)
+      if (shaping) read_shaping(*shaping, settings.version, dmp);
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(where, e.what());
   }
@@ -462,12 +539,14 @@ std::string to_json(const DMP<System>& dmp) {
     out["formulation"] = formulation_name(m.orientation.formulation);
     out["position"] = part_json(m.position);
     out["orientation"] = part_json(m.orientation);
+    write_shaping(out, dmp);
   } else {
     constexpr bool orientation = std::is_same_v<System, OrientationSystem>;
     write_settings(out, orientation ? "orientation" : "position", m.gains, m.gate, m.n_kernels, dmp.modulation(),
                    dmp.integrator());
     if constexpr (orientation) out["formulation"] = formulation_name(m.formulation);
     out.update(part_json(m));
+    write_shaping(out, dmp);
   }
   return out.dump(1);
 }
@@ -480,10 +559,7 @@ inline std::string to_json(const AnyDMP& dmp) {
 // Throws InvalidArgument for anything but a valid model of a known version.
 inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = "model") {
   using namespace model_json;
-  if (!(static_cast<std::int64_t>(text.size()) <= kMaxModelFileBytes))
-    throw InvalidArgument(where, "is larger than " + std::to_string(kMaxModelFileBytes) + " bytes");
-  if (nesting_depth(text) > kMaxModelNesting)
-    throw InvalidArgument(where, "is nested deeper than a model file can be (" + std::to_string(kMaxModelNesting) + ")");
+  check_json_text(text, where, "a model file");
   Json doc;
   // A key given twice in one object: JSON leaves it to the reader, and the
   // last one would silently win.
@@ -539,20 +615,20 @@ inline AnyDMP dmp_from_json(const std::string& text, const std::string& where = 
     return restored(RhythmicCartesianDMP(s.n_kernels, s.gains), m, s, where);
   }
   if (kind == 0) {
-    r.only(keys({kSettingKeys, kPositionKeys}));
+    r.only(keys({kSettingKeys, kShapingKeys, kPositionKeys}));
     const Settings s = read_settings(r, false, false);
-    return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s, where);
+    return restored(PositionDMP(s.n_kernels, s.gains, s.gate), read_position(r, s, false), s, where, &r);
   }
   if (kind == 1) {
-    r.only(keys({kSettingKeys, {"formulation"}, kOrientationKeys}));
+    r.only(keys({kSettingKeys, kShapingKeys, {"formulation"}, kOrientationKeys}));
     const Settings s = read_settings(r, true, false);
     return restored(OrientationDMP(s.n_kernels, s.gains, s.formulation, s.gate), read_orientation(r, s, false), s,
-                    where);
+                    where, &r);
   }
-  r.only(keys({kSettingKeys, {"rotation_weight", "formulation", "position", "orientation"}}));
+  r.only(keys({kSettingKeys, kShapingKeys, {"rotation_weight", "formulation", "position", "orientation"}}));
   const Settings s = read_settings(r, true, version >= 2);
   CartesianModel m{read_position(r.object("position"), s, true), read_orientation(r.object("orientation"), s, true)};
-  return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s, where);
+  return restored(CartesianDMP(s.n_kernels, s.gains, s.formulation, s.gate), m, s, where, &r);
 }
 
 // ---- Files ----
