@@ -483,6 +483,8 @@ TEST(Limits, AccelerationLimitsHoldOnTheSamePathToTheGoal) {
                                       << limits.max_acceleration << " " << limits.max_angular_acceleration);
       dmp.set_limits(limits);
       const CartesianTrajectory run = dmp.rollout(0.001, 10.0);
+      // The start's sample is the planned run's too.
+      EXPECT_LT(run.ydd.row(0).norm(), 1.01 * limits.max_acceleration);
       // The accelerations of the samples, and by differences of the velocities (the sample's own include tau's change).
       EXPECT_LT(run.ydd.rowwise().norm().maxCoeff(), 1.01 * limits.max_acceleration);
       EXPECT_LT(run.domega.rowwise().norm().maxCoeff(), 1.01 * limits.max_angular_acceleration);

@@ -390,6 +390,7 @@ class DMP {
       const double factor = std::max(std::sqrt(linear / limits_.max_acceleration),
                                      std::sqrt(angular / limits_.max_angular_acceleration));
       if (factor > 1.0) planned_tau_ = tau_ * factor;
+      evaluate(Input{});  // the sample and the rate at the planned tau
     }
   }
 
