@@ -226,6 +226,7 @@ class DMP {
       require(!limits.accelerations(), std::isfinite(limits.max_acceleration) ? "max_acceleration" : "max_angular_acceleration",
               "is for the discrete DMPs: a rhythmic DMP takes velocity limits");
     limits_ = limits;
+    limits_on_ = limits.any();
     rate_held_ = false;
     plan_accelerations();
   }
@@ -441,23 +442,36 @@ class DMP {
     const double x = phase_of(s[s.size() - 1]);
     system_.derivative(system_part(s), x, timing_.tau, modulation_, in, system_part(out));
     limited_ = false;
-    if (limits_.any()) {
-      // The limits lengthen tau where the output at this tau would pass one:
-      // the same path, slower (shaping.hpp); the acceleration limits' tau is planned.
-      double tau = planned_tau_;
-      if (limits_.velocities())
-        tau = std::max(tau, system_.limited_tau(system_part(s), system_part(out), timing_.tau, limits_));
-      if (tau > timing_.tau) {
-        timing_.phase_rate *= timing_.tau / tau;
-        timing_.tau = tau;
-        limited_ = true;
-        system_.derivative(system_part(s), x, tau, modulation_, in, system_part(out));
-      }
-    }
+    if (limits_on_) limit(s, x, in, out);
     if constexpr (System::kPeriodic)
       out[out.size() - 1] = timing_.phase_rate * system_.phase_speed(system_part(s));
     else
       out[out.size() - 1] = -timing_.phase_rate;
+  }
+
+  // The limits lengthen tau where the output at this tau would pass one:
+  // the same path, slower (shaping.hpp); the acceleration limits' tau is
+  // planned. Out of line: a step without limits keeps its small common path.
+  EIGEN_DONT_INLINE void limit(const State& s, double x, const Input& in, State& out) {
+    double tau = planned_tau_;
+    if (limits_.velocities())
+      tau = std::max(tau, system_.limited_tau(system_part(s), system_part(out), timing_.tau, limits_));
+    if (!(tau > timing_.tau)) return;
+    timing_.phase_rate *= timing_.tau / tau;
+    timing_.tau = tau;
+    limited_ = true;
+    system_.derivative(system_part(s), x, tau, modulation_, in, system_part(out));
+  }
+
+  // d tau / dt of the limits along the flow, from a probe a little along it;
+  // then the derivative at the state again, for the sample. Out of line, as limit().
+  EIGEN_DONT_INLINE double limits_tau_change(const Input& in) {
+    const double tau = timing_.tau, h = kLimitProbe * tau;
+    probe_state_ = state_ + h * rate_;
+    derivative(probe_state_, in, probe_rate_);
+    const double change = (timing_.tau - tau) / h;
+    derivative(state_, in, rate_);
+    return change;
   }
 
   // exp(log x), kept for the next call: the stages of a step ask for the
@@ -510,16 +524,8 @@ class DMP {
   void evaluate(const Input& in) {
     derivative(state_, in, rate_);
     double tau_change = 0.0;
-    if (limited_) {
-      // d tau / dt of the limits, along the flow: the velocities (...) / tau
-      // lose tau' / tau of themselves (as under (27)). Then the derivative
-      // at the state again, for the sample.
-      const double tau = timing_.tau, h = kLimitProbe * tau;
-      probe_state_ = state_ + h * rate_;
-      derivative(probe_state_, in, probe_rate_);
-      tau_change = (timing_.tau - tau) / h;
-      derivative(state_, in, rate_);
-    }
+    // Under the limits the velocities (...) / tau lose tau' / tau of themselves (as under (27)).
+    if (limited_) tau_change = limits_tau_change(in);
     rate_held_ = in.empty();
     system_.write(system_part(state_), system_part(rate_), sample_);
     if (limited_) {
@@ -551,7 +557,8 @@ class DMP {
   StepWorkspace<State> work_;
   double phase_log_ = 0.0, phase_ = 1.0;
   MotionLimits limits_;
-  bool limited_ = false;  // the last derivative lengthened tau for the limits
+  bool limits_on_ = false;  // limits_.any()
+  bool limited_ = false;    // the last derivative lengthened tau for the limits
   double planned_tau_ = 0.0;  // the tau of the acceleration limits (plan_accelerations), 0: none
   // The state a little along the flow and its derivative: for d tau / dt under the limits.
   State probe_state_, probe_rate_;

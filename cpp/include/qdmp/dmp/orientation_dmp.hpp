@@ -491,7 +491,7 @@ class OrientationSystem
   // follows the goal at the held Q (left_jacobian_inverse), so that omega
   // stays continuous.
   template <class State, class Out>
-  void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
     if (ude())
       derivative_of<UdeEquations>(s, x, tau, m, in, out);
     else
@@ -628,7 +628,7 @@ class OrientationSystem
 
   // derivative() in one formulation.
   template <class Equations, class State, class Out>
-  void derivative_of(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out& out) {
+  EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out& out) {
     const bool moving = goal_moves();
     const Quat goal = moving ? goal_of(s) : goal_base_;
     OrientationTerms t;

@@ -174,6 +174,7 @@ class ObstacleField {
     rotation_ = quat::to_rotation_matrix(source_.orientation);
     ellipsoid_ = (o.exponents.array() == 2.0).all();
     sphere_ = ellipsoid_ && o.radii.x() == o.radii.y() && o.radii.y() == o.radii.z();
+    radius_ = o.radii.x() + o.margin;
     diagonal_ = rotation_ * Vec3::Constant(1.0 / std::sqrt(3.0));
     scale_ = o.gain * o.reach * o.reach;
     largest_exponent_ = o.exponents.maxCoeff();
@@ -225,13 +226,14 @@ class ObstacleField {
     Vec3 n;
     double d;
     if (sphere_) {  // the exact distance, the normal along the ray
+      if (!(r2 > 0.0)) return 0.0;  // at the centre: inside, refused where it could enter
       const double r = std::sqrt(r2);
-      d = r - 1.0 / inverse_radii_[0];
-      n = offset / r;
+      d = r - radius_;
+      n = offset * (1.0 / r);
     } else {
       d = distance(y, &n);
+      if (!n.allFinite()) return 0.0;
     }
-    if (!n.allFinite()) return 0.0;
     const double approach = std::max(0.0, -n.dot(v));
     const double closing = approach / std::max(d, kBarrierFloor * active_reach_);
     if (!(d < active_reach_)) return closing;
@@ -293,6 +295,7 @@ class ObstacleField {
   Mat3 rotation_ = Mat3::Identity();
   Vec3 inverse_radii_ = Vec3::Ones();
   bool ellipsoid_ = true, sphere_ = true;
+  double radius_ = 0.06;  // a sphere's inflated radius
   Vec3 diagonal_ = Vec3::Constant(1.0 / std::sqrt(3.0));  // the obstacle's fixed diagonal in the base frame
   double scale_ = 0.01;  // gain reach^2: the push's scale per unit of the DMP's spring
   double largest_exponent_ = 2.0, reach_ = 0.1, active_reach_ = 0.1, bound2_ = 0.0;

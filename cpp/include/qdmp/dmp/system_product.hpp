@@ -42,7 +42,7 @@ class SystemProduct {
   }
 
   template <class State, class Input, class Out>
-  void derivative(const State& s, double x, double tau, const Modulation& m, const Input& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, double tau, const Modulation& m, const Input& in, Out&& out) {
     first_.derivative(first_part(s), x, tau, m, Product::first_input(in), first_part(out));
     second_.derivative(second_part(s), x, tau, m, Product::second_input(in), second_part(out));
   }
