@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 # The version of qdmp is written here and only here: pyproject.toml reads it
 # (scikit-build-core's regex provider), the C++ headers get it through the
 # generated qdmp/version.hpp and Python through qdmp._core.__version__.
-project(qdmp VERSION 0.4.0 LANGUAGES CXX)
+project(qdmp VERSION 0.4.1 LANGUAGES CXX)
 
 # One build for everything: the header library, the robot library and its
 # program, the Python module (when built by scikit-build-core), the gtest

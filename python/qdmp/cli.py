@@ -58,16 +58,16 @@ def _fit(args: argparse.Namespace) -> int:
     args.kernels = 60 if args.kernels is None else args.kernels
     args.alpha_z = 60.0 if args.alpha_z is None else args.alpha_z
     kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
-    limit = args.ude_max_amplification
+    limits = dict(ude_max_amplification=args.ude_max_amplification, ude_max_deviation=args.ude_max_deviation)
     ts, qs = [d.t for d in demos], [d.q for d in demos]
     several = len(demos) > 1
     if cartesian:
         ys = [d.y for d in demos]
-        dmp = (CartesianDMP(**kwargs).fit(ts, ys, qs, ude_max_amplification=limit) if several
-               else CartesianDMP(**kwargs).fit(ts[0], ys[0], qs[0], ude_max_amplification=limit))
+        dmp = (CartesianDMP(**kwargs).fit(ts, ys, qs, **limits) if several
+               else CartesianDMP(**kwargs).fit(ts[0], ys[0], qs[0], **limits))
     else:
-        dmp = (OrientationDMP(**kwargs).fit(ts, qs, ude_max_amplification=limit) if several
-               else OrientationDMP(**kwargs).fit(ts[0], qs[0], ude_max_amplification=limit))
+        dmp = (OrientationDMP(**kwargs).fit(ts, qs, **limits) if several
+               else OrientationDMP(**kwargs).fit(ts[0], qs[0], **limits))
     dmp.save(args.out)
     tau = dmp.model.position.tau if isinstance(dmp, CartesianDMP) else dmp.model.tau
     samples = " + ".join(str(len(t)) for t in ts)
@@ -295,6 +295,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--ude-max-amplification", type=float, default=_core.FitOptions().ude_max_amplification,
                    metavar="FACTOR", help="with --formulation ude: refuse a demo along which eq. (8) would amplify a "
                    "deviation across its path more than this (inf: no check; docs/conventions.md)")
+    f.add_argument("--ude-max-deviation", type=float, default=_core.FitOptions().ude_max_deviation,
+                   metavar="RAD", help="with --formulation ude: refuse a demo that the model's own run from its start "
+                   "to its goal leaves by more than this (inf: no check; docs/conventions.md)")
     f.set_defaults(func=_fit)
     o = sub.add_parser("rollout", help="roll out a saved model to CSV")
     o.add_argument("model", help="model file (JSON) written by qdmp fit or dmp.save")

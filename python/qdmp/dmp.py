@@ -78,12 +78,12 @@ def _vector3(name: str, value: Any) -> Optional[np.ndarray]:
     return optional_vector(name, value, 3)
 
 
-def _amplification_limit(value: Any) -> float:
-    """ude_max_amplification: a number >= 1, inf for no check (C++ checks the range)."""
+def _ude_limit(name: str, value: Any, what: str) -> float:
+    """ude_max_amplification, ude_max_deviation: a number, inf for no check (C++ checks the range)."""
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"ude_max_amplification: must be a number >= 1 (infinity: no check), got {value!r}") from None
+        raise ValueError(f"{name}: must be {what} (infinity: no check), got {value!r}") from None
 
 
 def _filter_gain(value: Any) -> float:
@@ -377,11 +377,15 @@ class _DMP:
 
     @staticmethod
     def _fit_options(regression: str, ridge: float, scaling_atol: float, scaling_rtol: float,
-                     ude_max_amplification: float = _FIT.ude_max_amplification) -> Any:
+                     ude_max_amplification: float = _FIT.ude_max_amplification,
+                     ude_max_deviation: float = _FIT.ude_max_deviation) -> Any:
         return _core.FitOptions(regression=choice("regression", regression, REGRESSIONS),
                                 ridge=finite_number("ridge", ridge), scaling_atol=finite_number("scaling_atol", scaling_atol),
                                 scaling_rtol=finite_number("scaling_rtol", scaling_rtol),
-                                ude_max_amplification=_amplification_limit(ude_max_amplification))
+                                ude_max_amplification=_ude_limit("ude_max_amplification", ude_max_amplification,
+                                                                 "a number >= 1"),
+                                ude_max_deviation=_ude_limit("ude_max_deviation", ude_max_deviation,
+                                                             "a number of radians > 0"))
 
     def save(self, path: Any) -> None:
         """Writes the model as versioned JSON (docs/model-format.md, Writing): a
@@ -568,7 +572,8 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
     def fit(self, t: Any, q: Any, omega: Any = None, domega: Any = None, *,
             regression: str = name_of(_FIT.regression, REGRESSIONS), ridge: float = _FIT.ridge,
             scaling_atol: float = _FIT.scaling_atol, scaling_rtol: float = _FIT.scaling_rtol,
-            ude_max_amplification: float = _FIT.ude_max_amplification, order: str = "wxyz",
+            ude_max_amplification: float = _FIT.ude_max_amplification,
+            ude_max_deviation: float = _FIT.ude_max_deviation, order: str = "wxyz",
             time_unit: str = "s") -> "OrientationDMP":
         """Learns the forcing term from one demonstration or several; then ``reset()``.
 
@@ -601,8 +606,11 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
         Nor can it follow a demo whose |e_Q| stays large for long: (8) is
         unstable across its own path above about 2.53 rad (default gains),
         and a demo along which it would amplify a deviation more than
-        ``ude_max_amplification``-fold (default 50) is refused too
-        (``float("inf")``: no check; docs/conventions.md).
+        ``ude_max_amplification``-fold (default 50) is refused too, and so is
+        one that the model's own run from the demo's start to its goal leaves
+        by more than ``ude_max_deviation`` rad (default 0.5: the recording's
+        noise grown along the path; ``float("inf")``: no check;
+        docs/conventions.md).
 
         Training: eq. (12) for Ude, the corrected eq. (23) for the error
         formulation; ``regression="ridge"`` (the default: regularised least
@@ -629,7 +637,8 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
                 w_list.append(_stack(w_name, w_i, n, 3))
                 dw_list.append(_stack(dw_name, dw_i, n, 3))
         self._core.fit(t_list, q_list, w_list if omega is not None else None, dw_list if omega is not None else None,
-                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification))
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification,
+                                         ude_max_deviation))
         return self
 
     @property
@@ -875,7 +884,8 @@ class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
     def fit(self, t: Any, y: Any, q: Any = None, *, regression: str = name_of(_FIT.regression, REGRESSIONS),
             ridge: float = _FIT.ridge, scaling_atol: float = _FIT.scaling_atol,
             scaling_rtol: float = _FIT.scaling_rtol, ude_max_amplification: float = _FIT.ude_max_amplification,
-            order: str = "wxyz", time_unit: str = "s") -> "CartesianDMP":
+            ude_max_deviation: float = _FIT.ude_max_deviation, order: str = "wxyz",
+            time_unit: str = "s") -> "CartesianDMP":
         """Learns both parts from one demo or several: ``t`` (N,), ``y`` (N, D),
         ``q`` (N, 4) (or a scipy ``Rotation``; ``order`` as in
         :meth:`OrientationDMP.fit`); or ``fit(t, poses)`` with ``q`` left out
@@ -884,7 +894,8 @@ class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
         Several demos: lists with one array per demo. Both parts are fitted
         before either is kept. Options: as :meth:`OrientationDMP.fit`."""
         self._core.fit(*_pose_demos(t, y, q, order, time_unit),
-                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification))
+                       self._fit_options(regression, ridge, scaling_atol, scaling_rtol, ude_max_amplification,
+                                         ude_max_deviation))
         return self
 
     @property

@@ -321,24 +321,27 @@ void bind_options(py::module_& m) {
   const FitOptions fo;
   py::class_<FitOptions>(m, "FitOptions")
       .def(py::init([](Regression regression, double ridge, double scaling_atol, double scaling_rtol,
-                       double ude_max_amplification) {
+                       double ude_max_amplification, double ude_max_deviation) {
              FitOptions out;
              out.regression = regression;
              out.ridge = ridge;
              out.scaling_atol = scaling_atol;
              out.scaling_rtol = scaling_rtol;
              out.ude_max_amplification = ude_max_amplification;
+             out.ude_max_deviation = ude_max_deviation;
              out.validate();
              return out;
            }),
            py::arg("regression") = fo.regression, py::arg("ridge") = fo.ridge,
            py::arg("scaling_atol") = fo.scaling_atol, py::arg("scaling_rtol") = fo.scaling_rtol,
-           py::arg("ude_max_amplification") = fo.ude_max_amplification)
+           py::arg("ude_max_amplification") = fo.ude_max_amplification,
+           py::arg("ude_max_deviation") = fo.ude_max_deviation)
       .def_readonly("regression", &FitOptions::regression)
       .def_readonly("ridge", &FitOptions::ridge)
       .def_readonly("scaling_atol", &FitOptions::scaling_atol)
       .def_readonly("scaling_rtol", &FitOptions::scaling_rtol)
-      .def_readonly("ude_max_amplification", &FitOptions::ude_max_amplification);
+      .def_readonly("ude_max_amplification", &FitOptions::ude_max_amplification)
+      .def_readonly("ude_max_deviation", &FitOptions::ude_max_deviation);
 
   m.attr("DEFAULT_ALPHA_X") = kDefaultAlphaX;
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;
@@ -413,6 +416,12 @@ void bind_orientation(py::module_& m) {
       .def_readonly("q0", &OrientationModel::q0)
       .def_readonly("omega0", &OrientationModel::omega0)
       .def_readonly("e0", &OrientationModel::e0, "The demo's start error 2 log(goal conj(q0)) with its whole turns.")
+      .def_readonly("path_turn", &OrientationModel::path_turn,
+                    "The demo's rotation summed along its path, sum 2 log(q[k+1] conj(q[k])) (base frame): its turns "
+                    "as the path makes them.")
+      .def_property_readonly("turns_in_path", &OrientationModel::turns_in_path,
+                             "Whether the demo's whole turns are in its path but not in e0 (a screw whose axis "
+                             "wobbles): then a new start or goal sweeps the goal instead of scaling by S_g.")
       .def("__repr__", [](const py::object& self) {
         return fields_repr(self, "OrientationModel", {"formulation", "n_kernels", "tau", "q0", "goal", "e0"});
       });

@@ -6,12 +6,14 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "qdmp/dmp/basis.hpp"
+#include "qdmp/dmp/options.hpp"
 #include "qdmp/lie/quaternion.hpp"
 
 namespace qdmp::test {
@@ -93,6 +95,15 @@ Weights random_weights(std::mt19937& rng, int n, double scale = 100.0) {
   Weights w(n, 3);
   for (int i = 0; i < n; ++i) w.row(i) = random_vector(rng, scale).transpose();
   return w;
+}
+
+// Fit options without Ude's checks (ude_max_amplification, ude_max_deviation):
+// for tests of (8) on demos it does not follow, as the paper's study runs it.
+inline FitOptions ude_unchecked() {
+  FitOptions options;
+  options.ude_max_amplification = std::numeric_limits<double>::infinity();
+  options.ude_max_deviation = std::numeric_limits<double>::infinity();
+  return options;
 }
 
 // The goal of the paper's fig. 6 (a new goal for the case-1 demo).

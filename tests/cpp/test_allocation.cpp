@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "qdmp/dmp/cartesian_dmp.hpp"
@@ -77,11 +78,13 @@ TEST(Allocation, CounterSeesAllocations) {
 
 TEST(Allocation, OrientationStepAllocatesNothing) {
   const Demo demo = kinesthetic_demo();
+  FitOptions unchecked;  // gated, Ude leaves this demo by 0.9 rad: its checks would refuse it
+  unchecked.ude_max_amplification = unchecked.ude_max_deviation = std::numeric_limits<double>::infinity();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (Stop stop : {Stop::None, Stop::Phase, Stop::Tau}) {
       for (LinearGate gate : {LinearGate::None, LinearGate::Phase}) {
         OrientationDMP dmp(60, Gains{}, f, gate);
-        dmp.fit(demo.t, demo.q);
+        dmp.fit(demo.t, demo.q, unchecked);
         dmp.set_modulation(everything_on(stop));
         dmp.reset();
         dmp.set_goal(Quat(0.3635, 0.6599, -0.5918, 0.2867).normalized(), 20.0);

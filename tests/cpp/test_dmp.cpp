@@ -271,7 +271,7 @@ TEST(OrientationDMP, StartingWithTheDemoVelocityRemovesTheStartTransient) {
   const Demo demo = kinesthetic_demo(spec);
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     CartesianDMP dmp(60, Gains{}, f);
-    dmp.fit(demo.t, demo.y, demo.q);
+    dmp.fit(demo.t, demo.y, demo.q, test::ude_unchecked());  // from rest Ude leaves this moving start by 0.64 rad
     CartesianStart moving;
     moving.demo_velocity = true;
     const CartesianTrajectory rest = dmp.rollout(1e-3), demo_start = dmp.rollout(1e-3, std::nullopt, moving);

@@ -71,7 +71,7 @@ TEST(Robustness, FewKernelsFarApartRunFiniteToTheGoal) {
       gains.alpha_x = alpha_x;
       for (Formulation f : kBoth) {
         OrientationDMP dmp(n, gains, f);
-        dmp.fit(demo.t, demo.q);
+        dmp.fit(demo.t, demo.q, test::ude_unchecked());  // with 2-5 kernels Ude leaves the demo
         const OrientationTrajectory tr = dmp.rollout(1e-3, 2.0);
         EXPECT_TRUE(finite(tr)) << formulation_name(f) << ", alpha_x = " << alpha_x << ", n = " << n;
         EXPECT_LT(final_error(tr, dmp.model().goal), 1e-2) << formulation_name(f) << ", n = " << n;
@@ -99,6 +99,7 @@ TEST(Robustness, RotationsNear2PiAndAntipodalGoals) {
   EXPECT_THROW(OrientationDMP(60, Gains{}, Formulation::Ude).fit(demo.t, demo.q), InvalidArgument);
   FitOptions unchecked;
   unchecked.ude_max_amplification = std::numeric_limits<double>::infinity();
+  unchecked.ude_max_deviation = std::numeric_limits<double>::infinity();
   for (Formulation f : kBoth) {
     OrientationDMP dmp(60, Gains{}, f);
     dmp.fit(demo.t, demo.q, unchecked);
@@ -176,7 +177,7 @@ TEST(Robustness, VeryShortAndVeryLongDemos) {
     const Demo demo = kinesthetic_demo(spec);
     for (Formulation f : kBoth) {
       OrientationDMP dmp(60, Gains{}, f);
-      dmp.fit(demo.t, demo.q);
+      dmp.fit(demo.t, demo.q, test::ude_unchecked());  // 5 or 12 samples: Ude leaves the demo
       EXPECT_TRUE(dmp.model().weights.allFinite()) << samples;
       const OrientationTrajectory tr = dmp.rollout(1e-3, 3.0);
       EXPECT_TRUE(finite(tr)) << samples << " " << formulation_name(f);

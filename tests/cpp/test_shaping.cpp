@@ -351,6 +351,7 @@ TEST(Cones, TheToolAxisStaysInsideWithOmegaContinuousAndTheGoalReached) {
         OrientationDMP dmp(60, Gains{}, formulation);
         FitOptions options;
         options.ude_max_amplification = std::numeric_limits<double>::infinity();
+        options.ude_max_deviation = std::numeric_limits<double>::infinity();
         dmp.fit(t, q, options);
         OrientationCone c;
         c.max_angle = cone * degree;
@@ -616,7 +617,7 @@ TEST(ShapingFiles, LimitsAndConesAreSavedWithTheModelObstaclesAreNot) {
   dmp.set_cones({c});
   dmp.set_limits(MotionLimits{std::numeric_limits<double>::infinity(), 0.7});
   const std::string text = to_json(dmp);
-  EXPECT_NE(text.find("\"version\": 6"), std::string::npos);
+  EXPECT_NE(text.find("\"version\": 7"), std::string::npos);
   const OrientationDMP back = std::get<OrientationDMP>(dmp_from_json(text));
   EXPECT_EQ(back.limits().max_angular_velocity, 0.7);
   EXPECT_FALSE(std::isfinite(back.limits().max_velocity));
@@ -626,7 +627,7 @@ TEST(ShapingFiles, LimitsAndConesAreSavedWithTheModelObstaclesAreNot) {
   EXPECT_EQ((a.rollout(0.001).q - b.rollout(0.001).q).cwiseAbs().maxCoeff(), 0.0);
   // Version 5 knew neither field.
   std::string old = text;
-  old.replace(old.find("\"version\": 6"), 12, "\"version\": 5");
+  old.replace(old.find("\"version\": 7"), 12, "\"version\": 5");
   EXPECT_THROW(dmp_from_json(old), InvalidArgument);
   // A position model has no cones; a cone the file's goal lies outside of is refused, named.
   PositionDMP position = position_dmp(Line{});

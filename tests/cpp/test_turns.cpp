@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "helpers.hpp"
 #include "qdmp/io/model_json.hpp"
@@ -379,18 +382,28 @@ TEST_P(Turns, TheTurnsSurviveSaveAndLoad) {
   EXPECT_TRUE((a.rollout(1e-3).q.array() == b.rollout(1e-3).q.array()).all());
 }
 
-TEST_P(Turns, AGoalAtTheStartTurnsTheDemosWholeTurnsAndNoMore) {
-  const double turn = GetParam();
-  const Screw demo = screw(turn);
-  OrientationDMP dmp(50);
-  dmp.fit(demo.t, demo.q);
-  const double whole = 2.0 * kPi * std::floor(turn / (2.0 * kPi) + 0.125);
+// The runs to the demo's own start as the goal, of either sign: no motion
+// asked for beyond the demo's whole turns.
+std::vector<OrientationTrajectory> runs_to_the_start(OrientationDMP& dmp, const Screw& demo) {
   const Quat q0 = demo.q.row(0).transpose();
+  std::vector<OrientationTrajectory> out;
   for (const Quat& goal : {q0, Quat(-q0)}) {
     OrientationStart start;
     start.goal = goal;
-    const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
-    EXPECT_NEAR(angle_turned(tr), whole, 0.15);
+    out.push_back(dmp.rollout(1e-3, std::nullopt, start));
+  }
+  return out;
+}
+
+double whole_turns_of(double turn) { return 2.0 * kPi * std::floor(turn / (2.0 * kPi) + 0.125); }
+
+TEST_P(Turns, AGoalAtTheStartTurnsTheDemosWholeTurnsAndNoMore) {
+  const Screw demo = screw(GetParam());
+  OrientationDMP dmp(50);
+  dmp.fit(demo.t, demo.q);
+  const Quat q0 = demo.q.row(0).transpose();
+  for (const OrientationTrajectory& tr : runs_to_the_start(dmp, demo)) {
+    EXPECT_NEAR(angle_turned(tr), whole_turns_of(GetParam()), 0.15);
     const Quat end = tr.q.row(tr.t.size() - 1).transpose();
     EXPECT_LT(quat::error(quat::same_hemisphere(q0, end), end).norm(), 2e-3);
   }
@@ -455,11 +468,73 @@ TEST(Turns, UdeFollowsAScrewItsCheckAcceptsAndNotOneItRefuses) {
 
   FitOptions unchecked;
   unchecked.ude_max_amplification = std::numeric_limits<double>::infinity();
+  unchecked.ude_max_deviation = std::numeric_limits<double>::infinity();
   ude.fit(refused.t, refused.q, unchecked);
   EXPECT_GT(largest_deviation(ude.rollout(1e-3), refused), 1.0) << "what the check keeps from being used";
   OrientationDMP error(50);
   error.fit(refused.t, refused.q);
   EXPECT_LT(largest_deviation(error.rollout(1e-3), refused), 0.01);
+}
+
+// A demo held `held` from its goal about n for 0.8 s, then brought there
+// (minimum jerk), with `noise` rad of recording noise per sample.
+Screw held_demo(double held, double noise, unsigned seed) {
+  Screw s;
+  s.n = Vec3(0.2, -0.3, 1.0).normalized();
+  s.goal = axis_angle(0.6, Vec3(1, 1, 0));
+  s.t = Eigen::VectorXd::LinSpaced(801, 0.0, 1.6);
+  s.q.resize(801, 4);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, noise);
+  for (int k = 0; k < 801; ++k) {
+    const double u = std::clamp((s.t[k] - 0.8) / 0.8, 0.0, 1.0);
+    const Vec3 e = held * (1.0 - u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)) * s.n +
+                   Vec3(normal(rng), normal(rng), normal(rng));
+    s.q.row(k) = quat::from_error(s.goal, e).transpose();
+  }
+  return s;
+}
+
+// Held near half a turn, (8) amplifies the recording's noise 12-37-fold
+// (under ude_max_amplification), and how far its own run then goes depends
+// on the noise drawn: the fit refuses exactly the demos that run leaves by
+// more than ude_max_deviation, naming the deviation; every model it accepts
+// follows its demo within the limit.
+TEST(Turns, UdeRefusesTheNoisyDemosItsOwnRunLeaves) {
+  int refused = 0, accepted = 0;
+  for (const auto& [held, noise] : {std::pair{160.0, 3e-3}, std::pair{170.0, 3e-3}, std::pair{175.0, 1e-3},
+                                    std::pair{180.0, 1e-3}, std::pair{180.0, 3e-3}})
+    for (unsigned seed = 0; seed < 4; ++seed) {
+      const Screw demo = held_demo(held * kDeg, noise, seed);
+      OrientationDMP ude(50, Gains{}, Formulation::Ude);
+      FitOptions unchecked;
+      unchecked.ude_max_deviation = std::numeric_limits<double>::infinity();
+      ude.fit(demo.t, demo.q, unchecked);
+      const double deviation = largest_deviation(ude.rollout(1e-3), demo);
+      try {
+        ude.fit(demo.t, demo.q);
+        ++accepted;
+        EXPECT_LE(deviation, 0.5) << held << " deg, seed " << seed;
+      } catch (const InvalidArgument& e) {
+        ++refused;
+        EXPECT_GT(deviation, 0.5 - 0.02) << held << " deg, seed " << seed;  // the check's run and this one: 1 ms apart at most
+        EXPECT_EQ(e.argument(), "q");
+        EXPECT_NE(std::string(e.what()).find("leaves this demo by"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("ude_max_deviation = 0.5 rad"), std::string::npos) << e.what();
+      }
+    }
+  EXPECT_GT(refused, 4);
+  EXPECT_GT(accepted, 4);
+  FitOptions bad;
+  for (double limit : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.ude_max_deviation = limit;
+    try {
+      bad.validate();
+      ADD_FAILURE() << "ude_max_deviation " << limit << " was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(e.argument(), "ude_max_deviation");
+    }
+  }
 }
 
 TEST(Turns, TheAmplificationLimitMustBeAtLeastOne) {
@@ -476,6 +551,227 @@ TEST(Turns, TheAmplificationLimitMustBeAtLeastOne) {
     }
   }
 }
+
+// A screw recorded by hand: `turn` about an axis that wobbles off n by
+// `wobble` (three precessions), integrated from its angular velocity,
+// minimum jerk. Its e_Q, unwrapped sample by sample, turns back near the
+// shells |e_Q| = 2 pi k: the turns are in its path, not in e0.
+Screw wobbling_screw(double turn, double wobble, double duration = 1.5) {
+  Screw s;
+  s.n = Vec3(0.2, -0.3, 1.0).normalized();
+  const Vec3 u = s.n.cross(Vec3(1, 0, 0)).normalized(), v = s.n.cross(u);
+  const int samples = static_cast<int>(duration * 500) + 1;
+  s.t = Eigen::VectorXd::LinSpaced(samples, 0.0, duration);
+  s.q.resize(samples, 4);
+  const auto omega = [&](double t) {
+    const double p = t / duration, speed = turn * 30.0 * p * p * (1.0 - p) * (1.0 - p) / duration;
+    const double phase = 6.0 * kPi * p;
+    return Vec3(speed * (std::cos(wobble) * s.n + std::sin(wobble) * (std::cos(phase) * u + std::sin(phase) * v)));
+  };
+  Quat q = axis_angle(0.6, Vec3(1, 1, 0));
+  s.q.row(0) = q.transpose();
+  for (int k = 0; k + 1 < samples; ++k) {
+    q = quat::integrate(q, 0.5 * (omega(s.t[k]) + omega(s.t[k + 1])), s.t[k + 1] - s.t[k]);
+    s.q.row(k + 1) = q.transpose();
+  }
+  s.goal = q;
+  return s;
+}
+
+double peak_speed(const OrientationTrajectory& tr) { return tr.omega.rowwise().norm().maxCoeff(); }
+
+Quat last(const OrientationTrajectory& tr) { return tr.q.row(tr.t.size() - 1).transpose(); }
+
+double angle_between(const Quat& a, const Quat& b) { return quat::error(quat::same_hemisphere(a, b), b).norm(); }
+
+TEST(TurnsInPath, AScrewAboutAFixedAxisHoldsItsTurnsInE0) {
+  for (double turn : {200.0 * kDeg, 360.0 * kDeg, 370.0 * kDeg, 720.0 * kDeg}) {
+    const Screw demo = screw(turn);
+    OrientationDMP dmp(50);
+    dmp.fit(demo.t, demo.q);
+    const OrientationModel& m = dmp.model();
+    // The sum of the intervals' rotations is not the log of their product:
+    // under the sway it leans off e0 by a few degrees.
+    EXPECT_LT(std::acos(m.e0.dot(m.path_turn) / (m.e0.norm() * m.path_turn.norm())), 12.0 * kDeg) << turn / kDeg;
+    EXPECT_NEAR(m.path_turn.norm(), turn, 0.05 * turn) << turn / kDeg;
+    EXPECT_FALSE(m.turns_in_path()) << turn / kDeg;
+  }
+}
+
+TEST(TurnsInPath, AWobblingScrewHoldsThemInItsPath) {
+  for (double turn : {365.0 * kDeg, 540.0 * kDeg, 720.0 * kDeg, 1080.0 * kDeg})
+    for (double wobble : {3.0 * kDeg, 8.0 * kDeg}) {
+      const Screw demo = wobbling_screw(turn, wobble);
+      OrientationDMP dmp(50);
+      dmp.fit(demo.t, demo.q);
+      const OrientationModel& m = dmp.model();
+      EXPECT_NEAR(m.path_turn.norm(), turn * std::cos(wobble), 0.01 * turn) << turn / kDeg;
+      EXPECT_GT(m.path_turn.normalized().dot(demo.n), 0.999);
+      EXPECT_TRUE(m.turns_in_path()) << turn / kDeg << " deg, |e0| " << m.e0.norm() / kDeg;
+      OrientationDMP ude(50, Gains{}, Formulation::Ude);
+      try {
+        ude.fit(demo.t, demo.q);
+        ADD_FAILURE() << "Ude accepted a demo past a full turn along its path";
+      } catch (const InvalidArgument& e) {
+        EXPECT_NE(std::string(e.what()).find("along its path"), std::string::npos) << e.what();
+      }
+    }
+}
+
+TEST(SweepToward, TheShortestRotationUnlessTheGoalIsWellBehind) {
+  const Vec3 n = Vec3(0.2, -0.3, 1.0).normalized();
+  const Quat from = axis_angle(0.6, Vec3(1, 1, 0));
+  const auto sweep = [&](double about, const Vec3& path_turn) {
+    return sweep_toward(quat::mul(quat::exp(0.5 * about * n), from), from, path_turn, true).dot(n);
+  };
+  // A demo of 720 degrees: the goal's rotation either way is the shortest.
+  EXPECT_NEAR(sweep(170.0 * kDeg, 720.0 * kDeg * n), 170.0 * kDeg, 1e-9);
+  EXPECT_NEAR(sweep(-170.0 * kDeg, 720.0 * kDeg * n), -170.0 * kDeg, 1e-9);
+  // 540 degrees: the window is centred 45 degrees short of the demo's turn,
+  // so a goal 170 degrees on is reached turning back 190.
+  EXPECT_NEAR(sweep(170.0 * kDeg, 540.0 * kDeg * n), -190.0 * kDeg, 1e-9);
+  EXPECT_NEAR(sweep(100.0 * kDeg, 540.0 * kDeg * n), 100.0 * kDeg, 1e-9);
+  // Sideways the turn about the path's axis is the same either way: the shortest.
+  const Vec3 side = n.cross(Vec3(1, 0, 0)).normalized();
+  const Quat aside = quat::mul(quat::exp(0.5 * 2.0 * side), from);
+  EXPECT_MATRIX_NEAR(sweep_toward(aside, from, 540.0 * kDeg * n, true), Vec3(2.0 * side), 1e-9);
+  // Either sign of the goal, the same sweep; align_goal false keeps the sign.
+  EXPECT_MATRIX_NEAR(sweep_toward(Quat(-aside), from, 540.0 * kDeg * n, true), Vec3(2.0 * side), 1e-9);
+  EXPECT_NEAR(sweep_toward(Quat(-aside), from, 540.0 * kDeg * n, false).norm(), 2.0 * kPi - 2.0, 1e-9);
+}
+
+class WobblingScrew : public ::testing::TestWithParam<double> {};
+
+TEST_P(WobblingScrew, IsFollowedToItsOwnGoalBitForBitWithTheTrainedPair) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(150);
+  dmp.fit(demo.t, demo.q);
+  const OrientationTrajectory plain = dmp.rollout(1e-3);
+  EXPECT_LT(largest_deviation(plain, demo), 0.01);
+  for (const Quat& goal : {dmp.model().goal, Quat(-dmp.model().goal)}) {
+    OrientationStart start;
+    start.goal = goal;
+    start.q0 = dmp.model().q0;
+    EXPECT_TRUE((dmp.rollout(1e-3, std::nullopt, start).q.array() == plain.q.array()).all());
+  }
+}
+
+TEST_P(WobblingScrew, ANewGoalTurnsTheDemosTurnsAndTheGoalsRotation) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(150);
+  dmp.fit(demo.t, demo.q);
+  const double peak = peak_speed(dmp.rollout(1e-3));
+  for (double about : {-90.0, -30.0, 30.0, 90.0}) {
+    const Quat goal = quat::mul(quat::exp(0.5 * about * kDeg * demo.n), demo.goal);
+    OrientationStart start;
+    start.goal = goal;
+    const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+    EXPECT_NEAR(turned_about(tr, demo.n), turned_about(demo) + about * kDeg, 20.0 * kDeg) << about;
+    EXPECT_LT(angle_turned(tr), std::abs(turned_about(demo) + about * kDeg) + 0.1 * GetParam()) << about;
+    EXPECT_LT(peak_speed(tr), 1.3 * peak * (1.0 + std::abs(about) * kDeg / GetParam())) << about;
+    EXPECT_LT(angle_between(goal, last(tr)), 1e-4) << about;
+  }
+  // A goal tilted sideways and a new start: reached from there, the turns kept.
+  const Vec3 side = demo.n.cross(Vec3(1, 0, 0)).normalized();
+  OrientationStart start;
+  start.goal = Quat(quat::mul(quat::exp(0.5 * 0.5 * side), demo.goal));
+  start.q0 = Quat(quat::mul(quat::exp(-0.5 * 0.3 * side), demo.q.row(0).transpose()));
+  const OrientationTrajectory tr = dmp.rollout(1e-3, std::nullopt, start);
+  EXPECT_LT(angle_between(*start.q0, Quat(tr.q.row(0).transpose())), 1e-12);
+  EXPECT_LT(angle_between(*start.goal, last(tr)), 1e-4);
+  EXPECT_NEAR(turned_about(tr, demo.n), turned_about(demo), 0.1 * GetParam());
+  EXPECT_LT(peak_speed(tr), 1.3 * peak);
+}
+
+TEST_P(WobblingScrew, AGoalAtTheStartTurnsThePathsWholeTurns) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(150);
+  dmp.fit(demo.t, demo.q);
+  const double whole = whole_turns_of(GetParam());
+  const Quat q0 = demo.q.row(0).transpose();
+  for (const OrientationTrajectory& tr : runs_to_the_start(dmp, demo)) {
+    EXPECT_NEAR(angle_turned(tr), whole, 0.06 * whole);
+    EXPECT_NEAR(std::abs(turned_about(tr, demo.n)), whole, 0.1 * whole);
+    EXPECT_LT(angle_between(q0, last(tr)), 1e-4);
+  }
+}
+
+TEST_P(WobblingScrew, TheSampleIsTheDerivativeOfTheSweptRun) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(150);
+  dmp.fit(demo.t, demo.q);
+  OrientationStart start;
+  start.goal = Quat(quat::mul(quat::exp(0.5 * 1.2 * demo.n.cross(Vec3(0, 1, 0)).normalized()), demo.goal));
+  for (Stop stop : {Stop::None, Stop::Tau}) {
+    Modulation m;
+    m.stop = stop;
+    m.stop_gain = stop == Stop::None ? 0.0 : 30.0;
+    dmp.set_modulation(m);
+    dmp.reset(start);
+    const double h = 1e-5;
+    const Quat held = axis_angle(0.3, Vec3(0, 1, 0));
+    OrientationInput in;
+    if (stop != Stop::None) in.q_robot = &held;
+    std::vector<OrientationSample> run;
+    for (int k = 0; k < 60000; ++k) {
+      dmp.step(h, in);
+      if (k % 5000 < 3) run.push_back(dmp.sample());
+    }
+    double worst_omega = 0.0, worst_domega = 0.0;
+    for (size_t i = 0; i + 2 < run.size(); i += 3) {
+      const Vec3 omega = quat::error(run[i + 2].q, run[i].q) / (2.0 * h);
+      const Vec3 domega = (run[i + 2].omega - run[i].omega) / (2.0 * h);
+      worst_omega = std::max(worst_omega, (omega - run[i + 1].omega).norm() / (1.0 + run[i + 1].omega.norm()));
+      worst_domega = std::max(worst_domega, (domega - run[i + 1].domega).norm() / (1.0 + run[i + 1].domega.norm()));
+    }
+    EXPECT_LT(worst_omega, 1e-6) << static_cast<int>(stop);
+    EXPECT_LT(worst_domega, 1e-4) << static_cast<int>(stop);
+  }
+}
+
+TEST_P(WobblingScrew, AGoalSwitchDuringTheSweepKeepsOmega) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(150);
+  dmp.fit(demo.t, demo.q);
+  const Quat first = quat::mul(quat::exp(0.5 * 0.5 * demo.n), demo.goal);
+  const Quat second = quat::mul(quat::exp(-0.5 * 0.4 * demo.n), demo.goal);
+  OrientationStart start;
+  start.goal = first;
+  const double peak = peak_speed(dmp.rollout(1e-3, 3.0, start));
+  for (double filter_gain : {0.0, 10.0}) {
+    dmp.reset(start);
+    for (int k = 0; k < 500; ++k) dmp.step(1e-3);
+    const OrientationSample before = dmp.sample();
+    dmp.set_goal(second, filter_gain);
+    EXPECT_LT(angle_between(before.q, dmp.sample().q), 1e-12) << "filter gain " << filter_gain;
+    EXPECT_LT((dmp.sample().omega - before.omega).norm(), 1e-9) << "filter gain " << filter_gain;
+    double fastest = 0.0;
+    for (int k = 0; k < 2500; ++k) fastest = std::max(fastest, dmp.step(1e-3).omega.norm());
+    EXPECT_LT(fastest, 1.3 * peak) << "filter gain " << filter_gain;
+    EXPECT_LT(angle_between(second, dmp.sample().q), 1e-3) << "filter gain " << filter_gain;
+  }
+}
+
+TEST_P(WobblingScrew, ViaPointsAreRefusedWhereTheRunSweepsItsGoal) {
+  const Screw demo = wobbling_screw(GetParam(), 5.0 * kDeg);
+  OrientationDMP dmp(60);
+  dmp.fit(demo.t, demo.q);
+  dmp.reset();
+  const OrientationTrajectory plain = dmp.rollout(1e-3);
+  ViaPoint point;
+  point.time = 0.5;
+  point.q = Quat(plain.q.row(500).transpose());
+  dmp.set_via_points({point});
+  OrientationStart start;
+  start.goal = Quat(quat::mul(quat::exp(0.5 * 0.5 * demo.n), demo.goal));
+  EXPECT_THROW(dmp.reset(start), InvalidArgument);
+  dmp.set_via_points({});
+  dmp.reset(start);
+  EXPECT_THROW(dmp.set_via_points({point}), InvalidArgument);
+}
+
+INSTANTIATE_TEST_SUITE_P(Screwing, WobblingScrew, ::testing::Values(365.0 * kDeg, 540.0 * kDeg, 720.0 * kDeg),
+                         [](const auto& info) { return std::to_string(std::lround(info.param / kDeg)) + "deg"; });
 
 TEST(Turns, AModelWhoseE0DoesNotTurnGoalIntoQ0IsRefused) {
   const Screw demo = screw(370.0 * kDeg);

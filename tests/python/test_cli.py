@@ -98,7 +98,7 @@ def test_fit_reports_a_bad_file(tmp_path, capsys, content):
 
 def test_rollout_reports_a_bad_model(tmp_path, capsys):
     path = tmp_path / "m.json"
-    path.write_text('{"format": "qdmp-model", "version": 7}')
+    path.write_text('{"format": "qdmp-model", "version": 99}')
     assert main(["rollout", str(path), "--out", str(tmp_path / "t.csv")]) == 2
     assert "unknown format version" in capsys.readouterr().err
 

@@ -15,8 +15,9 @@ from qdmp import quat
 def test_orientation_matches_numpy_reference(small_demo, formulation, regression):
     d = small_demo
     # the reference integrates with semi-implicit Euler: the same scheme here
+    # Ude's checks off: this compares the equations, also where (8) leaves the demo (LWR: by 0.9 rad)
     dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(
-        d.t, d.q, regression=regression)
+        d.t, d.q, regression=regression, ude_max_deviation=float("inf"))
     oracle = ref.OrientationReference(formulation, n_kernels=25).fit(d.t, d.q, regression=regression)
     assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
     for goal in (None, FIG6_GOAL):
@@ -38,7 +39,8 @@ def _three_demos(d):
 @pytest.mark.parametrize("formulation", ["error", "ude"])
 def test_several_demos_match_numpy_reference(small_demo, formulation):
     ts, qs, ys = _three_demos(small_demo)
-    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(ts, qs)
+    dmp = qdmp.OrientationDMP(n_kernels=25, formulation=formulation, integrator="euler").fit(
+        ts, qs, ude_max_deviation=float("inf"))  # the equations, also where (8) leaves a demo
     oracle = ref.OrientationReference(formulation, n_kernels=25).fit(ts, qs)
     assert np.allclose(dmp.model.weights, oracle.w, rtol=1e-7, atol=1e-6 * np.abs(oracle.w).max())
     assert np.array_equal(dmp.model.scaled, oracle.mask)
@@ -123,7 +125,8 @@ def test_temporal_scaling_is_a_time_stretch(demo):
 
 def test_save_load_rolls_out_identically(tmp_path, demo):
     models = [
-        qdmp.OrientationDMP(30, formulation="ude", gate="phase").fit(demo.t, demo.q),
+        # gated, Ude leaves the demo by 0.9 rad: its check off, the file is what is tested
+        qdmp.OrientationDMP(30, formulation="ude", gate="phase").fit(demo.t, demo.q, ude_max_deviation=float("inf")),
         qdmp.OrientationDMP(30, 15.0, stop="tau", stop_gain=5.0).fit(demo.t, demo.q),
         qdmp.PositionDMP(20).fit(demo.t, demo.y),
         qdmp.CartesianDMP(20).fit(demo.t, demo.y, demo.q),

@@ -23,6 +23,24 @@ def _fitted(**kw):
     return qdmp.OrientationDMP(10, **kw).fit(d.t, d.q)
 
 
+def _held_half_a_turn():
+    """A demo held 180 degrees from its goal for 0.8 s with 1 mrad of noise: (8) amplifies the noise 37-fold
+    (under ude_max_amplification) and its run leaves the demo by 0.6 rad."""
+    t = np.linspace(0.0, 1.6, 801)
+    u = np.clip((t - 0.8) / 0.8, 0.0, 1.0)
+    e = np.pi * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))[:, None] * np.array([0.0, 0.0, 1.0])
+    e += 1e-3 * np.random.default_rng(3).normal(size=e.shape)
+    return t, quat.exp(-0.5 * e)
+
+
+def _swept():
+    """A model whose turns are in its path (path_turn a whole turn off e0), with a via-point set."""
+    d = qdmp.io.to_dict(_fitted())
+    dmp = qdmp.io.from_dict({**d, "path_turn": [0.0, 0.0, 7.0]})
+    dmp.set_via_points([(0.5, dmp.rollout().q[500])])
+    return dmp
+
+
 def _started():
     dmp = _fitted()
     dmp.reset()
@@ -195,6 +213,11 @@ CASES = {
         np.linspace(0, 1, 50), quat.exp(np.outer(np.linspace(3.3, 0.0, 50), [0.0, 0.0, 1.0]))),
     "q-ude-unstable": lambda: qdmp.OrientationDMP(formulation="ude").fit(
         np.linspace(0, 1, 50), quat.exp(np.outer(np.r_[np.full(25, 2.6), np.linspace(2.6, 0.0, 25)], [0.0, 0.0, 1.0]))),
+    "q-ude-leaves": lambda: qdmp.OrientationDMP(50, formulation="ude").fit(*_held_half_a_turn()),
+    "ude_max_deviation": lambda: qdmp.OrientationDMP().fit(
+        [0, 0.1, 0.2], np.tile([1.0, 0, 0, 0], (3, 1)), ude_max_deviation=0.0),
+    "via-sweep": lambda: _swept().reset(goal=quat.exp([0.0, 0.0, 0.2])),
+    "model-path-turn": lambda: qdmp.io.from_dict({**qdmp.io.to_dict(_fitted()), "version": 6}),
     "ude_max_amplification": lambda: qdmp.OrientationDMP().fit(
         [0, 0.1, 0.2], np.tile([1.0, 0, 0, 0], (3, 1)), ude_max_amplification=0.0),
     "demos-index": lambda: qdmp.OrientationDMP().fit(

@@ -116,7 +116,8 @@ def test_rollouts_of_generated_demos_meet_the_targets(formulation):
     for i in range(12):
         demo, n_kernels, start = _generated_demo(i, rng)
         dmp = qdmp.OrientationDMP(n_kernels=n_kernels, formulation=formulation)
-        dmp.fit(demo.t, demo.q, ude_max_amplification=float("inf"))
+        dmp.fit(demo.t, demo.q, ude_max_amplification=float("inf"),
+              ude_max_deviation=float("inf"))
         coarse = dmp.rollout(dt=1e-3, **start).q
         fine = dmp.rollout(dt=FINE, **start).q[::100][: len(coarse)]
         worst = max(worst, float(np.max(np.linalg.norm(quat.error(fine, coarse), axis=1))))

@@ -148,7 +148,8 @@ def test_an_instant_goal_switch_keeps_omega_continuous(demo, formulation):
 
 def test_starting_with_the_demo_velocity(small_demo):
     demo = qdmp.default_demo(start_progress=0.3, noise=0.0)
-    dmp = qdmp.CartesianDMP(60, formulation="ude").fit(demo.t, demo.y, demo.q)
+    # from rest Ude leaves this moving start by 0.6 rad: its check off, the start velocity is what is tested
+    dmp = qdmp.CartesianDMP(60, formulation="ude").fit(demo.t, demo.y, demo.q, ude_max_deviation=float("inf"))
     rest, moving = dmp.rollout(dt=1e-3), dmp.rollout(dt=1e-3, demo_velocity=True)
     assert np.allclose(moving.omega[0], dmp.model.orientation.omega0) and np.allclose(moving.yd[0],
                                                                                        dmp.model.position.yd0)

@@ -34,7 +34,8 @@ def test_random_demos_end_at_the_goal_and_stay_finite(demo, formulation, n_kerne
         dmp.fit(demo.t, demo.q)
     except ValueError as exc:  # Ude's documented refusals: a full turn, or a path its (8) would leave
         assert formulation == "ude" and ("follows less than a full turn" in str(exc)
-                                         or "would amplify a deviation" in str(exc)), exc
+                                         or "would amplify a deviation" in str(exc)
+                                         or "leaves this demo" in str(exc)), exc
         return
     tr = dmp.rollout(dt=demo.t[-1] / 500, duration=4 * dmp.model.tau)
     assert np.all(np.isfinite(tr.q)) and np.all(np.isfinite(tr.omega)) and np.all(np.isfinite(tr.domega))
@@ -56,7 +57,9 @@ def test_error_converges_to_zero_monotonically_at_the_end(demo):
 def test_fewer_samples_than_kernels():
     demo = qdmp.default_demo(samples=8)
     for f in ("error", "ude"):
-        tr = qdmp.OrientationDMP(60, formulation=f).fit(demo.t, demo.q).rollout(duration=3.0)
+        # 8 samples: Ude leaves them; its check off, the finite run is what is tested
+        tr = qdmp.OrientationDMP(60, formulation=f).fit(demo.t, demo.q, ude_max_deviation=float("inf")).rollout(
+            duration=3.0)
         assert np.all(np.isfinite(tr.q))
         assert np.linalg.norm(quat.error(demo.q[-1], tr.q[-1])) < 1e-2
 

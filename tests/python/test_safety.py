@@ -45,7 +45,9 @@ def test_few_kernels_far_apart_run_finite_to_the_goal(small_demo, kind, n_kernel
     elif kind == "cartesian":
         dmp = qdmp.CartesianDMP(n_kernels, alpha_x=alpha_x).fit(d.t, d.y, d.q)
     else:
-        dmp = qdmp.OrientationDMP(n_kernels, alpha_x=alpha_x, formulation=kind).fit(d.t, d.q)
+        # 2-5 kernels: Ude leaves the demo; its check off, the finite run is what is tested
+        dmp = qdmp.OrientationDMP(n_kernels, alpha_x=alpha_x, formulation=kind).fit(d.t, d.q,
+                                                                                    ude_max_deviation=float("inf"))
     tr = dmp.rollout(dt=1e-3, duration=2.0)
     for name in ("y", "q"):
         values = getattr(tr, name, None)

@@ -2,6 +2,8 @@
 valve turning): followed by the error formulation, refused by Ude's, which
 also refuses a demo short of a full turn that its (8) would leave."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -59,9 +61,10 @@ def test_ude_refuses_a_full_turn_and_names_the_limit(degrees):
     assert not dmp.is_fitted
 
 
-def largest_deviation(tr, q, dt):
-    """The largest angle between the rollout and the demo at the demo's samples."""
-    rows = np.round(np.arange(len(q)) * (1.0 / 500.0) / dt).astype(int)
+def largest_deviation(tr, q, dt, t=None):
+    """The largest angle between the rollout and the demo at the demo's samples (times t, default 500 Hz)."""
+    t = np.arange(len(q)) / 500.0 if t is None else np.asarray(t) - t[0]
+    rows = np.minimum(np.round(t / dt).astype(int), len(tr.q) - 1)
     return float(np.linalg.norm(quat.error(quat.same_hemisphere(tr.q[rows], q), q), axis=1).max())
 
 
@@ -83,7 +86,8 @@ def test_ude_refuses_a_demo_its_formulation_would_leave(degrees):
                                          r"formulation='error'"):
         dmp.fit(t, q)
     assert not dmp.is_fitted
-    dmp.fit(t, q, ude_max_amplification=float("inf"))
+    dmp.fit(t, q, ude_max_amplification=float("inf"),
+              ude_max_deviation=float("inf"))
     assert largest_deviation(dmp.rollout(dt=1e-3), q, 1e-3) > 1.0
     error = qdmp.OrientationDMP(50).fit(t, q)
     assert largest_deviation(error.rollout(dt=1e-3), q, 1e-3) < 0.01
@@ -98,7 +102,7 @@ def test_the_amplification_limit_is_checked_and_reaches_the_cartesian_fit():
     y = np.outer(t, [0.1, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"would amplify a deviation"):
         qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q)
-    qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q, ude_max_amplification=1e12)
+    qdmp.CartesianDMP(20, formulation="ude").fit(t, y, q, ude_max_amplification=1e12, ude_max_deviation=float("inf"))
 
 
 def path_length(tr):
@@ -167,7 +171,8 @@ def test_ude_refuses_a_demo_held_far_from_its_goal_that_it_would_leave(degrees):
     with pytest.raises(ValueError, match=r"would amplify a deviation across its path .*-fold "
                                          r"\(ude_max_amplification = 50\)"):
         qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
-    ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q, ude_max_amplification=float("inf"))
+    ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q, ude_max_amplification=float("inf"),
+              ude_max_deviation=float("inf"))
     error = qdmp.OrientationDMP(50).fit(t, q)
     assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) > 0.2
     assert largest_deviation(error.rollout(dt=1e-3), q, 1e-3) < 0.05
@@ -177,6 +182,50 @@ def test_ude_accepts_a_demo_held_well_inside_its_stable_region():
     t, q = held(120)
     ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
     assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) < 0.05
+
+
+@pytest.mark.parametrize("degrees, noise", [(175, 3e-3), (180, 1e-3), (170, 3e-3)])
+def test_ude_refuses_a_noisy_demo_held_near_half_a_turn_that_its_own_run_leaves(degrees, noise):
+    """Held 170-180 degrees from the goal, (8) amplifies the recording's noise 12-37-fold, under
+    ude_max_amplification; how far its run then goes depends on the noise drawn (0.07-1.4 rad over ten draws),
+    with these draws 0.6-0.9 rad (the paper's own case: 0.36 rad): its fit runs the model and refuses the demo;
+    the error formulation follows it."""
+    t, q = held(degrees, noise=noise)
+    with pytest.raises(ValueError, match=r"^q: the classic formulation \(8\) leaves this demo by .* rad at t = "
+                                         r".* s \(ude_max_deviation = 0\.5 rad\).*formulation='error'"):
+        qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
+    ude = qdmp.OrientationDMP(50, formulation="ude").fit(t, q, ude_max_deviation=float("inf"))
+    assert largest_deviation(ude.rollout(dt=1e-3), q, 1e-3) > 0.5
+    assert largest_deviation(qdmp.OrientationDMP(50).fit(t, q).rollout(dt=1e-3), q, 1e-3) < 0.1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_ude_model_its_fit_accepts_follows_its_demo_within_the_limit(seed):
+    """Whatever Ude's fit accepts, its run from the demo's start stays within ude_max_deviation of the demo;
+    also for several demos, each checked from its own start."""
+    rng = np.random.default_rng(seed)
+    demos = [held(float(rng.uniform(100, 185)), noise=float(rng.uniform(0, 3e-3)), seed=seed + k) for k in range(2)]
+    dmp = qdmp.OrientationDMP(50, formulation="ude")
+    try:
+        dmp.fit(*demos[0])
+    except ValueError as exc:
+        assert "leaves this demo" in str(exc) or "would amplify" in str(exc)
+    else:
+        assert largest_deviation(dmp.rollout(dt=1e-3), demos[0][1], 1e-3) < 0.5
+    try:
+        dmp.fit([d[0] for d in demos], [d[1] for d in demos])
+    except ValueError as exc:
+        assert re.match(r"^demos\[[01]\]\.q: ", str(exc))
+
+
+def test_ude_still_fits_the_embedded_demo_which_it_leaves_by_the_papers_amount():
+    demo = qdmp.default_demo()
+    ude = qdmp.OrientationDMP(50, formulation="ude").fit(demo.t, demo.q)
+    assert 0.3 < largest_deviation(ude.rollout(dt=1e-3), demo.q, 1e-3, demo.t) < 0.5
+    with pytest.raises(ValueError, match=r"^ude_max_deviation: must be a number of radians > 0"):
+        qdmp.OrientationDMP(50, formulation="ude").fit(demo.t, demo.q, ude_max_deviation=-1.0)
+    with pytest.raises(ValueError, match=r"leaves this demo by 0\.3"):
+        qdmp.OrientationDMP(50, formulation="ude").fit(demo.t, demo.q, ude_max_deviation=0.1)
 
 
 def wobbly_screw(degrees, wobble_degrees=5.0, duration=1.5, rate=500, cycles=3.0):
@@ -200,15 +249,71 @@ def wobbly_screw(degrees, wobble_degrees=5.0, duration=1.5, rate=500, cycles=3.0
 
 
 @pytest.mark.parametrize("degrees", [365, 540, 720])
-def test_a_hand_recorded_screw_that_wobbles_is_followed_and_its_start_stays_put(degrees):
-    """Unwrapped sample by sample, a wobbling screw's e_Q swings near the 2 pi k shells: with kernels for that
-    swing the DMP follows it to its own goal; a goal at its start turns the whole turns of |e_Q0| (fewer than the
-    path's, docs/conventions.md) and ends there."""
-    t, q = wobbly_screw(degrees)
-    assert turned_about(q, AXIS) == pytest.approx(np.radians(degrees), rel=0.01)
+@pytest.mark.parametrize("wobble", [3.0, 7.0])
+def test_a_hand_recorded_screw_that_wobbles_keeps_the_turns_of_its_path(degrees, wobble):
+    """Unwrapped sample by sample, a wobbling screw's e_Q turns back near the 2 pi k shells, so e0 holds fewer
+    turns than the path: the model counts them along the path, and a new start or goal sweeps the goal (the
+    demo's own e_Q path, its goal turned with the run's progress): the demo's whole turns and the goal's rotation,
+    at about the demo's speed."""
+    t, q = wobbly_screw(degrees, wobble_degrees=wobble)
     dmp = qdmp.OrientationDMP(150).fit(t, q)
-    assert largest_deviation(dmp.rollout(dt=1e-3), q, 1e-3) < 0.01
-    whole = 2.0 * np.pi * np.floor(np.linalg.norm(dmp.model.e0) / (2.0 * np.pi) + 0.125)
-    tr = dmp.rollout(goal=q[0])
-    assert path_length(tr) == pytest.approx(whole, abs=0.15)
-    assert np.linalg.norm(quat.error(q[0], quat.same_hemisphere(tr.q[-1], q[0]))) < 2e-3
+    model = dmp.model
+    assert model.turns_in_path
+    assert np.linalg.norm(model.path_turn) == pytest.approx(turned_about(q, AXIS), rel=0.01)
+    plain = dmp.rollout(dt=1e-3)
+    assert largest_deviation(plain, q, 1e-3) < 0.01
+    peak = np.linalg.norm(plain.omega, axis=1).max()
+    whole = 2.0 * np.pi * np.floor(degrees / 360.0 + 0.125)
+    for goal in (q[0], -q[0]):  # no motion asked for: the path's whole turns, no extra one
+        tr = dmp.rollout(goal=goal)
+        assert path_length(tr) == pytest.approx(whole, rel=0.1)
+        assert np.linalg.norm(quat.error(q[0], quat.same_hemisphere(tr.q[-1], q[0]))) < 1e-4
+    for degrees_more in (-60.0, 20.0, 75.0):
+        goal = quat.mul(quat.exp(0.5 * np.radians(degrees_more) * AXIS), q[-1])
+        tr = dmp.rollout(goal=goal)
+        assert turned_about(tr.q, AXIS) == pytest.approx(turned_about(q, AXIS) + np.radians(degrees_more),
+                                                          abs=np.radians(25.0))
+        assert np.linalg.norm(tr.omega, axis=1).max() < 1.3 * peak * (1.0 + abs(degrees_more) / degrees)
+        assert np.linalg.norm(quat.error(goal, quat.same_hemisphere(tr.q[-1], goal))) < 1e-4
+    saved = qdmp.io.from_dict(qdmp.io.to_dict(dmp))
+    assert np.array_equal(saved.model.path_turn, model.path_turn) and saved.model.turns_in_path
+
+
+def test_a_wobbling_screw_swept_to_a_new_goal_gives_rates_that_are_its_derivatives():
+    t, q = wobbly_screw(540)
+    dmp = qdmp.OrientationDMP(150).fit(t, q)
+    goal = quat.mul(quat.exp(0.5 * 0.8 * np.array([1.0, 0.0, 0.0])), q[-1])
+    dt = 1e-4
+    tr = dmp.rollout(dt=dt, goal=goal)
+    omega = quat.error(tr.q[2:], tr.q[:-2]) / (2 * dt)
+    assert np.abs(omega - tr.omega[1:-1]).max() < 1e-4 * (1.0 + np.abs(tr.omega).max())
+    domega = (tr.omega[2:] - tr.omega[:-2]) / (2 * dt)
+    assert np.abs(domega - tr.domega[1:-1]).max() < 1e-3 * (1.0 + np.abs(tr.domega).max())
+
+
+def test_a_format_6_model_of_a_wobbling_screw_loads_as_it_ran():
+    """Format 6 had no path_turn: such a file loads with path_turn = e0, so its runs are those qdmp 0.4.0 made."""
+    t, q = wobbly_screw(720)
+    d = qdmp.io.to_dict(qdmp.OrientationDMP(60).fit(t, q))
+    assert d["version"] == 7 and len(d["path_turn"]) == 3
+    old = {key: value for key, value in d.items() if key != "path_turn"}
+    old["version"] = 6
+    loaded = qdmp.io.from_dict(old)
+    assert np.array_equal(loaded.model.path_turn, loaded.model.e0) and not loaded.model.turns_in_path
+    with pytest.raises(ValueError, match=r"field 'path_turn' is not a field of format version 6"):
+        qdmp.io.from_dict({**old, "path_turn": d["path_turn"]})
+
+
+def test_ude_refuses_a_wobbling_screw_past_a_full_turn_along_its_path():
+    t, q = wobbly_screw(365)
+    with pytest.raises(ValueError, match=r"^q: turns .* along its path.*formulation='error'"):
+        qdmp.OrientationDMP(50, formulation="ude").fit(t, q)
+
+
+def test_a_cartesian_dmp_sweeps_the_goal_of_its_wobbling_screw():
+    t, q = wobbly_screw(720)
+    y = np.outer(t / t[-1], [0.2, 0.0, -0.1])
+    dmp = qdmp.CartesianDMP(150).fit(t, y, q)
+    tr = dmp.rollout(q_goal=q[0])
+    assert path_length(tr) == pytest.approx(4.0 * np.pi, rel=0.06)
+    assert np.abs(tr.y[-1] - y[-1]).max() < 1e-3

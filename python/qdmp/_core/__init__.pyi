@@ -318,7 +318,7 @@ class Modulation:
     def stop_gain(self) -> float:
         ...
 class FitOptions:
-    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05, ude_max_amplification: typing.SupportsFloat | typing.SupportsIndex = 50.0) -> None:
+    def __init__(self, regression: Regression = ..., ridge: typing.SupportsFloat | typing.SupportsIndex = 1e-09, scaling_atol: typing.SupportsFloat | typing.SupportsIndex = 0.001, scaling_rtol: typing.SupportsFloat | typing.SupportsIndex = 0.05, ude_max_amplification: typing.SupportsFloat | typing.SupportsIndex = 50.0, ude_max_deviation: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
         ...
     @property
     def regression(self) -> Regression:
@@ -334,6 +334,9 @@ class FitOptions:
         ...
     @property
     def ude_max_amplification(self) -> float:
+        ...
+    @property
+    def ude_max_deviation(self) -> float:
         ...
 class Obstacle:
     def __init__(self, center: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radii: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = ..., exponents: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = ..., orientation: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"] = ..., margin: typing.SupportsFloat | typing.SupportsIndex = 0.01, reach: typing.SupportsFloat | typing.SupportsIndex = 0.1, gain: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
@@ -587,6 +590,11 @@ class OrientationModel:
     def omega0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
     @property
+    def path_turn(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        The demo's rotation summed along its path, sum 2 log(q[k+1] conj(q[k])) (base frame): its turns as the path makes them.
+        """
+    @property
     def q0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
         ...
     @property
@@ -595,6 +603,11 @@ class OrientationModel:
     @property
     def tau(self) -> float:
         ...
+    @property
+    def turns_in_path(self) -> bool:
+        """
+        Whether the demo's whole turns are in its path but not in e0 (a screw whose axis wobbles): then a new start or goal sweeps the goal instead of scaling by S_g.
+        """
     @property
     def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         ...
@@ -1279,7 +1292,7 @@ MAX_ROLLOUT_SAMPLES: int = 10000000
 MIN_DEMO_SAMPLES: int = 3
 MIN_PERIOD: float = 0.001
 MODEL_FORMAT: str = 'qdmp-model'
-MODEL_FORMAT_VERSION: int = 6
+MODEL_FORMAT_VERSION: int = 7
 RHYTHMIC_ALPHA_Z: float = 10.0
 RHYTHMIC_ROLLOUT_CYCLES: float = 5.0
-__version__: str = '0.4.0'
+__version__: str = '0.4.1'

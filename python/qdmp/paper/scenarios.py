@@ -123,9 +123,11 @@ def _omega_of(error_trajectory: np.ndarray, dt: float) -> np.ndarray:
 
 def _study_dmp(formulation: str, gains: Dict[str, Any], t: np.ndarray, q: np.ndarray) -> OrientationDMP:
     """A DMP of the study fitted on (t, q). The study shows how each formulation
-    behaves, (8) where it is unstable too: the fit skips the check that refuses
-    such a demo for use (OrientationDMP.fit's ude_max_amplification)."""
-    return OrientationDMP(formulation=formulation, **gains).fit(t, q, ude_max_amplification=float("inf"))
+    behaves, (8) where it is unstable too: the fit skips the checks that refuse
+    such a demo for use (OrientationDMP.fit's ude_max_amplification and
+    ude_max_deviation)."""
+    return OrientationDMP(formulation=formulation, **gains).fit(t, q, ude_max_amplification=float("inf"),
+                                                                 ude_max_deviation=float("inf"))
 
 
 def case1(ctx: Context) -> Outcome:

@@ -111,7 +111,8 @@ def _fit(formulation: str, alpha_z: float, t: np.ndarray, q: np.ndarray) -> Opti
     stability check is off: the sweep shows (8) where it is unstable too."""
     try:
         return OrientationDMP(n_kernels=N_KERNELS, alpha_z=alpha_z, beta_z=alpha_z / 4.0, alpha_x=DEFAULT_ALPHA_X,
-                              formulation=formulation).fit(t, q, ude_max_amplification=float("inf"))
+                              formulation=formulation).fit(t, q, ude_max_amplification=float("inf"),
+                                                               ude_max_deviation=float("inf"))
     except ValueError as exc:
         if "full turn" in str(exc):
             return None

@@ -137,6 +137,16 @@ inline Vec3Stack angular_velocity(const Eigen::VectorXd& t, const QuatStack& q) 
   return omega;
 }
 
+// The rotation of sampled unit quaternions (sign-continuous) summed along
+// their path, base frame: sum of 2 log(q_{k+1} conj(q_k)). For a screw it is
+// n 2 pi about the axis after n turns, also where the axis wobbles and e_Q,
+// read from the start and goal alone, keeps fewer turns.
+inline Vec3 path_turn(const QuatStack& q) {
+  Vec3 sum = Vec3::Zero();
+  for (Eigen::Index k = 0; k + 1 < q.rows(); ++k) sum += quat::error(q.row(k + 1).transpose(), q.row(k).transpose());
+  return sum;
+}
+
 // Normalised, sign-continuous copy of demo quaternions; throws on a row that
 // is not finite or whose norm is farther than kUnitNormTolerance from 1.
 inline QuatStack checked_quaternions(const QuatStack& q, Eigen::Index rows, const char* argument) {

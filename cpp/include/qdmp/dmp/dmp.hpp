@@ -11,7 +11,8 @@
 //   start(start, tau, s)          begin a run in s (all checks before any change)
 //   set_goal(goal, filter_gain, s)   at once (0) or through the goal filter (25)
 //   check(input)                  throws InvalidArgument on a bad input
-//   derivative(s, x, tau, modulation, input, out)   ds/dt at phase x
+//   derivative(s, x, timing, modulation, input, out)   ds/dt at phase x, the stage's
+//                                 tau and phase rate
 //   project(s)                    after each step (integrator.hpp)
 //   distance2(s, input, modulation)  squared robot-to-DMP distance for (26)/(27)
 //   distance2_rate(input, modulation, sample)   its rate at the sample, the robot held
@@ -440,7 +441,7 @@ class DMP {
                   ? plain_timing_
                   : modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(system_part(s), in, modulation_));
     const double x = phase_of(s[s.size() - 1]);
-    system_.derivative(system_part(s), x, timing_.tau, modulation_, in, system_part(out));
+    system_.derivative(system_part(s), x, timing_, modulation_, in, system_part(out));
     limited_ = false;
     if (limits_on_) limit(s, x, in, out);
     if constexpr (System::kPeriodic)
@@ -460,7 +461,7 @@ class DMP {
     timing_.phase_rate *= timing_.tau / tau;
     timing_.tau = tau;
     limited_ = true;
-    system_.derivative(system_part(s), x, tau, modulation_, in, system_part(out));
+    system_.derivative(system_part(s), x, timing_, modulation_, in, system_part(out));
   }
 
   // d tau / dt of the limits along the flow, from a probe a little along it;

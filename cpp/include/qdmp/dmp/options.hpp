@@ -97,12 +97,21 @@ struct FitOptions {
   // refuses a demo held 190 or 200 degrees from its goal with 1 mrad of noise
   // (122- and 429-fold; Ude left them by 1.3 and 2.0 rad).
   double ude_max_amplification = 50.0;
+  // Ude's formulation only: its fit also runs the model from each demo's
+  // start to its goal, in the demo's time, and refuses a demo that run leaves
+  // by more than this (rad; infinity turns the check off). The run shows
+  // what the amplification only predicts: the recording's own noise grown
+  // along the path. The default accepts the embedded demo (left by 0.36 rad,
+  // the paper's own case) and refuses a demo held 180 degrees from its goal
+  // with 1 mrad of noise (amplified 37-fold, left by 0.62 rad).
+  double ude_max_deviation = 0.5;
 
   void validate() const {
     require(std::isfinite(ridge) && ridge >= 0.0, "ridge", "must be a finite number >= 0");
     require(std::isfinite(scaling_atol) && scaling_atol >= 0.0, "scaling_atol", "must be a finite number >= 0");
     require(std::isfinite(scaling_rtol) && scaling_rtol >= 0.0, "scaling_rtol", "must be a finite number >= 0");
     require(ude_max_amplification >= 1.0, "ude_max_amplification", "must be >= 1 (infinity: no check)");
+    require(ude_max_deviation > 0.0, "ude_max_deviation", "must be a number of radians > 0 (infinity: no check)");
   }
 };
 

@@ -20,6 +20,7 @@
 #include "qdmp/dmp/basis.hpp"
 #include "qdmp/dmp/demo_samples.hpp"
 #include "qdmp/dmp/forcing_table.hpp"
+#include "qdmp/dmp/goal_sweep.hpp"
 #include "qdmp/dmp/dmp.hpp"
 #include "qdmp/dmp/learning.hpp"
 #include "qdmp/limits.hpp"
@@ -45,6 +46,17 @@ constexpr double kTurnShellBand = 0.1;
 constexpr double kFullTurnTolerance = 1e-6;
 // How far exp(-e0 / 2) * goal of a restored model may lie from its q0.
 constexpr double kStartErrorTolerance = 1e-6;
+// The largest angle between a demo's e0 and the turn summed along its path
+// for e0 to hold the path's turns (with as many whole turns): a screw about
+// a fixed axis that sways 0.3 rad is 3-10 degrees off (the sum of the
+// intervals' rotations is not the log of their product); one whose axis
+// wobbles by degrees, 90 degrees or whole turns.
+constexpr double kPathTurnAngle = 0.25 * kPi;
+// A sweep of the goal through less than this is none: the goal is where it
+// is asked to be (rad).
+constexpr double kSweepTolerance = 1e-12;
+// The most steps of the run Ude's fit checks its demo with.
+constexpr double kUdeRunSteps = 1e5;
 
 // One demonstration: t (N), q (N, 4) [w, x, y, z]; base-frame omega and
 // domega (N, 3), estimated from q when absent.
@@ -69,8 +81,21 @@ struct OrientationModel {
   // The demo's e_Q at its start, unwrapped: 2 log(goal conj(q0)) plus its
   // whole turns (|e0| may pass 2 pi in the error formulation).
   Vec3 e0 = Vec3::Zero();
+  // The demo's rotation summed along its path (demo_samples.hpp path_turn):
+  // its turns as the path makes them.
+  Vec3 path_turn = Vec3::Zero();
 
   bool trained() const { return weights.rows() == n_kernels && weights.cols() == 3; }
+  // Whether the demo's whole turns are in its path but not in e0: a screw
+  // recorded by hand, whose axis wobbles, passes near -Qg off the turn
+  // shell, and its e_Q, unwrapped sample by sample, turns back there. Such an
+  // e_Q path is not a copy of e0 that S_g could scale: a new start or goal
+  // sweeps the goal instead (OrientationSystem::start).
+  bool turns_in_path() const {
+    const double turns = quat::whole_turns(path_turn.norm());
+    if (formulation != Formulation::Error || turns == 0.0) return false;
+    return quat::whole_turns(e0.norm()) != turns || e0.dot(path_turn) < std::cos(kPathTurnAngle) * e0.norm() * path_turn.norm();
+  }
 };
 
 // Optional per-step inputs. Null pointers are absent terms: without q_robot
@@ -287,8 +312,12 @@ class OrientationSystem
     m.q0 = first.q0;
     m.goal = first.goal;
     m.e0 = first.e0;
+    m.path_turn = first.path_turn;
     m.omega0 = first.omega0;
     commit(m);
+    if (ude() && std::isfinite(options.ude_max_deviation))
+      for (size_t i = 0; i < demos.size(); ++i)
+        for_demo(i, demos.size(), [&] { return check_ude_run(demos[i], starts[i], options.ude_max_deviation); });
   }
 
   // Restores a trained model (as saved); throws on an inconsistent one.
@@ -300,6 +329,7 @@ class OrientationSystem
     checked.goal = quat::checked_unit(m.goal, "goal");
     require_all_bounded(m.omega0, "omega0");
     require_all_finite(m.e0, "e0");
+    require_all_bounded(m.path_turn, "path_turn");
     if (!((quat::from_error(checked.goal, m.e0) - checked.q0).norm() <= kStartErrorTolerance))
       fail("e0", "does not turn goal into q0 (exp(-e0 / 2) * goal must equal q0)");
     if (m.formulation == Formulation::Ude && !(m.e0.norm() < 2.0 * kPi - kFullTurnTolerance))
@@ -328,15 +358,27 @@ class OrientationSystem
   // moved to the trained start's hemisphere. A new start or goal is reached
   // by the turn quat::lift_toward_goal picks (the demo's whole turns and the
   // goal's rotation, never an extra turn); with align_goal false, by the lift
-  // of the goal as given nearest the demo's turns. Every check comes before
-  // any change.
+  // of the goal as given nearest the demo's turns. A demo whose turns are in
+  // its path (OrientationModel::turns_in_path) runs its own e_Q path instead,
+  // from its goal carried to the new start, exp(e0 / 2) q0, which sweeps to
+  // the new goal (sweep_toward) with the run's progress. Every check comes
+  // before any change.
   template <class State>
   void start(const OrientationStart& start, double tau, State&& s) {
     require_trained();
     const Quat q0 = start.q0 ? quat::same_hemisphere(quat::checked_unit(*start.q0, "q0"), model_.q0) : model_.q0;
     Quat goal = start.goal ? quat::checked_unit(*start.goal, "goal") : model_.goal;
     Vec3 e0 = model_.e0;
-    if (start.goal || start.q0) {
+    Quat goal_base = goal;
+    Vec3 sweep = Vec3::Zero();
+    if ((start.goal || start.q0) && turns_in_path_) {
+      goal_base = (q0.array() == model_.q0.array()).all() ? model_.goal : Quat(quat::mul(quat::exp(0.5 * e0), q0));
+      sweep = sweep_toward(goal, goal_base, model_.path_turn, start.align_goal);
+      goal = quat::same_hemisphere(goal, quat::mul(quat::exp(0.5 * sweep), goal_base));
+      require(sweep.isZero(0.0) || via_.points().empty(), "via_points",
+              "cannot be planned for a run that sweeps its goal (a demo whose turns are in its path, to a new start "
+              "or goal): set_via_points([]) first, or run from the trained start to the trained goal");
+    } else if (start.goal || start.q0) {
       if (start.align_goal) {
         const quat::GoalLift lift = lifted(goal, q0);
         goal = lift.goal;
@@ -344,6 +386,7 @@ class OrientationSystem
       } else {
         e0 = start_error(goal, q0);
       }
+      goal_base = goal;
     }
     Vec3 omega0 = Vec3::Zero();
     if (start.omega0) {
@@ -359,7 +402,7 @@ class OrientationSystem
     Vec3 z = Vec3::Zero();
     if (!ude() && !omega0.isZero(0.0)) {
       // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
-      z = tau * quat::edot_at(e0, goal, q0, omega0);
+      z = tau * quat::edot_at(e0, goal_base, q0, omega0);
       require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
     }
     align_goal_ = start.align_goal;
@@ -367,12 +410,16 @@ class OrientationSystem
     goal_target_ = goal;
     cones_.aim(goal);
     filter_gain_ = 0.0;
+    sweep_ = GoalSweep{sweep};
+    sweeping_ = sweep.norm() > kSweepTolerance;
+    if (!sweeping_) goal_base = goal;
+    sweep_velocity_.setZero();
     e0_ = e0;
     scale_ = scale_toward(e0_);
     memo_.rewind();
     velocity_ = ude() ? omega0 : Vec3(z / tau);
     base_ = q0;
-    goal_base_ = goal;
+    goal_base_ = goal_base;
     rebase();
     s.setZero();
     if (ude()) {
@@ -418,6 +465,9 @@ class OrientationSystem
   Eigen::MatrixXd via_change(const std::vector<ViaPoint>& points, const std::vector<size_t>& index, double tau,
                              double x, const State& s) const {
     if (points.empty()) return {};
+    require(!sweeping_, "via_points",
+            "cannot be planned while the run sweeps its goal (a demo whose turns are in its path, to a new start "
+            "or goal): set them once it has arrived");
     require(!goal_moves(), "via_points",
             "cannot be planned while the goal filter moves the goal: set them once it has arrived");
     return plan_via_points(points, index, tau, x, basis_, model_.gains, model_.gate, model_.weights,
@@ -436,14 +486,12 @@ class OrientationSystem
 
   // S_g of section 2 for a run from the trained start to `goal` (reached as
   // start() reaches it): per component e'_0,k / e_0,k, and unscaled_factor
-  // for a component the degenerate-scaling policy leaves unscaled (options.hpp).
+  // for a component the degenerate-scaling policy leaves unscaled (options.hpp);
+  // 1 for a demo whose turns are in its path (its runs sweep the goal instead).
   Vec3 goal_scale(const Quat& goal_in) const {
     require_trained();
     const Quat goal = quat::checked_unit(goal_in, "goal");
-    Vec3 trained, scaled;
-    scaling_factors(model_.e0, model_.e0, model_.scaled, trained);
-    scaling_factors(lifted(goal, model_.q0).error, model_.e0, model_.scaled, scaled);
-    return scaled.cwiseQuotient(trained);
+    return scale_toward(lifted(goal, model_.q0).error).cwiseQuotient(scale_toward(model_.e0));
   }
 
   // The demo's initial angular velocity for a run with start error e0 and
@@ -453,10 +501,7 @@ class OrientationSystem
   Vec3 scaled_demo_velocity(const Vec3& e0, double tau) const {
     if (model_.omega0.isZero(0.0)) return Vec3::Zero();
     const Vec3 edot_demo = quat::edot_at(model_.e0, model_.goal, model_.q0, model_.omega0);
-    Vec3 trained, scaled;
-    scaling_factors(model_.e0, model_.e0, model_.scaled, trained);
-    scaling_factors(e0, model_.e0, model_.scaled, scaled);
-    const Vec3 edot = scaled.cwiseQuotient(trained).cwiseProduct(edot_demo) * (model_.tau / tau);
+    const Vec3 edot = scale_toward(e0).cwiseQuotient(scale_toward(model_.e0)).cwiseProduct(edot_demo) * (model_.tau / tau);
     const Vec3 omega = quat::omega_from_edot(e0, edot);
     return omega.allFinite() ? omega : Vec3::Zero();
   }
@@ -469,14 +514,29 @@ class OrientationSystem
   // its turns.
   // At once, Q and omega stay as they are: the error formulation re-expresses
   // e_Q and z = tau de_Q/dt - e_C in the new goal (Ude's eta = tau omega is
-  // kept as it is).
+  // kept as it is). A sweep in progress ends where it is (end_sweep). A
+  // demo whose turns are in its path sweeps its goal through the filter's
+  // change instead (GoalSweep::Law::Settling): the goal filter (25) holds Q
+  // while e_Q follows the goal, which near the turn shells swings e_Q fast.
+  // (Not once the run's phase nears its floor, where the sweep's progress
+  // would stop: there the run is at its goal, far from the shells.)
   template <class State>
   void set_goal(const Quat& goal_in, double filter_gain, State&& s) {
     Quat goal = quat::checked_unit(goal_in, "goal");
     if (align_goal_) goal = quat::same_hemisphere(goal, goal_base_);
     if (!cones_.empty()) cones_.check_goal(goal);
+    if (sweeping_) end_sweep(s);
     goal_target_ = goal;
     cones_.aim(goal);
+    const double progress = progress_of(last_x_);
+    if (turns_in_path_ && filter_gain > 0.0 && progress + GoalSweep::kSettled / (filter_gain * tau_) < progress_of(kPhaseFloor)) {
+      // The filter's pace, from rest, carrying Q (GoalSweep::Law::Settling).
+      const Vec3 turn = quat::error(goal, goal_base_);
+      sweep_ = GoalSweep{turn, GoalSweep::Law::Settling, progress, filter_gain * tau_};
+      sweeping_ = turn.norm() > kSweepTolerance;
+      if (!sweeping_) goal_target_ = goal_base_;
+      return;
+    }
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0)
       move_goal_to(goal, s);
@@ -484,18 +544,19 @@ class OrientationSystem
       goal_offset_ = quat::error(goal, goal_base_);
   }
 
-  // ds/dt at s, phase x, this stage's tau: [dp/dt, dv/dt, du_g/dt]. While
-  // the goal filter moves the goal, the goal turns with (25), omega_g =
-  // alpha_g 2 log(Qg_new conj(Qg)) (about a fixed axis: the goal's chart
-  // rate is omega_g itself), S_g follows it, and the error formulation's e_Q
-  // follows the goal at the held Q (left_jacobian_inverse), so that omega
-  // stays continuous.
+  // ds/dt at s, phase x, this stage's tau and phase rate: [dp/dt, dv/dt,
+  // du_g/dt]. While the goal filter moves the goal, the goal turns with (25),
+  // omega_g = alpha_g 2 log(Qg_new conj(Qg)) (about a fixed axis: the goal's
+  // chart rate is omega_g itself), S_g follows it, and the error
+  // formulation's e_Q follows the goal at the held Q (left_jacobian_inverse),
+  // so that omega stays continuous. While a run sweeps its goal (start()),
+  // the goal turns with sweep_rate() and carries Q: e_Q keeps the demo's path.
   template <class State, class Out>
-  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out&& out) {
     if (ude())
-      derivative_of<UdeEquations>(s, x, tau, m, in, out);
+      derivative_of<UdeEquations>(s, x, timing, m, in, out);
     else
-      derivative_of<ErrorEquations>(s, x, tau, m, in, out);
+      derivative_of<ErrorEquations>(s, x, timing, m, in, out);
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
@@ -507,10 +568,13 @@ class OrientationSystem
 
   // After a step: the charts re-centred; the goal filter's S_g and start
   // error follow the goal, and within 1e-12 rad of its target the goal is
-  // set to it and the filter ends.
+  // set to it and the filter ends; a sweep ends once its progress is whole.
   template <class State>
   void project(State&& s) {
-    if (goal_moves()) follow_goal(s);
+    if (sweeping_)
+      sweep_on(s);
+    else if (goal_moves())
+      follow_goal(s);
     if (ude()) {
       base_ = quat::renormalized(UdeEquations::orientation(s.template head<3>(), base_));
       s.template head<3>().setZero();
@@ -546,7 +610,10 @@ class OrientationSystem
         out.omega = motion_.omega;
         out.domega = motion_.domega;
       }
-      if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
+      if (sweeping_)
+        add_sweep(k.template tail<3>(), goal, out);
+      else if (goal_moves())
+        out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
     }
   }
 
@@ -560,7 +627,7 @@ class OrientationSystem
     return std::isfinite(s.q.sum() + s.omega.sum() + s.domega.sum());
   }
 
-  bool goal_moves() const { return filter_gain_ > 0.0; }
+  bool goal_moves() const { return filter_gain_ > 0.0 || sweeping_; }
 
   // The fastest rate of the system (1/s), for the substep rule.
   double fastest_rate(double tau, const Modulation& m, const OrientationInput& in) const {
@@ -568,7 +635,8 @@ class OrientationSystem
     // A cone's rate at the last derivative, in units of the accuracy rule's
     // step ratio (as an obstacle's, PositionSystem::fastest_rate).
     const double cone = cone_rate_ * (kMaxStepRatio / kBarrierStepRatio);
-    return std::max(std::max({model_.gains.stiffest_rate(), coupling, cone}) / tau, filter_gain_);
+    const double sweep = sweeping_ ? sweep_.rate(sweep_pace_) : 0.0;
+    return std::max({std::max({model_.gains.stiffest_rate(), coupling, cone}) / tau, filter_gain_, sweep});
   }
 
   // The cones of the run (shaping.hpp): replaced at once; the current
@@ -588,9 +656,11 @@ class OrientationSystem
   // The tau at which |omega| keeps its limit, from the last derivative at
   // tau (shaping.hpp; omega scales with tau / tau').
   template <class State, class Tangent>
-  double limited_tau(const State& s, const Tangent&, double tau, const MotionLimits& limits) const {
+  double limited_tau(const State& s, const Tangent& k, double tau, const MotionLimits& limits) const {
     if (!std::isfinite(limits.max_angular_velocity)) return 0.0;
-    const Vec3 omega = ude() ? velocity_ : quat::omega_from_edot(s.template head<3>(), velocity_);
+    const Vec3 e = s.template head<3>();
+    Vec3 omega = ude() ? velocity_ : quat::omega_from_edot(e, velocity_);
+    if (sweeping_) omega += quat::to_rotation_matrix(quat::exp(-0.5 * e)) * Vec3(k.template tail<3>());
     return tau_for_velocity(omega.norm(), tau, limits.max_angular_velocity);
   }
 
@@ -628,16 +698,18 @@ class OrientationSystem
 
   // derivative() in one formulation.
   template <class Equations, class State, class Out>
-  EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, double tau, const Modulation& m, const OrientationInput& in, Out& out) {
+  EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out& out) {
+    const double tau = timing.tau;
     const bool moving = goal_moves();
     const Quat goal = moving ? goal_of(s) : goal_base_;
+    last_x_ = x;
     OrientationTerms t;
     t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
     t.beta_z = model_.gains.beta_z;
     t.inv_tau = 1.0 / tau;
     t.goal = &goal;
     const Vec3& f = memo_.at(forcing_, x);
-    if (moving)
+    if (moving && !sweeping_)
       t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
     else
       t.push = scale_.cwiseProduct(f);
@@ -659,6 +731,10 @@ class OrientationSystem
     if (t.q_robot) q_robot_ = *t.q_robot;
     if (!moving) {
       out.template tail<3>().setZero();
+      return;
+    }
+    if (sweeping_) {
+      out.template tail<3>() = sweep_rate(x, timing);
       return;
     }
     // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)) = alpha_g (goal_offset - u_g),
@@ -701,6 +777,57 @@ class OrientationSystem
     scale_ = scale_toward(e0_);
   }
 
+  // The run's progress p = ln(1/x) / alpha_x at phase x (GoalSweep).
+  double progress_of(double x) const { return std::log(1.0 / x) / model_.gains.alpha_x; }
+
+  // The goal's rate while the run sweeps it: sigma'(p) dp/dt times the turn
+  // (GoalSweep), dp/dt = the phase's rate / alpha_x.
+  Vec3 sweep_rate(double x, const Timing& timing) {
+    sweep_progress_ = progress_of(x);
+    sweep_pace_ = timing.phase_rate / model_.gains.alpha_x;
+    sweep_velocity_ = (sweep_.pace(sweep_progress_).first * sweep_pace_) * sweep_.turn;
+    return sweep_velocity_;
+  }
+
+  // The sample of a sweeping run, Q = A G with A = exp(-e_Q / 2) and the goal
+  // G turning with omega_g (base frame): omega = omega_A + R_A omega_g and
+  // domega = domega_A + R_A domega_g + omega_A x R_A omega_g, domega_g =
+  // sigma''(p) (dp/dt)^2 times the sweep. Under phase stopping (26) the
+  // change of dp/dt itself is left out (it moves with the robot's lag).
+  void add_sweep(const Vec3& goal_rate, const Quat& goal, OrientationState& out) const {
+    const Mat3 carry = quat::to_rotation_matrix(quat::mul(out.q, quat::conj(goal)));
+    const Vec3 carried = carry * goal_rate;
+    const double bend = sweep_.pace(sweep_progress_).second * sweep_pace_ * sweep_pace_;
+    out.domega += carry * Vec3(bend * sweep_.turn) + out.omega.cross(carried);
+    out.omega += carried;
+  }
+
+  // The swept goal re-centred after a step (project); the sweep ends at the
+  // target once its progress is whole.
+  template <class State>
+  void sweep_on(State&& s) {
+    goal_base_ = quat::renormalized(goal_of(s));
+    s.template tail<3>().setZero();
+    if (!sweep_.done(sweep_progress_)) return;
+    goal_base_ = goal_target_;
+    sweeping_ = false;
+  }
+
+  // Ends a sweep where it is (set_goal): the goal stays where it has turned
+  // to and z takes over its turning, so that omega is kept.
+  template <class State>
+  void end_sweep(State&& s) {
+    const Quat goal = quat::renormalized(goal_of(s));
+    const Vec3 e = s.template head<3>();
+    const Quat q = ErrorEquations::orientation(e, goal);
+    const Vec3 omega = quat::omega_from_edot(e, velocity_) +
+                       quat::to_rotation_matrix(quat::mul(q, quat::conj(goal))) * sweep_velocity_;
+    goal_base_ = goal;
+    s.template tail<3>().setZero();
+    sweeping_ = false;
+    keep_omega(q, omega, s);
+  }
+
   // Ude's goal_in_base_ after a change of either base.
   void rebase() { goal_in_base_ = quat::mul(goal_base_, quat::conj(base_)); }
 
@@ -719,19 +846,26 @@ class OrientationSystem
       rebase();
       return;
     }
-    const Vec3 e = s.template head<3>(), z = s.template segment<3>(3);
+    const Vec3 e = s.template head<3>();
     const Quat q = ErrorEquations::orientation(e, goal_of(s));
     const Vec3 omega = quat::omega_from_edot(e, velocity_);
-    const Vec3 coupling = tau_ * velocity_ - z;  // the e_C of the last derivative()
     goal_base_ = goal;
     s.template tail<3>().setZero();
     // The lifts nearest the old ones: whole turns are kept across the switch.
     e0_ = quat::error_near(goal, q0_, e0_);
     scale_ = scale_toward(e0_);
-    const Vec3 e_new = quat::error_near(goal, q, e);
-    s.template head<3>() = e_new;
+    s.template head<3>() = quat::error_near(goal, q, e);
+    keep_omega(q, omega, s);
+  }
+
+  // z re-expressed after a change of the goal's base (move_goal_to,
+  // end_sweep), so that the run at Q keeps omega: z = tau de_Q/dt - e_C, the
+  // e_C of the last derivative() kept.
+  template <class State>
+  void keep_omega(const Quat& q, const Vec3& omega, State&& s) {
     if (omega.isZero(0.0)) return;
-    const Vec3 z_new = tau_ * quat::edot_at(e_new, goal, q, omega) - coupling;
+    const Vec3 coupling = tau_ * velocity_ - Vec3(s.template segment<3>(3));
+    const Vec3 z_new = tau_ * quat::edot_at(s.template head<3>(), goal_base_, q, omega) - coupling;
     if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
     velocity_ = (Vec3(s.template segment<3>(3)) + coupling) / tau_;
   }
@@ -756,14 +890,17 @@ class OrientationSystem
     return trained ? quat::GoalLift{model_.goal, model_.e0} : lift;
   }
 
+  // The forcing's factors for a run of start error e0: S_g; the trained ones
+  // for a demo whose turns are in its path, whatever the run.
   Vec3 scale_toward(const Vec3& e0) const {
     Vec3 scale;
-    scaling_factors(e0, model_.e0, model_.scaled, scale);
+    scaling_factors(turns_in_path_ ? model_.e0 : e0, model_.e0, model_.scaled, scale);
     return scale;
   }
 
   void commit(const OrientationModel& m) {
     model_ = m;
+    turns_in_path_ = model_.turns_in_path();
     via_.clear();
     forcing_.build(basis_, model_.weights);
     memo_.resize(3);
@@ -773,7 +910,7 @@ class OrientationSystem
   struct DemoStart {
     double tau = 1.0;
     Quat q0, goal;
-    Vec3 e0, omega0;
+    Vec3 e0, path_turn, omega0;
   };
 
   // Refuses a demo along which (8) would amplify a deviation across its path
@@ -793,6 +930,42 @@ class OrientationSystem
                   "(ude_max_amplification = %.3g): it is unstable across the path where |e_Q| exceeds %.2f rad "
                   "with these gains, and this demo's |e_Q| reaches %.2f rad; formulation='error' follows it",
                   std::exp(growth), limit, ude_cross_growth_onset(g.alpha_z, g.beta_z), norm.maxCoeff());
+    fail("q", text);
+  }
+
+  // Refuses a demo that the classic formulation's own run leaves by more
+  // than `limit` rad (FitOptions::ude_max_deviation): the trained model run
+  // from the demo's start (at rest, as a rollout starts) to its goal in its
+  // time (Runge-Kutta
+  // at 1 ms or the demo's sampling, if finer, in at most kUdeRunSteps steps),
+  // compared at each sample.
+  // Returns the largest deviation.
+  double check_ude_run(const OrientationDemo& demo, const DemoStart& where, double limit) const {
+    DMP<OrientationSystem> run(model_.n_kernels, model_.gains, model_.formulation, model_.gate);
+    run.set_model(model_);
+    OrientationStart start;
+    start.q0 = where.q0;
+    start.goal = where.goal;
+    start.tau = where.tau;
+    const Eigen::Index n = demo.t.size();
+    const double dt = std::max(std::min(1e-3, where.tau / static_cast<double>(n - 1)), where.tau / kUdeRunSteps);
+    const OrientationTrajectory tr = run.rollout(dt, where.tau, start);
+    const QuatStack q = checked_quaternions(demo.q, n, "q");
+    double worst = 0.0, when = 0.0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double s = demo.t[k] - demo.t[0];
+      const Eigen::Index i = std::min<Eigen::Index>(tr.t.size() - 1, std::lround(s / dt));
+      const Quat a = tr.q.row(i).transpose(), b = q.row(k).transpose();
+      const double deviation = quat::error(quat::same_hemisphere(a, b), b).norm();
+      if (deviation > worst) worst = deviation, when = s;
+    }
+    if (worst <= limit) return worst;
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "the classic formulation (8) leaves this demo by %.3g rad at t = %.3g s (ude_max_deviation = %.3g "
+                  "rad): run from the demo's start to its goal, (8) does not follow it (the recording's deviations "
+                  "grow across its path where |e_Q| is large); formulation='error' follows it",
+                  worst, when, limit);
     fail("q", text);
   }
 
@@ -822,13 +995,15 @@ class OrientationSystem
     const Quat goal = q.row(n - 1).transpose();
     const Gains& g = model_.gains;
     const Vec3Stack e = unwrapped_errors(goal, q);
+    const Vec3 turned = path_turn(q);
     if (model_.formulation == Formulation::Ude) {
       const Eigen::VectorXd norm = e.rowwise().norm();
-      const double turn = norm.maxCoeff();
+      const double turn = std::max(norm.maxCoeff(), turned.norm());
       if (!(turn < 2.0 * kPi - kFullTurnTolerance))
         fail("q", "turns " + number_text(turn) +
-                      " rad relative to its goal: the classic formulation (8) follows less than a full turn, "
-                      "|e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows several turns");
+                      " rad relative to its goal or along its path: the classic formulation (8) follows less than a "
+                      "full turn, |e_Q| < 2 pi (its 2 log(Qg conj(Q)) jumps there); formulation='error' follows "
+                      "several turns");
       check_ude_follows(s, norm, tau, options.ude_max_amplification);
     }
     // Near a shell |e_Q| = 2 pi k the rates of e_Q come from its samples.
@@ -871,6 +1046,7 @@ class OrientationSystem
     where.q0 = q.row(0).transpose();
     where.goal = goal;
     where.e0 = out.displacement;
+    where.path_turn = turned;
     where.omega0 = omega.row(0).transpose();
     return out;
   }
@@ -899,6 +1075,15 @@ class OrientationSystem
   Quat goal_in_base_ = quat::identity();  // Ude's goal_base conj(base) (UdeEquations)
   double filter_gain_ = 0.0;
   Vec3 goal_offset_ = Vec3::Zero();  // the goal filter's turn left from goal_base: 2 log(Qg_new conj(goal_base))
+  // The sweep of the run's goal (start(), set_goal()), whether it is in
+  // progress, and of the last derivative() its progress p, dp/dt and the
+  // goal's rate; the phase of the last derivative().
+  bool turns_in_path_ = false;  // model_.turns_in_path()
+  GoalSweep sweep_;
+  bool sweeping_ = false;
+  double sweep_progress_ = 0.0, sweep_pace_ = 0.0;
+  Vec3 sweep_velocity_ = Vec3::Zero();
+  double last_x_ = 1.0;
   Vec3 e0_ = Vec3::Zero(), scale_ = Vec3::Ones();
   // Of the last derivative(): its tau, and omega (Ude) or de_Q/dt with the
   // goal held (error formulation), for write() and a goal switch.

@@ -326,7 +326,8 @@ class PositionSystem
   // (28) and S_g = g - y0 of the stage's goal; the goal filter's
   // dg/dt = alpha_g (g_new - g). Coefficient-wise: allocates nothing.
   template <class State, class Out>
-  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, double tau, const Modulation& m, const PositionInput& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, const Timing& timing, const Modulation& m, const PositionInput& in, Out&& out) {
+    const double tau = timing.tau;
     const Eigen::Index d = dims();
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;

@@ -364,7 +364,8 @@ class RhythmicPositionSystem
   }
 
   template <class State, class Out>
-  EIGEN_ALWAYS_INLINE void derivative(const State& s, double phi, double tau, const Modulation& m, const PositionInput& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double phi, const Timing& timing, const Modulation& m, const PositionInput& in, Out&& out) {
+    const double tau = timing.tau;
     const Eigen::Index d = dims();
     const Gains& g = model_.gains;
     const double speed = s[4 * d], inv = speed / tau;
@@ -682,7 +683,8 @@ class RhythmicOrientationSystem
   }
 
   template <class State, class Out>
-  EIGEN_ALWAYS_INLINE void derivative(const State& s, double phi, double tau, const Modulation& m, const OrientationInput& in, Out&& out) {
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double phi, const Timing& timing, const Modulation& m, const OrientationInput& in, Out&& out) {
+    const double tau = timing.tau;
     const bool moving = goal_moves();
     const Quat anchor = moving ? anchor_of(s) : anchor_base_;
     const double speed = s[12];

@@ -42,9 +42,9 @@ class SystemProduct {
   }
 
   template <class State, class Input, class Out>
-  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, double tau, const Modulation& m, const Input& in, Out&& out) {
-    first_.derivative(first_part(s), x, tau, m, Product::first_input(in), first_part(out));
-    second_.derivative(second_part(s), x, tau, m, Product::second_input(in), second_part(out));
+  EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, const Timing& timing, const Modulation& m, const Input& in, Out&& out) {
+    first_.derivative(first_part(s), x, timing, m, Product::first_input(in), first_part(out));
+    second_.derivative(second_part(s), x, timing, m, Product::second_input(in), second_part(out));
   }
   template <class State>
   void project(State&& s) {

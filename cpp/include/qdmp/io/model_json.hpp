@@ -2,8 +2,8 @@
 // versioned JSON, read strictly and written atomically. One format for C++
 // and Python (qdmp.save / qdmp.load call these functions).
 //
-// Version 6 (qdmp 0.4 writes it; docs/model-format.md maps each version to the qdmp that wrote it):
-//   {"format": "qdmp-model", "version": 6, "writer": "qdmp 0.4.0", "kind": "position"|"orientation"|"cartesian",
+// Version 7 (qdmp 0.4 writes it; docs/model-format.md maps each version to the qdmp that wrote it):
+//   {"format": "qdmp-model", "version": 7, "writer": "qdmp 0.4.0", "kind": "position"|"orientation"|"cartesian",
 //    "n_kernels", "alpha_z", "beta_z", "alpha_x", "gate": "none"|"phase",
 //    "integrator": "rk4"|"euler",
 //    "stop": null|"phase"|"tau", "stop_gain", "coupling": null|"spatial", "coupling_gain",
@@ -11,7 +11,8 @@
 //    and the trained part(s): {"tau", "y0" | "q0", "goal", "scaled", "weights"} at the top
 //    level (position, orientation) or under "position" and "orientation" (cartesian)}
 // and the demo's initial velocity, "omega0" (orientation) or "yd0" (position),
-// and the orientation's unwrapped start error "e0" (with its whole turns);
+// and the orientation's unwrapped start error "e0" (with its whole turns) and
+// "path_turn", the demo's rotation summed along its path;
 // for the discrete kinds, what of the shaping belongs to the task (shaping.hpp),
 // each only when set: "limits": {"max_velocity", "max_angular_velocity",
 // "max_acceleration", "max_angular_acceleration"} (a number, or null for no limit) and, orientation and cartesian, "cones":
@@ -21,7 +22,7 @@
 // the settings without "alpha_x" and "gate" (their phase is an angle, their linear part always acts), and
 // "period" and the trained part(s) {"anchor", "y0" | "q0", "weights"} at the top level or under "position"
 // and "orientation" (rhythmic_cartesian, with "rotation_weight").
-// Version 5 is the same without "limits" and "cones"; version 4 also without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
+// Version 6 is the same without "path_turn" (then e0); version 5 also without "limits" and "cones"; version 4 also without "writer"; version 3 also without "integrator" (then "rk4", the scheme its
 // writers defaulted to); version 2 (qdmp 0.2) also without "e0" (then 2 log(goal conj(q0)));
 // version 1 (qdmp 0.1) also without "rotation_weight", "omega0" and "yd0"
 // (a demo velocity of zero). Both still load.
@@ -56,7 +57,7 @@
 namespace qdmp {
 
 constexpr const char* kModelFormat = "qdmp-model";
-constexpr int kModelFormatVersion = 6;
+constexpr int kModelFormatVersion = 7;
 
 using AnyDMP = std::variant<PositionDMP, OrientationDMP, CartesianDMP, RhythmicPositionDMP, RhythmicOrientationDMP,
                             RhythmicCartesianDMP>;
@@ -156,8 +157,14 @@ inline Json part_json(const PositionModel& p) {
 
 inline Json part_json(const OrientationModel& o) {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled = o.scaled;
-  return Json{{"tau", o.tau}, {"q0", vector_json(o.q0)}, {"omega0", vector_json(o.omega0)}, {"e0", vector_json(o.e0)},
-              {"goal", vector_json(o.goal)}, {"scaled", scaled_json(scaled)}, {"weights", matrix_json(o.weights)}};
+  return Json{{"tau", o.tau},
+              {"q0", vector_json(o.q0)},
+              {"omega0", vector_json(o.omega0)},
+              {"e0", vector_json(o.e0)},
+              {"path_turn", vector_json(o.path_turn)},
+              {"goal", vector_json(o.goal)},
+              {"scaled", scaled_json(scaled)},
+              {"weights", matrix_json(o.weights)}};
 }
 
 inline Json part_json(const RhythmicPositionModel& p) {
@@ -302,7 +309,8 @@ const std::initializer_list<const char*> kSettingKeys = {"format", "version", "w
                                                          "coupling", "coupling_gain", "integrator"};
 const std::initializer_list<const char*> kShapingKeys = {"limits", "cones"};  // the discrete kinds, version 6 on
 const std::initializer_list<const char*> kPositionKeys = {"tau", "y0", "yd0", "goal", "scaled", "weights"};
-const std::initializer_list<const char*> kOrientationKeys = {"tau", "q0", "omega0", "e0", "goal", "scaled", "weights"};
+const std::initializer_list<const char*> kOrientationKeys = {"tau",  "q0",     "omega0", "e0",
+                                                             "path_turn", "goal", "scaled", "weights"};
 const std::initializer_list<const char*> kRhythmicSettingKeys = {"format", "version", "writer", "kind", "n_kernels",
                                                                  "alpha_z", "beta_z", "stop", "stop_gain", "coupling",
                                                                  "coupling_gain", "integrator"};
@@ -395,6 +403,12 @@ inline OrientationModel read_orientation(const Reader& r, const Settings& s, boo
   } else {
     if (r.has("e0")) r.fail_field("e0", "is not a field of format version " + std::to_string(s.version));
     m.e0 = quat::error(m.goal, m.q0);  // versions 1 and 2: less than a full turn
+  }
+  if (s.version >= 7) {
+    m.path_turn = r.vector("path_turn", 3);
+  } else {
+    if (r.has("path_turn")) r.fail_field("path_turn", "is not a field of format version " + std::to_string(s.version));
+    m.path_turn = m.e0;  // versions 1 to 6: the turns e0 holds
   }
   m.scaled = r.flags("scaled", 3);
   m.weights = r.matrix("weights", s.n_kernels, 3);

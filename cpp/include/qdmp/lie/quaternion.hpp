@@ -299,10 +299,19 @@ struct GoalLift {
 constexpr double kWholeTurnMargin = 0.125;  // of a turn
 constexpr double kTurnBackMargin = 0.25 * kPi;
 
+// The whole turns W of a turn of `turn` rad, counted within kWholeTurnMargin
+// of the next one (rad, a multiple of 2 pi).
+inline double whole_turns(double turn) { return 2.0 * kPi * std::floor(turn / (2.0 * kPi) + kWholeTurnMargin); }
+// The centre T = W + min(turn - W, pi - kTurnBackMargin) of the window
+// (T - pi, T + pi] a new motion's turn is taken from.
+inline double turn_window_centre(double turn) {
+  const double whole = whole_turns(turn);
+  return whole + std::min(turn - whole, kPi - kTurnBackMargin);
+}
+
 inline GoalLift lift_toward_goal(const Quat& goal, const Quat& q, const Vec3& trained, bool within_one_turn) {
   const double turn = trained.norm();
-  const double whole = 2.0 * kPi * std::floor(turn / (2.0 * kPi) + kWholeTurnMargin);
-  const double centre = whole + std::min(turn - whole, kPi - kTurnBackMargin);
+  const double centre = turn_window_centre(turn);
   Quat r = mul(goal, conj(q));
   Quat signed_goal = goal;
   if (r[0] < 0.0) {
