@@ -601,7 +601,11 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
         Motions that turn a full turn or more relative to the goal (screwing,
         valve turning) are followed by the error formulation: e_Q is
         unwrapped past 2 pi along the demo and ``model.e0`` keeps the
-        start's whole turns, which a new goal keeps too. Ude's formulation
+        start's whole turns, which a new goal keeps too. A screw recorded by
+        hand, whose axis wobbles, keeps its turns in its path rather than in
+        e0 (``model.path_turn``, ``model.turns_in_path``): a new start or goal
+        then runs the demo's own e_Q path about a goal that sweeps to the new
+        one (the demo's whole turns and the goal's rotation). Ude's formulation
         cannot follow them and refuses such a demo (docs/conventions.md).
         Nor can it follow a demo whose |e_Q| stays large for long: (8) is
         unstable across its own path above about 2.53 rad (default gains),

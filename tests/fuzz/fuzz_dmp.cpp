@@ -167,6 +167,20 @@ void run_online(Bytes& in) {
   static const Demo demo = kinesthetic_demo(DemoSpec{});
   CartesianDMP dmp(20, Gains{}, in.byte() % 2 ? Formulation::Ude : Formulation::Error);
   dmp.fit(demo.t, demo.y, demo.q);
+  if (in.byte() % 4 == 0) {
+    // A model whose turns are in its path (a whole turn or more along it, not
+    // in e0): a new goal sweeps the goal, and the online inputs act on that.
+    CartesianModel swept = dmp.model();
+    swept.orientation.path_turn = Vec3(in.value(8.0), in.value(8.0), 7.0 + std::abs(in.value(20.0)));
+    CartesianStart start;
+    start.q_goal = quaternion(in, demo.q.row(demo.q.rows() - 1).transpose());
+    try {
+      dmp.set_model(swept);
+      dmp.reset(start);
+    } catch (const InvalidArgument&) {
+      return;
+    }
+  }
   Modulation m;
   m.stop = static_cast<Stop>(in.byte() % 3);
   m.stop_gain = 1.0 + std::abs(in.value(50.0));

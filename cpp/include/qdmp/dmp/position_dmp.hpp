@@ -243,7 +243,7 @@ class PositionSystem
     check_start(start);
     y0_ = start.y0 ? *start.y0 : model_.y0;
     goal_target_ = start.goal ? *start.goal : model_.goal;
-    obstacles_.aim(goal_target_);
+    if (!obstacles_.empty()) obstacles_.aim(goal_target_);  // obstacles are 3-D: a planar goal is no Vec3
     filter_gain_ = 0.0;
     memo_.rewind();
     Eigen::VectorXd yd = Eigen::VectorXd::Zero(dims());
@@ -317,7 +317,7 @@ class PositionSystem
     check_vector(goal, "goal");
     if (!obstacles_.empty()) obstacles_.check_goal(goal);
     goal_target_ = goal;
-    obstacles_.aim(goal_target_);
+    if (!obstacles_.empty()) obstacles_.aim(goal_target_);
     filter_gain_ = filter_gain;
     if (filter_gain == 0.0) s.tail(dims()) = goal;
   }
