@@ -88,6 +88,23 @@ def test_fit_refuses_a_demo_ude_would_leave_unless_told_not_to_check(tmp_path, c
     assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
 
 
+def test_fit_refuses_a_demo_ude_s_own_run_leaves_unless_told_not_to_check(tmp_path, capsys):
+    """Held 180 degrees with 1 mrad of noise: amplified 37-fold (passes that check), left by 0.6 rad."""
+    t = np.linspace(0.0, 1.6, 801)
+    u = np.clip((t - 0.8) / 0.8, 0.0, 1.0)
+    e = np.pi * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))[:, None] * np.array([0.2, -0.3, 1.0]) / np.linalg.norm(
+        [0.2, -0.3, 1.0])
+    e += 1e-3 * np.random.default_rng(3).normal(size=e.shape)
+    q = qdmp.quat.exp(-0.5 * e)
+    path, model = tmp_path / "held.csv", tmp_path / "m.json"
+    save_demo(qdmp.data.Demo(t=t, q=q, y=None), path)
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude"]) == 2
+    assert "leaves this demo by" in capsys.readouterr().err
+    assert not model.exists()
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude", "--ude-max-deviation", "inf"]) == 0
+    assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
+
+
 @pytest.mark.parametrize("content", ["", "t,a\n1,2\n", "not,a,demo\n"])
 def test_fit_reports_a_bad_file(tmp_path, capsys, content):
     path = tmp_path / "bad.csv"
