@@ -74,35 +74,35 @@ def test_fit_takes_several_demo_files(tmp_path, small_demo, capsys):
     assert main(["fit", str(paths[0]), str(tmp_path / "c.csv"), "--out", str(model), "--orientation-only"]) == 0
 
 
+def _ude_fit_refuses_unless_unchecked(tmp_path, capsys, t, q, message, option):
+    """qdmp fit --formulation ude refuses the demo with `message` and writes nothing; with `option` inf it fits."""
+    path, model = tmp_path / "demo.csv", tmp_path / "m.json"
+    save_demo(qdmp.data.Demo(t=t, q=q, y=None), path)
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude"]) == 2
+    assert message in capsys.readouterr().err
+    assert not model.exists()
+    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude", option, "inf"]) == 0
+    assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
+
+
 def test_fit_refuses_a_demo_ude_would_leave_unless_told_not_to_check(tmp_path, capsys):
     t = np.linspace(0.0, 1.5, 751)
     u = t / 1.5
     e = np.radians(300) * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))
     q = qdmp.quat.exp(np.outer(-0.5 * e, [0.0, 0.6, 0.8]))
-    path, model = tmp_path / "screw.csv", tmp_path / "m.json"
-    save_demo(qdmp.data.Demo(t=t, q=q, y=None), path)
-    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude"]) == 2
-    assert "would amplify a deviation across its path" in capsys.readouterr().err
-    assert not model.exists()
-    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude", "--ude-max-amplification", "inf"]) == 0
-    assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
+    _ude_fit_refuses_unless_unchecked(tmp_path, capsys, t, q, "would amplify a deviation across its path",
+                                      "--ude-max-amplification")
 
 
 def test_fit_refuses_a_demo_ude_s_own_run_leaves_unless_told_not_to_check(tmp_path, capsys):
     """Held 180 degrees with 1 mrad of noise: amplified 37-fold (passes that check), left by 0.6 rad."""
     t = np.linspace(0.0, 1.6, 801)
     u = np.clip((t - 0.8) / 0.8, 0.0, 1.0)
-    e = np.pi * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))[:, None] * np.array([0.2, -0.3, 1.0]) / np.linalg.norm(
-        [0.2, -0.3, 1.0])
+    axis = np.array([0.2, -0.3, 1.0]) / np.linalg.norm([0.2, -0.3, 1.0])
+    e = np.pi * (1.0 - u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2))[:, None] * axis
     e += 1e-3 * np.random.default_rng(3).normal(size=e.shape)
-    q = qdmp.quat.exp(-0.5 * e)
-    path, model = tmp_path / "held.csv", tmp_path / "m.json"
-    save_demo(qdmp.data.Demo(t=t, q=q, y=None), path)
-    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude"]) == 2
-    assert "leaves this demo by" in capsys.readouterr().err
-    assert not model.exists()
-    assert main(["fit", str(path), "--out", str(model), "--formulation", "ude", "--ude-max-deviation", "inf"]) == 0
-    assert qdmp.load(model).model.formulation == qdmp._core.Formulation.UDE
+    _ude_fit_refuses_unless_unchecked(tmp_path, capsys, t, qdmp.quat.exp(-0.5 * e), "leaves this demo by",
+                                      "--ude-max-deviation")
 
 
 @pytest.mark.parametrize("content", ["", "t,a\n1,2\n", "not,a,demo\n"])
