@@ -373,11 +373,11 @@ TEST(Quaternion, RelationsBetweenErrorRateAndMotion) {
   }
 }
 
-// omega_map_solve (closed form of J_r^-1) inverts omega_map at every angle:
+// edot_at (closed form of J_r^-1) inverts omega_map at every angle:
 // t -> 0, within its gain's table and both sides of its end (t^2 = 24), pi,
 // and past one and two turns up to a hair from the shells 2 pi k, where
 // omega_map is singular.
-TEST(Quaternion, OmegaMapSolveInvertsOmegaMap) {
+TEST(Quaternion, EdotAtInvertsOmegaMap) {
   std::mt19937 rng(11);
   for (double t : {0.0, 1e-9, 1e-4, 0.0999, 0.1, 0.1001, 1.0, 2.0, std::sqrt(24.0) - 1e-9, std::sqrt(24.0) + 1e-9,
                    kPi - 1e-6, kPi, kPi + 0.5, 2 * kPi - 0.3,
@@ -386,11 +386,36 @@ TEST(Quaternion, OmegaMapSolveInvertsOmegaMap) {
       const Vec3 e = t * test::random_vector(rng).normalized(), v = test::random_vector(rng);
       SCOPED_TRACE(::testing::Message() << "|e| = " << t << ", e = " << e.transpose());
       const Mat3 M = quat::omega_map(e);
-      const Vec3 x = quat::omega_map_solve(e, v);
+      const Vec3 x = quat::edot_at(e, v);
       // omega_map's condition number grows as 1 / (distance to the nearest shell).
       const double tolerance = 1e-13 * (1.0 + t) / std::min(quat::turn_shell_distance(e), 1.0);
       EXPECT_MATRIX_NEAR(M * x, v, tolerance * v.norm());
       EXPECT_MATRIX_NEAR(x, Vec3(M.partialPivLu().solve(v)), tolerance * x.norm());
+    }
+  }
+}
+
+// error_rates, the fit's one pass, inverts omega_from_edot and
+// domega_from_eddot at every angle the fit takes them (away from the shells,
+// where the fit takes the samples' differences): t -> 0, where exp's
+// coefficients switch to their closed forms (|e| = 5), pi, past one and two
+// turns; and its gain from exp's coefficients is omega_map_gain.
+TEST(Quaternion, ErrorRatesInvertTheMotionOfTheError) {
+  std::mt19937 rng(12);
+  for (double t : {0.0, 1e-9, 1e-4, 0.5, 1.0, 2.0, kPi, 4.9999999, 5.0, 5.0000001, 2 * kPi - 0.3, 2 * kPi + 0.3,
+                   4 * kPi - 0.5, 4 * kPi + 1.0}) {
+    for (int trial = 0; trial < 4; ++trial) {
+      const Vec3 e = t * test::random_vector(rng).normalized();
+      const Vec3 edot = test::random_vector(rng), eddot = test::random_vector(rng);
+      SCOPED_TRACE(::testing::Message() << "|e| = " << t << ", e = " << e.transpose());
+      const Vec3 omega = quat::omega_from_edot(e, edot), domega = quat::domega_from_eddot(e, edot, eddot);
+      Vec3 edot_back, eddot_back;
+      quat::error_rates(e, omega, domega, edot_back, eddot_back);
+      const double tolerance = 1e-12 * (1.0 + t) / std::min(quat::turn_shell_distance(e), 1.0);
+      EXPECT_MATRIX_NEAR(edot_back, edot, tolerance);
+      EXPECT_MATRIX_NEAR(eddot_back, eddot, tolerance * (1.0 + edot.squaredNorm()));
+      EXPECT_MATRIX_NEAR(edot_back, quat::edot_at(e, omega), tolerance);
+      EXPECT_MATRIX_NEAR(eddot_back, quat::eddot_from_domega(e, edot_back, domega), tolerance);
     }
   }
 }

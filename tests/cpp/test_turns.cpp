@@ -165,9 +165,8 @@ TEST(EdotAt, InvertsOmegaMapBeyondOneTurnAndMatchesFiniteDifferences) {
     for (int i = 0; i < 5; ++i) {
       const Vec3 e = turn * test::random_vector(rng).normalized();
       const Vec3 edot = test::random_vector(rng);
-      const Quat q = quat::from_error(goal, e);
       const Vec3 omega = quat::omega_from_edot(e, edot);
-      EXPECT_MATRIX_NEAR(quat::edot_at(e, goal, q, omega), edot, 1e-8) << "|e| = " << turn;
+      EXPECT_MATRIX_NEAR(quat::edot_at(e, omega), edot, 1e-8) << "|e| = " << turn;
       // omega from finite differences of Q along e + t edot.
       const double h = 1e-6;
       const Quat qp = quat::from_error(goal, e + h * edot), qm = quat::from_error(goal, e - h * edot);

@@ -273,9 +273,10 @@ class ForcingTable {
   const GaussianBasis& basis() const { return basis_; }
   const Weights& weights() const { return weights_; }
 
-  // f(x) (2).
+  // f(x) (2). Inlined into the step: a call would save and restore most
+  // registers; the kernel sums off the table stay calls.
   template <class Out>
-  void forcing(double x, Out& out, ForcingHint& hint) const {
+  EIGEN_ALWAYS_INLINE void forcing(double x, Out& out, ForcingHint& hint) const {
     if (!use_table_) return basis_.forcing_every_kernel(x, weights_, out);
     if (!covers(x)) return basis_.forcing(x, weights_, out, &hint.kernel);
     const double t = locate(x, hint.piece);
@@ -313,11 +314,12 @@ class ForcingTable {
       polynomial<kSlope>(a, t, p, d);
       out = p;
       if (kSlope) rate = d * dt_dx;
-    } else if (dims_ == 3) {
+    } else if (dims_ == 3) {  // element by element: a dynamic copy would call memcpy
       Eigen::Vector3d p, d;
       polynomial<kSlope>(a, t, p, d);
-      out = p;
-      if (kSlope) rate = d * dt_dx;
+      for (int i = 0; i < 3; ++i) out[i] = p[i];
+      if (kSlope)
+        for (int i = 0; i < 3; ++i) rate[i] = d[i] * dt_dx;
     } else {
       polynomial<kSlope>(a, t, out, rate);
       if (kSlope) rate *= dt_dx;

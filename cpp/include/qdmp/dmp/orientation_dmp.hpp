@@ -211,13 +211,13 @@ inline double orientation_distance2_rate(const OrientationInput& in, const Orien
 // Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
 struct UdeEquations {
   static Quat orientation(const Vec3& u, const Quat& base) {
-    return u.isZero(0.0) ? base : Quat(quat::mul(quat::exp(0.5 * u), base));
+    return quat::is_zero(u) ? base : Quat(quat::mul(quat::exp(0.5 * u), base));
   }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
   static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
     const Quat& d = t.goal_in_base;
-    const Vec3 e = 2.0 * quat::log(u.isZero(0.0) ? d : Quat(quat::mul(d, quat::exp(-0.5 * u))));
+    const Vec3 e = 2.0 * quat::log(quat::is_zero(u) ? d : Quat(quat::mul(d, quat::exp(-0.5 * u))));
     out.template segment<3>(3) = (t.pull * (t.beta_z * e - eta) + t.push) * t.inv_tau;  // (8)
     omega = eta;
     if (t.e_c) omega += *t.e_c;
@@ -226,7 +226,7 @@ struct UdeEquations {
       omega += t.coupling_gain * robot_error(*t.q_robot, q);
     }
     omega *= t.inv_tau;
-    if (u.isZero(0.0))
+    if (quat::is_zero(u))
       out.template head<3>() = omega;
     else
       out.template head<3>() = quat::left_jacobian_inverse(u, omega);
@@ -402,7 +402,7 @@ class OrientationSystem
     Vec3 z = Vec3::Zero();
     if (!ude() && !omega0.isZero(0.0)) {
       // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
-      z = tau * quat::edot_at(e0, goal_base, q0, omega0);
+      z = tau * quat::edot_at(e0, omega0);
       require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
     }
     align_goal_ = start.align_goal;
@@ -500,7 +500,7 @@ class OrientationSystem
   // omega at the run's start.
   Vec3 scaled_demo_velocity(const Vec3& e0, double tau) const {
     if (model_.omega0.isZero(0.0)) return Vec3::Zero();
-    const Vec3 edot_demo = quat::edot_at(model_.e0, model_.goal, model_.q0, model_.omega0);
+    const Vec3 edot_demo = quat::edot_at(model_.e0, model_.omega0);
     const Vec3 edot = scale_toward(e0).cwiseQuotient(scale_toward(model_.e0)).cwiseProduct(edot_demo) * (model_.tau / tau);
     const Vec3 omega = quat::omega_from_edot(e0, edot);
     return omega.allFinite() ? omega : Vec3::Zero();
@@ -598,7 +598,8 @@ class OrientationSystem
       }
     } else {
       if (coupling_gain_ != 0.0) rate -= (coupling_gain_ / tau_) * velocity_;  // e_Q,robot held
-      const Quat goal = goal_of(s);
+      const bool moving = goal_moves();
+      const Quat goal = moving ? goal_of(s) : goal_base_;
       const Vec3 e = s.template head<3>();
       if (plain_) {
         out.q = quat::from_error(goal, e);                          // (15)
@@ -612,7 +613,7 @@ class OrientationSystem
       }
       if (sweeping_)
         add_sweep(k.template tail<3>(), goal, out);
-      else if (goal_moves())
+      else if (moving)
         out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
     }
   }
@@ -759,7 +760,7 @@ class OrientationSystem
     if constexpr (std::is_same_v<Equations, UdeEquations>)
       push += torque;
     else
-      push += quat::edot_at(p, goal, q, torque);
+      push += quat::edot_at(p, torque);
   }
 
   // The goal filter's goal re-centred after a step (project).
@@ -825,7 +826,7 @@ class OrientationSystem
     goal_base_ = goal;
     s.template tail<3>().setZero();
     sweeping_ = false;
-    keep_omega(q, omega, s);
+    keep_omega(omega, s);
   }
 
   // Ude's goal_in_base_ after a change of either base.
@@ -855,17 +856,17 @@ class OrientationSystem
     e0_ = quat::error_near(goal, q0_, e0_);
     scale_ = scale_toward(e0_);
     s.template head<3>() = quat::error_near(goal, q, e);
-    keep_omega(q, omega, s);
+    keep_omega(omega, s);
   }
 
   // z re-expressed after a change of the goal's base (move_goal_to,
   // end_sweep), so that the run at Q keeps omega: z = tau de_Q/dt - e_C, the
   // e_C of the last derivative() kept.
   template <class State>
-  void keep_omega(const Quat& q, const Vec3& omega, State&& s) {
+  void keep_omega(const Vec3& omega, State&& s) {
     if (omega.isZero(0.0)) return;
     const Vec3 coupling = tau_ * velocity_ - Vec3(s.template segment<3>(3));
-    const Vec3 z_new = tau_ * quat::edot_at(s.template head<3>(), goal_base_, q, omega) - coupling;
+    const Vec3 z_new = tau_ * quat::edot_at(s.template head<3>(), omega) - coupling;
     if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
     velocity_ = (Vec3(s.template segment<3>(3)) + coupling) / tau_;
   }
@@ -1006,19 +1007,27 @@ class OrientationSystem
                       "several turns");
       check_ude_follows(s, norm, tau, options.ude_max_amplification);
     }
-    // Near a shell |e_Q| = 2 pi k the rates of e_Q come from its samples.
-    Vec3Stack de_sampled, dde_sampled;
-    bool near_shell = false;
-    for (Eigen::Index k = 0; k < n; ++k) near_shell |= quat::turn_shell_distance(e.row(k).transpose()) < kTurnShellBand;
-    if (near_shell) de_sampled = gradient(s, e);
-    Vec3Stack de(n, 3);
-    for (Eigen::Index k = 0; k < n; ++k) {
+    // The error formulation's rates of e_Q, (22) and its derivative; near a
+    // shell |e_Q| = 2 pi k, where (22) is singular, from its samples.
+    Vec3Stack de(n, 3), dde(n, 3);
+    std::vector<Eigen::Index> near_shell;
+    for (Eigen::Index k = 0; k < n && model_.formulation == Formulation::Error; ++k) {
       const Vec3 ek = e.row(k).transpose();
-      de.row(k) = quat::turn_shell_distance(ek) < kTurnShellBand
-                      ? Vec3(de_sampled.row(k).transpose()).transpose()
-                      : quat::edot_at(ek, goal, q.row(k).transpose(), omega.row(k).transpose()).transpose();
+      if (quat::turn_shell_distance(ek) < kTurnShellBand) {
+        near_shell.push_back(k);
+        continue;
+      }
+      Vec3 edot, eddot;
+      quat::error_rates(ek, omega.row(k).transpose(), domega.row(k).transpose(), edot, eddot);
+      de.row(k) = edot.transpose();
+      dde.row(k) = eddot.transpose();
     }
-    if (near_shell) dde_sampled = gradient(s, de);
+    if (!near_shell.empty()) {
+      const Vec3Stack de_sampled = gradient(s, e);
+      for (const Eigen::Index k : near_shell) de.row(k) = de_sampled.row(k);
+      const Vec3Stack dde_sampled = gradient(s, de);
+      for (const Eigen::Index k : near_shell) dde.row(k) = dde_sampled.row(k);
+    }
 
     ForcingTargets out;
     out.x.resize(n);
@@ -1033,10 +1042,8 @@ class OrientationSystem
         f = tau * tau * dwk - gate * g.alpha_z * (g.beta_z * ek - tau * wk);
       } else {
         // corrected (23): F = diag(e0)^-1 (tau^2 d2e + alpha_z (beta_z e + tau de))
-        const Vec3 dek = de.row(k).transpose();
-        const Vec3 dde = quat::turn_shell_distance(ek) < kTurnShellBand ? Vec3(dde_sampled.row(k).transpose())
-                                                                        : quat::eddot_from_domega(ek, dek, dwk);
-        f = tau * tau * dde + gate * g.alpha_z * (g.beta_z * ek + tau * dek);
+        const Vec3 dek = de.row(k).transpose(), ddek = dde.row(k).transpose();
+        f = tau * tau * ddek + gate * g.alpha_z * (g.beta_z * ek + tau * dek);
       }
       out.forcing.row(k) = f.transpose();
     }

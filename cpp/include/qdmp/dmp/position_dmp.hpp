@@ -263,6 +263,7 @@ class PositionSystem
     s.tail(d) = goal_target_;
     via_.apply(via_change(via_.points(), via_.index(), tau, 1.0, s), basis_, model_.weights, forcing_);
     memo_.rewind();
+    hold_goal_scale();
   }
 
   // Via-points (via_points.hpp), of any dimension: the current run passes
@@ -319,7 +320,10 @@ class PositionSystem
     goal_target_ = goal;
     if (!obstacles_.empty()) obstacles_.aim(goal_target_);
     filter_gain_ = filter_gain;
-    if (filter_gain == 0.0) s.tail(dims()) = goal;
+    if (filter_gain == 0.0) {
+      s.tail(dims()) = goal;
+      hold_goal_scale();
+    }
   }
 
   // ds/dt at s, phase x, this stage's tau: (1) with the coupling terms of
@@ -334,10 +338,12 @@ class PositionSystem
     const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = memo_.at(forcing_, x);
     const double pull = gate * g.alpha_z;
-    const double unscaled = mixed_scaling_ ? unscaled_factor(s.tail(d) - y0_, model_.goal - model_.y0, model_.scaled) : 1.0;
+    const bool moving = goal_moves();
+    const double unscaled = moving ? unscaled_toward(s.tail(d)) : 0.0;
     for (Eigen::Index k = 0; k < d; ++k) {
       const double y = s[k], z = s[d + k], goal = s[2 * d + k];
-      out[d + k] = (pull * (g.beta_z * (goal - y) - z) + scale(goal, k, unscaled) * f[k]) * inv_tau;  // (1)
+      const double scale_g = moving ? scale(goal, k, unscaled) : goal_scale_[k];
+      out[d + k] = (pull * (g.beta_z * (goal - y) - z) + scale_g * f[k]) * inv_tau;  // (1)
       out[k] = z * inv_tau;
       out[2 * d + k] = filter_gain_ * (goal_target_[k] - goal);
     }
@@ -370,17 +376,24 @@ class PositionSystem
     if (goal_moves() && (s.tail(dims()) - goal_target_).squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
       s.tail(dims()) = goal_target_;
+      hold_goal_scale();
     }
   }
 
   template <class State, class Tangent>
   void write(const State& s, const Tangent& k, PositionState& out) const {
     const Eigen::Index d = dims();
-    out.y = s.head(d);
-    out.yd = k.head(d);
-    out.ydd = k.segment(d, d) / tau_;
+    out.y.resize(d), out.yd.resize(d), out.ydd.resize(d);  // no-ops once sized
+    // Element by element: a few components, where Eigen's dynamic loops would
+    // spend more on their set-up than on the copies.
+    for (Eigen::Index i = 0; i < d; ++i) {
+      out.y[i] = s[i];
+      out.yd[i] = k[i];
+      out.ydd[i] = k[d + i] / tau_;
+    }
     // Under spatial coupling its term's own rate, the robot held (as over a step).
-    if (coupling_gain_ != 0.0) out.ydd -= (coupling_gain_ / tau_) * k.head(d);
+    if (coupling_gain_ != 0.0)
+      for (Eigen::Index i = 0; i < d; ++i) out.ydd[i] -= (coupling_gain_ / tau_) * k[i];
   }
 
   // The accelerations an acceleration limit bounds (shaping.hpp), of a sample.
@@ -388,7 +401,11 @@ class PositionSystem
   static double angular_acceleration(const PositionState&) { return 0.0; }
 
   // Every value finite (OrientationSystem::finite).
-  static bool finite(const PositionState& s) { return std::isfinite(s.y.sum() + s.yd.sum() + s.ydd.sum()); }
+  static bool finite(const PositionState& s) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < s.y.size(); ++i) sum += s.y[i] + s.yd[i] + s.ydd[i];
+    return std::isfinite(sum);
+  }
 
   bool goal_moves() const { return filter_gain_ > 0.0; }
 
@@ -490,6 +507,17 @@ class PositionSystem
   // S_g of component k toward the goal's component g_k: g_k - y0_k where the
   // component is scaled, `unscaled` (unscaled_factor) where not.
   double scale(double goal, Eigen::Index k, double unscaled) const { return model_.scaled[k] ? goal - y0_[k] : unscaled; }
+  // scale()'s `unscaled` toward a goal, as derivative() takes it.
+  template <class Goal>
+  double unscaled_toward(const Goal& goal) const {
+    return mixed_scaling_ ? unscaled_factor(goal - y0_, model_.goal - model_.y0, model_.scaled) : 1.0;
+  }
+  // S_g toward the goal target, for the steps while the goal stays there.
+  void hold_goal_scale() {
+    const double unscaled = unscaled_toward(goal_target_);
+    goal_scale_.resize(dims());
+    for (Eigen::Index k = 0; k < dims(); ++k) goal_scale_[k] = scale(goal_target_[k], k, unscaled);
+  }
 
   PositionModel model_;
   GaussianBasis basis_;
@@ -497,6 +525,7 @@ class PositionSystem
   ForcingMemo<Eigen::VectorXd> memo_;
   // The run's constants: its start, the goal filter's target and gain.
   Eigen::VectorXd y0_, goal_target_;
+  Eigen::VectorXd goal_scale_;  // S_g toward goal_target_ (hold_goal_scale), while the goal does not move
   double filter_gain_ = 0.0;
   bool mixed_scaling_ = false;  // some components scaled, some not: unscaled_factor is needed
   double tau_ = 1.0;            // of the last derivative()

@@ -646,7 +646,7 @@ class RhythmicOrientationSystem
     const Vec3 e0 = quat::error(anchor, q0);
     Vec3 z = Vec3::Zero();
     if (!omega0.isZero(0.0)) {
-      z = tau * quat::edot_at(e0, anchor, q0, omega0);
+      z = tau * quat::edot_at(e0, omega0);
       require(z.allFinite(), "omega0", "cannot be expressed at this start: it is half a turn from the anchor");
     }
     run_period_ = 2.0 * kPi * tau;
@@ -815,7 +815,7 @@ class RhythmicOrientationSystem
     const Vec3 e_new = quat::error(anchor_base_, held);
     s.template head<3>() = e_new;
     if (!omega.isZero(0.0)) {
-      const Vec3 z_new = quat::edot_at(e_new, anchor_base_, held, omega) / inv_tau_ - coupling;
+      const Vec3 z_new = quat::edot_at(e_new, omega) / inv_tau_ - coupling;
       if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // half a turn from the anchor (22) is singular: z kept
     }
     settle(s);

@@ -93,12 +93,12 @@ constexpr double kC3Series[kWideSeriesTerms] = {
     c3_series_term(0), c3_series_term(1), c3_series_term(2),  c3_series_term(3),  c3_series_term(4),
     c3_series_term(5), c3_series_term(6), c3_series_term(7),  c3_series_term(8),  c3_series_term(9),
     c3_series_term(10), c3_series_term(11), c3_series_term(12), c3_series_term(13)};
-// sum c[n] x^n, n < 14, in Estrin's form.
+// sum c[n] x^n, n < 14, by Horner's scheme (fewer instructions than
+// Estrin's, which only shortens the chain of dependent ones).
 EIGEN_ALWAYS_INLINE double wide_series(const double (&c)[kWideSeriesTerms], double x) {
-  const double x2 = x * x, x4 = x2 * x2;
-  const auto pair = [&](int n) { return c[n] + x * c[n + 1]; };
-  const auto quad = [&](int n) { return pair(n) + x2 * pair(n + 2); };
-  return (quad(0) + x4 * quad(4)) + (x4 * x4) * (quad(8) + x4 * pair(12));
+  double sum = c[kWideSeriesTerms - 1];
+  for (int n = kWideSeriesTerms - 2; n >= 0; --n) sum = sum * x + c[n];
+  return sum;
 }
 // sin(r) / r
 inline double sinc(double r) { return r < kSeriesAngle ? sinc_series(r * r) : std::sin(r) / r; }
@@ -124,6 +124,10 @@ inline Quat pure(const Vec3& v) { return Quat(0.0, v.x(), v.y(), v.z()); }
 
 // The vector part vec(Q) = [x, y, z].
 inline Vec3 vec(const Quat& q) { return q.tail<3>(); }
+
+// v = 0 exactly, as Eigen's isZero(0.0) but without its scaled comparisons
+// (the step asks it of the chart several times).
+inline bool is_zero(const Vec3& v) { return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0; }
 
 // Q1 * Q2, Appendix A: [w1 w2 - v1.v2, w1 v2 + w2 v1 + v1 x v2], written out
 // and always inlined, like exp: a step of Ude's formulation takes five
@@ -199,25 +203,33 @@ inline Quat renormalized(const Quat& q) {
 // undefined) it returns [pi, 0, 0], so that exp(log Q) = Q still holds.
 inline Vec3 log(const Quat& q) { return log(angled(q)); }
 
-// exp(v) = [cos|v|, sin|v| v/|v|] (34). Below |v| = 2.5 it takes the series
-// in |v|^2, which need no square root: 4 terms for a short v (the step of a
-// control loop), 14 below 2.5.
-EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
-  const double r2 = v.squaredNorm();
+namespace detail {
+// exp(v) of a v not short (|v|^2 = r2 >= kSeriesAngle^2): the 14-term series
+// below |v| = 2.5, which need no square root, the closed form beyond. Out of
+// line: the steps' exps are of short v (a chart's step), and this path
+// inlined there would cost them registers.
+EIGEN_DONT_INLINE inline Quat exp_not_short(const Vec3& v, double r2) {
   Quat q;
-  if (r2 < detail::kSeriesAngle * detail::kSeriesAngle) {
-    q[0] = detail::cosine_series(r2);
-    q.tail<3>() = detail::sinc_series(r2) * v;
-    return q;
-  }
-  if (r2 < detail::kWideSeriesAngle2) {
-    q[0] = detail::wide_series(detail::kCosineSeries, r2);
-    q.tail<3>() = detail::wide_series(detail::kSincSeries, r2) * v;
+  if (r2 < kWideSeriesAngle2) {
+    q[0] = wide_series(kCosineSeries, r2);
+    q.tail<3>() = wide_series(kSincSeries, r2) * v;
     return q;
   }
   const double r = std::isfinite(r2) ? std::sqrt(r2) : v.stableNorm();  // |v| past 1e154: its square overflows
   q[0] = std::cos(r);
   q.tail<3>() = (std::sin(r) / r) * v;
+  return q;
+}
+}  // namespace detail
+
+// exp(v) = [cos|v|, sin|v| v/|v|] (34): for a short v (the step of a control
+// loop) 4 terms of the series in |v|^2; detail::exp_not_short beyond.
+EIGEN_ALWAYS_INLINE Quat exp(const Vec3& v) {
+  const double r2 = v.squaredNorm();
+  if (!(r2 < detail::kSeriesAngle * detail::kSeriesAngle)) return detail::exp_not_short(v, r2);
+  Quat q;
+  q[0] = detail::cosine_series(r2);
+  q.tail<3>() = detail::sinc_series(r2) * v;
   return q;
 }
 
@@ -430,30 +442,51 @@ inline ExpCoefficients exp_coefficients(double r2) {
   return {cs, s, k2, -(s + 3.0 * k2) * inv_r2};
 }
 
+namespace detail {
+// P = exp(u) = [cs, su] along u(t) = e_Q(t) / 2, with its first two time
+// derivatives [dw, dv] and [ddw, ddv], from exp_coefficients.
+struct ExpRates {
+  double cs;
+  Vec3 su;
+  double dw;
+  Vec3 dv;
+  double ddw;
+  Vec3 ddv;
+};
+EIGEN_ALWAYS_INLINE ExpRates exp_rates(const ExpCoefficients& c, const Vec3& e, const Vec3& edot, const Vec3& eddot) {
+  const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
+  const auto [cs, s, k2, k3] = c;
+  const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
+  return {cs,
+          s * u,
+          -s * u_du,
+          s * du + (k2 * u_du) * u,
+          -s * (du2 + u_ddu) - k2 * u_du * u_du,
+          s * ddu + (2.0 * k2 * u_du) * du + (k2 * (du2 + u_ddu) + k3 * u_du * u_du) * u};
+}
+// vec(conj(P) X) of P = [cs, su] and X = [w, v]: cs v - w su - su x v.
+EIGEN_ALWAYS_INLINE Vec3 vec_of_conj_product(double cs, const Vec3& su, double w, const Vec3& v) {
+  return cs * v - w * su - su.cross(v);
+}
+}  // namespace detail
+
 // Orientation, base-frame omega and angular acceleration of the error state
 // (e_Q, de_Q, d2e_Q) toward a fixed goal, in one pass: Q = exp(-e/2) * Qg
 // (corrected 15), omega = -2 vec(conj(P) dP), domega = -2 vec(conj(P) d2P),
 // P = exp(e/2). Equal to from_error, omega_from_edot and domega_from_eddot,
-// but with one sine and one cosine: the error formulation's step calls it.
+// with one evaluation of exp's coefficients: the error formulation's step calls it.
 struct ErrorMotion {
   Quat q;
   Vec3 omega, domega;
 };
 
 inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, ErrorMotion& out) {
-  const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
-  const auto [cs, s, k2, k3] = exp_coefficients(u.squaredNorm());
-  const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
-  const Quat P(cs, s * u.x(), s * u.y(), s * u.z());
-  Quat dP, ddP;
-  dP[0] = -s * u_du;
-  dP.tail<3>() = s * du + (k2 * u_du) * u;
-  ddP[0] = -s * (du2 + u_ddu) - k2 * u_du * u_du;
-  ddP.tail<3>() = s * ddu + (2.0 * k2 * u_du) * du + (k2 * (du2 + u_ddu) + k3 * u_du * u_du) * u;
-  const Quat Pc = conj(P);
-  out.q = mul(Pc, goal);
-  out.omega = -2.0 * vec(mul(Pc, dP));
-  out.domega = -2.0 * vec(mul(Pc, ddP));
+  const detail::ExpRates p = detail::exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, eddot);
+  const Vec3 gv = goal.tail<3>();
+  out.q[0] = p.cs * goal[0] + p.su.dot(gv);
+  out.q.tail<3>() = detail::vec_of_conj_product(p.cs, p.su, goal[0], gv);
+  out.omega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.dw, p.dv);
+  out.domega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv);
 }
 
 // What a moving goal adds to domega in the error formulation. While the goal
@@ -535,20 +568,26 @@ inline double omega_map_gain(double u) {
   return 1.0 / u - 0.5 / (t * std::tan(0.5 * t));
 }
 
-// x with omega_map(e) x = v, in closed form. omega_map(e) = -J_r(e), the right
-// Jacobian of SO(3) at the rotation vector e, whose inverse is
+// de_Q/dt from base-frame omega at the error e (unwrapped or not), eq. (22):
+// x with omega_map(e) x = omega, in closed form. omega_map(e) = -J_r(e), the
+// right Jacobian of SO(3) at the rotation vector e, whose inverse is
 // J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
 // [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
-inline Vec3 omega_map_solve(const Vec3& e, const Vec3& v) {
-  const double u = e.squaredNorm(), k = omega_map_gain(u);
-  return -((1.0 - k * u) * v + 0.5 * e.cross(v) + (k * e.dot(v)) * e);
+namespace detail {
+// edot_at with its gain k = omega_map_gain(|e|^2) known.
+EIGEN_ALWAYS_INLINE Vec3 solve_omega_map(const Vec3& e, double k, const Vec3& omega) {
+  return -((1.0 - k * e.squaredNorm()) * omega + 0.5 * e.cross(omega) + (k * e.dot(omega)) * e);
+}
+}  // namespace detail
+inline Vec3 edot_at(const Vec3& e, const Vec3& omega) {
+  return detail::solve_omega_map(e, omega_map_gain(e.squaredNorm()), omega);
 }
 
 // J_l^-1(e) v = J_r^-1(-e) v = I - 1/2 [e]x + k [e]x^2, the left Jacobian's
 // inverse of SO(3) at the rotation vector e: the rate of e for
 // exp(e / 2) * Q0 turning with base-frame omega = v (Q0 fixed), and of
 // e_Q = 2 log(Qg conj(Q)) for a goal turning with v (Q fixed).
-inline Vec3 left_jacobian_inverse(const Vec3& e, const Vec3& v) { return -omega_map_solve(-e, v); }
+inline Vec3 left_jacobian_inverse(const Vec3& e, const Vec3& v) { return -edot_at(-e, v); }
 
 // A unit quaternion in the chart of a base: Q = exp(u / 2) * base, u a
 // base-frame rotation vector. The integrator moves u by vector addition
@@ -559,27 +598,33 @@ struct Chart {
   Quat base = identity();
   Vec3 u = Vec3::Zero();
 
-  Quat point() const { return u.isZero(0.0) ? base : Quat(mul(exp(0.5 * u), base)); }
+  Quat point() const { return is_zero(u) ? base : Quat(mul(exp(0.5 * u), base)); }
   void recentre() {
-    if (u.isZero(0.0)) return;
+    if (is_zero(u)) return;
     base = renormalized(point());
     u.setZero();
   }
 };
 
-// de_Q/dt from base-frame omega at the error e (unwrapped or not): (22) while
-// |e_Q| < 2 pi, where it equals the principal error's rate; beyond, the
-// inverse of omega_map. Not finite on a shell |e_Q| = 2 pi k.
-inline Vec3 edot_at(const Vec3& e, const Quat& goal, const Quat& q, const Vec3& omega) {
-  if (e.norm() < 2.0 * kPi) return edot_from_omega(goal, q, omega);
-  return omega_map_solve(e, omega);
+// d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the
+// inverse of domega_from_eddot. The part of domega that edot makes alone
+// (d2e_Q = 0) is motion_from_error's.
+inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domega) {
+  const detail::ExpRates p = detail::exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, Vec3::Zero());
+  return edot_at(e, domega + 2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
 }
 
-// d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the
-// inverse of domega_from_eddot, used to train the error formulation.
-inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domega) {
-  const Vec3 velocity_part = domega_from_eddot(e, edot, Vec3::Zero());
-  return omega_map_solve(e, domega - velocity_part);
+// de_Q/dt and d^2 e_Q/dt^2 at e from the base-frame omega and domega
+// (edot_at, then eddot_from_domega), with exp's coefficients at e / 2 taken
+// once: the fit of the error formulation takes them at every sample. The
+// gain of J_r^-1 comes from them: with r = |e| / 2, cot r = cos r / sin r
+// gives omega_map_gain(|e|^2) = -c2(r) / (4 sinc r).
+inline void error_rates(const Vec3& e, const Vec3& omega, const Vec3& domega, Vec3& edot, Vec3& eddot) {
+  const ExpCoefficients c = exp_coefficients(0.25 * e.squaredNorm());
+  const double gain = -c.k2 / (4.0 * c.s);
+  edot = detail::solve_omega_map(e, gain, omega);
+  const detail::ExpRates p = detail::exp_rates(c, e, edot, Vec3::Zero());
+  eddot = detail::solve_omega_map(e, gain, domega + 2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
 }
 
 // The unit quaternion [w, x, y, z] of a rotation matrix (Shepperd's method:
