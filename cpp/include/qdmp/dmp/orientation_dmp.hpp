@@ -606,10 +606,7 @@ class OrientationSystem
         out.omega = quat::omega_from_edot(e, velocity_);            // (16), (21)
         out.domega = quat::domega_from_eddot(e, velocity_, rate);
       } else {
-        quat::motion_from_error(goal, e, velocity_, rate, motion_);
-        out.q = motion_.q;
-        out.omega = motion_.omega;
-        out.domega = motion_.domega;
+        quat::motion_from_error(goal, e, velocity_, rate, out);
       }
       if (sweeping_)
         add_sweep(k.template tail<3>(), goal, out);
@@ -1100,7 +1097,6 @@ class OrientationSystem
   // gain and the robot's orientation.
   double coupling_gain_ = 0.0;
   Quat q_robot_ = quat::identity();
-  quat::ErrorMotion motion_;
   bool plain_ = false;  // StepPath::Plain
   ConeSet cones_;
   double cone_rate_ = 0.0;

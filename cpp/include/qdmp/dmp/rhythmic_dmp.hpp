@@ -757,10 +757,7 @@ class RhythmicOrientationSystem
       out.omega = quat::omega_from_edot(e, velocity_);
       out.domega = quat::domega_from_eddot(e, velocity_, rate);
     } else {
-      quat::motion_from_error(anchor, e, velocity_, rate, motion_);
-      out.q = motion_.q;
-      out.omega = motion_.omega;
-      out.domega = motion_.domega;
+      quat::motion_from_error(anchor, e, velocity_, rate, out);
     }
     if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
   }
@@ -849,7 +846,6 @@ class RhythmicOrientationSystem
   // coupling's gain (else 0) and de/dt with the anchor held.
   double inv_tau_ = 1.0, speed_change_ = 0.0, coupling_gain_ = 0.0;
   Vec3 velocity_ = Vec3::Zero();
-  quat::ErrorMotion motion_{quat::identity(), Vec3::Zero(), Vec3::Zero()};
   bool plain_ = false;
 };
 

@@ -219,7 +219,8 @@ class ObstacleField {
   // head-on approach: a motion heading straight at the obstacle slides
   // around it instead of stopping in front of it for ever, and one that
   // moves along the surface is not pushed along it.
-  double add_force(const Vec3& y, const Vec3& v, double spring, Vec3& force) const {
+  // Inlined into the set's loop: a call per obstacle and stage saved and restored most registers.
+  EIGEN_ALWAYS_INLINE double add_force(const Vec3& y, const Vec3& v, double spring, Vec3& force) const {
     const Vec3 offset = y - source_.center;
     const double r2 = offset.squaredNorm();
     if (r2 >= bound2_) return 0.0;

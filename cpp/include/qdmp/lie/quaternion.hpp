@@ -480,11 +480,13 @@ struct ErrorMotion {
   Vec3 omega, domega;
 };
 
-inline void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, ErrorMotion& out) {
+// `out`: an ErrorMotion, or any type with its members q, omega, domega (a sample).
+template <class Motion>
+void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, Motion& out) {
   const detail::ExpRates p = detail::exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, eddot);
   const Vec3 gv = goal.tail<3>();
   out.q[0] = p.cs * goal[0] + p.su.dot(gv);
-  out.q.tail<3>() = detail::vec_of_conj_product(p.cs, p.su, goal[0], gv);
+  out.q.template tail<3>() = detail::vec_of_conj_product(p.cs, p.su, goal[0], gv);
   out.omega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.dw, p.dv);
   out.domega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv);
 }
