@@ -570,17 +570,18 @@ inline double omega_map_gain(double u) {
   return 1.0 / u - 0.5 / (t * std::tan(0.5 * t));
 }
 
-// de_Q/dt from base-frame omega at the error e (unwrapped or not), eq. (22):
-// x with omega_map(e) x = omega, in closed form. omega_map(e) = -J_r(e), the
-// right Jacobian of SO(3) at the rotation vector e, whose inverse is
-// J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
-// [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
 namespace detail {
 // edot_at with its gain k = omega_map_gain(|e|^2) known.
 EIGEN_ALWAYS_INLINE Vec3 solve_omega_map(const Vec3& e, double k, const Vec3& omega) {
   return -((1.0 - k * e.squaredNorm()) * omega + 0.5 * e.cross(omega) + (k * e.dot(omega)) * e);
 }
 }  // namespace detail
+
+// de_Q/dt from base-frame omega at the error e (unwrapped or not), eq. (22):
+// x with omega_map(e) x = omega, in closed form. omega_map(e) = -J_r(e), the
+// right Jacobian of SO(3) at the rotation vector e, whose inverse is
+// J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
+// [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
 inline Vec3 edot_at(const Vec3& e, const Vec3& omega) {
   return detail::solve_omega_map(e, omega_map_gain(e.squaredNorm()), omega);
 }
@@ -608,25 +609,34 @@ struct Chart {
   }
 };
 
+namespace detail {
+// J_r^-1's gain k = omega_map_gain(|e|^2) from exp's coefficients at e / 2:
+// with r = |e| / 2, cot r = cos r / sin r gives k = -c2(r) / (4 sinc r).
+inline double omega_map_gain_of(const ExpCoefficients& c) { return -c.k2 / (4.0 * c.s); }
+// d^2 e_Q/dt^2 at e from domega, e's rate, exp's coefficients at e / 2 and
+// the gain: omega_map's inverse of domega less the part that edot makes
+// alone (d2e_Q = 0), motion_from_error's.
+inline Vec3 eddot_with(const ExpCoefficients& c, double gain, const Vec3& e, const Vec3& edot, const Vec3& domega) {
+  const ExpRates p = exp_rates(c, e, edot, Vec3::Zero());
+  return solve_omega_map(e, gain, domega + 2.0 * vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
+}
+}  // namespace detail
+
 // d^2 e_Q/dt^2 from e_Q, its rate and the base-frame angular acceleration: the
-// inverse of domega_from_eddot. The part of domega that edot makes alone
-// (d2e_Q = 0) is motion_from_error's.
+// inverse of domega_from_eddot.
 inline Vec3 eddot_from_domega(const Vec3& e, const Vec3& edot, const Vec3& domega) {
-  const detail::ExpRates p = detail::exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, Vec3::Zero());
-  return edot_at(e, domega + 2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
+  const ExpCoefficients c = exp_coefficients(0.25 * e.squaredNorm());
+  return detail::eddot_with(c, detail::omega_map_gain_of(c), e, edot, domega);
 }
 
 // de_Q/dt and d^2 e_Q/dt^2 at e from the base-frame omega and domega
 // (edot_at, then eddot_from_domega), with exp's coefficients at e / 2 taken
-// once: the fit of the error formulation takes them at every sample. The
-// gain of J_r^-1 comes from them: with r = |e| / 2, cot r = cos r / sin r
-// gives omega_map_gain(|e|^2) = -c2(r) / (4 sinc r).
+// once: the fit of the error formulation takes them at every sample.
 inline void error_rates(const Vec3& e, const Vec3& omega, const Vec3& domega, Vec3& edot, Vec3& eddot) {
   const ExpCoefficients c = exp_coefficients(0.25 * e.squaredNorm());
-  const double gain = -c.k2 / (4.0 * c.s);
+  const double gain = detail::omega_map_gain_of(c);
   edot = detail::solve_omega_map(e, gain, omega);
-  const detail::ExpRates p = detail::exp_rates(c, e, edot, Vec3::Zero());
-  eddot = detail::solve_omega_map(e, gain, domega + 2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
+  eddot = detail::eddot_with(c, gain, e, edot, domega);
 }
 
 // The unit quaternion [w, x, y, z] of a rotation matrix (Shepperd's method:
