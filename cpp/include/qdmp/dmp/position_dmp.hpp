@@ -246,15 +246,15 @@ class PositionSystem
     if (!obstacles_.empty()) obstacles_.aim(goal_target_);  // obstacles are 3-D: a planar goal is no Vec3
     filter_gain_ = 0.0;
     memo_.rewind();
+    hold_goal_scale();
     Eigen::VectorXd yd = Eigen::VectorXd::Zero(dims());
     if (start.yd0) {
       yd = *start.yd0;
     } else if (start.demo_velocity && model_.yd0.size() == dims()) {
-      // S_g per component (unscaled_factor where unscaled), and tau_trained / tau in time.
-      const double unscaled = unscaled_factor(goal_target_ - y0_, model_.goal - model_.y0, model_.scaled);
+      // S_g per component, and tau_trained / tau in time.
       for (Eigen::Index k = 0; k < dims(); ++k) {
         const double trained = model_.scaled[k] ? model_.goal[k] - model_.y0[k] : 1.0;
-        yd[k] = model_.yd0[k] * (scale(goal_target_[k], k, unscaled) / trained) * (model_.tau / tau);
+        yd[k] = model_.yd0[k] * (goal_scale_[k] / trained) * (model_.tau / tau);
       }
     }
     const Eigen::Index d = dims();
@@ -263,7 +263,6 @@ class PositionSystem
     s.tail(d) = goal_target_;
     via_.apply(via_change(via_.points(), via_.index(), tau, 1.0, s), basis_, model_.weights, forcing_);
     memo_.rewind();
-    hold_goal_scale();
   }
 
   // Via-points (via_points.hpp), of any dimension: the current run passes
@@ -298,11 +297,8 @@ class PositionSystem
     require(!goal_moves(), "via_points",
             "cannot be planned while the goal filter moves the goal: set them once it has arrived");
     const Eigen::Index d = dims();
-    const Eigen::VectorXd goal = s.tail(d);
-    const double unscaled = unscaled_factor(goal - y0_, model_.goal - model_.y0, model_.scaled);
-    Eigen::VectorXd scale_g(d);
-    for (Eigen::Index k = 0; k < d; ++k) scale_g[k] = scale(goal[k], k, unscaled);
-    return plan_via_points(points, index, tau, x, basis_, model_.gains, model_.gate, model_.weights, scale_g,
+    const Eigen::VectorXd goal = s.tail(d);  // the goal target: it does not move (above)
+    return plan_via_points(points, index, tau, x, basis_, model_.gains, model_.gate, model_.weights, goal_scale_,
                            s.head(d) - goal, s.segment(d, d), "y",
                            [&](size_t i, const Eigen::VectorXd&) { return Eigen::VectorXd(*points[i].y - goal); });
   }
