@@ -215,7 +215,7 @@ struct UdeEquations {
   }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
-  static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
+  EIGEN_ALWAYS_INLINE static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
     const Quat& d = t.goal_in_base;
     const Vec3 e = 2.0 * quat::log(quat::is_zero(u) ? d : Quat(quat::mul(d, quat::exp(-0.5 * u))));
     out.template segment<3>(3) = (t.pull * (t.beta_z * e - eta) + t.push) * t.inv_tau;  // (8)
@@ -242,7 +242,7 @@ struct ErrorEquations {
   static Quat orientation(const Vec3& e, const Quat& goal) { return quat::from_error(goal, e); }
   // Writes de_Q/dt, dz/dt, and edot = de_Q/dt with the goal held.
   template <class Out>
-  static void derivative(const Vec3& e, const Vec3& z, const OrientationTerms& t, Out& out, Vec3& edot) {
+  EIGEN_ALWAYS_INLINE static void derivative(const Vec3& e, const Vec3& z, const OrientationTerms& t, Out& out, Vec3& edot) {
     out.template segment<3>(3) = (-t.pull * (t.beta_z * e + z) + t.push) * t.inv_tau;  // (14), (28)
     edot = z;
     if (t.e_c) edot += *t.e_c;
