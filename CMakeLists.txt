@@ -198,18 +198,6 @@ if(QDMP_BUILD_TESTS)
   add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
   target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core qdmp_paper)
   add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
-  # The README's C++ quick start, built and run so that it stays true.
-  add_executable(qdmp_quickstart examples/cpp/quickstart.cpp)
-  target_link_libraries(qdmp_quickstart PRIVATE qdmp::core)
-  qdmp_warnings(qdmp_quickstart)
-  add_test(NAME readme_quickstart COMMAND qdmp_quickstart)
-  if(QDMP_BUILD_ROBOT)
-    add_test(NAME qdmp_rt_help COMMAND qdmp-rt --help)
-    add_test(NAME qdmp_rt_free_run COMMAND qdmp-rt --duration 0.2 --free-run)
-    # A saved orientation model whose start the seed's flange position cannot reach: held elsewhere.
-    add_test(NAME qdmp_rt_orientation_model_held_position COMMAND qdmp-rt --model
-             ${CMAKE_CURRENT_SOURCE_DIR}/tests/data/format_v2/orientation.json --position 0.45,-0.1,0.6 --free-run)
-  endif()
 endif()
 
 if(QDMP_BUILD_BENCH)

@@ -29,11 +29,13 @@ CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/
 
 # The gtest suites at -O1: the same code and IEEE arithmetic as at -O3 (no
 # fast-math), compiled a fifth faster; the Python tests run the -O3 wheel, and
-# `make bench` rebuilds at -O3.
+# `make bench` rebuilds at -O3. Only the test programs are built here: the
+# programs the wheel installs (qdmp-rt, qdmp-rollout) are tested as installed.
+CPP_TEST_TARGETS := qdmp_tests qdmp_allocation_tests qdmp_fuzz_replay
 test-cpp: system-deps venv
 	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
 	  -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_ROLLOUT=OFF
-	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS)
+	$(CMAKE) --build $(CPP_BUILD) -j$(JOBS) --target $(CPP_TEST_TARGETS)
 	$(VENV)/bin/ctest --test-dir $(CPP_BUILD) --output-on-failure -j$(JOBS)
 
 # C++ programs outside the tree (tests/consumer and examples/cpp) built as a
@@ -41,14 +43,16 @@ test-cpp: system-deps venv
 # find_package(qdmp) on CMAKE_PREFIX_PATH=$(python -m qdmp --cmake-dir); the
 # Python tests run them on models saved from Python. At -O1, as the gtest
 # suites: the same IEEE arithmetic as -O3 (their rollouts equal the -O3
-# wheel's to the bit), compiled faster.
+# wheel's to the bit), compiled faster. The example rollout_model is left out:
+# its source is the wheel's qdmp-rollout, which the tests run.
+CONSUMER_TARGETS := qdmp_consumer quickstart rhythmic_wipe
 test-consumer: test-cpp
 	@$(MAKE) --no-print-directory consumer-build
 
 consumer-build: install
 	$(CMAKE_CONFIGURE) -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
 	  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DCMAKE_PREFIX_PATH=$$($(PY) -m qdmp --cmake-dir)
-	$(CMAKE) --build build/consumer -j$(JOBS)
+	$(CMAKE) --build build/consumer -j$(JOBS) --target $(CONSUMER_TARGETS)
 
 # The C++ API reference, from the header comments (Doxygen, from Debian), in
 # build/docs/cpp/html; any Doxygen warning fails it.

@@ -96,11 +96,9 @@ def test_a_model_saved_in_python_rolls_out_identically_in_a_cpp_program(kind, sm
     path = tmp_path / "model.json"
     dmp.save(path)
     python = _columns(dmp.rollout(dt=1e-3))
-    # the installed qdmp-rollout, and the same source built against the wheel with find_package
-    for program in (_program("qdmp-rollout"), _example("rollout_model")):
-        cpp = _rollout_csv(program, path, tmp_path / "rollout.csv")
-        assert cpp.shape == python.shape
-        assert np.abs(cpp - python).max() <= 1e-12
+    cpp = _rollout_csv(_program("qdmp-rollout"), path, tmp_path / "rollout.csv")  # examples/cpp/rollout_model.cpp
+    assert cpp.shape == python.shape
+    assert np.abs(cpp - python).max() <= 1e-12
 
 
 def test_qdmp_rollout_writes_a_header_and_refuses_bad_arguments(small_demo, tmp_path):
@@ -226,6 +224,18 @@ def test_qdmp_rt_reports_bad_models_and_options(tmp_path, small_demo):
         assert "Traceback" not in run.stderr
     version = subprocess.run([rt, "--version"], capture_output=True, text=True, check=True)
     assert version.stdout.strip() == f"qdmp-rt {qdmp.__version__}"
+
+
+@pytest.mark.parametrize("args", [
+    ["--help"],
+    ["--duration", "0.2", "--free-run"],  # its default model, the paper's experiment
+    # a saved orientation model whose start the seed's flange position cannot reach: held elsewhere
+    ["--model", os.path.join(DATA, "format_v2", "orientation.json"), "--position", "0.45,-0.1,0.6", "--free-run"],
+], ids=["help", "default-model", "orientation-model-held-position"])
+def test_qdmp_rt_runs(args):
+    run = subprocess.run([_qdmp_rt(), *args], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr and run.stdout
 
 
 def test_qdmp_rt_runs_a_urdf_chain(tmp_path):
