@@ -19,7 +19,7 @@ option(QDMP_BUILD_ROBOT "Build qdmp::robot (KDL, urdfdom) and qdmp-rt" ON)
 option(QDMP_BUILD_TESTS "Build the gtest suites" OFF)
 option(QDMP_BUILD_ROLLOUT "Build and install qdmp-rollout, the example program that rolls out any model" ON)
 option(QDMP_BUILD_BENCH "Build the C++ benchmarks" OFF)
-option(QDMP_SANITIZE "Sanitizer build: leave out the tests that replace malloc, replay the fuzz regressions" OFF)
+option(QDMP_SANITIZE "Sanitizer build: leave out the allocation tests, which replace malloc" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -149,7 +149,11 @@ if(QDMP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # The fuzz target (tests/fuzz) is compiled into the suites, which replay its
+  # regression inputs (test_fuzz_regressions.cpp): the harness keeps compiling.
   set(qdmp_test_sources
+    tests/fuzz/fuzz_dmp.cpp
+    tests/cpp/test_fuzz_regressions.cpp
     tests/cpp/test_quaternion.cpp
     tests/cpp/test_basis.cpp
     tests/cpp/test_forcing_table.cpp
@@ -168,6 +172,11 @@ if(QDMP_BUILD_TESTS)
   if(QDMP_BUILD_ROBOT)
     list(APPEND qdmp_test_sources tests/cpp/test_robot.cpp)
   endif()
+  if(NOT QDMP_SANITIZE)
+    # It replaces malloc to count every heap allocation of the binary; the
+    # sanitizers replace malloc themselves.
+    list(PREPEND qdmp_test_sources tests/cpp/test_allocation.cpp)
+  endif()
   add_executable(qdmp_tests ${qdmp_test_sources})
   # Every suite instantiates the same DMP templates; compiled in two batches
   # (one a core) they are instantiated and optimised twice, not twelve times.
@@ -178,26 +187,13 @@ if(QDMP_BUILD_TESTS)
   if(QDMP_BUILD_ROBOT)
     target_link_libraries(qdmp_tests PRIVATE qdmp::robot)
   endif()
-  target_compile_definitions(qdmp_tests PRIVATE QDMP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
+  target_compile_definitions(qdmp_tests PRIVATE QDMP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"
+                             QDMP_FUZZ_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions")
+  if(QDMP_BUILD_ROBOT)
+    target_compile_definitions(qdmp_tests PRIVATE QDMP_WITH_ROBOT=1)
+  endif()
   qdmp_warnings(qdmp_tests)
   gtest_discover_tests(qdmp_tests DISCOVERY_TIMEOUT 60)
-  if(NOT QDMP_SANITIZE)
-    # Its own binary: it replaces malloc to count every heap allocation.
-    add_executable(qdmp_allocation_tests tests/cpp/test_allocation.cpp)
-    target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::core qdmp_paper GTest::gtest GTest::gtest_main)
-    if(QDMP_BUILD_ROBOT)
-      target_link_libraries(qdmp_allocation_tests PRIVATE qdmp::robot)
-      target_compile_definitions(qdmp_allocation_tests PRIVATE QDMP_WITH_ROBOT=1)
-    endif()
-    qdmp_warnings(qdmp_allocation_tests)
-    gtest_discover_tests(qdmp_allocation_tests DISCOVERY_TIMEOUT 60)
-  endif()
-  # The fuzz target's regression inputs, replayed through a plain driver (in
-  # every test build, so that the harness keeps compiling; under the
-  # sanitizers in `make test-sanitize`).
-  add_executable(qdmp_fuzz_replay tests/fuzz/fuzz_dmp.cpp tests/fuzz/replay_main.cpp)
-  target_link_libraries(qdmp_fuzz_replay PRIVATE qdmp::core qdmp_paper)
-  add_test(NAME fuzz_regressions COMMAND qdmp_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/regressions)
 endif()
 
 if(QDMP_BUILD_BENCH)

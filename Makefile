@@ -31,7 +31,7 @@ CMAKE_CONFIGURE = $(CMAKE) -G Ninja -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV))/bin/
 # fast-math), compiled a fifth faster; the Python tests run the -O3 wheel, and
 # `make bench` rebuilds at -O3. Only the test programs are built here: the
 # programs the wheel installs (qdmp-rt, qdmp-rollout) are tested as installed.
-CPP_TEST_TARGETS := qdmp_tests qdmp_allocation_tests qdmp_fuzz_replay
+CPP_TEST_TARGETS := qdmp_tests
 test-cpp: system-deps venv
 	$(CMAKE_CONFIGURE) -S . -B $(CPP_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
 	  -DQDMP_BUILD_TESTS=ON -DQDMP_BUILD_ROLLOUT=OFF

@@ -324,7 +324,9 @@ TEST(DemoTiming, AMisStampedSampleIsRefusedNamingItAndRealJitterIsNot) {
     } catch (const InvalidArgument& e) {
       const std::string what = e.what();
       EXPECT_EQ(what.rfind("t: samples are ", 0), 0u) << what;
-      if (!named.empty()) EXPECT_NE(what.find("these look like " + named), std::string::npos) << what;
+      if (!named.empty()) {
+        EXPECT_NE(what.find("these look like " + named), std::string::npos) << what;
+      }
     }
   }
   // A few samples close together but plausibly apart: the span is what is wrong.

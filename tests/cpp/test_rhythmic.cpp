@@ -401,8 +401,9 @@ TEST(RhythmicOrientation, ANewAnchorMovesTheCycleSmoothly) {
   dmp.set_goal({new_anchor, Vec3::Ones(), dmp.model().period}, 10.0);
   for (Eigen::Index k = 1001; k < reference.t.size(); ++k) {
     dmp.step(1e-3);
-    if (k > 5000 && k % 97 == 0)
+    if (k > 5000 && k % 97 == 0) {
       EXPECT_LT(quat::error(quat::same_hemisphere(reference.q.row(k).transpose(), dmp.sample().q), dmp.sample().q).norm(), 1e-3) << k;
+    }
   }
 }
 

@@ -327,8 +327,9 @@ TEST(Robot, TheVelocityIkKeepsTheTaskWhileAJointIsHeldAtItsLimit) {
       continue;
     }
     EXPECT_NE(report.flags(), 0u) << "trial " << trial;
-    if (!report.velocity_scaled && !plain_report.velocity_scaled)
+    if (!report.velocity_scaled && !plain_report.velocity_scaled) {
       EXPECT_LE((J * qdot - twist).norm(), (J * clamped - twist).norm() + 1e-12) << "trial " << trial;
+    }
     int at_bound = 0, held = -1;  // one joint held: the six others have the task to themselves
     for (int i = 0; i < 7; ++i) {
       double lo, hi;

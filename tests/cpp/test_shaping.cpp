@@ -103,11 +103,13 @@ double widest(const QuatStack& q) {
 
 // ---- Obstacles -------------------------------------------------------------
 
+namespace {
 struct ObstacleCase {
   const char* name;
   Line line;
   Obstacle obstacle;
 };
+}  // namespace
 
 std::vector<ObstacleCase> obstacle_cases() {
   std::vector<ObstacleCase> cases;
@@ -546,7 +548,9 @@ TEST(ViaPoints, PassedAtTheirTimesWithTheStartGoalAndShapeElsewhereKept) {
     EXPECT_LT((run.y.bottomRows<1>() - free.y.bottomRows<1>()).norm(), 1e-4);
     // Away from the via-point the run keeps the demo's shape.
     for (Eigen::Index j = 0; j < run.y.rows(); ++j)
-      if (std::abs(run.t[j] - at) > 0.35) ASSERT_LT((run.y.row(j) - free.y.row(j)).norm(), 5e-3) << run.t[j];
+      if (std::abs(run.t[j] - at) > 0.35) {
+        ASSERT_LT((run.y.row(j) - free.y.row(j)).norm(), 5e-3) << run.t[j];
+      }
   }
   dmp.set_via_points({});
   const CartesianTrajectory back = dmp.rollout(0.001, 2.0);
@@ -567,8 +571,12 @@ TEST(ViaPoints, SeveralAtOnceANewGoalAndATimeScale) {
   const CartesianTrajectory run = dmp.rollout(0.001, 3.0, start);
   for (const ViaPoint& p : points) {
     const Eigen::Index k = static_cast<Eigen::Index>(std::lround(p.time / 0.001));
-    if (p.y) EXPECT_LT((run.y.row(k).transpose() - *p.y).norm(), 1e-4) << p.time;
-    if (p.q) EXPECT_LT(quat::error(*p.q, Quat(run.q.row(k).transpose())).norm(), 1e-3) << p.time;
+    if (p.y) {
+      EXPECT_LT((run.y.row(k).transpose() - *p.y).norm(), 1e-4) << p.time;
+    }
+    if (p.q) {
+      EXPECT_LT(quat::error(*p.q, Quat(run.q.row(k).transpose())).norm(), 1e-3) << p.time;
+    }
   }
   EXPECT_LT((run.y.bottomRows<1>().transpose() - *start.y_goal).norm(), 1e-3);
 }

@@ -5,7 +5,7 @@
 // valid ones mutated and raw bytes, and paths that are no regular file. Built with ASan and UBSan by
 // `make fuzz`; anything but qdmp::InvalidArgument escaping, a memory error
 // or undefined behaviour is a crash. Crashes found are kept as regression
-// inputs in tests/fuzz/regressions/ and replayed by `make test-sanitize`.
+// inputs in tests/fuzz/regressions/ and replayed by the gtest suites (test_fuzz_regressions.cpp).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>

@@ -23,7 +23,9 @@ inline DemoSpec experiment_demo_spec() {
 // IK seed for the experiment's start, found by a search: its solution keeps
 // every joint at least 26% of its range from its limits over the whole run.
 inline JointVector experiment_seed() {
-  return (JointVector(7) << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7).finished();
+  JointVector seed(7);
+  seed << -1.4, 1.0, 0.5, 1.1, -0.4, -1.0, 0.7;
+  return seed;
 }
 
 // Joint angles with the flange at the seed's position and orientation q0.
