@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "qdmp/errors.hpp"
+#include "qdmp/dmp/inline_exp.hpp"
 #include "qdmp/dmp/integrator.hpp"
 #include "qdmp/limits.hpp"
 #include "qdmp/dmp/modulation.hpp"
@@ -482,7 +483,7 @@ class DMP {
     if constexpr (System::kPeriodic) return log_x;
     if (log_x != phase_log_) {
       phase_log_ = log_x;
-      phase_ = std::exp(log_x);
+      phase_ = inline_exp(log_x);
     }
     return phase_;
   }
