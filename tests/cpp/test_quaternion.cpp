@@ -129,9 +129,9 @@ TEST(Quaternion, ExpDerivativeSeriesAreTheirCoefficientsToRounding) {
   };
   for (const auto& c : cases) {
     const double r2 = c.r * c.r;
-    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kSincSeries, r2), c.sinc, 5e-16 * c.sinc) << "r = " << c.r;
-    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC2Series, r2), c.c2, 5e-16 * -c.c2) << "r = " << c.r;
-    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC3Series, r2), c.c3, 5e-16 * c.c3) << "r = " << c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kCosineSincSeries, r2)[1], c.sinc, 5e-16 * c.sinc) << "r = " << c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC2C3Series, r2)[0], c.c2, 5e-16 * -c.c2) << "r = " << c.r;
+    EXPECT_NEAR(quat::detail::wide_series(quat::detail::kC2C3Series, r2)[1], c.c3, 5e-16 * c.c3) << "r = " << c.r;
   }
 }
 

@@ -93,11 +93,24 @@ constexpr double kC3Series[kWideSeriesTerms] = {
     c3_series_term(0), c3_series_term(1), c3_series_term(2),  c3_series_term(3),  c3_series_term(4),
     c3_series_term(5), c3_series_term(6), c3_series_term(7),  c3_series_term(8),  c3_series_term(9),
     c3_series_term(10), c3_series_term(11), c3_series_term(12), c3_series_term(13)};
-// sum c[n] x^n, n < 14, by Horner's scheme (fewer instructions than
-// Estrin's, which only shortens the chain of dependent ones).
-EIGEN_ALWAYS_INLINE double wide_series(const double (&c)[kWideSeriesTerms], double x) {
-  double sum = c[kWideSeriesTerms - 1];
-  for (int n = kWideSeriesTerms - 2; n >= 0; --n) sum = sum * x + c[n];
+// Two of these series side by side, term by term ({a_n, b_n}), so that one
+// SSE register evaluates both.
+struct SeriesPair {
+  alignas(16) double c[kWideSeriesTerms][2];
+};
+constexpr SeriesPair series_pair(const double (&a)[kWideSeriesTerms], const double (&b)[kWideSeriesTerms]) {
+  SeriesPair pair{};
+  for (int n = 0; n < kWideSeriesTerms; ++n) pair.c[n][0] = a[n], pair.c[n][1] = b[n];
+  return pair;
+}
+constexpr SeriesPair kCosineSincSeries = series_pair(kCosineSeries, kSincSeries);
+constexpr SeriesPair kC2C3Series = series_pair(kC2Series, kC3Series);
+// {sum a_n x^n, sum b_n x^n}, n < 14, by Horner's scheme (fewer instructions
+// than Estrin's, which only shortens the chain of dependent ones): both sums
+// in one register, each rounded as alone.
+EIGEN_ALWAYS_INLINE Eigen::Array2d wide_series(const SeriesPair& p, double x) {
+  Eigen::Array2d sum = Eigen::Map<const Eigen::Array2d, Eigen::Aligned16>(p.c[kWideSeriesTerms - 1]);
+  for (int n = kWideSeriesTerms - 2; n >= 0; --n) sum = sum * x + Eigen::Map<const Eigen::Array2d, Eigen::Aligned16>(p.c[n]);
   return sum;
 }
 // sin(r) / r
@@ -211,8 +224,9 @@ namespace detail {
 EIGEN_DONT_INLINE inline Quat exp_not_short(const Vec3& v, double r2) {
   Quat q;
   if (r2 < kWideSeriesAngle2) {
-    q[0] = wide_series(kCosineSeries, r2);
-    q.tail<3>() = wide_series(kSincSeries, r2) * v;
+    const Eigen::Array2d cs_s = wide_series(kCosineSincSeries, r2);
+    q[0] = cs_s[0];
+    q.tail<3>() = cs_s[1] * v;
     return q;
   }
   const double r = std::isfinite(r2) ? std::sqrt(r2) : v.stableNorm();  // |v| past 1e154: its square overflows
@@ -434,9 +448,11 @@ struct ExpCoefficients {
 };
 
 inline ExpCoefficients exp_coefficients(double r2) {
-  if (r2 < detail::kWideSeriesAngle2)
-    return {detail::wide_series(detail::kCosineSeries, r2), detail::wide_series(detail::kSincSeries, r2),
-            detail::wide_series(detail::kC2Series, r2), detail::wide_series(detail::kC3Series, r2)};
+  if (r2 < detail::kWideSeriesAngle2) {
+    const Eigen::Array2d cs_s = detail::wide_series(detail::kCosineSincSeries, r2);
+    const Eigen::Array2d k = detail::wide_series(detail::kC2C3Series, r2);
+    return {cs_s[0], cs_s[1], k[0], k[1]};
+  }
   const double r = std::sqrt(r2), inv_r2 = 1.0 / r2;
   const double cs = std::cos(r), s = std::sin(r) / r, k2 = (cs - s) * inv_r2;
   return {cs, s, k2, -(s + 3.0 * k2) * inv_r2};
