@@ -163,6 +163,17 @@ TEST(CartesianDMP, AFailedFitOrResetLeavesTheDmpAsItWas) {
   const CartesianTrajectory after = dmp.rollout(1e-2);
   EXPECT_MATRIX_NEAR(after.y, before.y, 0.0);
   EXPECT_MATRIX_NEAR(after.q, before.q, 0.0);
+  // Mid-run, a refused start leaves the run where it was: it steps on as an untouched copy.
+  dmp.reset();
+  for (int k = 0; k < 200; ++k) dmp.step(1e-3);
+  CartesianDMP untouched = dmp;
+  for (const CartesianStart& refused : {bad_start, CartesianStart{Eigen::VectorXd(Eigen::Vector3d(0.0, std::nan(""), 0.0))}}) {
+    EXPECT_THROW(dmp.reset(refused), InvalidArgument);
+    const CartesianSample& a = dmp.step(1e-3);
+    const CartesianSample& b = untouched.step(1e-3);
+    EXPECT_MATRIX_NEAR(a.y, b.y, 0.0);
+    EXPECT_MATRIX_NEAR(a.q, b.q, 0.0);
+  }
 }
 
 TEST(CartesianDMP, RejectsBadOnlineInputsWithoutChangingItsState) {

@@ -160,3 +160,18 @@ def test_copies_are_independent(small_demo):
     other = copy.deepcopy(dmp._core)
     dmp._core.step(1e-3)
     assert other.sample.t == 0.0 and dmp.sample.t == pytest.approx(1e-3)
+
+
+def test_a_refused_reset_mid_run_leaves_the_run_where_it_was(small_demo):
+    runs = [qdmp.CartesianDMP(20).fit(small_demo.t, small_demo.y, small_demo.q) for _ in range(2)]
+    for _ in range(100):
+        for dmp in runs:
+            dmp.step(1e-3)
+    with pytest.raises(ValueError, match="q0"):
+        runs[0].reset(q0=[2.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="y0"):
+        runs[0].reset(y0=[0.0, np.nan, 0.0])
+    refused, untouched = (dmp.step(1e-3) for dmp in runs)
+    assert refused.t == untouched.t
+    np.testing.assert_array_equal(refused.y, untouched.y)
+    np.testing.assert_array_equal(refused.q, untouched.q)

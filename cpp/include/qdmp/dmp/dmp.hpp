@@ -275,8 +275,11 @@ class DMP {
       tau = *start.tau;
     }
     const Eigen::Index n = system_.state_size() + 1;
-    state_.setZero(n);
+    if (state_.size() != n) state_.setZero(n);
+    // The system checks the start before it writes its part of the state: a
+    // start it refuses leaves the current run as it was.
     system_.start(start, tau, system_part(state_));
+    state_[n - 1] = 0.0;  // log x = 0 (x = 1), or the phase angle 0
     tau_ = tau;
     plain_timing_ = modulated_timing(Modulation{}, system_.alpha_x(), tau_, 0.0);
     clock_.reset();
