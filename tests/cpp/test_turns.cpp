@@ -772,6 +772,31 @@ TEST_P(WobblingScrew, ViaPointsAreRefusedWhereTheRunSweepsItsGoal) {
 INSTANTIATE_TEST_SUITE_P(Screwing, WobblingScrew, ::testing::Values(365.0 * kDeg, 540.0 * kDeg, 720.0 * kDeg),
                          [](const auto& info) { return std::to_string(std::lround(info.param / kDeg)) + "deg"; });
 
+// A start a whole turn from the goal (|e_Q| = 2 pi, where J_r^-1 of (22) is
+// singular) cannot take an omega0 across the turn's axis: e_Q would need an
+// unbounded rate. Refused, naming omega0, and the DMP keeps its run; at rest
+// it starts there.
+TEST(Turns, AnOmega0AcrossTheAxisAtAWholeTurnIsRefused) {
+  const Screw demo = screw(360.0 * kDeg);
+  OrientationDMP dmp(20);
+  dmp.fit(demo.t, demo.q);
+  ASSERT_NEAR(dmp.model().e0.norm(), 2.0 * kPi, 1e-12);
+  for (int k = 0; k < 100; ++k) dmp.step(1e-3);
+  OrientationDMP untouched = dmp;
+  OrientationStart start;
+  start.omega0 = 0.5 * demo.n.cross(Vec3(1, 0, 0)).normalized();
+  try {
+    dmp.reset(start);
+    ADD_FAILURE() << "an omega0 across the axis at a whole turn was taken";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "omega0") << e.what();
+  }
+  EXPECT_EQ(dmp.step(1e-3).q, untouched.step(1e-3).q);
+  start.omega0 = Vec3::Zero();
+  dmp.reset(start);
+  EXPECT_EQ(dmp.sample().omega, Vec3::Zero());
+}
+
 TEST(Turns, AModelWhoseE0DoesNotTurnGoalIntoQ0IsRefused) {
   const Screw demo = screw(370.0 * kDeg);
   OrientationDMP dmp(20);

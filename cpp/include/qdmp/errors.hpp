@@ -93,6 +93,12 @@ void require_all_finite(const Derived& values, const char* argument) {
                                             ", column " + std::to_string(c));
 }
 
+// Whether every entry is finite and within +-kMaxMagnitude.
+template <class Derived>
+bool all_bounded(const Derived& values) {
+  return (values.array().abs() <= kMaxMagnitude).all();
+}
+
 // Finite and each entry within +-kMaxMagnitude.
 template <class Derived>
 void require_all_bounded(const Derived& values, const char* argument) {

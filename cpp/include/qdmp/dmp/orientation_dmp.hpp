@@ -401,9 +401,12 @@ class OrientationSystem
     }
     Vec3 z = Vec3::Zero();
     if (!ude() && !omega0.isZero(0.0)) {
-      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k).
+      // At rest z = 0 exactly, also where (22) is singular (|e_Q| = 2 pi k):
+      // there J_r^-1 is unbounded across the turn's axis, and z with it.
       z = tau * quat::edot_at(e0, omega0);
-      require(z.allFinite(), "omega0", "cannot be expressed at this start: |e_Q| is a whole number of turns");
+      require(all_bounded(z), "omega0",
+              "cannot be expressed at this start: |e_Q| is a whole number of turns (to rounding), where e_Q "
+              "would need an unbounded rate for an omega across the turn's axis");
     }
     align_goal_ = start.align_goal;
     q0_ = q0;
@@ -864,7 +867,7 @@ class OrientationSystem
     if (omega.isZero(0.0)) return;
     const Vec3 coupling = tau_ * velocity_ - Vec3(s.template segment<3>(3));
     const Vec3 z_new = tau_ * quat::edot_at(s.template head<3>(), omega) - coupling;
-    if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
+    if (all_bounded(z_new)) s.template segment<3>(3) = z_new;  // on a shell |e_Q| = 2 pi k, where (22) is singular, z is kept
     velocity_ = (Vec3(s.template segment<3>(3)) + coupling) / tau_;
   }
 

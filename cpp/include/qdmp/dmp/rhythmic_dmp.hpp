@@ -643,12 +643,9 @@ class RhythmicOrientationSystem
       require_all_bounded(*start.omega0, "omega0");
       omega0 = *start.omega0;
     }
+    // q0 in the anchor's hemisphere: |e0| <= pi, far from the shell 2 pi where (22) is singular.
     const Vec3 e0 = quat::error(anchor, q0);
-    Vec3 z = Vec3::Zero();
-    if (!omega0.isZero(0.0)) {
-      z = tau * quat::edot_at(e0, omega0);
-      require(z.allFinite(), "omega0", "cannot be expressed at this start: it is half a turn from the anchor");
-    }
+    const Vec3 z = tau * quat::edot_at(e0, omega0);
     run_period_ = 2.0 * kPi * tau;
     target_ = {anchor, start.amplitude ? *start.amplitude : Vec3::Ones(), run_period_};
     filter_gain_ = 0.0;
@@ -811,10 +808,7 @@ class RhythmicOrientationSystem
     const Quat held = quat::same_hemisphere(q, anchor_base_);
     const Vec3 e_new = quat::error(anchor_base_, held);
     s.template head<3>() = e_new;
-    if (!omega.isZero(0.0)) {
-      const Vec3 z_new = quat::edot_at(e_new, omega) / inv_tau_ - coupling;
-      if (z_new.allFinite()) s.template segment<3>(3) = z_new;  // half a turn from the anchor (22) is singular: z kept
-    }
+    if (!omega.isZero(0.0)) s.template segment<3>(3) = quat::edot_at(e_new, omega) / inv_tau_ - coupling;  // |e_new| <= pi
     settle(s);
     velocity_ = (Vec3(s.template segment<3>(3)) + coupling) * inv_tau_;
   }
