@@ -167,7 +167,9 @@ TEST(CartesianDMP, AFailedFitOrResetLeavesTheDmpAsItWas) {
   dmp.reset();
   for (int k = 0; k < 200; ++k) dmp.step(1e-3);
   CartesianDMP untouched = dmp;
-  for (const CartesianStart& refused : {bad_start, CartesianStart{Eigen::VectorXd(Eigen::Vector3d(0.0, std::nan(""), 0.0))}}) {
+  CartesianStart nan_y0;
+  nan_y0.y0 = Eigen::Vector3d(0.0, std::nan(""), 0.0);
+  for (const CartesianStart& refused : {bad_start, nan_y0}) {
     EXPECT_THROW(dmp.reset(refused), InvalidArgument);
     const CartesianSample& a = dmp.step(1e-3);
     const CartesianSample& b = untouched.step(1e-3);
