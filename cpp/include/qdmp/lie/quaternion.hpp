@@ -597,7 +597,8 @@ EIGEN_ALWAYS_INLINE Vec3 solve_omega_map(const Vec3& e, double k, const Vec3& om
 // x with omega_map(e) x = omega, in closed form. omega_map(e) = -J_r(e), the
 // right Jacobian of SO(3) at the rotation vector e, whose inverse is
 // J_r^-1(e) = I + 1/2 [e]x + k [e]x^2, k = omega_map_gain(|e|^2), with
-// [e]x^2 v = e (e . v) - |e|^2 v. Not finite on a shell |e| = 2 pi k, k >= 1.
+// [e]x^2 v = e (e . v) - |e|^2 v. Unbounded at a shell |e| = 2 pi k, k >= 1
+// (on it, rounding leaves tan(|e| / 2) about 1e-16: huge, but finite).
 inline Vec3 edot_at(const Vec3& e, const Vec3& omega) {
   return detail::solve_omega_map(e, omega_map_gain(e.squaredNorm()), omega);
 }
