@@ -82,6 +82,32 @@ TEST(Quaternion, AngleOfIsAtan2) {
   EXPECT_TRUE(std::isnan(quat::angle_of(std::nan(""), -1.0)));
 }
 
+// rotation_angle is |2 log(a conj(b))| with a in b's hemisphere, for every
+// pair of fixtures (identity, near identity with a subnormal |vec|, w ~ 0,
+// theta -> pi) and either sign of a; relative to the angle near 0, where
+// acos of the dot product would lose half the digits.
+TEST(Quaternion, RotationAngleIsTheNormOfTheShortestError) {
+  const std::vector<test::NamedQuat> all = fixtures(8);
+  for (const auto& [name_a, a] : all)
+    for (const auto& [name_b, b] : all)
+      for (const double sign : {1.0, -1.0}) {
+        const Quat signed_a = sign * a;
+        const double expected = quat::error(quat::same_hemisphere(signed_a, b), b).norm();
+        EXPECT_NEAR(quat::rotation_angle(signed_a, b), expected, 1e-15 * std::max(1.0, expected))
+            << name_a << " (sign " << sign << ") to " << name_b;
+      }
+  // A turn from the identity is exact to its rounding; from any other q the
+  // product a conj(b) rounds its O(1) components, so the angle is exact to 1e-16 rad.
+  const Quat q = test::axis_angle(0.7, Vec3(1, -2, 0.5));
+  for (const double angle : {0.0, 1e-300, 1e-12, 1e-6, 0.02, 1.0, kPi / 2, kPi - 1e-9, kPi}) {
+    const Quat turn = quat::exp(Vec3(0.0, 0.5 * angle, 0.0));
+    EXPECT_NEAR(quat::rotation_angle(turn, quat::identity()), angle, 4e-16 * angle) << "angle " << angle;
+    EXPECT_NEAR(quat::rotation_angle(quat::identity(), -turn), angle, 4e-16 * angle) << "angle " << angle;
+    EXPECT_NEAR(quat::rotation_angle(quat::mul(turn, q), q), angle, 1e-15) << "angle " << angle;
+    EXPECT_NEAR(quat::rotation_angle(q, quat::mul(turn, q)), angle, 1e-15) << "angle " << angle;
+  }
+}
+
 TEST(Quaternion, LogOfExpIsIdentityInsidePi) {
   std::mt19937 rng(2);
   for (double r : {0.0, 1e-12, 1e-7, 1e-3, 0.0199, 0.0201, 0.5, 1.5, 3.0, kPi - 1e-6}) {

@@ -191,6 +191,12 @@ inline Vec3 robot_error(const Quat& q_robot, const Quat& q) {
   return quat::error(quat::same_hemisphere(q_robot, q), q);
 }
 
+// |robot_error(q_robot, q)|^2: the squared distance of (26), (27).
+inline double robot_distance2(const Quat& q_robot, const Quat& q) {
+  const double angle = quat::rotation_angle(q_robot, q);
+  return angle * angle;
+}
+
 // A measured orientation finite and unit within kUnitNormTolerance, coupling
 // terms bounded: the checks of an orientation input, for every orientation
 // system (this one and the rhythmic one).
@@ -669,8 +675,7 @@ class OrientationSystem
   template <class State>
   double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
-    const Quat q = orientation(s);
-    return robot_error(*in.q_robot, q).squaredNorm();
+    return robot_distance2(*in.q_robot, orientation(s));
   }
 
   double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {

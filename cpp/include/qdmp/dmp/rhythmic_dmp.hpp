@@ -778,7 +778,7 @@ class RhythmicOrientationSystem
   template <class State>
   double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
-    return robot_error(*in.q_robot, quat::from_error(anchor_of(s), s.template head<3>())).squaredNorm();
+    return robot_distance2(*in.q_robot, quat::from_error(anchor_of(s), s.template head<3>()));
   }
   double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
     return orientation_distance2_rate(in, sample);

@@ -263,11 +263,11 @@ struct ErrorLifts {
   bool axis_defined = true;
 
   ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference, double ref_norm) {
-    const Quat r = mul(goal, conj(q));
+    const Angled r = angled(mul(goal, conj(q)));
     principal = 2.0 * log(r);
-    a = principal.norm();
-    axis_defined = r.tail<3>().norm() >= kUndefinedAxis * r.norm();
-    n = axis_defined ? Vec3(principal / a) : Vec3(reference / ref_norm);
+    a = principal.norm();  // as the reference's norm is taken: a principal reference comes back bit for bit
+    axis_defined = r.sine * r.sine >= kUndefinedAxis * kUndefinedAxis * r.norm2;
+    n = axis_defined ? Vec3(r.q.tail<3>() / r.sine) : Vec3(reference / ref_norm);
   }
   // The lift a + 4 pi m; the principal error itself (bit for bit) for m = 0.
   Vec3 at(double m) const {
@@ -708,6 +708,15 @@ inline void make_continuous(Eigen::Ref<QuatStack> q) {
 // The sign of `q` that lies in the hemisphere of `reference` (q . ref >= 0).
 inline Quat same_hemisphere(const Quat& q, const Quat& reference) {
   return q.dot(reference) < 0.0 ? Quat(-q) : q;
+}
+
+// The angle in [0, pi] of the shortest rotation between a and b, either
+// sign of each: |2 log(a conj(b))| with a in b's hemisphere, 2 atan2(|vec(P)|,
+// |w(P)|) for P = a conj(b), without log's vector (the distance of phase
+// stopping takes it at every stage).
+inline double rotation_angle(const Quat& a, const Quat& b) {
+  const Quat p = mul(a, conj(b));
+  return 2.0 * angle_of(vec_norm(p), std::abs(p[0]));
 }
 
 }  // namespace quat
