@@ -116,12 +116,15 @@ static void BM_step_orientation(benchmark::State& s) {
   OrientationDMP dmp(static_cast<int>(s.range(1)), Gains{}, f);
   dmp.fit(demo().t, demo().q);
   dmp.set_integrator(integrator);
+  // range(2): 1 tau adaptation (27) with spatial coupling, 2 phase stopping (26); the robot measured.
   if (s.range(2)) {
     Modulation m;
-    m.stop = Stop::Tau;
+    m.stop = s.range(2) == 1 ? Stop::Tau : Stop::Phase;
     m.stop_gain = 10.0;
-    m.coupling = Coupling::Spatial;
-    m.coupling_gain = 2.0;
+    if (s.range(2) == 1) {
+      m.coupling = Coupling::Spatial;
+      m.coupling_gain = 2.0;
+    }
     dmp.set_modulation(m);
   }
   dmp.reset();
@@ -130,9 +133,10 @@ static void BM_step_orientation(benchmark::State& s) {
   if (s.range(2)) in.q_robot = &robot;
   step_loop(s, dmp, [&] { return dmp.step(1e-3, in).q[0]; });
   s.SetLabel(std::string(formulation_name(f)) + ", " + integrator_name(integrator) +
-             (s.range(2) ? " +tau stop +spatial coupling" : ""));
+             (s.range(2) == 1 ? " +tau stop +spatial coupling" : s.range(2) == 2 ? " +phase stop" : ""));
 }
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {0, 1}, {0, 1}});
+BENCHMARK(BM_step_orientation)->ArgsProduct({{0, 1}, {60}, {2}, {0}});
 BENCHMARK(BM_step_orientation)->ArgsProduct({{0}, {10, 30, 60, 120, 240}, {0}, {0}})->Name("sweep_kernels_step");
 
 // The plain path (StepPath::Plain: every kernel summed, the separate

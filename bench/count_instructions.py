@@ -3,7 +3,9 @@
 Runs bench/step_instructions.cpp under `valgrind --tool=callgrind` for 1000
 and for 11000 steps and prints the difference over 10000 steps, for both
 orientation formulations and both integrators: the fit and the set-up cancel
-out. Given bench/step_instructions_cartesian.cpp's program too, it counts the
+out; then both formulations' Runge-Kutta steps under the goal filter, phase
+stopping and tau adaptation with spatial coupling, each beside its plain step.
+Given bench/step_instructions_cartesian.cpp's program too, it counts the
 Runge-Kutta step of a 3-D position DMP and of a Cartesian DMP the same way, and
 given bench/step_instructions_rhythmic.cpp's, the rhythmic kinds' steps. Unlike
 the times of bench_core.cpp, these counts repeat exactly whatever the load
@@ -23,6 +25,10 @@ import tempfile
 from pathlib import Path
 
 CASES = [("error", "rk4"), ("ude", "rk4"), ("error", "euler"), ("ude", "euler"), ("ude-beyond", "rk4")]
+# The modulated Runge-Kutta steps of both formulations (step_instructions.cpp),
+# each at most MODULATED_SHARE times its formulation's plain step.
+MODULATIONS = ["goal-filter", "phase-stop", "tau-coupling"]
+MODULATED_SHARE = 2.0
 CARTESIAN_CASES = [("position", "rk4"), ("position", "euler"), ("cartesian", "rk4"), ("obstacles", "rk4")]
 # The rhythmic kinds, named apart from the discrete ones in the table.
 RHYTHMIC_CASES = [("position", "rk4"), ("orientation", "rk4"), ("orientation", "euler"), ("cartesian", "rk4")]
@@ -35,11 +41,11 @@ SHORT, LONG = 1000, 11000
 OBSTACLE_SHARE = 0.30
 
 
-def instructions(program: Path, steps: int, formulation: str, integrator: str) -> int:
+def instructions(program: Path, steps: int, formulation: str, integrator: str, modulation: str = "") -> int:
     with tempfile.TemporaryDirectory() as folder:
         run = subprocess.run(
             ["valgrind", "--tool=callgrind", f"--callgrind-out-file={folder}/out",
-             str(program), str(steps), formulation, integrator],
+             str(program), str(steps), formulation, integrator, *([modulation] if modulation else [])],
             capture_output=True, text=True, check=True)
     found = re.search(r"Collected\s*:\s*(\d+)", run.stderr) or re.search(r"I\s+refs:\s*([\d,]+)", run.stderr)
     if not found:
@@ -47,9 +53,9 @@ def instructions(program: Path, steps: int, formulation: str, integrator: str) -
     return int(found.group(1).replace(",", ""))
 
 
-def per_step(program: Path, kind: str, integrator: str) -> float:
-    return (instructions(program, LONG, kind, integrator)
-            - instructions(program, SHORT, kind, integrator)) / (LONG - SHORT)
+def per_step(program: Path, kind: str, integrator: str, modulation: str = "") -> float:
+    return (instructions(program, LONG, kind, integrator, modulation)
+            - instructions(program, SHORT, kind, integrator, modulation)) / (LONG - SHORT)
 
 
 def main() -> int:
@@ -76,6 +82,13 @@ def main() -> int:
                 verdict = (f"  3 spheres on the path: +{100 * extra:.0f} % of the plain Cartesian step, "
                            f"target {100 * OBSTACLE_SHARE:.0f} %: {'met' if extra <= OBSTACLE_SHARE else 'MISSED'}")
             print(f"  {prefix + kind:<22} {integrator:<6} {count:7.0f}{verdict}")
+        if cases is CASES:
+            for kind in ("error", "ude"):
+                for modulation in MODULATIONS:
+                    count = per_step(program, kind, "rk4", modulation)
+                    share = count / counts[kind, "rk4"]
+                    print(f"  {kind + ', ' + modulation:<22} {'rk4':<6} {count:7.0f}  {share:.2f}x the plain step, "
+                          f"target {MODULATED_SHARE:.0f}x: {'met' if share <= MODULATED_SHARE else 'MISSED'}")
     return 0
 
 

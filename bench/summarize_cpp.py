@@ -86,7 +86,11 @@ def main(path: str) -> int:
                                   ("BM_step_orientation/0/60/1/0", "BM_step_orientation/0/60/0/0",
                                    "error, tau stop + spatial coupling"),
                                   ("BM_step_orientation/1/60/1/0", "BM_step_orientation/1/60/0/0",
-                                   "ude, tau stop + spatial coupling")):
+                                   "ude, tau stop + spatial coupling"),
+                                  ("BM_step_orientation/0/60/2/0", "BM_step_orientation/0/60/0/0",
+                                   "error, phase stop"),
+                                  ("BM_step_orientation/1/60/2/0", "BM_step_orientation/1/60/0/0",
+                                   "ude, phase stop")):
         if modulated in medians and base in medians:
             ratio = medians[modulated] / medians[base]
             print(f"step with {name}: {medians[modulated]:.1f} ns, {ratio:.2f}x the unmodulated step "
