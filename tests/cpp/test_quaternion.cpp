@@ -223,12 +223,11 @@ TEST(Quaternion, ChartRateIsTheLeftJacobianInverse) {
       const Quat q = quat::mul(quat::exp(0.5 * u), base);
       EXPECT_MATRIX_NEAR((q_plus - q_minus) / (2 * h), Quat(0.5 * quat::mul(quat::pure(omega), q)), 1e-8)
           << "|u| = " << size;
-      const quat::Chart chart{base, u};
-      EXPECT_MATRIX_NEAR(chart.point(), q, 1e-15);
-      quat::Chart moved = chart;
-      moved.recentre();
-      EXPECT_TRUE(moved.u.isZero(0.0));
-      EXPECT_MATRIX_NEAR(moved.base, q, 1e-15);
+      EXPECT_MATRIX_NEAR(quat::chart_point(base, u), q, 1e-15);
+      // Re-centred, the chart's base is the point and u = 0 gives it back.
+      const Quat recentred = quat::renormalized(quat::chart_point(base, u));
+      EXPECT_MATRIX_NEAR(recentred, q, 1e-15);
+      EXPECT_TRUE((quat::chart_point(recentred, Vec3::Zero()).array() == recentred.array()).all());
     }
   }
 }

@@ -216,9 +216,7 @@ inline double orientation_distance2_rate(const OrientationInput& in, const Orien
 // omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
 // Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
 struct UdeEquations {
-  static Quat orientation(const Vec3& u, const Quat& base) {
-    return quat::is_zero(u) ? base : Quat(quat::mul(quat::exp(0.5 * u), base));
-  }
+  static Quat orientation(const Vec3& u, const Quat& base) { return quat::chart_point(base, u); }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
   EIGEN_ALWAYS_INLINE static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
@@ -839,7 +837,7 @@ class OrientationSystem
 
   // The goal at s: exp(u_g / 2) * goal_base.
   template <class State>
-  Quat goal_of(const State& s) const { return quat::Chart{goal_base_, s.template tail<3>()}.point(); }
+  Quat goal_of(const State& s) const { return quat::chart_point(goal_base_, s.template tail<3>()); }
 
   // Moves the goal at once, Q and omega held (set_goal).
   template <class State>

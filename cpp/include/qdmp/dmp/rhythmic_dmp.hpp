@@ -794,7 +794,7 @@ class RhythmicOrientationSystem
 
  private:
   template <class State>
-  Quat anchor_of(const State& s) const { return quat::Chart{anchor_base_, s.template segment<3>(6)}.point(); }
+  Quat anchor_of(const State& s) const { return quat::chart_point(anchor_base_, s.template segment<3>(6)); }
 
   // The targets at once: Q and omega held across an anchor change.
   template <class State>

@@ -609,22 +609,13 @@ inline Vec3 edot_at(const Vec3& e, const Vec3& omega) {
 // e_Q = 2 log(Qg conj(Q)) for a goal turning with v (Q fixed).
 inline Vec3 left_jacobian_inverse(const Vec3& e, const Vec3& v) { return -edot_at(-e, v); }
 
-// A unit quaternion in the chart of a base: Q = exp(u / 2) * base, u a
-// base-frame rotation vector. The integrator moves u by vector addition
+// The unit quaternion at u in the chart of a base: Q = exp(u / 2) * base, u
+// a base-frame rotation vector. The integrator moves u by vector addition
 // (du/dt = left_jacobian_inverse(u, omega)) and re-centres the chart after
-// each step: Runge-Kutta in the chart of the step's start (Munthe-Kaas),
-// which keeps |Q| = 1 and the method's order.
-struct Chart {
-  Quat base = identity();
-  Vec3 u = Vec3::Zero();
-
-  Quat point() const { return is_zero(u) ? base : Quat(mul(exp(0.5 * u), base)); }
-  void recentre() {
-    if (is_zero(u)) return;
-    base = renormalized(point());
-    u.setZero();
-  }
-};
+// each step (base = renormalized(chart_point(base, u)), u = 0): Runge-Kutta
+// in the chart of the step's start (Munthe-Kaas), which keeps |Q| = 1 and the
+// method's order. At u = 0 (a chart just re-centred) it is the base itself.
+inline Quat chart_point(const Quat& base, const Vec3& u) { return is_zero(u) ? base : Quat(mul(exp(0.5 * u), base)); }
 
 namespace detail {
 // J_r^-1's gain k = omega_map_gain(|e|^2) from exp's coefficients at e / 2:
