@@ -95,6 +95,9 @@ TEST(Quaternion, RotationAngleIsTheNormOfTheShortestError) {
         const double expected = quat::error(quat::same_hemisphere(signed_a, b), b).norm();
         EXPECT_NEAR(quat::rotation_angle(signed_a, b), expected, 1e-15 * std::max(1.0, expected))
             << name_a << " (sign " << sign << ") to " << name_b;
+        // A measured quaternion is accepted within 1e-2 of unit norm, not normalised: the angle is scale-free.
+        EXPECT_NEAR(quat::rotation_angle(1.009 * signed_a, 0.992 * b), expected, 1e-15 * std::max(1.0, expected))
+            << name_a << " (sign " << sign << ", scaled) to " << name_b;
       }
   // A turn from the identity is exact to its rounding; from any other q the
   // product a conj(b) rounds its O(1) components, so the angle is exact to 1e-16 rad.
