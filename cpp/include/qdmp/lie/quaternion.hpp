@@ -265,7 +265,9 @@ struct ErrorLifts {
   ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference, double ref_norm) {
     const Angled r = angled(mul(goal, conj(q)));
     principal = 2.0 * log(r);
-    a = principal.norm();  // as the reference's norm is taken: a principal reference comes back bit for bit
+    // |principal| rather than 2 r.angle: where the axis is undefined, at(0) rebuilds a principal
+    // reference as a * reference / |reference|, itself bit for bit only with its own norm.
+    a = principal.norm();
     axis_defined = r.sine * r.sine >= kUndefinedAxis * kUndefinedAxis * r.norm2;
     n = axis_defined ? Vec3(r.q.tail<3>() / r.sine) : Vec3(reference / ref_norm);
   }
