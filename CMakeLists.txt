@@ -85,18 +85,21 @@ endif()
 if(QDMP_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  set(qdmp_binding_sources python/src/module.cpp python/src/bind_quat.cpp python/src/bind_dmp.cpp
-    python/src/bind_sim.cpp)
-  if(QDMP_BUILD_ROBOT)
-    list(APPEND qdmp_binding_sources python/src/bind_robot.cpp)
-  endif()
-  pybind11_add_module(_core ${qdmp_binding_sources})
+  # qdmp._core: the DMPs, the quaternions and the simulation; qdmp._robot
+  # (the robot part, beside it where it is built) takes _core's DMPs (one
+  # pybind11, one registry of types). Without it qdmp still imports, and
+  # qdmp.robot says what is missing.
+  pybind11_add_module(_core python/src/module.cpp python/src/bind_quat.cpp python/src/bind_sim.cpp
+    python/src/bind_dmp.cpp)
   target_link_libraries(_core PRIVATE qdmp::core qdmp_paper)
-  if(QDMP_BUILD_ROBOT)
-    target_link_libraries(_core PRIVATE qdmp::robot)
-    target_compile_definitions(_core PRIVATE QDMP_WITH_ROBOT=1)
-  endif()
   qdmp_warnings(_core)
+  set(qdmp_python_modules _core)
+  if(QDMP_BUILD_ROBOT)
+    pybind11_add_module(_robot python/src/bind_robot.cpp)
+    target_link_libraries(_robot PRIVATE qdmp::robot qdmp_paper)
+    qdmp_warnings(_robot)
+    list(APPEND qdmp_python_modules _robot)
+  endif()
 endif()
 
 # qdmp-rollout: the installed example program (examples/cpp/rollout_model.cpp):
@@ -115,7 +118,7 @@ endif()
 # sits in the Python package's folder (python -m qdmp --cmake-dir prints it),
 # the programs on the environment's PATH; otherwise under the install prefix.
 if(DEFINED SKBUILD)
-  install(TARGETS _core DESTINATION qdmp)
+  install(TARGETS ${qdmp_python_modules} DESTINATION qdmp)
   set(qdmp_include_dir qdmp/include)
   set(qdmp_lib_dir qdmp/lib)
   set(qdmp_bin_dir ${SKBUILD_SCRIPTS_DIR})

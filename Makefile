@@ -19,8 +19,9 @@ BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 demo: install
 	$(VENV)/bin/qdmp reproduce --out results
 
-# After the gtest suites, the consumer program, the core-only module and the
-# package build side by side: each alone leaves a core idle part of the time.
+# After the gtest suites, the consumer programs (once the package is
+# installed), the configuration without the robot part and the package build
+# side by side.
 test: test-cpp
 	@$(MAKE) --no-print-directory -j3 consumer-build test-core-only install
 	@$(MAKE) --no-print-directory pytest-run
@@ -59,16 +60,14 @@ consumer-build: install
 docs: system-deps
 	mkdir -p build/docs/cpp && doxygen docs/cpp/Doxyfile
 
-# qdmp without its robot part (no KDL, no urdfdom): the Python module, which
-# includes every core header, still builds; the Python tests import it. (The
-# core's gtest suites are the same sources as in test-cpp: not built twice;
-# unoptimised, as only the build and one tiny run are tested, and in one
-# unity file, so that the headers are compiled once, not once a source.)
+# qdmp without its robot part (no KDL, no urdfdom), configured: the Python
+# tests check that the build asks for no KDL and has the module qdmp._core
+# but not qdmp._robot, and run the wheel's package without _robot. Not
+# compiled: that _core is the wheel's, the same sources with the same
+# definitions (the robot part is a module of its own).
 test-core-only: system-deps venv
-	$(CMAKE_CONFIGURE) -S . -B build/core-only -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 -DQDMP_BUILD_ROBOT=OFF \
-	  -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=0 \
-	  -DQDMP_BUILD_PYTHON=ON -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
-	$(CMAKE) --build build/core-only -j$(JOBS) --target _core
+	$(CMAKE_CONFIGURE) -S . -B build/core-only -DQDMP_BUILD_ROBOT=OFF -DQDMP_BUILD_PYTHON=ON \
+	  -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
 
 test-python: install
 	@$(MAKE) --no-print-directory pytest-run

@@ -10,6 +10,7 @@ it), commands the robot, and steps the DMP with the measured orientation.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import warnings
 from dataclasses import dataclass
@@ -22,9 +23,13 @@ from ._validate import count, finite_number, positive, real_array, vector
 from .dmp import CartesianDMP, OrientationDMP
 from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP
 
-if not hasattr(_core, "robot"):
+try:
+    from . import _robot
+except ImportError:
+    if importlib.util.find_spec(f"{__package__}._robot") is not None:
+        raise  # built, but it could not load (a library of KDL or urdfdom missing): as it says
     raise ImportError("qdmp.robot: this qdmp was built without its robot part (KDL and urdfdom); install "
-                      "liborocos-kdl-dev and liburdfdom-dev and rebuild with QDMP_BUILD_ROBOT=ON (the default)")
+                      "liborocos-kdl-dev and liburdfdom-dev and rebuild with QDMP_BUILD_ROBOT=ON (the default)") from None
 
 __all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED", "experiment_demo",
            "experiment_start"]
@@ -32,7 +37,7 @@ __all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED
 # IK seed for the paper's experiment start (section 5): its solution keeps
 # every joint at least 26% of its range from its limits over the whole run
 # (defined once, in cpp/include/qdmp/robot/experiment.hpp).
-EXPERIMENT_SEED: np.ndarray = np.array(_core.robot.EXPERIMENT_SEED)
+EXPERIMENT_SEED: np.ndarray = np.array(_robot.EXPERIMENT_SEED)
 
 
 def experiment_demo() -> Any:
@@ -40,13 +45,13 @@ def experiment_demo() -> Any:
     from its Q0 to Qg over 5 s, a pace the arm's joint-velocity limits allow."""
     from .data import Demo
 
-    t, q, y = _core.robot.experiment_demo()
+    t, q, y = _robot.experiment_demo()
     return Demo(t=t, q=q, y=y)
 
 
 def experiment_start(robot: "KinematicChain", q0: Any) -> np.ndarray:
     """Joint angles with the flange at the experiment seed's position and orientation ``q0``."""
-    return np.array(_core.robot.experiment_start(robot._chain, vector("q0", q0, 4)))
+    return np.array(_robot.experiment_start(robot._chain, vector("q0", q0, 4)))
 
 
 class KinematicChain:
@@ -62,13 +67,13 @@ class KinematicChain:
         if rows.ndim != 2 or rows.shape[1] != 4 or rows.shape[0] < 1:
             raise ValueError(f"dh: must have shape (N, 4) = [a, alpha, d, theta] rows, got {rows.shape}")
         n = rows.shape[0]
-        self._chain = _core.robot.KinematicChain(rows, vector("lower", lower, n), vector("upper", upper, n),
+        self._chain = _robot.KinematicChain(rows, vector("lower", lower, n), vector("upper", upper, n),
                                                  vector("velocity", velocity, n))
 
     @classmethod
     def from_urdf(cls, path: Any, base_link: str, tip_link: str) -> "KinematicChain":
         """Reads a URDF file with urdfdom (no ROS); the joints from base_link to tip_link."""
-        return cls(_chain=_core.robot.KinematicChain.from_urdf(os.fspath(path), str(base_link), str(tip_link)))
+        return cls(_chain=_robot.KinematicChain.from_urdf(os.fspath(path), str(base_link), str(tip_link)))
 
     @property
     def dof(self) -> int:
@@ -112,7 +117,7 @@ class LWR4p(KinematicChain):
     """The KUKA LWR4+: standard DH; at q = 0 the flange is at z = 1.1785 m."""
 
     def __init__(self) -> None:
-        super().__init__(_chain=_core.robot.KinematicChain.lwr4p())
+        super().__init__(_chain=_robot.KinematicChain.lwr4p())
 
 
 @dataclass(frozen=True)
@@ -179,7 +184,7 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
         dmp.reset()
     whole = _core.RHYTHMIC_ROLLOUT_CYCLES * dmp.period if isinstance(dmp, kinds[2:]) else dmp.tau
     span = whole if duration is None else finite_number("duration", duration)
-    config = _core.robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
+    config = _robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
                                     realtime=bool(realtime), damping=finite_number("damping", damping),
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
                                     position_gain=finite_number("position_gain", position_gain),
@@ -188,7 +193,7 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
                                     log_capacity=count("log_capacity", log_capacity, minimum=0),
                                     limit_avoidance_gain=finite_number("limit_avoidance_gain", limit_avoidance_gain))
     q0 = vector("q_joints0", q_joints0, robot.dof)
-    out = _core.robot.run(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
+    out = _robot.run(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
     result = LoopResult(*out)
     if result.timing["stopped"]:
         warnings.warn(f"run_loop: {result.timing['stopped']}", RuntimeWarning, stacklevel=2)

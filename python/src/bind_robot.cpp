@@ -1,5 +1,7 @@
-// Bindings of qdmp::robot: the LWR4+ (or any DH/URDF chain), differential IK,
-// and the control loop, run in C++ with the GIL released.
+// qdmp._robot, the bindings of qdmp::robot: the LWR4+ (or any DH/URDF chain),
+// differential IK, and the control loop, run in C++ with the GIL released. A
+// module of its own beside qdmp._core, whose DMP types it takes (pybind11's
+// registry is shared): qdmp without its robot part is qdmp without this file.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -52,8 +54,9 @@ py::tuple run(Dmp& dmp, KinematicChain& chain, const JointVector& q0, const Loop
 
 }  // namespace
 
-void bind_robot(py::module_& m) {
-  py::module_ r = m.def_submodule("robot", "KDL kinematics, differential IK and the control loop");
+PYBIND11_MODULE(_robot, r) {
+  r.doc() = "qdmp's robot part: KDL kinematics, differential IK and the control loop. Use qdmp.robot.";
+  py::module_::import("qdmp._core");  // the DMP types run() takes
   py::class_<KinematicChain>(r, "KinematicChain")
       .def(py::init([](const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& dh, const JointVector& lower,
                        const JointVector& upper, const JointVector& velocity) {

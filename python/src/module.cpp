@@ -6,16 +6,10 @@ namespace py = pybind11;
 void bind_quat(py::module_& m);
 void bind_dmp(py::module_& m);
 void bind_sim(py::module_& m);
-#ifdef QDMP_WITH_ROBOT
-void bind_robot(py::module_& m);
-#endif
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "qdmp's C++ core. Use the qdmp package, not this module: it validates and documents the API.";
   bind_quat(m);
   bind_dmp(m);
   bind_sim(m);
-#ifdef QDMP_WITH_ROBOT
-  bind_robot(m);
-#endif
 }

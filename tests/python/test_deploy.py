@@ -9,9 +9,9 @@ written by the C++ core.
 - files of format version 1 (qdmp 0.1) load and roll out as they did;
 - qdmp built without its robot part imports, and qdmp.robot says what is missing.
 
-``make test`` builds the consumer and the robot-less module and passes their
-paths in QDMP_CONSUMER and QDMP_CORE_ONLY; run by hand without them, those
-tests are skipped with the reason.
+``make test`` builds the consumer and configures qdmp without its robot part,
+and passes their paths in QDMP_CONSUMER and QDMP_CORE_ONLY; run by hand
+without them, those tests are skipped with the reason.
 """
 
 import glob
@@ -310,15 +310,23 @@ def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
 
 
 def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, small_demo):
+    # Configured without its robot part, qdmp asks for no KDL and builds
+    # qdmp._core (the wheel's: the same sources) and no qdmp._robot.
     core_only = _tool("QDMP_CORE_ONLY")
-    modules = glob.glob(os.path.join(core_only, "_core*.so"))
-    assert modules, f"no _core module in {core_only}"
     cache = open(os.path.join(core_only, "CMakeCache.txt"), encoding="utf-8").read()
     assert "QDMP_KDL_LIBRARY" not in cache and "QDMP_URDFDOM_LIBRARY" not in cache
+    ninja = open(os.path.join(core_only, "build.ninja"), encoding="utf-8").read()
+    assert re.search(r"^build _core[^ :]*\.so:", ninja, re.M) and "_robot" not in ninja
+    # The wheel's _core needs no library of KDL or urdfdom ...
+    core = glob.glob(os.path.join(os.path.dirname(qdmp.__file__), "_core*.so"))
+    assert len(core) == 1, core
+    if shutil.which("readelf"):
+        needed = subprocess.run(["readelf", "-d", core[0]], capture_output=True, text=True, check=True).stdout
+        assert "NEEDED" in needed and "kdl" not in needed and "urdf" not in needed, needed
+    # ... and its package without _robot imports, runs, and says what is missing.
     package = tmp_path / "qdmp"
     shutil.copytree(os.path.dirname(qdmp.__file__), package,
-                    ignore=shutil.ignore_patterns("_core*.so", "__pycache__"))
-    shutil.copy(modules[0], package)
+                    ignore=shutil.ignore_patterns("_robot*.so", "__pycache__"))
     script = ("import qdmp, numpy as np\n"
               "d = qdmp.default_demo(samples=201)\n"
               "tr = qdmp.CartesianDMP(20).fit(d.t, d.y, d.q).rollout(dt=0.01)\n"

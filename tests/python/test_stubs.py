@@ -1,4 +1,4 @@
-"""The committed stubs of qdmp._core are what the built module gives (`make stubs` regenerates them)."""
+"""The committed stubs of qdmp._core and qdmp._robot are what the built modules give (`make stubs` regenerates them)."""
 
 import stubs
 
