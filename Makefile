@@ -17,8 +17,11 @@ BUILD_TOOLS := "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
 # every compile here takes about a tenth less time, the largest 3.4 GB of
 # memory instead of 2.6; the code compiled is the same. (CMake takes CXXFLAGS
 # when it first configures a build folder, the wheel's included.)
+GCC_GC_FLAGS := --param=ggc-min-expand=400 --param=ggc-min-heapsize=2097152
 ifneq ($(shell $${CXX:-c++} --version 2>/dev/null | grep -c "Free Software Foundation"),0)
-export CXXFLAGS += --param=ggc-min-expand=400 --param=ggc-min-heapsize=2097152
+ifeq ($(findstring ggc-min-heapsize,$(CXXFLAGS)),)
+export CXXFLAGS += $(GCC_GC_FLAGS)
+endif
 endif
 
 .PHONY: demo test docs test-cpp test-consumer consumer-build test-core-only test-python pytest-run stubs test-sanitize fuzz bench system-deps venv \
