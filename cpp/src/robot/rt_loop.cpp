@@ -1,5 +1,5 @@
 // ControlLoop: the cycle, the clock, real-time setup and timing statistics.
-#include "qdmp/robot/rt_loop.hpp"
+#include "qdmp/robot/control_loop.hpp"
 
 #include <sched.h>
 #include <sys/mman.h>

@@ -50,6 +50,7 @@
 #include "qdmp/dmp/options.hpp"
 #include "qdmp/ownership.hpp"
 #include "qdmp/dmp/phase.hpp"
+#include "qdmp/dmp/run_clock.hpp"
 #include "qdmp/dmp/shaping.hpp"
 #include "qdmp/dmp/via_points.hpp"
 #include "qdmp/types.hpp"
@@ -116,34 +117,6 @@ struct SampleFit {
            const FitOptions& options = FitOptions{}) {
     static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, first, second}}, options);
   }
-};
-
-// Number of samples of a rollout of `duration` at step dt, both ends included.
-inline Eigen::Index rollout_samples(double dt, double duration) {
-  require_positive(dt, "dt");
-  require(std::isfinite(duration) && duration >= 0.0, "duration", "must be a finite number >= 0");
-  const double steps = std::floor(duration / dt + 1e-9);
-  if (!(steps < static_cast<double>(kMaxRolloutSamples)))
-    fail("duration", "gives more than " + std::to_string(kMaxRolloutSamples) + " samples at this dt");
-  return static_cast<Eigen::Index>(steps) + 1;
-}
-
-// Time since the start of a run, without the drift of summing dt: while dt
-// repeats, t = origin + n dt.
-class RunClock {
- public:
-  void reset() { origin_ = 0.0, dt_ = 0.0, steps_ = 0, t_ = 0.0; }
-  double peek(double dt) const { return dt == dt_ ? origin_ + static_cast<double>(steps_ + 1) * dt : t_ + dt; }
-  double advance(double dt) {
-    if (dt != dt_) origin_ = t_, dt_ = dt, steps_ = 0;
-    ++steps_;
-    return t_ = origin_ + static_cast<double>(steps_) * dt;
-  }
-  double now() const { return t_; }
-
- private:
-  double origin_ = 0.0, dt_ = 0.0, t_ = 0.0;
-  long long steps_ = 0;
 };
 
 template <class System>
