@@ -58,6 +58,19 @@ add_library(qdmp_paper INTERFACE)
 target_include_directories(qdmp_paper INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/paper)
 target_link_libraries(qdmp_paper INTERFACE qdmp_core)
 
+# qdmp-rollout: the installed example program (examples/cpp/rollout_model.cpp):
+# rolls out any saved model, CSV out. (make test's gtest build leaves it out:
+# the tests run the wheel's.) Defined first: Ninja starts the targets in the
+# order they are defined, and the wheel's build ends soonest when this long
+# compile starts at once, not after the module's.
+set(qdmp_programs)
+if(QDMP_BUILD_ROLLOUT)
+  add_executable(qdmp-rollout examples/cpp/rollout_model.cpp)
+  target_link_libraries(qdmp-rollout PRIVATE qdmp::core)
+  qdmp_warnings(qdmp-rollout)
+  list(APPEND qdmp_programs qdmp-rollout)
+endif()
+
 # qdmp::robot: KDL kinematics, URDF loading (urdfdom) and the control loop.
 # Debian's orocos_kdl CMake config exports no imported target, so both
 # libraries are found by name.
@@ -100,17 +113,6 @@ if(QDMP_BUILD_PYTHON)
     qdmp_warnings(_robot)
     list(APPEND qdmp_python_modules _robot)
   endif()
-endif()
-
-# qdmp-rollout: the installed example program (examples/cpp/rollout_model.cpp):
-# rolls out any saved model, CSV out. (make test's gtest build leaves it out:
-# the tests run the wheel's.)
-set(qdmp_programs)
-if(QDMP_BUILD_ROLLOUT)
-  add_executable(qdmp-rollout examples/cpp/rollout_model.cpp)
-  target_link_libraries(qdmp-rollout PRIVATE qdmp::core)
-  qdmp_warnings(qdmp-rollout)
-  list(APPEND qdmp_programs qdmp-rollout)
 endif()
 
 # The C++ package: headers, the robot library, the programs and the CMake
