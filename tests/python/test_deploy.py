@@ -342,6 +342,28 @@ def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, 
     assert "liborocos-kdl-dev" in run.stdout
 
 
+def test_a_robot_module_that_cannot_load_says_why_not_that_it_is_missing(tmp_path):
+    # A _robot that is there but does not load (here not a library at all;
+    # in practice a KDL or urdfdom library missing at run time) is reported
+    # as Python's loader reports it, not as a qdmp built without its robot part.
+    package = tmp_path / "qdmp"
+    shutil.copytree(os.path.dirname(qdmp.__file__), package, ignore=shutil.ignore_patterns("__pycache__"))
+    robot = glob.glob(str(package / "_robot*.so"))
+    assert len(robot) == 1, robot
+    with open(robot[0], "wb") as broken:
+        broken.write(b"not a shared library")
+    script = ("import qdmp\n"
+              "try:\n"
+              "    qdmp.robot\n"
+              "except ImportError as e:\n"
+              "    print('ImportError:', e)\n")
+    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    assert run.returncode == 0, run.stderr
+    assert "ImportError:" in run.stdout and "_robot" in run.stdout, run.stdout
+    assert "built without its robot part" not in run.stdout
+
+
 @pytest.mark.parametrize("servo", ["0.05", "0.2"])
 def test_qdmp_rt_keeps_the_limits_for_a_lagging_servo(tmp_path, servo):
     # A 300 deg turn about the base z axis drives a wrist joint into its
