@@ -68,7 +68,7 @@ class KinematicChain:
             raise ValueError(f"dh: must have shape (N, 4) = [a, alpha, d, theta] rows, got {rows.shape}")
         n = rows.shape[0]
         self._chain = _robot.KinematicChain(rows, vector("lower", lower, n), vector("upper", upper, n),
-                                                 vector("velocity", velocity, n))
+                                            vector("velocity", velocity, n))
 
     @classmethod
     def from_urdf(cls, path: Any, base_link: str, tip_link: str) -> "KinematicChain":

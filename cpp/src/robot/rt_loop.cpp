@@ -1,5 +1,6 @@
 // ControlLoop: the cycle, the clock, real-time setup and timing statistics.
 #include "qdmp/robot/control_loop.hpp"
+#include "qdmp/dmp/run_clock.hpp"
 
 #include <sched.h>
 #include <sys/mman.h>

@@ -9,12 +9,12 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <memory>
 #include <string>
 
 #include "qdmp/ownership.hpp"
-#include "qdmp/dmp/run_clock.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
 #include "qdmp/io/safe_file.hpp"
