@@ -309,6 +309,23 @@ def test_files_of_format_version_2_still_load_and_roll_out_as_before(kind):
         assert np.abs(now - reference).max() <= 2.0 * np.abs(then - reference).max(), field
 
 
+def _robot_import_in_a_copy(tmp_path, prelude: str = "", ignore=("__pycache__",)) -> str:
+    """Copies the installed package (less `ignore`) to tmp_path, runs `prelude`
+    then `qdmp.robot` in a fresh interpreter on it, and returns what it printed
+    (the ImportError's message, if one was raised)."""
+    package = tmp_path / "qdmp"
+    shutil.copytree(os.path.dirname(qdmp.__file__), package, ignore=shutil.ignore_patterns(*ignore))
+    script = ("import qdmp\n" + prelude +
+              "try:\n"
+              "    qdmp.robot\n"
+              "except ImportError as e:\n"
+              "    print('ImportError:', e)\n")
+    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    assert run.returncode == 0, run.stderr
+    return run.stdout
+
+
 def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, small_demo):
     # Configured without its robot part, qdmp asks for no KDL and builds
     # qdmp._core (the wheel's: the same sources) and no qdmp._robot.
@@ -324,44 +341,26 @@ def test_qdmp_without_its_robot_part_imports_and_says_what_is_missing(tmp_path, 
         needed = subprocess.run(["readelf", "-d", core[0]], capture_output=True, text=True, check=True).stdout
         assert "NEEDED" in needed and "kdl" not in needed and "urdf" not in needed, needed
     # ... and its package without _robot imports, runs, and says what is missing.
-    package = tmp_path / "qdmp"
-    shutil.copytree(os.path.dirname(qdmp.__file__), package,
-                    ignore=shutil.ignore_patterns("_robot*.so", "__pycache__"))
-    script = ("import qdmp, numpy as np\n"
-              "d = qdmp.default_demo(samples=201)\n"
-              "tr = qdmp.CartesianDMP(20).fit(d.t, d.y, d.q).rollout(dt=0.01)\n"
-              "print(tr.poses.shape if hasattr(tr, 'poses') else tr.q.shape)\n"
-              "try:\n"
-              "    qdmp.robot\n"
-              "except ImportError as e:\n"
-              "    print('ImportError:', e)\n")
-    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
-                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
-    assert run.returncode == 0, run.stderr
-    assert "ImportError: qdmp.robot: this qdmp was built without its robot part" in run.stdout
-    assert "liborocos-kdl-dev" in run.stdout
+    printed = _robot_import_in_a_copy(
+        tmp_path, ignore=("_robot*.so", "__pycache__"),
+        prelude=("d = qdmp.default_demo(samples=201)\n"
+                 "tr = qdmp.CartesianDMP(20).fit(d.t, d.y, d.q).rollout(dt=0.01)\n"
+                 "print('rolled out:', len(tr.t) > 10 and tr.q.shape == (len(tr.t), 4))\n"))
+    assert "rolled out: True" in printed, printed
+    assert "ImportError: qdmp.robot: this qdmp was built without its robot part" in printed
+    assert "liborocos-kdl-dev" in printed
 
 
 def test_a_robot_module_that_cannot_load_says_why_not_that_it_is_missing(tmp_path):
     # A _robot that is there but does not load (here not a library at all;
     # in practice a KDL or urdfdom library missing at run time) is reported
     # as Python's loader reports it, not as a qdmp built without its robot part.
-    package = tmp_path / "qdmp"
-    shutil.copytree(os.path.dirname(qdmp.__file__), package, ignore=shutil.ignore_patterns("__pycache__"))
-    robot = glob.glob(str(package / "_robot*.so"))
-    assert len(robot) == 1, robot
-    with open(robot[0], "wb") as broken:
-        broken.write(b"not a shared library")
-    script = ("import qdmp\n"
-              "try:\n"
-              "    qdmp.robot\n"
-              "except ImportError as e:\n"
-              "    print('ImportError:', e)\n")
-    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
-                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
-    assert run.returncode == 0, run.stderr
-    assert "ImportError:" in run.stdout and "_robot" in run.stdout, run.stdout
-    assert "built without its robot part" not in run.stdout
+    installed = glob.glob(os.path.join(os.path.dirname(qdmp.__file__), "_robot*.so"))
+    assert len(installed) == 1, installed
+    printed = _robot_import_in_a_copy(
+        tmp_path, prelude=f"open(qdmp.__path__[0] + '/{os.path.basename(installed[0])}', 'wb').write(b'no library')\n")
+    assert "ImportError:" in printed and "_robot" in printed, printed
+    assert "built without its robot part" not in printed
 
 
 @pytest.mark.parametrize("servo", ["0.05", "0.2"])
