@@ -24,7 +24,10 @@ def header(module: str) -> str:
 
 def _stub_files(folder: str) -> List[str]:
     """The stub files of the modules under a package folder, relative to it."""
-    found = glob.glob(os.path.join(folder, "_core", "*.pyi")) + glob.glob(os.path.join(folder, "_robot.pyi"))
+    found = []
+    for module in MODULES:  # a package of stubs (qdmp/_core/*.pyi) or one file (qdmp/_robot.pyi)
+        name = module.split(".")[-1]
+        found += glob.glob(os.path.join(folder, name, "*.pyi")) + glob.glob(os.path.join(folder, name + ".pyi"))
     return sorted(os.path.relpath(path, folder) for path in found)
 
 
