@@ -113,12 +113,7 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
             "position and orientation models must share one phase");
     require(m.position.n_kernels == m.orientation.n_kernels, "n_kernels",
             "position and orientation models must have the same number of kernels");
-    PositionSystem position = first_;
-    OrientationSystem orientation = second_;
-    position.set_model(m.position);
-    orientation.set_model(m.orientation);
-    first_ = std::move(position);
-    second_ = std::move(orientation);
+    set_models(m.position, m.orientation);
     via_points_.clear();
   }
 

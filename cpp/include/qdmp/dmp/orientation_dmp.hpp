@@ -206,11 +206,18 @@ inline void check_orientation_input(const OrientationInput& in) {
   if (in.e_c) require_all_bounded(*in.e_c, "e_c");
 }
 
-// d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot . omega
-// (J_r^-T(e) e = e); 0 without a robot orientation.
-inline double orientation_distance2_rate(const OrientationInput& in, const OrientationState& sample) {
-  return in.q_robot ? -2.0 * robot_error(*in.q_robot, sample.q).dot(sample.omega) : 0.0;
-}
+// The rate of the robot-to-DMP distance of (26), (27) and the change of tau
+// under (27), for an orientation system (the discrete and the rhythmic one).
+struct OrientationDistanceRate {
+  // d/dt |2 log(Q_robot conj(Q))|^2 at the sample, Q_robot held: -2 e_robot .
+  // omega (J_r^-T(e) e = e); 0 without a robot orientation.
+  double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
+    return in.q_robot ? -2.0 * robot_error(*in.q_robot, sample.q).dot(sample.omega) : 0.0;
+  }
+  // omega = (...) / tau in both formulations, so domega loses rate omega
+  // (rate = tau' / tau).
+  static void add_tau_change(double rate, OrientationState& sample) { sample.domega -= rate * sample.omega; }
+};
 
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
 // omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
@@ -267,7 +274,8 @@ struct ErrorEquations {
 class OrientationSystem
     : public SystemTypes<OrientationModel, OrientationStart, Quat, OrientationInput, OrientationSample,
                          OrientationTrajectory>,
-      public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack> {
+      public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack>,
+      public OrientationDistanceRate {
  public:
   using SampleFit::fit;
   // The integrated state [p, v, u_g] (above).
@@ -675,13 +683,6 @@ class OrientationSystem
     if (!in.q_robot) return 0.0;
     return robot_distance2(*in.q_robot, orientation(s));
   }
-
-  double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
-    return orientation_distance2_rate(in, sample);
-  }
-  // The change of tau under (27): omega = (...) / tau in both formulations,
-  // so domega loses rate omega (rate = tau' / tau).
-  static void add_tau_change(double rate, OrientationState& sample) { sample.domega -= rate * sample.omega; }
 
   template <class State>
   Quat orientation(const State& s) const {

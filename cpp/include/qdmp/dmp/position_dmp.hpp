@@ -84,16 +84,40 @@ inline void check_position_input(const PositionInput& in, Eigen::Index dims) {
   if (in.y_c) check_position_vector(*in.y_c, dims, "y_c");
 }
 
-// |y_robot - y|^2 for (26)/(27); 0 without a robot position.
-template <class Y>
-double position_distance2(const PositionInput& in, const Y& y) {
-  return in.y_robot ? (*in.y_robot - y).squaredNorm() : 0.0;
+// The coupling terms of (28), where given, added to the derivative `out` =
+// [dy/dt, dz/dt, ...] of a position system at y = s.head(d) (the discrete and
+// the rhythmic one), rate = the inverse of its tau: z_c to tau dz/dt, y_c
+// and the spatial term gain (y_robot - y) to tau dy/dt. Returns the spatial
+// term's gain, 0 without it.
+template <class State, class Out>
+EIGEN_ALWAYS_INLINE double add_position_coupling(const State& s, const PositionInput& in, const Modulation& m,
+                                                 double rate, Eigen::Index d, Out& out) {
+  if (in.z_c)
+    for (Eigen::Index k = 0; k < d; ++k) out[d + k] += (*in.z_c)[k] * rate;
+  if (in.y_c)
+    for (Eigen::Index k = 0; k < d; ++k) out[k] += (*in.y_c)[k] * rate;
+  if (m.coupling != Coupling::Spatial || !in.y_robot) return 0.0;
+  for (Eigen::Index k = 0; k < d; ++k) out[k] += m.coupling_gain * ((*in.y_robot)[k] - s[k]) * rate;
+  return m.coupling_gain;
 }
 
-// Its rate at a sample, the robot held.
-inline double position_distance2_rate(const PositionInput& in, const PositionState& sample) {
-  return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
-}
+// The robot-to-DMP distance of (26), (27) and the change of tau under (27),
+// for a position system (the discrete and the rhythmic one, System) whose
+// state starts with y.
+template <class System>
+struct PositionDistance {
+  // |y_robot - y|^2 at s; 0 without a robot position.
+  template <class State>
+  double distance2(const State& s, const PositionInput& in, const Modulation&) const {
+    return in.y_robot ? (*in.y_robot - s.head(static_cast<const System&>(*this).dims())).squaredNorm() : 0.0;
+  }
+  // Its rate at a sample, the robot held.
+  double distance2_rate(const PositionInput& in, const Modulation&, const PositionState& sample) const {
+    return in.y_robot ? -2.0 * (*in.y_robot - sample.y).dot(sample.yd) : 0.0;
+  }
+  // yd = (z + c) / tau, so ydd loses rate yd (rate = tau' / tau).
+  static void add_tau_change(double rate, PositionState& sample) { sample.ydd -= rate * sample.yd; }
+};
 
 // The tau at which a position system's output keeps the limits, from its
 // derivative k = [dy/dt, ...] at tau (shaping.hpp): the velocity scales
@@ -133,7 +157,8 @@ struct PositionTrajectory : TimeRows, PositionRows {
 class PositionSystem
     : public SystemTypes<PositionModel, PositionStart, Eigen::VectorXd, PositionInput, PositionSample,
                          PositionTrajectory>,
-      public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix> {
+      public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix>,
+      public PositionDistance<PositionSystem> {
  public:
   using SampleFit::fit;
   // The integrated state: [y, z = tau dy/dt, g], D each; the goal g moves
@@ -331,7 +356,6 @@ class PositionSystem
     const Eigen::Index d = dims();
     const Gains& g = model_.gains;
     const double gate = gate_value(model_.gate, x), inv_tau = 1.0 / tau;
-    const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = memo_.at(forcing_, x);
     const double pull = gate * g.alpha_z;
     const bool moving = goal_moves();
@@ -343,20 +367,13 @@ class PositionSystem
       out[k] = z * inv_tau;
       out[2 * d + k] = filter_gain_ * (goal_target_[k] - goal);
     }
-    // The coupling terms of (28), where given.
-    if (in.z_c)
-      for (Eigen::Index k = 0; k < d; ++k) out[d + k] += (*in.z_c)[k] * inv_tau;
-    if (in.y_c)
-      for (Eigen::Index k = 0; k < d; ++k) out[k] += (*in.y_c)[k] * inv_tau;
-    if (spatial)
-      for (Eigen::Index k = 0; k < d; ++k) out[k] += m.coupling_gain * ((*in.y_robot)[k] - s[k]) * inv_tau;
+    coupling_gain_ = add_position_coupling(s, in, m, inv_tau, d, out);
     if (!obstacles_.empty()) {  // the obstacles' repulsion, a coupling term of tau dz/dt (shaping.hpp)
       Vec3 force = Vec3::Zero();
       obstacle_rate_ = obstacles_.add_force(s.template head<3>(), s.template segment<3>(3), force);
       out.template segment<3>(3) += force * inv_tau;
     }
     tau_ = tau;
-    coupling_gain_ = spatial ? m.coupling_gain : 0.0;
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dy/dt = z + c, so y
@@ -439,16 +456,6 @@ class PositionSystem
   double limited_tau(const State&, const Tangent& k, double tau, const MotionLimits& limits) const {
     return position_limited_tau(k, dims(), tau, limits);
   }
-
-  template <class State>
-  double distance2(const State& s, const PositionInput& in, const Modulation&) const {
-    return position_distance2(in, s.head(dims()));
-  }
-  double distance2_rate(const PositionInput& in, const Modulation&, const PositionState& sample) const {
-    return position_distance2_rate(in, sample);
-  }
-  // The change of tau under (27): yd = (z + c) / tau, so ydd loses rate yd (rate = tau' / tau).
-  static void add_tau_change(double rate, PositionState& sample) { sample.ydd -= rate * sample.yd; }
 
   template <class State>
   Eigen::VectorXd goal(const State& s) const { return s.tail(dims()); }

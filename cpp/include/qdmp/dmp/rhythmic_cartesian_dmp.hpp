@@ -86,12 +86,7 @@ class RhythmicCartesianSystem
     require(m.position.period == m.orientation.period, "period", "position and orientation models must share one period");
     require(m.position.n_kernels == m.orientation.n_kernels, "n_kernels",
             "position and orientation models must have the same number of kernels");
-    RhythmicPositionSystem position = first_;
-    RhythmicOrientationSystem orientation = second_;
-    position.set_model(m.position);
-    orientation.set_model(m.orientation);
-    first_ = std::move(position);
-    second_ = std::move(orientation);
+    set_models(m.position, m.orientation);
   }
 
   RhythmicCartesianModel model() const { return RhythmicCartesianModel{first_.model(), second_.model()}; }

@@ -232,7 +232,8 @@ using RhythmicPositionTarget = RhythmicTarget<Eigen::VectorXd, Eigen::VectorXd>;
 
 class RhythmicPositionSystem
     : public SystemTypes<RhythmicPositionModel, RhythmicPositionStart, RhythmicPositionTarget, PositionInput,
-                         PositionSample, PositionTrajectory> {
+                         PositionSample, PositionTrajectory>,
+      public PositionDistance<RhythmicPositionSystem> {
  public:
   static constexpr bool kPeriodic = true;
   // The integrated state: [y, z = tau_e dy/dt, g, a] (D each) and sigma.
@@ -369,7 +370,6 @@ class RhythmicPositionSystem
     const Eigen::Index d = dims();
     const Gains& g = model_.gains;
     const double speed = s[4 * d], inv = speed / tau;
-    const bool spatial = m.coupling == Coupling::Spatial && in.y_robot;
     const Eigen::VectorXd& f = forcing_.at(phi);
     for (Eigen::Index k = 0; k < d; ++k) {
       const double y = s[k], z = s[d + k], anchor = s[2 * d + k], a = s[3 * d + k];
@@ -379,15 +379,9 @@ class RhythmicPositionSystem
       out[3 * d + k] = filter_gain_ * (target_.amplitude[k] - a);
     }
     out[4 * d] = filter_gain_ * (run_period_ / target_.period - speed);
-    if (in.z_c)
-      for (Eigen::Index k = 0; k < d; ++k) out[d + k] += (*in.z_c)[k] * inv;
-    if (in.y_c)
-      for (Eigen::Index k = 0; k < d; ++k) out[k] += (*in.y_c)[k] * inv;
-    if (spatial)
-      for (Eigen::Index k = 0; k < d; ++k) out[k] += m.coupling_gain * ((*in.y_robot)[k] - s[k]) * inv;
+    coupling_gain_ = add_position_coupling(s, in, m, inv, d, out);
     inv_tau_ = inv;
     speed_change_ = out[4 * d] / speed;
-    coupling_gain_ = spatial ? m.coupling_gain : 0.0;
   }
 
   template <class State>
@@ -432,14 +426,6 @@ class RhythmicPositionSystem
     return std::max(std::max(model_.gains.stiffest_rate(), coupling) * speed / tau, filter_gain_);
   }
 
-  template <class State>
-  double distance2(const State& s, const PositionInput& in, const Modulation&) const {
-    return position_distance2(in, s.head(dims()));
-  }
-  double distance2_rate(const PositionInput& in, const Modulation&, const PositionState& sample) const {
-    return position_distance2_rate(in, sample);
-  }
-  static void add_tau_change(double rate, PositionState& sample) { sample.ydd -= rate * sample.yd; }
 
   // The current anchor, amplitude and period (they move under the filter).
   template <class State>
@@ -513,7 +499,8 @@ using RhythmicOrientationTarget = RhythmicTarget<Quat, Vec3>;
 
 class RhythmicOrientationSystem
     : public SystemTypes<RhythmicOrientationModel, RhythmicOrientationStart, RhythmicOrientationTarget,
-                         OrientationInput, OrientationSample, OrientationTrajectory> {
+                         OrientationInput, OrientationSample, OrientationTrajectory>,
+      public OrientationDistanceRate {
  public:
   static constexpr bool kPeriodic = true;
   // The integrated state: [e, z = tau_e de/dt, u_a, a, sigma], u_a the
@@ -780,10 +767,6 @@ class RhythmicOrientationSystem
     if (!in.q_robot) return 0.0;
     return robot_distance2(*in.q_robot, quat::from_error(anchor_of(s), s.template head<3>()));
   }
-  double distance2_rate(const OrientationInput& in, const Modulation&, const OrientationState& sample) const {
-    return orientation_distance2_rate(in, sample);
-  }
-  static void add_tau_change(double rate, OrientationState& sample) { sample.domega -= rate * sample.omega; }
 
   // The current anchor, amplitude and period (they move under the filter).
   template <class State>

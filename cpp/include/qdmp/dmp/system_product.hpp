@@ -118,20 +118,28 @@ class SystemProduct {
  protected:
   SystemProduct(First first, Second second) : first_(std::move(first)), second_(std::move(second)) {}
 
+  // Sets both parts' models, or neither where one is refused.
+  template <class FirstModel, class SecondModel>
+  void set_models(const FirstModel& first_model, const SecondModel& second_model) {
+    First first = first_;
+    Second second = second_;
+    first.set_model(first_model);
+    second.set_model(second_model);
+    first_ = std::move(first);
+    second_ = std::move(second);
+  }
+
   // The parts of a state or tangent, fixed-size where a part's size is.
   template <class V>
-  auto first_part(V&& v) const {
-    if constexpr (First::kStateSize == Eigen::Dynamic)
-      return v.head(first_.state_size());
-    else
-      return v.template head<First::kStateSize>();
-  }
+  auto first_part(V&& v) const { return part_of(first_, v, 0); }
   template <class V>
-  auto second_part(V&& v) const {
-    if constexpr (Second::kStateSize == Eigen::Dynamic)
-      return v.tail(second_.state_size());
+  auto second_part(V&& v) const { return part_of(second_, v, v.size() - second_.state_size()); }
+  template <class Part, class V>
+  static auto part_of(const Part& part, V&& v, Eigen::Index start) {
+    if constexpr (Part::kStateSize == Eigen::Dynamic)
+      return v.segment(start, part.state_size());
     else
-      return v.template tail<Second::kStateSize>();
+      return v.template segment<Part::kStateSize>(start);
   }
 
   First first_;
