@@ -13,7 +13,7 @@ kinds (docs/rhythmic.md).
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -123,6 +123,19 @@ class _Rhythmic(_DMP):
     def _anchor(self, anchor: Any, **kwargs: Any) -> Any:
         raise NotImplementedError
 
+    def _fit_recordings(self, ts: Any, recorded: Any, samples: Callable[[str, Any, int], np.ndarray], period: Any,
+                        ridge: Any, time_unit: str) -> Any:
+        """The fit of one part from its recordings (``_demos``' times and one series), each series converted by
+        ``samples(name, values, n_samples)``."""
+        t_list, sample_list = [], []
+        for (t_name, t_i), (name, values) in zip(ts, recorded):
+            t_arr = time_vector(t_name, t_i, time_unit)
+            t_list.append(t_arr)
+            sample_list.append(samples(name, values, t_arr.shape[0]))
+        self._core.fit(t_list, sample_list, _core.RhythmicFitOptions(period=_period("period", period),
+                                                                       ridge=finite_number("ridge", ridge)))
+        return self
+
     def _change(self, change: Any, **kwargs: Any) -> Dict[str, Any]:
         """The ``switch_*`` arguments of a rollout's ``change=(t, {"anchor": ..., "amplitude": ..., "period": ...})``."""
         if change is None:
@@ -194,14 +207,7 @@ class RhythmicPositionDMP(_PositionStep, _Rhythmic):
         series' mean. The model's period, anchor and start (phase 0) are the first recording's; a later one
         joins at the phase where its cycle matches the first's. Then ``reset()``."""
         _, ts, series = _demos(t, y=y)
-        t_list, y_list = [], []
-        for (t_name, t_i), (y_name, y_i) in zip(ts, series["y"]):
-            t_arr = time_vector(t_name, t_i, time_unit)
-            t_list.append(t_arr)
-            y_list.append(_rows(y_name, y_i, t_arr.shape[0]))
-        self._core.fit(t_list, y_list, _core.RhythmicFitOptions(period=_period("period", period),
-                                                                  ridge=finite_number("ridge", ridge)))
-        return self
+        return self._fit_recordings(ts, series["y"], _rows, period, ridge, time_unit)
 
     @property
     def anchor(self) -> np.ndarray:
@@ -272,14 +278,8 @@ class RhythmicOrientationDMP(_OrientationStep, _Rhythmic):
         of e fitted to all samples. Otherwise as :meth:`RhythmicPositionDMP.fit`."""
         order = quaternion_order(order)
         _, ts, series = _demos(t, q=q)
-        t_list, q_list = [], []
-        for (t_name, t_i), (q_name, q_i) in zip(ts, series["q"]):
-            t_arr = time_vector(t_name, t_i, time_unit)
-            t_list.append(t_arr)
-            q_list.append(_stack(q_name, q_i, t_arr.shape[0], 4, order))
-        self._core.fit(t_list, q_list, _core.RhythmicFitOptions(period=_period("period", period),
-                                                                  ridge=finite_number("ridge", ridge)))
-        return self
+        return self._fit_recordings(ts, series["q"], lambda name, q_i, n: _stack(name, q_i, n, 4, order), period,
+                                    ridge, time_unit)
 
     @property
     def anchor(self) -> np.ndarray:
