@@ -5,6 +5,7 @@ one that imports it back."""
 
 import ast
 import os
+import re
 
 PACKAGE = os.path.join(os.path.dirname(__file__), "..", "..", "python", "qdmp")
 
@@ -49,3 +50,30 @@ def test_the_application_uses_the_librarys_public_modules_and_has_no_import_circ
     for module in graph:
         if module != "qdmp.paper.__init__":
             assert not reaches(module, module), f"{module} imports itself back"
+
+
+def test_the_equation_table_names_functions_that_exist():
+    """docs/conventions.md maps each equation of the paper to the functions implementing it: each named function
+    (`quat::exp`, `DMP::derivative`, `ForcingTable`) is defined in the C++ headers, or the path named is there."""
+    root = os.path.join(os.path.dirname(__file__), "..", "..")
+    text = open(os.path.join(root, "docs", "conventions.md"), encoding="utf-8").read()
+    table = text.split("## Equations and the functions that implement them", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in table.splitlines() if line.startswith("| (")]
+    assert len(rows) >= 15, rows
+    headers = ""
+    for folder in ("cpp/include", "cpp/paper"):
+        for where, _, files in os.walk(os.path.join(root, folder)):
+            headers += "".join(open(os.path.join(where, f), encoding="utf-8").read() for f in files if f.endswith(".hpp"))
+    for row in rows:
+        names = re.findall(r"`([^`]+)`", row.split("|")[3])
+        assert names, row
+        for name in names:
+            if re.fullmatch(r"[\w/.]+\.hpp", name):
+                assert os.path.exists(os.path.join(root, name)), (row, name)
+                continue
+            if not re.fullmatch(r"[A-Za-z_:]+", name):  # a formula quoted in the row
+                continue
+            owner, _, member = name.rpartition("::")
+            assert re.search(rf"\b(struct|class|using)\s+{member}\b|\b{member}\s*\(", headers), (row, name)
+            if owner and owner != "quat":
+                assert re.search(rf"\b(struct|class)\s+{owner}\b", headers), (row, name)
