@@ -190,7 +190,7 @@ void bind_shaping(py::module_& m) {
       .def(py::init([](const Vec3& center, const Vec3& radii, const Vec3& exponents, const Quat& orientation,
                        double margin, double reach, double gain) {
              Obstacle out{center, radii, exponents, orientation, margin, reach, gain};
-             ObstacleField(out, 0);  // checked here, named as the first of a list
+             ObstacleField(out, kAlone);  // checked here
              return out;
            }),
            py::arg("center"), py::arg("radii") = o.radii, py::arg("exponents") = o.exponents,
@@ -203,13 +203,13 @@ void bind_shaping(py::module_& m) {
       .def_readonly("margin", &Obstacle::margin)
       .def_readonly("reach", &Obstacle::reach)
       .def_readonly("gain", &Obstacle::gain)
-      .def("distance", [](const Obstacle& self, const Vec3& y) { return ObstacleField(self, 0).distance(y); },
+      .def("distance", [](const Obstacle& self, const Vec3& y) { return ObstacleField(self, kAlone).distance(y); },
            py::arg("y"), "The distance of y from the inflated surface along the ray from the centre (< 0 inside).");
   const OrientationCone cone;
   py::class_<OrientationCone>(m, "OrientationCone")
       .def(py::init([](const Vec3& tool_axis, const Vec3& world_axis, double max_angle, double reach, double gain) {
              OrientationCone out{tool_axis, world_axis, max_angle, reach, gain};
-             return ConeField(out, 0).source();  // checked, the axes normalised
+             return ConeField(out, kAlone).source();  // checked, the axes normalised
            }),
            py::arg("tool_axis"), py::arg("world_axis"), py::arg("max_angle"), py::arg("reach") = cone.reach,
            py::arg("gain") = cone.gain)
@@ -218,7 +218,7 @@ void bind_shaping(py::module_& m) {
       .def_readonly("max_angle", &OrientationCone::max_angle)
       .def_readonly("reach", &OrientationCone::reach)
       .def_readonly("gain", &OrientationCone::gain)
-      .def("angle", [](const OrientationCone& self, const Quat& q) { return ConeField(self, 0).angle(q); },
+      .def("angle", [](const OrientationCone& self, const Quat& q) { return ConeField(self, kAlone).angle(q); },
            py::arg("q"), "The angle of the tool axis at orientation q from the world axis (rad).");
   const MotionLimits none;
   py::class_<MotionLimits>(m, "MotionLimits")
@@ -344,6 +344,7 @@ void bind_options(py::module_& m) {
       .def_readonly("ude_max_deviation", &FitOptions::ude_max_deviation);
 
   m.attr("DEFAULT_ALPHA_X") = kDefaultAlphaX;
+  m.attr("DEFAULT_KERNELS") = kDefaultKernels;
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;
   m.attr("MAX_KERNELS") = kMaxKernels;
   m.attr("MAX_DIMENSIONS") = kMaxDimensions;
@@ -636,6 +637,7 @@ void bind_rhythmic(py::module_& m) {
       .def_readonly("period", &RhythmicFitOptions::period)
       .def_readonly("ridge", &RhythmicFitOptions::ridge);
   m.attr("RHYTHMIC_ALPHA_Z") = kRhythmicAlphaZ;
+  m.attr("RHYTHMIC_KERNELS") = kRhythmicKernels;
   m.attr("MAX_AMPLITUDE") = kMaxAmplitude;
   m.attr("MIN_PERIOD") = kMinPeriod;
   m.attr("MAX_PERIOD") = kMaxPeriod;

@@ -75,7 +75,7 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
                                            CartesianSample, CartesianTrajectory>,
                         public SystemProduct<CartesianSystem, PositionSystem, OrientationSystem> {
  public:
-  explicit CartesianSystem(int n_kernels = 60, const Gains& gains = Gains{},
+  explicit CartesianSystem(int n_kernels = kDefaultKernels, const Gains& gains = Gains{},
                            Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None)
       : SystemProduct(PositionSystem(n_kernels, gains, gate), OrientationSystem(n_kernels, gains, formulation, gate)) {}
 

@@ -14,6 +14,10 @@
 
 namespace qdmp {
 
+// The kernels of a discrete DMP's forcing term unless given (the paper's
+// simulations use 60).
+constexpr int kDefaultKernels = 60;
+
 // beta_z = kCriticalDamping alpha_z damps (1), (8) and (14) critically.
 constexpr double kCriticalDamping = 0.25;
 

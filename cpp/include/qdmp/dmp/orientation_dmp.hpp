@@ -71,7 +71,7 @@ struct OrientationModel {
   Formulation formulation = Formulation::Error;
   Gains gains;
   LinearGate gate = LinearGate::None;
-  int n_kernels = 60;
+  int n_kernels = kDefaultKernels;
   Eigen::MatrixXd weights;  // n_kernels x 3, empty until trained
   double tau = 1.0;         // the demo's duration
   Quat q0 = quat::identity();
@@ -282,7 +282,7 @@ class OrientationSystem
   static constexpr int kStateSize = 9;
   static Eigen::Index state_size() { return kStateSize; }
 
-  explicit OrientationSystem(int n_kernels = 60, const Gains& gains = Gains{},
+  explicit OrientationSystem(int n_kernels = kDefaultKernels, const Gains& gains = Gains{},
                              Formulation formulation = Formulation::Error, LinearGate gate = LinearGate::None) {
     gains.validate();
     basis_ = GaussianBasis(n_kernels, gains.alpha_x);

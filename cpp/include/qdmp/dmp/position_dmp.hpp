@@ -32,7 +32,7 @@ struct PositionDemo {
 struct PositionModel {
   Gains gains;
   LinearGate gate = LinearGate::None;
-  int n_kernels = 60;
+  int n_kernels = kDefaultKernels;
   Eigen::MatrixXd weights;  // n_kernels x D, empty until trained
   double tau = 1.0;         // the demo's duration
   Eigen::VectorXd y0, goal;
@@ -166,7 +166,7 @@ class PositionSystem
   static constexpr int kStateSize = Eigen::Dynamic;
   Eigen::Index state_size() const { return 3 * dims(); }
 
-  explicit PositionSystem(int n_kernels = 60, const Gains& gains = Gains{}, LinearGate gate = LinearGate::None) {
+  explicit PositionSystem(int n_kernels = kDefaultKernels, const Gains& gains = Gains{}, LinearGate gate = LinearGate::None) {
     gains.validate();
     basis_ = GaussianBasis(n_kernels, gains.alpha_x);
     model_.gains = gains;

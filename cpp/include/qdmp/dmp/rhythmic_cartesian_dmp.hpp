@@ -41,7 +41,7 @@ class RhythmicCartesianSystem
  public:
   static constexpr bool kPeriodic = true;
 
-  explicit RhythmicCartesianSystem(int n_kernels = 50, const Gains& gains = rhythmic_gains())
+  explicit RhythmicCartesianSystem(int n_kernels = kRhythmicKernels, const Gains& gains = rhythmic_gains())
       : SystemProduct(RhythmicPositionSystem(n_kernels, gains), RhythmicOrientationSystem(n_kernels, gains)) {}
 
   static const PositionInput& first_input(const CartesianInput& in) { return in.position; }

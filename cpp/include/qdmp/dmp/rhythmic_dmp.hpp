@@ -47,6 +47,8 @@ namespace qdmp {
 // (dt alpha_z 2 pi / period <= kMaxStepRatio).
 constexpr double kRhythmicAlphaZ = 10.0;
 inline Gains rhythmic_gains() { return Gains::with(kRhythmicAlphaZ); }
+// The kernels of a rhythmic DMP's periodic forcing term unless given.
+constexpr int kRhythmicKernels = 50;
 
 // The largest amplitude factor: a hundredfold of the demo's cycle.
 constexpr double kMaxAmplitude = 100.0;
@@ -211,7 +213,7 @@ inline double checked_period(const Eigen::VectorXd& t, const Eigen::MatrixXd& va
 // Everything a trained rhythmic position DMP is.
 struct RhythmicPositionModel {
   Gains gains;              // alpha_z, beta_z (alpha_x plays no part: the phase is an angle)
-  int n_kernels = 50;
+  int n_kernels = kRhythmicKernels;
   Eigen::MatrixXd weights;  // n_kernels x D, empty until trained
   double period = 1.0;      // s
   Eigen::VectorXd anchor;   // the cycle's centre: the recording's mean over its whole cycles
@@ -240,7 +242,7 @@ class RhythmicPositionSystem
   static constexpr int kStateSize = Eigen::Dynamic;
   Eigen::Index state_size() const { return 4 * dims() + 1; }
 
-  explicit RhythmicPositionSystem(int n_kernels = 50, const Gains& gains = rhythmic_gains()) {
+  explicit RhythmicPositionSystem(int n_kernels = kRhythmicKernels, const Gains& gains = rhythmic_gains()) {
     gains.validate();
     basis_ = PeriodicBasis(n_kernels);
     model_.gains = gains;
@@ -478,7 +480,7 @@ using RhythmicPositionDMP = DMP<RhythmicPositionSystem>;
 // Everything a trained rhythmic orientation DMP is.
 struct RhythmicOrientationModel {
   Gains gains;              // alpha_z, beta_z (alpha_x plays no part)
-  int n_kernels = 50;
+  int n_kernels = kRhythmicKernels;
   Eigen::MatrixXd weights;  // n_kernels x 3, empty until trained
   double period = 1.0;      // s
   Quat anchor = quat::identity();  // the cycle's centre: the recording's mean orientation over its whole cycles
@@ -508,7 +510,7 @@ class RhythmicOrientationSystem
   static constexpr int kStateSize = 13;
   static Eigen::Index state_size() { return kStateSize; }
 
-  explicit RhythmicOrientationSystem(int n_kernels = 50, const Gains& gains = rhythmic_gains()) {
+  explicit RhythmicOrientationSystem(int n_kernels = kRhythmicKernels, const Gains& gains = rhythmic_gains()) {
     gains.validate();
     basis_ = PeriodicBasis(n_kernels);
     model_.gains = gains;

@@ -38,12 +38,14 @@ struct Obstacle {
   Vec3 radii = Vec3::Constant(0.05);      // m, > 0
   Vec3 exponents = Vec3::Constant(2.0);   // >= 2 (2: an ellipsoid; larger: boxier); at most kMaxObstacleExponent
   Quat orientation = quat::identity();
-  double margin = 0.01;  // m, >= 0
-  double reach = 0.1;    // m, > 0
-  double gain = 1.0;     // eta of the potential, > 0 (below)
+  static constexpr double kDefaultMargin = 0.01, kDefaultReach = 0.1, kDefaultGain = 1.0;
+  double margin = kDefaultMargin;  // m, >= 0
+  double reach = kDefaultReach;    // m, > 0
+  double gain = kDefaultGain;      // eta of the potential, > 0 (below)
 
-  static Obstacle sphere(const Vec3& center, double radius, double margin = 0.01, double reach = 0.1,
-                         double gain = 1.0) {
+  // A sphere of `radius` (m) around `center`, the other fields as given or defaulted.
+  static Obstacle sphere(const Vec3& center, double radius, double margin = kDefaultMargin,
+                         double reach = kDefaultReach, double gain = kDefaultGain) {
     Obstacle o;
     o.center = center;
     o.radii = Vec3::Constant(radius);
@@ -60,6 +62,15 @@ constexpr double kMaxObstacleExponent = 20.0;
 // A barrier's gain (relative to the DMP's spring, below): at most this (more
 // only makes the barrier stiffer, never safer).
 constexpr double kMaxBarrierGain = 1e3;
+// The `index` of an obstacle or a cone checked alone (not one of a list):
+// its messages name its fields alone ("radii: ...", not "obstacles[0].radii: ...").
+constexpr size_t kAlone = size_t(-1);
+
+// The name of a field of the shaping object at `index` of the list `list`
+// ("obstacles"), or the field alone for kAlone.
+inline std::string shaping_field(const char* list, size_t index, const char* part) {
+  return index == kAlone ? std::string(part) : std::string(list) + "[" + std::to_string(index) + "]." + part;
+}
 
 // Keeps the tool axis R(Q) tool_axis within max_angle of world_axis (both
 // unit after normalisation; world_axis in the base frame). The repulsion acts
@@ -148,10 +159,10 @@ inline BarrierPush barrier(double d, double reach, double scale) {
 class ObstacleField {
  public:
   ObstacleField() = default;
-  // `index`: the obstacle's place in the list, for messages (which are
-  // built only on failure: preparing obstacles allocates nothing).
+  // `index`: the obstacle's place in the list (kAlone: none), for messages
+  // (which are built only on failure: preparing obstacles allocates nothing).
   ObstacleField(const Obstacle& o, size_t index) : source_(o) {
-    auto field = [index](const char* part) { return "obstacles[" + std::to_string(index) + "]." + part; };
+    auto field = [index](const char* part) { return shaping_field("obstacles", index, part); };
     if (!(o.center.allFinite() && o.center.cwiseAbs().maxCoeff() <= kMaxMagnitude))
       fail(field("center").c_str(), "must be finite, within +-1e9");
     for (int i = 0; i < 3; ++i) {
@@ -307,7 +318,7 @@ class ConeField {
  public:
   ConeField() = default;
   ConeField(const OrientationCone& c, size_t index) : source_(c) {
-    auto field = [index](const char* part) { return "cones[" + std::to_string(index) + "]." + part; };
+    auto field = [index](const char* part) { return shaping_field("cones", index, part); };
     for (const auto& [axis, part] : {std::pair{&c.tool_axis, "tool_axis"}, std::pair{&c.world_axis, "world_axis"}})
       if (!(axis->allFinite() && axis->norm() > 1e-9 && axis->cwiseAbs().maxCoeff() <= kMaxMagnitude))
         fail(field(part).c_str(), "must be a finite, nonzero vector");
