@@ -13,7 +13,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 __all__ = ["real_array", "finite_number", "quaternions", "quaternion_order", "poses", "vectors", "vector",
-           "time_vector", "seconds_per", "TIME_UNITS", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
+           "time_vector", "seconds_per", "TIME_UNITS", "number", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")  # qdmp's (and the paper's) order; scipy's and Eigen's coeffs()
 POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")  # the (N, 7) pose layout of pytransform3d
@@ -142,7 +142,14 @@ def _real_number(name: str, value: Any, what: str) -> float:
     return float(value)
 
 
+def number(name: str, value: Any) -> float:
+    """A real number given as one, for the C++ side to check its value (its range, NaN and infinity), which it
+    does for every argument it takes: one check, one message."""
+    return _real_number(name, value, "a number")
+
+
 def positive(name: str, value: Any) -> float:
+    """A number > 0 of an argument the Python layer alone takes (a scale, a count of cycles)."""
     number = _real_number(name, value, "a number > 0")
     if not np.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")

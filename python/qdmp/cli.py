@@ -55,8 +55,8 @@ def _fit(args: argparse.Namespace) -> int:
         return _fit_rhythmic(args, demos, cartesian)
     if args.period is not None:
         raise ValueError("period: --period goes with --rhythmic")
-    args.kernels = 60 if args.kernels is None else args.kernels
-    args.alpha_z = 60.0 if args.alpha_z is None else args.alpha_z
+    args.kernels = _core.DEFAULT_KERNELS if args.kernels is None else args.kernels
+    args.alpha_z = _core.Gains().alpha_z if args.alpha_z is None else args.alpha_z
     kwargs = dict(n_kernels=args.kernels, alpha_z=args.alpha_z, formulation=args.formulation)
     limits = dict(ude_max_amplification=args.ude_max_amplification, ude_max_deviation=args.ude_max_deviation)
     ts, qs = [d.t for d in demos], [d.q for d in demos]
@@ -86,7 +86,7 @@ def _fit_rhythmic(args: argparse.Namespace, demos: List[Any], cartesian: bool) -
     if args.formulation != "error":
         raise ValueError("formulation: a rhythmic DMP has the error formulation only (docs/rhythmic.md)")
     kind = RhythmicCartesianDMP if cartesian else RhythmicOrientationDMP
-    dmp: Any = kind(n_kernels=50 if args.kernels is None else args.kernels,
+    dmp: Any = kind(n_kernels=_core.RHYTHMIC_KERNELS if args.kernels is None else args.kernels,
                     alpha_z=DEFAULT_RHYTHMIC_ALPHA_Z if args.alpha_z is None else args.alpha_z)
     ts, qs = [d.t for d in demos], [d.q for d in demos]
     one = len(demos) == 1
@@ -284,9 +284,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--out", required=True, help="model file to write (JSON; required)")
     f.add_argument("--formulation", choices=("error", "ude"), default="error",
                    help="orientation formulation: the quaternion-error DMP or Ude et al.'s")
-    f.add_argument("--kernels", type=int, help=f"kernels per component (1..{_core.MAX_KERNELS}; default 60, "
-                   "rhythmic 50)")
-    f.add_argument("--alpha-z", type=float, help="alpha_z gain, beta_z = alpha_z / 4 (default 60, rhythmic 10)")
+    f.add_argument("--kernels", type=int, help=f"kernels per component (1..{_core.MAX_KERNELS}; default "
+                   f"{_core.DEFAULT_KERNELS}, rhythmic {_core.RHYTHMIC_KERNELS})")
+    f.add_argument("--alpha-z", type=float, help=f"alpha_z gain, beta_z = alpha_z / 4 (default {_core.Gains().alpha_z:g}, "
+                   f"rhythmic {_core.RHYTHMIC_ALPHA_Z:g})")
     f.add_argument("--rhythmic", action="store_true", help="fit a rhythmic DMP to a recording of a few cycles "
                    "(docs/rhythmic.md): orientation, or Cartesian with position columns")
     f.add_argument("--period", type=float, metavar="S", help="with --rhythmic: the period in seconds (default: "

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from . import _core
 from .shaping import _Cones, _Obstacles, _Shaping
-from ._validate import (count, finite_number, optional_vector, poses, positive, quaternion_order, quaternions,
+from ._validate import (count, number, optional_vector, poses, positive, quaternion_order, quaternions,
                         real_array, time_vector, vectors)
 
 __all__ = [
@@ -56,12 +56,8 @@ def name_of(value: Any, table: Dict[Any, Any]) -> Any:
     return next(k for k, v in table.items() if v == value)
 
 
-def _optional_positive(name: str, value: Any) -> Optional[float]:
-    return None if value is None else positive(name, value)
-
-
 def _optional_duration(value: Any) -> Optional[float]:
-    return None if value is None else finite_number("duration", value)
+    return None if value is None else number("duration", value)
 
 
 def _optional_quaternion(name: str, value: Any, order: str = "wxyz") -> Optional[np.ndarray]:
@@ -78,23 +74,9 @@ def _vector3(name: str, value: Any) -> Optional[np.ndarray]:
     return optional_vector(name, value, 3)
 
 
-def _ude_limit(name: str, value: Any, what: str) -> float:
-    """ude_max_amplification, ude_max_deviation: a number, inf for no check (C++ checks the range)."""
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be {what} (infinity: no check), got {value!r}") from None
-
-
 def _filter_gain(value: Any) -> float:
-    """alpha_g of the goal filter (25): 0 switches at once, > 0 filters (as in C++)."""
-    try:
-        gain = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"filter_gain: must be a number >= 0 (0: switch at once), got {value!r}") from None
-    if not np.isfinite(gain) or gain < 0.0:
-        raise ValueError(f"filter_gain: must be a finite number >= 0 (0: switch at once), got {value!r}")
-    return gain
+    """alpha_g of the goal filter (25): 0 switches at once, > 0 filters (C++ checks its range)."""
+    return number("filter_gain", value)
 
 
 def _switch_time(goal_change: Any, form: str = "a pair (t_switch, goal)") -> Tuple[Optional[float], Tuple[Any, ...]]:
@@ -104,7 +86,7 @@ def _switch_time(goal_change: Any, form: str = "a pair (t_switch, goal)") -> Tup
     parts = form.count(",") + 1
     if not isinstance(goal_change, (tuple, list)) or len(goal_change) != parts:
         raise ValueError(f"goal_change: must be {form}")
-    return finite_number("goal_change", goal_change[0]), tuple(goal_change[1:])
+    return number("goal_change", goal_change[0]), tuple(goal_change[1:])
 
 
 def _stack(name: str, value: Any, rows: int, width: int, order: str = "wxyz") -> np.ndarray:
@@ -278,8 +260,8 @@ class _DMP:
 
     @staticmethod
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
-        beta_z = None if beta_z is None else positive("beta_z", beta_z)
-        gains = _core.Gains(alpha_z=positive("alpha_z", alpha_z), beta_z=beta_z, alpha_x=positive("alpha_x", alpha_x))
+        beta_z = None if beta_z is None else number("beta_z", beta_z)
+        gains = _core.Gains(alpha_z=number("alpha_z", alpha_z), beta_z=beta_z, alpha_x=number("alpha_x", alpha_x))
         return count("n_kernels", n_kernels, maximum=_core.MAX_KERNELS), gains, choice("gate", gate, GATES)
 
     # -- settings ------------------------------------------------------------
@@ -350,13 +332,10 @@ class _DMP:
                     rotation_weight: Any = None) -> Any:
         stop_kind = choice("stop", stop, STOPS)
         coupling_kind = choice("coupling", coupling, COUPLINGS)
-        stop_gain = finite_number("stop_gain", stop_gain) if stop is None else positive("stop_gain", stop_gain)
-        coupling_gain = (finite_number("coupling_gain", coupling_gain) if coupling is None
-                         else positive("coupling_gain", coupling_gain))
-        weight = (self._core.modulation.rotation_weight if rotation_weight is None
-                  else finite_number("rotation_weight", rotation_weight))
-        return _core.Modulation(stop=stop_kind, stop_gain=stop_gain, coupling=coupling_kind,
-                                coupling_gain=coupling_gain, rotation_weight=weight)
+        weight = self._core.modulation.rotation_weight if rotation_weight is None else rotation_weight
+        return _core.Modulation(stop=stop_kind, stop_gain=number("stop_gain", stop_gain), coupling=coupling_kind,
+                                coupling_gain=number("coupling_gain", coupling_gain),
+                                rotation_weight=number("rotation_weight", weight))
 
     # -- the trained model -------------------------------------------------
     @property
@@ -380,12 +359,10 @@ class _DMP:
                      ude_max_amplification: float = _FIT.ude_max_amplification,
                      ude_max_deviation: float = _FIT.ude_max_deviation) -> Any:
         return _core.FitOptions(regression=choice("regression", regression, REGRESSIONS),
-                                ridge=finite_number("ridge", ridge), scaling_atol=finite_number("scaling_atol", scaling_atol),
-                                scaling_rtol=finite_number("scaling_rtol", scaling_rtol),
-                                ude_max_amplification=_ude_limit("ude_max_amplification", ude_max_amplification,
-                                                                 "a number >= 1"),
-                                ude_max_deviation=_ude_limit("ude_max_deviation", ude_max_deviation,
-                                                             "a number of radians > 0"))
+                                ridge=number("ridge", ridge), scaling_atol=number("scaling_atol", scaling_atol),
+                                scaling_rtol=number("scaling_rtol", scaling_rtol),
+                                ude_max_amplification=number("ude_max_amplification", ude_max_amplification),
+                                ude_max_deviation=number("ude_max_deviation", ude_max_deviation))
 
     def save(self, path: Any) -> None:
         """Writes the model as versioned JSON (docs/model-format.md, Writing): a
@@ -420,7 +397,7 @@ class _DMP:
         (lists, scipy Rotations) or a ValueError naming the bad one; then the step.
         ``inputs`` are (name, value, checker), in the order the core takes them."""
         self._require_fitted()
-        return self._core.step(positive("dt", dt), *_checked(list(inputs)))
+        return self._core.step(number("dt", dt), *_checked(list(inputs)))
 
     def _run_tau(self, tau: Any, time_scale: Any) -> Optional[float]:
         """The run's tau: ``tau``, its duration in seconds, or ``time_scale`` times the trained one
@@ -429,8 +406,8 @@ class _DMP:
 
     def _run_time(self, name: str, what: str, value: Any, time_scale: Any, trained: Callable[[], float]) -> Optional[float]:
         """``value`` (seconds), or ``time_scale`` times ``trained()``; None for the trained one."""
-        value = _optional_positive(name, value)
-        scale = _optional_positive("time_scale", time_scale)
+        value = None if value is None else number(name, value)
+        scale = None if time_scale is None else positive("time_scale", time_scale)
         if scale is None:
             return value
         if value is not None:
@@ -441,7 +418,7 @@ class _DMP:
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
-        out = self._core.rollout(dt=positive("dt", dt), duration=_optional_duration(duration),
+        out = self._core.rollout(dt=number("dt", dt), duration=_optional_duration(duration),
                                  switch_time=switch_time, **start)
         return self._trajectory(*out)
 
@@ -554,7 +531,7 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
 
     _trajectory = OrientationTrajectory
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
@@ -753,7 +730,7 @@ class PositionDMP(_Shaping, _Obstacles, _PositionStep):
 
     _trajectory = PositionTrajectory
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, *, gate: str = "none", stop: Optional[str] = None,
                  stop_gain: float = 0.0, coupling: Optional[str] = None, coupling_gain: float = 0.0,
                  integrator: str = "rk4") -> None:
@@ -866,7 +843,7 @@ class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
 
     _trajectory = CartesianTrajectory
 
-    def __init__(self, n_kernels: int = 60, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
                  stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0, rotation_weight: float = 1.0, integrator: str = "rk4") -> None:

@@ -18,7 +18,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import finite_number, optional_vector, positive, quaternion_order, time_vector
+from ._validate import finite_number, number, optional_vector, positive, quaternion_order, time_vector
 from .dmp import (_WRAPPERS, CartesianTrajectory, OrientationTrajectory, PositionTrajectory, _CartesianStep, _demos,
                   _DMP, _filter_gain, _optional_duration, _optional_quaternion, _OrientationStep, _pose_demos,
                   _PositionStep, _rows, _stack, _vector3)
@@ -39,7 +39,7 @@ def estimate_period(t: Any, values: Any, *, time_unit: str = "s") -> float:
 
 
 def _period(name: str, value: Any) -> Optional[float]:
-    return None if value is None else positive(name, value)
+    return None if value is None else number(name, value)
 
 
 def _cycle_times(demo: Any, dmp: Any) -> np.ndarray:
@@ -96,7 +96,7 @@ class _Rhythmic(_DMP):
         if value is None:
             return None
         if np.ndim(value) == 0:
-            value = np.full(self._dims, finite_number("amplitude", value))
+            value = np.full(self._dims, number("amplitude", value))
         return optional_vector("amplitude", value, self._dims)
 
     def _run_period(self, period: Any, time_scale: Any) -> Optional[float]:
@@ -133,7 +133,7 @@ class _Rhythmic(_DMP):
             t_list.append(t_arr)
             sample_list.append(samples(name, values, t_arr.shape[0]))
         self._core.fit(t_list, sample_list, _core.RhythmicFitOptions(period=_period("period", period),
-                                                                       ridge=finite_number("ridge", ridge)))
+                                                                       ridge=number("ridge", ridge)))
         return self
 
     def _change(self, change: Any, **kwargs: Any) -> Dict[str, Any]:
@@ -158,7 +158,7 @@ class _Rhythmic(_DMP):
         if cycles is not None:
             period = arguments.get("period")
             duration = positive("cycles", cycles) * (period if period is not None else float(self._core.model.period))
-        out = self._core.rollout(dt=positive("dt", dt), duration=_optional_duration(duration), **arguments)
+        out = self._core.rollout(dt=number("dt", dt), duration=_optional_duration(duration), **arguments)
         return self._trajectory(*out)
 
     def forcing(self, phi: float) -> np.ndarray:
@@ -188,7 +188,7 @@ class RhythmicPositionDMP(_PositionStep, _Rhythmic):
 
     _trajectory = PositionTrajectory
 
-    def __init__(self, n_kernels: int = 50, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
                  *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
         super().__init__(_core.RhythmicPositionDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
@@ -264,7 +264,7 @@ class RhythmicOrientationDMP(_OrientationStep, _Rhythmic):
 
     _trajectory = OrientationTrajectory
 
-    def __init__(self, n_kernels: int = 50, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
                  *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
         super().__init__(_core.RhythmicOrientationDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
@@ -341,7 +341,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
 
     _trajectory = CartesianTrajectory
 
-    def __init__(self, n_kernels: int = 50, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
+    def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
                  *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
                  coupling_gain: float = 0.0, rotation_weight: float = 1.0, integrator: str = "rk4") -> None:
         super().__init__(_core.RhythmicCartesianDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
@@ -355,7 +355,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
         is the one given or each recording's estimate from its positions and orientations together; a later
         recording joins at the phase where both parts of its cycle match the first's."""
         self._core.fit(*_pose_demos(t, y, q, order, time_unit),
-                       _core.RhythmicFitOptions(period=_period("period", period), ridge=finite_number("ridge", ridge)))
+                       _core.RhythmicFitOptions(period=_period("period", period), ridge=number("ridge", ridge)))
         return self
 
     @property
@@ -405,7 +405,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
         if value is None:
             return None
         if np.ndim(value) == 0:
-            value = np.full(size, finite_number(name, value))
+            value = np.full(size, number(name, value))
         return optional_vector(name, value, size)
 
     def _anchor(self, anchor: Any, **kwargs: Any) -> Any:
@@ -428,7 +428,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
         if both is not None:
             if y_amplitude is not None or q_amplitude is not None:
                 raise ValueError("amplitude: give amplitude (both parts) or y_amplitude / q_amplitude, not both")
-            y_amplitude = q_amplitude = finite_number("amplitude", both)
+            y_amplitude = q_amplitude = number("amplitude", both)
         return (self._part_amplitude("y_amplitude", y_amplitude, self.dims),
                 self._part_amplitude("q_amplitude", q_amplitude, 3))
 

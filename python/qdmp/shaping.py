@@ -14,7 +14,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import finite_number, positive, quaternion_order, quaternions, vector
+from ._validate import number, positive, quaternion_order, quaternions, vector
 
 __all__ = ["SphereObstacle", "Superquadric", "OrientationCone"]
 
@@ -35,11 +35,10 @@ def _number(field: str, doc: str) -> property:
     return property(lambda self: float(getattr(self._core, field)), doc=doc)
 
 
-def _in_range(name: str, value: Any, low: float, high: float, what: str) -> float:
-    number = finite_number(name, value)
-    if not low <= number <= high:
-        raise ValueError(f"{name}: must be {what}, got {number:g}")
-    return number
+# The defaults of an obstacle and a cone, read from the C++ structs that define them (any valid centre and angle).
+_OBSTACLE = _core.Obstacle(center=np.zeros(3))
+_CONE = _core.OrientationCone(tool_axis=np.array([0.0, 0.0, 1.0]), world_axis=np.array([0.0, 0.0, 1.0]),
+                              max_angle=np.pi / 2)
 
 
 class Superquadric:
@@ -49,21 +48,16 @@ class Superquadric:
     boxier body (2..20). The motion never enters it inflated by ``margin`` (the radii
     grown by it); its repulsion acts within ``reach`` (m) of that surface, with
     ``gain`` (1: at half the reach it pushes like the DMP's spring stretched by the reach).
+    The values are checked in C++, whose messages name the argument.
     """
 
-    def __init__(self, center: Any, radii: Any, exponents: Any = (2.0, 2.0, 2.0), orientation: Any = (1.0, 0.0, 0.0, 0.0),
-                 *, margin: float = 0.01, reach: float = 0.1, gain: float = 1.0, order: str = "wxyz") -> None:
-        radii = vector("radii", radii, 3)
-        if not np.all(radii > 0):
-            raise ValueError(f"radii: must be numbers > 0 (m), got {radii.tolist()}")
-        exponents = vector("exponents", exponents, 3)
-        if not np.all((exponents >= 2.0) & (exponents <= 20.0)):
-            raise ValueError(f"exponents: must be numbers in [2, 20] (2: an ellipsoid), got {exponents.tolist()}")
+    def __init__(self, center: Any, radii: Any, exponents: Any = tuple(_OBSTACLE.exponents),
+                 orientation: Any = tuple(_OBSTACLE.orientation), *, margin: float = _OBSTACLE.margin,
+                 reach: float = _OBSTACLE.reach, gain: float = _OBSTACLE.gain, order: str = "wxyz") -> None:
         self._core = _core.Obstacle(
-            center=vector("center", center, 3), radii=radii, exponents=exponents,
-            orientation=_quaternion("orientation", orientation, order),
-            margin=_in_range("margin", margin, 0.0, 1e9, "a number >= 0 (m)"), reach=positive("reach", reach),
-            gain=_in_range("gain", gain, 1e-300, 1e3, "a number in (0, 1000]"))
+            center=vector("center", center, 3), radii=vector("radii", radii, 3),
+            exponents=vector("exponents", exponents, 3), orientation=_quaternion("orientation", orientation, order),
+            margin=number("margin", margin), reach=number("reach", reach), gain=number("gain", gain))
 
     center = _array("center", "The centre, m (3,).")
     radii = _array("radii", "The semi-axes, m (3,).")
@@ -87,7 +81,8 @@ class SphereObstacle(Superquadric):
     """A sphere of ``radius`` (m) around ``center``: the motion never comes within
     ``margin`` of it (see :class:`Superquadric`)."""
 
-    def __init__(self, center: Any, radius: float, *, margin: float = 0.01, reach: float = 0.1, gain: float = 1.0) -> None:
+    def __init__(self, center: Any, radius: float, *, margin: float = _OBSTACLE.margin, reach: float = _OBSTACLE.reach,
+                 gain: float = _OBSTACLE.gain) -> None:
         r = positive("radius", radius)
         super().__init__(center, (r, r, r), margin=margin, reach=reach, gain=gain)
 
@@ -106,20 +101,12 @@ class OrientationCone:
     ``max_angle``) of the cone's side, with ``gain`` (1: at half the reach it pushes like
     the DMP's spring stretched by the reach). The run's start and goal must lie inside."""
 
-    def __init__(self, tool_axis: Any, world_axis: Any, max_angle: float, *, reach: float = 0.15,
-                 gain: float = 1.0) -> None:
-        max_angle = _in_range("max_angle", max_angle, 1e-300, np.pi * (1 - 1e-15), "an angle in (0, pi) rad")
-        reach = positive("reach", reach)
-        if reach >= max_angle:
-            raise ValueError(f"reach: must be an angle below max_angle ({max_angle:g} rad), got {reach:g}")
-        axes = []
-        for name, axis in (("tool_axis", tool_axis), ("world_axis", world_axis)):
-            a = vector(name, axis, 3)
-            if not np.linalg.norm(a) > 1e-9:
-                raise ValueError(f"{name}: must be a nonzero vector, got {a.tolist()}")
-            axes.append(a)
-        self._core = _core.OrientationCone(tool_axis=axes[0], world_axis=axes[1], max_angle=max_angle, reach=reach,
-                                           gain=_in_range("gain", gain, 1e-300, 1e3, "a number in (0, 1000]"))
+    def __init__(self, tool_axis: Any, world_axis: Any, max_angle: float, *, reach: float = _CONE.reach,
+                 gain: float = _CONE.gain) -> None:
+        self._core = _core.OrientationCone(tool_axis=vector("tool_axis", tool_axis, 3),
+                                           world_axis=vector("world_axis", world_axis, 3),
+                                           max_angle=number("max_angle", max_angle), reach=number("reach", reach),
+                                           gain=number("gain", gain))
 
     @classmethod
     def _from_core(cls, core: Any) -> "OrientationCone":
@@ -170,7 +157,7 @@ LIMITS = ("max_velocity", "max_angular_velocity", "max_acceleration", "max_angul
 
 def core_limits(**limits: Any) -> Any:
     """The C++ limits (LIMITS); None: no limit."""
-    return _core.MotionLimits(**{name: float("inf") if value is None else positive(name, value)
+    return _core.MotionLimits(**{name: float("inf") if value is None else number(name, value)
                                  for name, value in limits.items()})
 
 
@@ -185,7 +172,7 @@ def core_via_points(points: Any, position: bool, orientation: bool, dims: int, o
         name = f"via_points[{i}]"
         if not isinstance(p, (tuple, list)) or len(p) != len(form.split(",")):
             raise ValueError(f"{name}: must be a tuple {form}, got {p!r}")
-        t = finite_number(f"{name}.time", p[0])
+        t = number(f"{name}.time", p[0])
         y = vector(f"{name}.y", p[1], dims) if position and p[1] is not None else None
         q_value = p[-1] if orientation else None
         q = _quaternion(f"{name}.q", q_value, order) if q_value is not None else None

@@ -365,7 +365,7 @@ def test_a_diverging_dmp_stops_the_loop_at_zero_velocity_and_keeps_the_log(small
 def test_step_takes_dt_as_a_number_only(small_demo, kind, dt):
     dmp = _fitted(kind, small_demo)
     dmp.reset()
-    with pytest.raises(ValueError, match="dt: must be a number > 0"):
+    with pytest.raises(ValueError, match="dt: must be a number, got"):
         dmp.step(dt)
     assert dmp.step(np.float64(1e-3)).t == pytest.approx(1e-3) and dmp.step(np.array(1e-3)).t == pytest.approx(2e-3)
 
