@@ -7,7 +7,9 @@
 
 #include <Eigen/LU>
 
+#include <cmath>
 #include <random>
+#include <string>
 
 #include "helpers.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
@@ -259,6 +261,26 @@ TEST(Robot, InverseKinematicsRestartsWhereTheSeedDoesNotConverge) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("nor from 64 other starts"), std::string::npos) << e.what();
   }
+}
+
+// The search's own settings are checked before it starts, each named: a
+// tolerance of 0 or NaN would never be met and read as an unreachable pose.
+TEST(Robot, InverseKinematicsNamesABadSetting) {
+  KinematicChain arm = lwr4p();
+  const Pose target = arm.forward(nominal());
+  const auto message = [&](double tolerance, int max_iterations, int restarts) {
+    try {
+      inverse_kinematics(arm, target, nominal(), tolerance, max_iterations, restarts);
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(0.0, 500, 64), "tolerance: must be a finite number > 0, got 0");
+  EXPECT_EQ(message(std::nan(""), 500, 64), "tolerance: must be a finite number > 0, got nan");
+  EXPECT_EQ(message(1e-10, 0, 64), "max_iterations: must be in 1..1000000, got 0");
+  EXPECT_EQ(message(1e-10, 500, -1), "restarts: must be in 0..1000000, got -1");
+  EXPECT_EQ(message(1e-10, 500, 0), "no error");
 }
 
 // A seed outside the limits that already reaches the pose: the answer is

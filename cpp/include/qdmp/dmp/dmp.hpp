@@ -328,7 +328,7 @@ class DMP {
     const Hold hold(owner_, "dmp");
     require_positive(dt, "dt");
     if (goal_switch) {
-      require_finite(goal_switch->time, "goal_change");
+      require_finite(goal_switch->time, System::kPeriodic ? "change" : "goal_change");  // the Python arguments' names
       check_filter_gain(goal_switch->filter_gain);
     }
     reset(start);

@@ -25,7 +25,7 @@ class PeriodicBasis {
   PeriodicBasis() = default;
   explicit PeriodicBasis(int n_kernels) {
     if (!(n_kernels >= 2 && n_kernels <= kMaxKernels))
-      fail("n_kernels", "must be in [2, " + std::to_string(kMaxKernels) + "], got " + std::to_string(n_kernels));
+      fail("n_kernels", "must be in 2.." + std::to_string(kMaxKernels) + ", got " + std::to_string(n_kernels));
     n_ = n_kernels;
     h_ = kPeriodicWidth * n_kernels;
   }

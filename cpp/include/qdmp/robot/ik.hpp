@@ -286,6 +286,10 @@ inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q,
 
 }  // namespace detail
 
+// The most Newton steps (and restarts) of one inverse kinematics call: a
+// bound on its work.
+constexpr int kMaxIkIterations = 1000000;
+
 // Joint angles within the limits reaching `target`: damped Newton steps on
 // the CLIK error from `q_init`, and where they do not converge (Newton finds the solution near its
 // start, and a far pose may have none there), from `restarts` more starts spread
@@ -295,6 +299,11 @@ inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q,
 inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
                                       double tolerance = 1e-10, int max_iterations = 500, int restarts = 64) {
   chain.check_joints(q_init, "q_init");
+  require_positive(tolerance, "tolerance");
+  if (!(max_iterations >= 1 && max_iterations <= kMaxIkIterations))
+    fail("max_iterations", "must be in 1.." + std::to_string(kMaxIkIterations) + ", got " + std::to_string(max_iterations));
+  if (!(restarts >= 0 && restarts <= kMaxIkIterations))
+    fail("restarts", "must be in 0.." + std::to_string(kMaxIkIterations) + ", got " + std::to_string(restarts));
   const JointVector& lower = chain.limits().lower;
   const JointVector& upper = chain.limits().upper;
   // A seed outside the limits starts from the nearest joints inside them: the
