@@ -12,8 +12,8 @@ from typing import Any, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["real_array", "finite_number", "quaternions", "quaternion_order", "poses", "vectors", "vector",
-           "time_vector", "seconds_per", "TIME_UNITS", "number", "positive", "count", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
+__all__ = ["real_array", "quaternions", "quaternion_order", "poses", "vectors", "vector",
+           "time_vector", "seconds_per", "TIME_UNITS", "number", "integer", "positive", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")  # qdmp's (and the paper's) order; scipy's and Eigen's coeffs()
 POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")  # the (N, 7) pose layout of pytransform3d
@@ -126,13 +126,6 @@ def time_vector(name: str, value: Any, time_unit: str = "s") -> np.ndarray:
     return arr if scale == 1.0 else arr * scale
 
 
-def finite_number(name: str, value: Any) -> float:
-    arr = real_array(name, value)
-    if arr.ndim != 0:
-        raise ValueError(f"{name}: must be a single number, got shape {arr.shape}")
-    return float(arr)
-
-
 def _real_number(name: str, value: Any, what: str) -> float:
     """A real number given as one (not a string, a bool or an array of several)."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
@@ -148,20 +141,23 @@ def number(name: str, value: Any) -> float:
     return _real_number(name, value, "a number")
 
 
+# The range of a C int, which the C++ side takes counts in.
+_C_INT = (-2**31, 2**31 - 1)
+
+
+def integer(name: str, value: Any) -> int:
+    """An integer given as one, for the C++ side to check its range (one check, one message); only one a C int
+    cannot hold is refused here."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name}: must be an integer, got {value!r} ({type(value).__name__})")
+    if not _C_INT[0] <= value <= _C_INT[1]:
+        raise ValueError(f"{name}: must be an integer in {_C_INT[0]}..{_C_INT[1]} (a C int), got {value}")
+    return int(value)
+
+
 def positive(name: str, value: Any) -> float:
     """A number > 0 of an argument the Python layer alone takes (a scale, a count of cycles)."""
     number = _real_number(name, value, "a number > 0")
     if not np.isfinite(number) or number <= 0.0:
         raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
     return number
-
-
-def count(name: str, value: Any, minimum: int = 1, maximum: Optional[int] = None) -> int:
-    """An integer in ``minimum..maximum`` (the limit checked before anything is allocated)."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}: must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name}: must be >= {minimum}, got {value}")
-    if maximum is not None and value > maximum:
-        raise ValueError(f"{name}: must be at most {maximum}, got {value}")
-    return int(value)

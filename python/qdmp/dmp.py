@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from . import _core
 from .shaping import _Cones, _Obstacles, _Shaping
-from ._validate import (count, number, optional_vector, poses, positive, quaternion_order, quaternions,
+from ._validate import (integer, number, optional_vector, poses, positive, quaternion_order, quaternions,
                         real_array, time_vector, vectors)
 
 __all__ = [
@@ -262,7 +262,7 @@ class _DMP:
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
         beta_z = None if beta_z is None else number("beta_z", beta_z)
         gains = _core.Gains(alpha_z=number("alpha_z", alpha_z), beta_z=beta_z, alpha_x=number("alpha_x", alpha_x))
-        return count("n_kernels", n_kernels, maximum=_core.MAX_KERNELS), gains, choice("gate", gate, GATES)
+        return integer("n_kernels", n_kernels), gains, choice("gate", gate, GATES)
 
     # -- settings ------------------------------------------------------------
     @property

@@ -18,7 +18,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import finite_number, number, optional_vector, positive, quaternion_order, time_vector
+from ._validate import number, optional_vector, positive, quaternion_order, time_vector
 from .dmp import (_WRAPPERS, CartesianTrajectory, OrientationTrajectory, PositionTrajectory, _CartesianStep, _demos,
                   _DMP, _filter_gain, _optional_duration, _optional_quaternion, _OrientationStep, _pose_demos,
                   _PositionStep, _rows, _stack, _vector3)
@@ -146,7 +146,7 @@ class _Rhythmic(_DMP):
         unknown = set(fields) - {"anchor", "amplitude", "period"}
         if unknown:
             raise ValueError(f"change: knows 'anchor', 'amplitude' and 'period', got {sorted(unknown)}")
-        return {"switch_time": finite_number("change", change[0]),
+        return {"switch_time": number("change", change[0]),
                 "switch_anchor": self._anchor(fields.get("anchor"), **kwargs),
                 "switch_amplitude": self._amplitude(fields.get("amplitude")),
                 "switch_period": _period("change period", fields.get("period"))}
@@ -470,7 +470,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
             if unknown:
                 raise ValueError(f"change: knows 'y_anchor', 'q_anchor', 'y_amplitude', 'q_amplitude' and 'period', "
                                  f"got {sorted(unknown)}")
-            switch = {"switch_time": finite_number("change", change[0]),
+            switch = {"switch_time": number("change", change[0]),
                       "switch_y_anchor": self._vector("change y_anchor", fields.get("y_anchor")),
                       "switch_q_anchor": _optional_quaternion("change q_anchor", fields.get("q_anchor"), order),
                       "switch_y_amplitude": self._part_amplitude("change y_amplitude", fields.get("y_amplitude"),

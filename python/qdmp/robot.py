@@ -19,7 +19,7 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import count, finite_number, positive, real_array, vector
+from ._validate import integer, number, real_array, vector
 from .dmp import CartesianDMP, OrientationDMP
 from .rhythmic import RhythmicCartesianDMP, RhythmicOrientationDMP
 
@@ -98,19 +98,19 @@ class KinematicChain:
                     threshold: float = 1e-2) -> np.ndarray:
         """Joint velocities for the twist (v, omega): ``J^T (J J^T + lambda^2 I)^-1 [v; omega]``."""
         return self._chain.ik_velocity(self._joints("q", q), vector("v", v, 3), vector("omega", omega, 3),
-                                       finite_number("damping", damping), bool(manipulability_damping),
-                                       positive("threshold", threshold))
+                                       number("damping", damping), bool(manipulability_damping),
+                                       number("threshold", threshold))
 
     def inverse_kinematics(self, position: Any, orientation: Any, q_init: Any, *, tolerance: float = 1e-10,
                            max_iterations: int = 500) -> np.ndarray:
         """Joint angles reaching the pose, by damped Newton steps from q_init (limits respected)."""
         return self._chain.inverse_kinematics(vector("position", position, 3), vector("orientation", orientation, 4),
-                                              self._joints("q_init", q_init), positive("tolerance", tolerance),
-                                              count("max_iterations", max_iterations))
+                                              self._joints("q_init", q_init), number("tolerance", tolerance),
+                                              integer("max_iterations", max_iterations))
 
     def apply_limits(self, q: Any, qdot: Any, dt: float) -> Tuple[np.ndarray, bool, bool]:
         """``(qdot_limited, velocity_scaled, position_clamped)``: never silent."""
-        return self._chain.apply_limits(self._joints("q", q), self._joints("qdot", qdot), positive("dt", dt))
+        return self._chain.apply_limits(self._joints("q", q), self._joints("qdot", qdot), number("dt", dt))
 
 
 class LWR4p(KinematicChain):
@@ -183,17 +183,17 @@ def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional
     if reset:
         dmp.reset()
     whole = _core.RHYTHMIC_ROLLOUT_CYCLES * dmp.period if isinstance(dmp, kinds[2:]) else dmp.tau
-    span = whole if duration is None else finite_number("duration", duration)
-    config = _robot.LoopConfig(period=positive("period", period), duration=span, wall_clock=bool(wall_clock),
-                                    realtime=bool(realtime), damping=finite_number("damping", damping),
+    span = whole if duration is None else number("duration", duration)
+    config = _robot.LoopConfig(period=number("period", period), duration=span, wall_clock=bool(wall_clock),
+                                    realtime=bool(realtime), damping=number("damping", damping),
                                     manipulability_damping=bool(manipulability_damping), clik=bool(clik),
-                                    position_gain=finite_number("position_gain", position_gain),
-                                    orientation_gain=finite_number("orientation_gain", orientation_gain),
+                                    position_gain=number("position_gain", position_gain),
+                                    orientation_gain=number("orientation_gain", orientation_gain),
                                     feed_robot_to_dmp=bool(feed_robot_to_dmp),
-                                    log_capacity=count("log_capacity", log_capacity, minimum=0),
-                                    limit_avoidance_gain=finite_number("limit_avoidance_gain", limit_avoidance_gain))
+                                    log_capacity=integer("log_capacity", log_capacity),
+                                    limit_avoidance_gain=number("limit_avoidance_gain", limit_avoidance_gain))
     q0 = vector("q_joints0", q_joints0, robot.dof)
-    out = _robot.run(dmp._core, robot._chain, q0, config, finite_number("servo_time_constant", servo_time_constant))
+    out = _robot.run(dmp._core, robot._chain, q0, config, number("servo_time_constant", servo_time_constant))
     result = LoopResult(*out)
     if result.timing["stopped"]:
         warnings.warn(f"run_loop: {result.timing['stopped']}", RuntimeWarning, stacklevel=2)

@@ -12,7 +12,7 @@ from typing import Any, Optional
 import numpy as np
 
 from . import _core
-from ._validate import finite_number, positive, real_array, vector
+from ._validate import number, real_array, vector
 from .dmp import OrientationDMP
 
 __all__ = ["Trapezoid", "SimResult", "run"]
@@ -33,11 +33,14 @@ class Trapezoid:
     fall: float = _FALL
     amplitude: Any = tuple(_AMPLITUDE)
 
+    def __post_init__(self) -> None:
+        self(np.zeros(0))  # checked once, here, by the C++ disturbance, whose messages name the fields
+
     def __call__(self, t: Any) -> np.ndarray:
         """The disturbance at times ``t`` (M,), (M, 3)."""
         times = np.atleast_1d(real_array("t", t))
-        return _core.sim.trapezoid(times, finite_number("start", self.start), finite_number("rise", self.rise),
-                                   finite_number("hold", self.hold), finite_number("fall", self.fall),
+        return _core.sim.trapezoid(times, number("start", self.start), number("rise", self.rise),
+                                   number("hold", self.hold), number("fall", self.fall),
                                    vector("amplitude", self.amplitude, 3))
 
 
@@ -72,18 +75,18 @@ def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None,
     disturbance = Trapezoid(amplitude=(0.0, 0.0, 0.0)) if disturbance is None else disturbance
     if not isinstance(disturbance, Trapezoid):
         raise ValueError(f"disturbance: must be a qdmp.sim.Trapezoid, got {type(disturbance).__name__}")
-    dt = positive("dt", dt)
+    dt = number("dt", dt)
     saved = dmp._core.modulation
     try:
         dmp.set_modulation(stop=stop, stop_gain=gain, coupling=coupling, coupling_gain=coupling_gain)
         dmp.reset(q0=q0, goal=goal, tau=tau)
-        span = dmp.tau if duration is None else finite_number("duration", duration)
+        span = dmp.tau if duration is None else number("duration", duration)
         n = _core.rollout_samples(dt, span)
-        out = _core.sim.run(dmp._core, dt, n, positive("stiffness", stiffness), positive("damping", damping),
-                            finite_number("disturbance.start", disturbance.start),
-                            finite_number("disturbance.rise", disturbance.rise),
-                            finite_number("disturbance.hold", disturbance.hold),
-                            finite_number("disturbance.fall", disturbance.fall),
+        out = _core.sim.run(dmp._core, dt, n, number("stiffness", stiffness), number("damping", damping),
+                            number("disturbance.start", disturbance.start),
+                            number("disturbance.rise", disturbance.rise),
+                            number("disturbance.hold", disturbance.hold),
+                            number("disturbance.fall", disturbance.fall),
                             vector("disturbance.amplitude", disturbance.amplitude, 3))
     finally:
         dmp._core.modulation = saved

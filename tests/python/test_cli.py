@@ -137,7 +137,7 @@ def test_negative_numbers_work_as_option_values(tmp_path, small_demo):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be at most 2000"),
+    (["fit", "demo.csv", "--out", "m.json", "--kernels", "1000000000"], "n_kernels: must be in 1..2000"),
     (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "-5"], "alpha_z: must be a finite number in (0, 10000]"),
     (["fit", "demo.csv", "--out", "m.json", "--alpha-z", "1e300"], "alpha_z: must be a finite number in (0, 10000]"),
     (["fit", "stamped.csv", "--out", "m.json"], "t: sample 50 (t = 0.245001) is only 1e-06 after sample 49"),

@@ -26,6 +26,27 @@ def _cycles():
     return t, np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)]
 
 
+def _arm():
+    from qdmp import robot
+    return robot.LWR4p()
+
+
+JOINTS = np.full(7, 0.3)
+_LOOP = dict(period=1e-3, duration=0.01, wall_clock=False, realtime=False, damping=1e-2, manipulability_damping=False,
+             clik=True, position_gain=100.0, orientation_gain=100.0, feed_robot_to_dmp=True, log_capacity=0,
+             limit_avoidance_gain=1.0)
+
+
+def _loop(**setting):
+    from qdmp import _robot
+    return _robot.LoopConfig(**{**_LOOP, **setting})
+
+
+def _run_loop(**setting):
+    from qdmp import robot
+    return robot.run_loop(_fitted(), _arm(), JOINTS, **setting)
+
+
 Z = np.array([0.0, 0.0, 1.0])
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -63,6 +84,30 @@ PAIRS = {
                    lambda: _core.OrientationCone(Z, Z, 0.3, reach=0.5)),
     "tool_axis": (lambda: qdmp.OrientationCone(np.zeros(3), Z, 0.3),
                   lambda: _core.OrientationCone(np.zeros(3), Z, 0.3)),
+    "n_kernels": (lambda: qdmp.OrientationDMP(0), lambda: _core.OrientationDMP(0, _core.Gains(), _core.Formulation.ERROR,
+                                                                              _core.LinearGate.NONE)),
+    "rhythmic n_kernels": (lambda: qdmp.RhythmicPositionDMP(1), lambda: _core.RhythmicPositionDMP(1, _core.Gains())),
+    "change": (lambda: qdmp.RhythmicPositionDMP(10).fit(*_cycles()).rollout(change=(float("nan"), {"period": 1.0})),
+               lambda: qdmp.RhythmicPositionDMP(10).fit(*_cycles())._core.rollout(
+                   dt=1e-3, switch_time=float("nan"), switch_period=1.0)),
+    "ik threshold": (lambda: _arm().ik_velocity(JOINTS, np.zeros(3), np.zeros(3), threshold=-1.0),
+                     lambda: _arm()._chain.ik_velocity(JOINTS, np.zeros(3), np.zeros(3), 1e-2, False, -1.0)),
+    "ik damping": (lambda: _arm().ik_velocity(JOINTS, np.zeros(3), np.zeros(3), damping=float("nan")),
+                   lambda: _arm()._chain.ik_velocity(JOINTS, np.zeros(3), np.zeros(3), float("nan"), False, 1e-2)),
+    "ik tolerance": (lambda: _arm().inverse_kinematics(np.zeros(3), IDENTITY, JOINTS, tolerance=0.0),
+                     lambda: _arm()._chain.inverse_kinematics(np.zeros(3), IDENTITY, JOINTS, 0.0, 500)),
+    "ik max_iterations": (lambda: _arm().inverse_kinematics(np.zeros(3), IDENTITY, JOINTS, max_iterations=0),
+                          lambda: _arm()._chain.inverse_kinematics(np.zeros(3), IDENTITY, JOINTS, 1e-10, 0)),
+    "apply_limits dt": (lambda: _arm().apply_limits(JOINTS, JOINTS, 0.0), lambda: _arm()._chain.apply_limits(JOINTS, JOINTS, 0.0)),
+    "loop period": (lambda: _run_loop(period=0.0), lambda: _loop(period=0.0)),
+    "loop damping": (lambda: _run_loop(damping=-1.0), lambda: _loop(damping=-1.0)),
+    "loop gain": (lambda: _run_loop(orientation_gain=float("inf")), lambda: _loop(orientation_gain=float("inf"))),
+    "loop avoidance": (lambda: _run_loop(limit_avoidance_gain=-1.0), lambda: _loop(limit_avoidance_gain=-1.0)),
+    "sim dt": (lambda: qdmp.sim.run(_fitted(), dt=0.0), lambda: _core.rollout_samples(0.0, 1.0)),
+    "sim stiffness": (lambda: qdmp.sim.run(_fitted(), stiffness=-1.0),
+                      lambda: _core.sim.run(_fitted()._core, 1e-3, 10, -1.0, 1.0, 0.0, 0.0, 0.0, 0.0, np.zeros(3))),
+    "disturbance": (lambda: qdmp.sim.Trapezoid(rise=-0.1),
+                    lambda: _core.sim.trapezoid(np.zeros(0), 0.0, -0.1, 0.0, 0.0, np.zeros(3))),
 }
 
 

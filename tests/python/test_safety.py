@@ -114,7 +114,7 @@ def test_bad_poses_injected_into_a_cartesian_run_leave_it_as_the_clean_run(small
 
 
 def test_resources_are_bounded_before_anything_is_allocated(small_demo, tmp_path):
-    with pytest.raises(ValueError, match="n_kernels: must be at most 2000"):
+    with pytest.raises(ValueError, match="n_kernels: must be in 1..2000"):
         qdmp.OrientationDMP(n_kernels=10 ** 9)
     dmp = _fitted("orientation", small_demo)
     with pytest.raises(ValueError, match="duration: gives more than 10000000 samples"):
