@@ -33,8 +33,10 @@ def real_array(name: str, value: Any) -> np.ndarray:
         raise ValueError(f"{name}: must be real, got complex numbers")
     arr = np.asarray(arr, dtype=np.float64, order="C")
     if not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))[0]
-        raise ValueError(f"{name}: contains NaN or Inf at index {tuple(int(i) for i in bad)}")
+        # Located as C++ locates it (a vector is a column), so that the message is one whichever side finds it.
+        rows = arr.reshape(len(arr), -1) if arr.ndim else arr.reshape(1, 1)
+        row, column = np.argwhere(~np.isfinite(rows))[0]
+        raise ValueError(f"{name}: contains NaN or Inf at row {row}, column {column}")
     return arr
 
 

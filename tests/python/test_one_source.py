@@ -21,6 +21,12 @@ def _fitted():
     return dmp
 
 
+def _with(values, index, bad):
+    out = values.copy()
+    out[index] = bad
+    return out
+
+
 def _cycles():
     t = np.linspace(0.0, 3.0, 301)
     return t, np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)]
@@ -84,6 +90,16 @@ PAIRS = {
                    lambda: _core.OrientationCone(Z, Z, 0.3, reach=0.5)),
     "tool_axis": (lambda: qdmp.OrientationCone(np.zeros(3), Z, 0.3),
                   lambda: _core.OrientationCone(np.zeros(3), Z, 0.3)),
+    "q NaN": (lambda: qdmp.OrientationDMP(10).fit(_demo().t, _with(_demo().q, (7, 2), np.nan)),
+              lambda: _core.OrientationDMP(10, _core.Gains(), _core.Formulation.ERROR, _core.LinearGate.NONE).fit(
+                  [_demo().t], [_with(_demo().q, (7, 2), np.nan)], None, None, _core.FitOptions())),
+    "t NaN": (lambda: qdmp.PositionDMP(10).fit(_with(_demo().t, 3, np.nan), _demo().y),
+              lambda: _core.PositionDMP(10, _core.Gains(), _core.LinearGate.NONE).fit(
+                  [_with(_demo().t, 3, np.nan)], [_demo().y], None, None, _core.FitOptions())),
+    "second demo's y Inf": (
+        lambda: qdmp.PositionDMP(10).fit([_demo().t] * 2, [_demo().y, _with(_demo().y, (5, 1), np.inf)]),
+        lambda: _core.PositionDMP(10, _core.Gains(), _core.LinearGate.NONE).fit(
+            [_demo().t] * 2, [_demo().y, _with(_demo().y, (5, 1), np.inf)], None, None, _core.FitOptions())),
     "n_kernels": (lambda: qdmp.OrientationDMP(0), lambda: _core.OrientationDMP(0, _core.Gains(), _core.Formulation.ERROR,
                                                                               _core.LinearGate.NONE)),
     "rhythmic n_kernels": (lambda: qdmp.RhythmicPositionDMP(1), lambda: _core.RhythmicPositionDMP(1, _core.Gains())),
