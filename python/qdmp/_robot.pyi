@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import qdmp._core
 import typing
-__all__: list[str] = ['EXPERIMENT_SEED', 'KinematicChain', 'LoopConfig', 'experiment_demo', 'experiment_start', 'run']
+__all__: list[str] = ['EXPERIMENT_SEED', 'IK_MAX_ITERATIONS', 'IK_TOLERANCE', 'KinematicChain', 'LoopConfig', 'experiment_demo', 'experiment_start', 'run']
 class KinematicChain:
     @staticmethod
     def from_urdf(path: str, base_link: str, tip_link: str) -> KinematicChain:
@@ -41,7 +41,49 @@ class KinematicChain:
     def velocity_limits(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         ...
 class LoopConfig:
-    def __init__(self, period: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, wall_clock: bool, realtime: bool, damping: typing.SupportsFloat | typing.SupportsIndex, manipulability_damping: bool, clik: bool, position_gain: typing.SupportsFloat | typing.SupportsIndex, orientation_gain: typing.SupportsFloat | typing.SupportsIndex, feed_robot_to_dmp: bool, log_capacity: typing.SupportsInt | typing.SupportsIndex, limit_avoidance_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def __init__(self, period: typing.SupportsFloat | typing.SupportsIndex = 0.001, duration: typing.SupportsFloat | typing.SupportsIndex = 1.0, wall_clock: bool = True, realtime: bool = True, damping: typing.SupportsFloat | typing.SupportsIndex = 0.01, manipulability_damping: bool = False, clik: bool = True, position_gain: typing.SupportsFloat | typing.SupportsIndex = 100.0, orientation_gain: typing.SupportsFloat | typing.SupportsIndex = 100.0, feed_robot_to_dmp: bool = True, log_capacity: typing.SupportsInt | typing.SupportsIndex = 0, limit_avoidance_gain: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        ...
+    @property
+    def clik(self) -> bool:
+        ...
+    @property
+    def damping(self) -> float:
+        ...
+    @property
+    def duration(self) -> float:
+        ...
+    @property
+    def feed_robot_to_dmp(self) -> bool:
+        ...
+    @property
+    def limit_avoidance_gain(self) -> float:
+        ...
+    @property
+    def log_capacity(self) -> int:
+        ...
+    @property
+    def manipulability_damping(self) -> bool:
+        ...
+    @property
+    def orientation_gain(self) -> float:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def position_gain(self) -> float:
+        ...
+    @property
+    def realtime(self) -> bool:
+        ...
+    @property
+    def servo_time_constant(self) -> float:
+        ...
+    @property
+    def threshold(self) -> float:
+        ...
+    @property
+    def wall_clock(self) -> bool:
         ...
 def experiment_demo() -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
     ...
@@ -62,3 +104,5 @@ def run(dmp: qdmp._core.RhythmicOrientationDMP, chain: KinematicChain, q_joints0
 def run(dmp: qdmp._core.RhythmicCartesianDMP, chain: KinematicChain, q_joints0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], config: LoopConfig, servo_time_constant: typing.SupportsFloat | typing.SupportsIndex) -> tuple:
     ...
 EXPERIMENT_SEED: numpy.ndarray
+IK_MAX_ITERATIONS: int = 500
+IK_TOLERANCE: float = 1e-10

@@ -344,6 +344,7 @@ void bind_options(py::module_& m) {
       .def_readonly("ude_max_deviation", &FitOptions::ude_max_deviation);
 
   m.attr("DEFAULT_ALPHA_X") = kDefaultAlphaX;
+  m.attr("DEFAULT_INTEGRATOR") = kDefaultIntegrator;
   m.attr("DEFAULT_KERNELS") = kDefaultKernels;
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;
   m.attr("MAX_KERNELS") = kMaxKernels;

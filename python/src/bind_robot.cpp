@@ -113,6 +113,7 @@ PYBIND11_MODULE(_robot, r) {
         return py::make_tuple(qdot, rep.velocity_scaled, rep.position_clamped);
       }, py::arg("q"), py::arg("qdot"), py::arg("dt"));
 
+  const LoopConfig loop;
   py::class_<LoopConfig>(r, "LoopConfig")
       .def(py::init([](double period, double duration, bool wall_clock, bool realtime, double damping,
                        bool manipulability_damping, bool clik, double position_gain, double orientation_gain,
@@ -133,9 +134,29 @@ PYBIND11_MODULE(_robot, r) {
              c.validate();
              return c;
            }),
-           py::arg("period"), py::arg("duration"), py::arg("wall_clock"), py::arg("realtime"), py::arg("damping"),
-           py::arg("manipulability_damping"), py::arg("clik"), py::arg("position_gain"), py::arg("orientation_gain"),
-           py::arg("feed_robot_to_dmp"), py::arg("log_capacity"), py::arg("limit_avoidance_gain"));
+           py::arg("period") = loop.period, py::arg("duration") = loop.duration, py::arg("wall_clock") = loop.wall_clock,
+           py::arg("realtime") = loop.realtime, py::arg("damping") = loop.damping.damping,
+           py::arg("manipulability_damping") = loop.damping.manipulability_damping, py::arg("clik") = loop.clik,
+           py::arg("position_gain") = loop.position_gain, py::arg("orientation_gain") = loop.orientation_gain,
+           py::arg("feed_robot_to_dmp") = loop.feed_robot_to_dmp, py::arg("log_capacity") = loop.log_capacity,
+           py::arg("limit_avoidance_gain") = loop.limit_avoidance_gain)
+      .def_readonly("period", &LoopConfig::period)
+      .def_readonly("duration", &LoopConfig::duration)
+      .def_readonly("wall_clock", &LoopConfig::wall_clock)
+      .def_readonly("realtime", &LoopConfig::realtime)
+      .def_property_readonly("damping", [](const LoopConfig& c) { return c.damping.damping; })
+      .def_property_readonly("manipulability_damping",
+                             [](const LoopConfig& c) { return c.damping.manipulability_damping; })
+      .def_property_readonly("threshold", [](const LoopConfig& c) { return c.damping.threshold; })
+      .def_readonly("clik", &LoopConfig::clik)
+      .def_readonly("position_gain", &LoopConfig::position_gain)
+      .def_readonly("orientation_gain", &LoopConfig::orientation_gain)
+      .def_readonly("feed_robot_to_dmp", &LoopConfig::feed_robot_to_dmp)
+      .def_readonly("servo_time_constant", &LoopConfig::servo_time_constant)
+      .def_readonly("log_capacity", &LoopConfig::log_capacity)
+      .def_readonly("limit_avoidance_gain", &LoopConfig::limit_avoidance_gain);
+  r.attr("IK_TOLERANCE") = kIkTolerance;
+  r.attr("IK_MAX_ITERATIONS") = kIkMaxIterations;
 
   // The paper's experiment setting, defined once in robot/experiment.hpp.
   r.attr("EXPERIMENT_SEED") = experiment_seed();

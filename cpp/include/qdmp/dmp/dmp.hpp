@@ -521,7 +521,7 @@ class DMP {
 
   System system_;
   Owner owner_;
-  Integrator integrator_ = Integrator::RungeKutta4;
+  Integrator integrator_ = kDefaultIntegrator;
   Modulation modulation_;
   Timing timing_;  // of the last derivative
   RunClock clock_;

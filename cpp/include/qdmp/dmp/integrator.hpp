@@ -47,6 +47,7 @@ inline int substeps(double dt, double rate) {
 // position with the new velocity), kept for comparison, for the numpy
 // reference of tests/python/reference.py and for files of qdmp 0.1.
 enum class Integrator { RungeKutta4, SemiImplicitEuler };
+constexpr Integrator kDefaultIntegrator = Integrator::RungeKutta4;
 
 inline const char* integrator_name(Integrator i) { return i == Integrator::RungeKutta4 ? "rk4" : "euler"; }
 

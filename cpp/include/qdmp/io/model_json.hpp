@@ -324,7 +324,7 @@ struct Settings {
   int n_kernels = 0;
   Modulation modulation;
   Formulation formulation = Formulation::Error;
-  Integrator integrator = Integrator::RungeKutta4;
+  Integrator integrator = kDefaultIntegrator;
 };
 
 inline Settings read_settings(const Reader& r, bool with_formulation, bool with_rotation_weight, bool rhythmic = false) {

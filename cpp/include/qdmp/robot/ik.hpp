@@ -289,6 +289,10 @@ inline bool newton_ik(KinematicChain& chain, const Pose& target, JointVector& q,
 // The most Newton steps (and restarts) of one inverse kinematics call: a
 // bound on its work.
 constexpr int kMaxIkIterations = 1000000;
+// The defaults of inverse_kinematics: the error it stops at (m and rad), the
+// Newton steps from each start and the starts beyond the seed.
+constexpr double kIkTolerance = 1e-10;
+constexpr int kIkMaxIterations = 500, kIkRestarts = 64;
 
 // Joint angles within the limits reaching `target`: damped Newton steps on
 // the CLIK error from `q_init`, and where they do not converge (Newton finds the solution near its
@@ -297,7 +301,8 @@ constexpr int kMaxIkIterations = 1000000;
 // the same every run. Throws InvalidArgument when no start converges to
 // `tolerance` (m and rad) within `max_iterations`. Not for the control loop.
 inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target, const JointVector& q_init,
-                                      double tolerance = 1e-10, int max_iterations = 500, int restarts = 64) {
+                                      double tolerance = kIkTolerance, int max_iterations = kIkMaxIterations,
+                                      int restarts = kIkRestarts) {
   chain.check_joints(q_init, "q_init");
   require_positive(tolerance, "tolerance");
   if (!(max_iterations >= 1 && max_iterations <= kMaxIkIterations))
