@@ -56,6 +56,11 @@ def name_of(value: Any, table: Dict[Any, Any]) -> Any:
     return next(k for k, v in table.items() if v == value)
 
 
+# The modulation's and the step's defaults, read from C++ (modulation.hpp, integrator.hpp).
+_MODULATION = _core.Modulation()
+_INTEGRATOR = name_of(_core.DEFAULT_INTEGRATOR, INTEGRATORS)
+
+
 def _optional_duration(value: Any) -> Optional[float]:
     return None if value is None else number("duration", value)
 
@@ -314,8 +319,9 @@ class _DMP:
         """Chooses the scheme of ``step`` and ``rollout`` (see :attr:`integrator`)."""
         self._core.integrator = choice("integrator", integrator, INTEGRATORS)
 
-    def set_modulation(self, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                       coupling_gain: float = 0.0, rotation_weight: Optional[float] = None) -> None:
+    def set_modulation(self, stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain,
+                       coupling: Optional[str] = None, coupling_gain: float = _MODULATION.coupling_gain,
+                       rotation_weight: Optional[float] = None) -> None:
         """Chooses the online modulation used by ``step(..., robot state)``.
 
         ``stop="phase"``: phase stopping, eq. (26), ``stop_gain`` = alpha_px.
@@ -533,8 +539,8 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
 
     def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
-                 stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
+                 stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain, coupling: Optional[str] = None,
+                 coupling_gain: float = _MODULATION.coupling_gain, integrator: str = _INTEGRATOR) -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.OrientationDMP(n_kernels=n, gains=gains,
                                               formulation=choice("formulation", formulation, FORMULATIONS),
@@ -732,8 +738,8 @@ class PositionDMP(_Shaping, _Obstacles, _PositionStep):
 
     def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, *, gate: str = "none", stop: Optional[str] = None,
-                 stop_gain: float = 0.0, coupling: Optional[str] = None, coupling_gain: float = 0.0,
-                 integrator: str = "rk4") -> None:
+                 stop_gain: float = _MODULATION.stop_gain, coupling: Optional[str] = None,
+                 coupling_gain: float = _MODULATION.coupling_gain, integrator: str = _INTEGRATOR) -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.PositionDMP(n_kernels=n, gains=gains, gate=gate_kind))
         self.set_modulation(stop, stop_gain, coupling, coupling_gain)
@@ -845,8 +851,9 @@ class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
 
     def __init__(self, n_kernels: int = _core.DEFAULT_KERNELS, alpha_z: float = _GAINS.alpha_z, beta_z: Optional[float] = None,
                  alpha_x: float = DEFAULT_ALPHA_X, formulation: str = "error", *, gate: str = "none",
-                 stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, rotation_weight: float = 1.0, integrator: str = "rk4") -> None:
+                 stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain, coupling: Optional[str] = None,
+                 coupling_gain: float = _MODULATION.coupling_gain,
+                 rotation_weight: float = _MODULATION.rotation_weight, integrator: str = _INTEGRATOR) -> None:
         n, gains, gate_kind = self._settings(n_kernels, alpha_z, beta_z, alpha_x, gate)
         super().__init__(_core.CartesianDMP(n_kernels=n, gains=gains,
                                             formulation=choice("formulation", formulation, FORMULATIONS),

@@ -20,8 +20,8 @@ import numpy as np
 from . import _core
 from ._validate import number, optional_vector, positive, quaternion_order, time_vector
 from .dmp import (_WRAPPERS, CartesianTrajectory, OrientationTrajectory, PositionTrajectory, _CartesianStep, _demos,
-                  _DMP, _filter_gain, _optional_duration, _optional_quaternion, _OrientationStep, _pose_demos,
-                  _PositionStep, _rows, _stack, _vector3)
+                  _DMP, _filter_gain, _INTEGRATOR, _MODULATION, _optional_duration, _optional_quaternion,
+                  _OrientationStep, _pose_demos, _PositionStep, _rows, _stack, _vector3)
 
 __all__ = ["RhythmicPositionDMP", "RhythmicOrientationDMP", "RhythmicCartesianDMP", "estimate_period",
            "DEFAULT_RHYTHMIC_ALPHA_Z"]
@@ -189,8 +189,9 @@ class RhythmicPositionDMP(_PositionStep, _Rhythmic):
     _trajectory = PositionTrajectory
 
     def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
-                 *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
+                 *, stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain,
+                 coupling: Optional[str] = None, coupling_gain: float = _MODULATION.coupling_gain,
+                 integrator: str = _INTEGRATOR) -> None:
         super().__init__(_core.RhythmicPositionDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
                          coupling_gain, integrator)
 
@@ -265,8 +266,9 @@ class RhythmicOrientationDMP(_OrientationStep, _Rhythmic):
     _trajectory = OrientationTrajectory
 
     def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
-                 *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, integrator: str = "rk4") -> None:
+                 *, stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain,
+                 coupling: Optional[str] = None, coupling_gain: float = _MODULATION.coupling_gain,
+                 integrator: str = _INTEGRATOR) -> None:
         super().__init__(_core.RhythmicOrientationDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
                          coupling_gain, integrator)
 
@@ -342,8 +344,9 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
     _trajectory = CartesianTrajectory
 
     def __init__(self, n_kernels: int = _core.RHYTHMIC_KERNELS, alpha_z: float = DEFAULT_RHYTHMIC_ALPHA_Z, beta_z: Optional[float] = None,
-                 *, stop: Optional[str] = None, stop_gain: float = 0.0, coupling: Optional[str] = None,
-                 coupling_gain: float = 0.0, rotation_weight: float = 1.0, integrator: str = "rk4") -> None:
+                 *, stop: Optional[str] = None, stop_gain: float = _MODULATION.stop_gain,
+                 coupling: Optional[str] = None, coupling_gain: float = _MODULATION.coupling_gain,
+                 rotation_weight: float = _MODULATION.rotation_weight, integrator: str = _INTEGRATOR) -> None:
         super().__init__(_core.RhythmicCartesianDMP, n_kernels, alpha_z, beta_z, stop, stop_gain, coupling,
                          coupling_gain, integrator)
         self.set_modulation(stop, stop_gain, coupling, coupling_gain, rotation_weight)

@@ -39,6 +39,10 @@ __all__ = ["LWR4p", "KinematicChain", "LoopResult", "run_loop", "EXPERIMENT_SEED
 # (defined once, in cpp/include/qdmp/robot/experiment.hpp).
 EXPERIMENT_SEED: np.ndarray = np.array(_robot.EXPERIMENT_SEED)
 
+# The loop's and the velocity IK's defaults, read from the C++ struct that defines them; only wall_clock and
+# realtime differ: the C++ loop drives an arm by default, run_loop a simulated one, back to back.
+_LOOP = _robot.LoopConfig()
+
 
 def experiment_demo() -> Any:
     """The demo of the paper's experiment (section 5): the embedded generator
@@ -94,15 +98,16 @@ class KinematicChain:
         """Geometric Jacobian (6, dof): rows [v; omega], base frame."""
         return self._chain.jacobian(self._joints("q", q))
 
-    def ik_velocity(self, q: Any, v: Any, omega: Any, damping: float = 1e-2, *, manipulability_damping: bool = False,
-                    threshold: float = 1e-2) -> np.ndarray:
+    def ik_velocity(self, q: Any, v: Any, omega: Any, damping: float = _LOOP.damping, *,
+                    manipulability_damping: bool = _LOOP.manipulability_damping,
+                    threshold: float = _LOOP.threshold) -> np.ndarray:
         """Joint velocities for the twist (v, omega): ``J^T (J J^T + lambda^2 I)^-1 [v; omega]``."""
         return self._chain.ik_velocity(self._joints("q", q), vector("v", v, 3), vector("omega", omega, 3),
                                        number("damping", damping), bool(manipulability_damping),
                                        number("threshold", threshold))
 
-    def inverse_kinematics(self, position: Any, orientation: Any, q_init: Any, *, tolerance: float = 1e-10,
-                           max_iterations: int = 500) -> np.ndarray:
+    def inverse_kinematics(self, position: Any, orientation: Any, q_init: Any, *, tolerance: float = _robot.IK_TOLERANCE,
+                           max_iterations: int = _robot.IK_MAX_ITERATIONS) -> np.ndarray:
         """Joint angles reaching the pose, by damped Newton steps from q_init (limits respected)."""
         return self._chain.inverse_kinematics(vector("position", position, 3), vector("orientation", orientation, 4),
                                               self._joints("q_init", q_init), number("tolerance", tolerance),
@@ -138,12 +143,13 @@ class LoopResult:
     timing: Dict[str, Any]
 
 
-def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional[float] = None, period: float = 1e-3,
-             *, wall_clock: bool = False, realtime: bool = False, damping: float = 1e-2,
-             manipulability_damping: bool = False, clik: bool = True, position_gain: float = 100.0,
-             orientation_gain: float = 100.0, feed_robot_to_dmp: bool = True,
-             servo_time_constant: float = 0.0, log_capacity: int = 0, reset: bool = True,
-             limit_avoidance_gain: float = 1.0) -> LoopResult:
+def run_loop(dmp: Any, robot: KinematicChain, q_joints0: Any, duration: Optional[float] = None,
+             period: float = _LOOP.period, *, wall_clock: bool = False, realtime: bool = False,
+             damping: float = _LOOP.damping, manipulability_damping: bool = _LOOP.manipulability_damping,
+             clik: bool = _LOOP.clik, position_gain: float = _LOOP.position_gain,
+             orientation_gain: float = _LOOP.orientation_gain, feed_robot_to_dmp: bool = _LOOP.feed_robot_to_dmp,
+             servo_time_constant: float = _LOOP.servo_time_constant, log_capacity: int = _LOOP.log_capacity,
+             reset: bool = True, limit_avoidance_gain: float = _LOOP.limit_avoidance_gain) -> LoopResult:
     """Drives a simulated ``robot`` from joint angles ``q_joints0`` with ``dmp``.
 
     An :class:`~qdmp.OrientationDMP` or :class:`~qdmp.RhythmicOrientationDMP`

@@ -8,6 +8,7 @@ import pytest
 
 import qdmp
 from qdmp import _core
+from qdmp.dmp import INTEGRATORS
 
 
 def _demo():
@@ -159,3 +160,32 @@ def test_the_defaults_are_the_cpp_ones():
     cone = _core.OrientationCone(Z, Z, 1.0)
     assert _default(qdmp.OrientationCone, "reach") == cone.reach
     assert _default(qdmp.OrientationCone, "gain") == cone.gain
+
+
+def test_the_modulation_and_integrator_defaults_are_the_cpp_ones():
+    modulation = _core.Modulation()
+    kinds = (qdmp.PositionDMP, qdmp.OrientationDMP, qdmp.CartesianDMP, qdmp.RhythmicPositionDMP,
+             qdmp.RhythmicOrientationDMP, qdmp.RhythmicCartesianDMP)
+    for kind in kinds:
+        assert _default(kind, "stop_gain") == _default(kind.set_modulation, "stop_gain") == modulation.stop_gain
+        assert _default(kind, "coupling_gain") == modulation.coupling_gain
+        assert INTEGRATORS[_default(kind, "integrator")] == _core.DEFAULT_INTEGRATOR
+    for kind in (qdmp.CartesianDMP, qdmp.RhythmicCartesianDMP):
+        assert _default(kind, "rotation_weight") == modulation.rotation_weight
+    core = _core.OrientationDMP(10, _core.Gains(), _core.Formulation.ERROR, _core.LinearGate.NONE)
+    assert core.integrator == _core.DEFAULT_INTEGRATOR
+
+
+def test_the_robot_defaults_are_the_cpp_ones():
+    from qdmp import _robot, robot
+    loop = _robot.LoopConfig()
+    for name in ("period", "damping", "manipulability_damping", "clik", "position_gain", "orientation_gain",
+                 "feed_robot_to_dmp", "servo_time_constant", "log_capacity", "limit_avoidance_gain"):
+        assert _default(robot.run_loop, name) == getattr(loop, name), name
+    for name in ("damping", "manipulability_damping", "threshold"):
+        assert _default(robot.KinematicChain.ik_velocity, name) == getattr(loop, name), name
+    assert _default(robot.KinematicChain.inverse_kinematics, "tolerance") == _robot.IK_TOLERANCE
+    assert _default(robot.KinematicChain.inverse_kinematics, "max_iterations") == _robot.IK_MAX_ITERATIONS
+    # The one difference, on purpose: the C++ loop drives an arm at its clock, run_loop a simulated one back to back.
+    assert loop.wall_clock and loop.realtime
+    assert not _default(robot.run_loop, "wall_clock") and not _default(robot.run_loop, "realtime")
