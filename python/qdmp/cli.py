@@ -309,7 +309,7 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--time-scale", type=float, metavar="FACTOR",
                    help="the run's duration relative to the trained one (2: twice as slow); instead of --tau")
     o.add_argument("--period", type=float, metavar="S", help="a rhythmic model's period [s] (default: the trained one)")
-    o.add_argument("--cycles", type=float, help="a rhythmic model's run in periods (default: 5)")
+    o.add_argument("--cycles", type=float, help=f"a rhythmic model's run in periods (default: {_core.RHYTHMIC_ROLLOUT_CYCLES:g})")
     o.add_argument("--duration", type=float, metavar="S", help="a rhythmic model's run in seconds, instead of --cycles")
     o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
     o.add_argument("--out", required=True, help="CSV file to write (required)")
