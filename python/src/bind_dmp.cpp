@@ -345,6 +345,7 @@ void bind_options(py::module_& m) {
 
   m.attr("DEFAULT_ALPHA_X") = kDefaultAlphaX;
   m.attr("DEFAULT_INTEGRATOR") = kDefaultIntegrator;
+  m.attr("CONTROL_PERIOD") = kControlPeriod;
   m.attr("DEFAULT_KERNELS") = kDefaultKernels;
   m.attr("MIN_DEMO_SAMPLES") = kMinDemoSamples;
   m.attr("MAX_KERNELS") = kMaxKernels;

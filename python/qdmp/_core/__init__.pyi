@@ -10,7 +10,7 @@ import numpy.typing
 import typing
 from . import quat
 from . import sim
-__all__: list[str] = ['CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'DEFAULT_INTEGRATOR', 'DEFAULT_KERNELS', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_AMPLITUDE', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_PERIOD', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MIN_PERIOD', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'MotionLimits', 'Obstacle', 'OrientationCone', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'RHYTHMIC_ALPHA_Z', 'RHYTHMIC_KERNELS', 'RHYTHMIC_ROLLOUT_CYCLES', 'Regression', 'RhythmicCartesianDMP', 'RhythmicCartesianModel', 'RhythmicFitOptions', 'RhythmicOrientationDMP', 'RhythmicOrientationModel', 'RhythmicPositionDMP', 'RhythmicPositionModel', 'Stop', 'ViaPoint', 'angular_velocity', 'check_time', 'estimate_period', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
+__all__: list[str] = ['CONTROL_PERIOD', 'CartesianDMP', 'CartesianModel', 'CartesianSample', 'Coupling', 'DEFAULT_ALPHA_X', 'DEFAULT_INTEGRATOR', 'DEFAULT_KERNELS', 'FileError', 'FitOptions', 'Formulation', 'Gains', 'Integrator', 'LinearGate', 'MAX_AMPLITUDE', 'MAX_DEMOS', 'MAX_DIMENSIONS', 'MAX_KERNELS', 'MAX_MODEL_FILE_BYTES', 'MAX_PERIOD', 'MAX_ROLLOUT_SAMPLES', 'MIN_DEMO_SAMPLES', 'MIN_PERIOD', 'MODEL_FORMAT', 'MODEL_FORMAT_VERSION', 'Modulation', 'MotionLimits', 'Obstacle', 'OrientationCone', 'OrientationDMP', 'OrientationModel', 'OrientationSample', 'PositionDMP', 'PositionModel', 'PositionSample', 'RHYTHMIC_ALPHA_Z', 'RHYTHMIC_KERNELS', 'RHYTHMIC_ROLLOUT_CYCLES', 'Regression', 'RhythmicCartesianDMP', 'RhythmicCartesianModel', 'RhythmicFitOptions', 'RhythmicOrientationDMP', 'RhythmicOrientationModel', 'RhythmicPositionDMP', 'RhythmicPositionModel', 'Stop', 'ViaPoint', 'angular_velocity', 'check_time', 'estimate_period', 'from_json', 'gradient', 'kinesthetic_demo', 'quat', 'read_model_file', 'rollout_samples', 'save_model', 'sim', 'to_json', 'write_file']
 class Formulation:
     """
     Members:
@@ -1280,6 +1280,7 @@ def write_file(path: str, data: bytes) -> None:
     """
     Writes data to path: a regular or new file replaced atomically, a terminal or pipe written in place, anything else refused (OSError).
     """
+CONTROL_PERIOD: float = 0.001
 DEFAULT_ALPHA_X: float = 4.605170185988091
 DEFAULT_INTEGRATOR: Integrator
 DEFAULT_KERNELS: int = 60

@@ -11,6 +11,10 @@
 
 namespace qdmp {
 
+// The period of a 1 kHz control loop (s): the loop's unless given, and the
+// step of a rollout unless given (the Python layer's rollouts).
+constexpr double kControlPeriod = 1e-3;
+
 // Number of samples of a rollout of `duration` at step dt, both ends included.
 inline Eigen::Index rollout_samples(double dt, double duration) {
   require_positive(dt, "dt");

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "qdmp/dmp/run_clock.hpp"
 #include "qdmp/ownership.hpp"
 #include "qdmp/robot/ik.hpp"
 #include "qdmp/robot/kinematics.hpp"
@@ -60,7 +61,7 @@ class SimulatedArm final : public RobotInterface {
 };
 
 struct LoopConfig {
-  double period = 1e-3;    // s
+  double period = kControlPeriod;  // s
   double duration = 1.0;   // s; the run has floor(duration / period) + 1 cycles
   bool wall_clock = true;  // sleep to absolute deadlines (CLOCK_MONOTONIC); false: run back to back
   bool realtime = true;    // with wall_clock: try mlockall and SCHED_FIFO, fall back with a message
