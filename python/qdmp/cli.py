@@ -311,7 +311,7 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--period", type=float, metavar="S", help="a rhythmic model's period [s] (default: the trained one)")
     o.add_argument("--cycles", type=float, help=f"a rhythmic model's run in periods (default: {_core.RHYTHMIC_ROLLOUT_CYCLES:g})")
     o.add_argument("--duration", type=float, metavar="S", help="a rhythmic model's run in seconds, instead of --cycles")
-    o.add_argument("--dt", type=float, default=1e-3, help="integration and output step [s]")
+    o.add_argument("--dt", type=float, default=_core.CONTROL_PERIOD, help="integration and output step [s]")
     o.add_argument("--out", required=True, help="CSV file to write (required)")
     o.add_argument("--plot", metavar="PNG", help="also draw the rollout: positions, quaternions and e_Q (a rhythmic "
                    "model with --demo: its last cycle on the recording's cycles)")

@@ -671,7 +671,7 @@ class OrientationDMP(_Shaping, _Cones, _OrientationStep):
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, tau: Optional[float] = None,
                 q0: Any = None, goal: Any = None, *, time_scale: Any = None, omega0: Any = None,
                 align_goal: bool = True, demo_velocity: bool = False, goal_change: Optional[Tuple[float, Any]] = None,
                 filter_gain: float = 0.0, order: str = "wxyz", cones: Any = None,
@@ -821,7 +821,7 @@ class PositionDMP(_Shaping, _Obstacles, _PositionStep):
             raise ValueError("goal: is required, got None")
         self._core.set_goal(g, filter_gain=_filter_gain(filter_gain))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, goal: Any = None, *, time_scale: Any = None, yd0: Any = None, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any]] = None, filter_gain: float = 0.0, obstacles: Any = None,
                 via_points: Any = None) -> PositionTrajectory:
@@ -948,7 +948,7 @@ class CartesianDMP(_Shaping, _Obstacles, _Cones, _CartesianStep):
                             q_goal=_optional_quaternion("q_goal", q_goal, quaternion_order(order)),
                             filter_gain=_filter_gain(filter_gain))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, tau: Optional[float] = None,
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, tau: Optional[float] = None,
                 y0: Any = None, y_goal: Any = None, q0: Any = None, q_goal: Any = None, *,
                 time_scale: Any = None, yd0: Any = None, omega0: Any = None, align_goal: bool = True, demo_velocity: bool = False,
                 goal_change: Optional[Tuple[float, Any, Any]] = None, filter_gain: float = 0.0,

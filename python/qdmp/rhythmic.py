@@ -240,9 +240,9 @@ class RhythmicPositionDMP(_PositionStep, _Rhythmic):
         self._core.reset(y0=self._vector("y0", y0), yd0=self._vector("yd0", yd0), anchor=self._vector("anchor", anchor),
                          amplitude=self._amplitude(amplitude), period=self._run_period(period, time_scale))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, *, cycles: Optional[float] = None,
-                y0: Any = None, anchor: Any = None, period: Optional[float] = None, time_scale: Any = None,
-                amplitude: Any = None, yd0: Any = None, change: Any = None,
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, *,
+                cycles: Optional[float] = None, y0: Any = None, anchor: Any = None, period: Optional[float] = None,
+                time_scale: Any = None, amplitude: Any = None, yd0: Any = None, change: Any = None,
                 filter_gain: float = 0.0) -> PositionTrajectory:
         """A whole run in one call: ``duration`` seconds or ``cycles`` periods (default: 5 periods), from a
         start as :meth:`reset`. ``change=(t_switch, {"anchor": ..., "amplitude": ..., "period": ...})`` changes
@@ -321,10 +321,10 @@ class RhythmicOrientationDMP(_OrientationStep, _Rhythmic):
                          anchor=self._anchor(anchor, order), amplitude=self._amplitude(amplitude),
                          period=self._run_period(period, time_scale))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, *, cycles: Optional[float] = None,
-                q0: Any = None, anchor: Any = None, period: Optional[float] = None, time_scale: Any = None,
-                amplitude: Any = None, omega0: Any = None, change: Any = None, filter_gain: float = 0.0,
-                order: str = "wxyz") -> OrientationTrajectory:
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, *,
+                cycles: Optional[float] = None, q0: Any = None, anchor: Any = None, period: Optional[float] = None,
+                time_scale: Any = None, amplitude: Any = None, omega0: Any = None, change: Any = None,
+                filter_gain: float = 0.0, order: str = "wxyz") -> OrientationTrajectory:
         """A whole run in one call (see :meth:`RhythmicPositionDMP.rollout`); quaternions as in :meth:`reset`."""
         self._require_fitted()
         order = quaternion_order(order)
@@ -453,9 +453,9 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
                          q_anchor=_optional_quaternion("q_anchor", q_anchor, order), q_amplitude=q_amplitude,
                          period=self._run_period(period, time_scale))
 
-    def rollout(self, dt: float = 1e-3, duration: Optional[float] = None, *, cycles: Optional[float] = None,
-                y0: Any = None, q0: Any = None, y_anchor: Any = None, q_anchor: Any = None,
-                period: Optional[float] = None, time_scale: Any = None, amplitude: Any = None,
+    def rollout(self, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, *,
+                cycles: Optional[float] = None, y0: Any = None, q0: Any = None, y_anchor: Any = None,
+                q_anchor: Any = None, period: Optional[float] = None, time_scale: Any = None, amplitude: Any = None,
                 y_amplitude: Any = None, q_amplitude: Any = None, yd0: Any = None, omega0: Any = None,
                 change: Any = None, filter_gain: float = 0.0, order: str = "wxyz") -> CartesianTrajectory:
         """A whole run of both parts (see :meth:`RhythmicPositionDMP.rollout`); ``change=(t, {...})`` knows

@@ -58,7 +58,7 @@ class SimResult:
     tau: np.ndarray
 
 
-def run(dmp: OrientationDMP, dt: float = 1e-3, duration: Optional[float] = None, *,
+def run(dmp: OrientationDMP, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, *,
         disturbance: Optional[Trapezoid] = None, stop: Optional[str] = None, gain: float = 0.0,
         coupling: Optional[str] = None, coupling_gain: float = 0.0, stiffness: float = _core.sim.DEFAULT_STIFFNESS,
         damping: float = _core.sim.DEFAULT_DAMPING, q0: Any = None, goal: Any = None,

@@ -170,15 +170,18 @@ def test_the_modulation_and_integrator_defaults_are_the_cpp_ones():
         assert _default(kind, "stop_gain") == _default(kind.set_modulation, "stop_gain") == modulation.stop_gain
         assert _default(kind, "coupling_gain") == modulation.coupling_gain
         assert INTEGRATORS[_default(kind, "integrator")] == _core.DEFAULT_INTEGRATOR
+        assert _default(kind.rollout, "dt") == _core.CONTROL_PERIOD
     for kind in (qdmp.CartesianDMP, qdmp.RhythmicCartesianDMP):
         assert _default(kind, "rotation_weight") == modulation.rotation_weight
     core = _core.OrientationDMP(10, _core.Gains(), _core.Formulation.ERROR, _core.LinearGate.NONE)
     assert core.integrator == _core.DEFAULT_INTEGRATOR
+    assert _default(qdmp.sim.run, "dt") == _core.CONTROL_PERIOD
 
 
 def test_the_robot_defaults_are_the_cpp_ones():
     from qdmp import _robot, robot
     loop = _robot.LoopConfig()
+    assert loop.period == _core.CONTROL_PERIOD
     for name in ("period", "damping", "manipulability_damping", "clik", "position_gain", "orientation_gain",
                  "feed_robot_to_dmp", "servo_time_constant", "log_capacity", "limit_avoidance_gain"):
         assert _default(robot.run_loop, name) == getattr(loop, name), name
