@@ -13,7 +13,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 __all__ = ["real_array", "quaternions", "quaternion_order", "poses", "vectors", "vector",
-           "time_vector", "seconds_per", "TIME_UNITS", "number", "integer", "positive", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
+           "time_vector", "seconds_per", "TIME_UNITS", "number", "optional_number", "integer", "positive", "optional_vector", "QUATERNION_ORDERS", "POSE_COLUMNS"]
 
 QUATERNION_ORDERS = ("wxyz", "xyzw")  # qdmp's (and the paper's) order; scipy's and Eigen's coeffs()
 POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")  # the (N, 7) pose layout of pytransform3d
@@ -141,6 +141,11 @@ def number(name: str, value: Any) -> float:
     """A real number given as one, for the C++ side to check its value (its range, NaN and infinity), which it
     does for every argument it takes: one check, one message."""
     return _real_number(name, value, "a number")
+
+
+def optional_number(name: str, value: Any) -> Optional[float]:
+    """None, or a number as :func:`number` takes it."""
+    return None if value is None else number(name, value)
 
 
 # The range of a C int, which the C++ side takes counts in.

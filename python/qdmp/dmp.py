@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from . import _core
 from .shaping import _Cones, _Obstacles, _Shaping
-from ._validate import (integer, number, optional_vector, poses, positive, quaternion_order, quaternions,
+from ._validate import (integer, number, optional_number, optional_vector, poses, positive, quaternion_order, quaternions,
                         real_array, time_vector, vectors)
 
 __all__ = [
@@ -59,10 +59,6 @@ def name_of(value: Any, table: Dict[Any, Any]) -> Any:
 # The modulation's and the step's defaults, read from C++ (modulation.hpp, integrator.hpp).
 _MODULATION = _core.Modulation()
 _INTEGRATOR = name_of(_core.DEFAULT_INTEGRATOR, INTEGRATORS)
-
-
-def _optional_duration(value: Any) -> Optional[float]:
-    return None if value is None else number("duration", value)
 
 
 def _optional_quaternion(name: str, value: Any, order: str = "wxyz") -> Optional[np.ndarray]:
@@ -265,7 +261,7 @@ class _DMP:
 
     @staticmethod
     def _settings(n_kernels: Any, alpha_z: Any, beta_z: Any, alpha_x: Any, gate: Any) -> Tuple[int, Any, Any]:
-        beta_z = None if beta_z is None else number("beta_z", beta_z)
+        beta_z = optional_number("beta_z", beta_z)
         gains = _core.Gains(alpha_z=number("alpha_z", alpha_z), beta_z=beta_z, alpha_x=number("alpha_x", alpha_x))
         return integer("n_kernels", n_kernels), gains, choice("gate", gate, GATES)
 
@@ -412,7 +408,7 @@ class _DMP:
 
     def _run_time(self, name: str, what: str, value: Any, time_scale: Any, trained: Callable[[], float]) -> Optional[float]:
         """``value`` (seconds), or ``time_scale`` times ``trained()``; None for the trained one."""
-        value = None if value is None else number(name, value)
+        value = optional_number(name, value)
         scale = None if time_scale is None else positive("time_scale", time_scale)
         if scale is None:
             return value
@@ -424,7 +420,7 @@ class _DMP:
 
     def _rollout(self, dt: Any, duration: Any, switch_time: Optional[float], **start: Any) -> Any:
         self._require_fitted()
-        out = self._core.rollout(dt=number("dt", dt), duration=_optional_duration(duration),
+        out = self._core.rollout(dt=number("dt", dt), duration=optional_number("duration", duration),
                                  switch_time=switch_time, **start)
         return self._trajectory(*out)
 

@@ -18,10 +18,10 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._validate import number, optional_vector, positive, quaternion_order, time_vector
+from ._validate import number, optional_number, optional_vector, positive, quaternion_order, time_vector
 from .dmp import (_WRAPPERS, CartesianTrajectory, OrientationTrajectory, PositionTrajectory, _CartesianStep, _demos,
-                  _DMP, _filter_gain, _INTEGRATOR, _MODULATION, _optional_duration, _optional_quaternion,
-                  _OrientationStep, _pose_demos, _PositionStep, _rows, _stack, _vector3)
+                  _DMP, _filter_gain, _INTEGRATOR, _MODULATION, _optional_quaternion, _OrientationStep, _pose_demos,
+                  _PositionStep, _rows, _stack, _vector3)
 
 __all__ = ["RhythmicPositionDMP", "RhythmicOrientationDMP", "RhythmicCartesianDMP", "estimate_period",
            "DEFAULT_RHYTHMIC_ALPHA_Z"]
@@ -36,10 +36,6 @@ def estimate_period(t: Any, values: Any, *, time_unit: str = "s") -> float:
     ValueError when the recording shows no repeating cycle."""
     t_arr = time_vector("t", t, time_unit)
     return float(_core.estimate_period(t_arr, _rows("values", values, t_arr.shape[0]), "values"))
-
-
-def _period(name: str, value: Any) -> Optional[float]:
-    return None if value is None else number(name, value)
 
 
 def _cycle_times(demo: Any, dmp: Any) -> np.ndarray:
@@ -111,7 +107,7 @@ class _Rhythmic(_DMP):
         continuous. All or nothing: a bad value leaves the run as it was."""
         self._require_fitted()
         self._core.modulate(anchor=self._anchor(anchor, **kwargs), amplitude=self._amplitude(amplitude),
-                            period=_period("period", period), filter_gain=_filter_gain(filter_gain))
+                            period=optional_number("period", period), filter_gain=_filter_gain(filter_gain))
 
     def come_to_rest(self, cycles: float = 2.0) -> None:
         """Brings the motion to rest at the anchor: the amplitude falls to 0 through the filter, to 1/1000 of
@@ -132,7 +128,7 @@ class _Rhythmic(_DMP):
             t_arr = time_vector(t_name, t_i, time_unit)
             t_list.append(t_arr)
             sample_list.append(samples(name, values, t_arr.shape[0]))
-        self._core.fit(t_list, sample_list, _core.RhythmicFitOptions(period=_period("period", period),
+        self._core.fit(t_list, sample_list, _core.RhythmicFitOptions(period=optional_number("period", period),
                                                                        ridge=number("ridge", ridge)))
         return self
 
@@ -149,7 +145,7 @@ class _Rhythmic(_DMP):
         return {"switch_time": number("change", change[0]),
                 "switch_anchor": self._anchor(fields.get("anchor"), **kwargs),
                 "switch_amplitude": self._amplitude(fields.get("amplitude")),
-                "switch_period": _period("change period", fields.get("period"))}
+                "switch_period": optional_number("change period", fields.get("period"))}
 
     def _rollout_rhythmic(self, dt: Any, duration: Any, cycles: Any, **arguments: Any) -> Any:
         self._require_fitted()
@@ -158,7 +154,7 @@ class _Rhythmic(_DMP):
         if cycles is not None:
             period = arguments.get("period")
             duration = positive("cycles", cycles) * (period if period is not None else float(self._core.model.period))
-        out = self._core.rollout(dt=number("dt", dt), duration=_optional_duration(duration), **arguments)
+        out = self._core.rollout(dt=number("dt", dt), duration=optional_number("duration", duration), **arguments)
         return self._trajectory(*out)
 
     def forcing(self, phi: float) -> np.ndarray:
@@ -358,7 +354,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
         is the one given or each recording's estimate from its positions and orientations together; a later
         recording joins at the phase where both parts of its cycle match the first's."""
         self._core.fit(*_pose_demos(t, y, q, order, time_unit),
-                       _core.RhythmicFitOptions(period=_period("period", period), ridge=number("ridge", ridge)))
+                       _core.RhythmicFitOptions(period=optional_number("period", period), ridge=number("ridge", ridge)))
         return self
 
     @property
@@ -424,7 +420,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
         y_amplitude, q_amplitude = self._amplitudes(amplitude, y_amplitude, q_amplitude)
         self._core.modulate(y_anchor=self._vector("y_anchor", y_anchor),
                             q_anchor=_optional_quaternion("q_anchor", q_anchor, quaternion_order(order)),
-                            y_amplitude=y_amplitude, q_amplitude=q_amplitude, period=_period("period", period),
+                            y_amplitude=y_amplitude, q_amplitude=q_amplitude, period=optional_number("period", period),
                             filter_gain=_filter_gain(filter_gain))
 
     def _amplitudes(self, both: Any, y_amplitude: Any, q_amplitude: Any) -> Tuple[Any, Any]:
@@ -479,7 +475,7 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
                       "switch_y_amplitude": self._part_amplitude("change y_amplitude", fields.get("y_amplitude"),
                                                                  self.dims),
                       "switch_q_amplitude": self._part_amplitude("change q_amplitude", fields.get("q_amplitude"), 3),
-                      "switch_period": _period("change period", fields.get("period"))}
+                      "switch_period": optional_number("change period", fields.get("period"))}
         return self._rollout_rhythmic(dt, duration, cycles, y0=self._vector("y0", y0), yd0=self._vector("yd0", yd0),
                                       y_anchor=self._vector("y_anchor", y_anchor), y_amplitude=y_amplitude,
                                       q0=_optional_quaternion("q0", q0, order), omega0=_vector3("omega0", omega0),

@@ -70,6 +70,12 @@ inline void require_positive(double value, const char* argument) {
   if (!(std::isfinite(value) && value > 0.0)) fail(argument, "must be a finite number > 0, got " + number_text(value));
 }
 
+// A count in lo..hi ("must be in 1..2000, got 0").
+inline void require_in_range(long value, long lo, long hi, const char* argument) {
+  if (!(value >= lo && value <= hi))
+    fail(argument, "must be in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + std::to_string(value));
+}
+
 // A gain in (0, most]: finite, positive and at most `most`, which the
 // caller's comment derives from what the integrator can carry.
 inline void require_gain(double value, double most, const char* argument) {

@@ -29,8 +29,7 @@ class GaussianBasis {
 
   GaussianBasis() = default;
   GaussianBasis(int n_kernels, double alpha_x) : alpha_x_(alpha_x) {
-    if (!(n_kernels >= 1 && n_kernels <= kMaxKernels))
-      fail("n_kernels", "must be in 1.." + std::to_string(kMaxKernels) + ", got " + std::to_string(n_kernels));
+    require_in_range(n_kernels, 1, kMaxKernels, "n_kernels");
     require_positive(alpha_x, "alpha_x");
     centres_.resize(n_kernels);
     widths_.resize(n_kernels);

@@ -24,8 +24,7 @@ class PeriodicBasis {
  public:
   PeriodicBasis() = default;
   explicit PeriodicBasis(int n_kernels) {
-    if (!(n_kernels >= 2 && n_kernels <= kMaxKernels))
-      fail("n_kernels", "must be in 2.." + std::to_string(kMaxKernels) + ", got " + std::to_string(n_kernels));
+    require_in_range(n_kernels, 2, kMaxKernels, "n_kernels");
     n_ = n_kernels;
     h_ = kPeriodicWidth * n_kernels;
   }

@@ -428,7 +428,6 @@ class RhythmicPositionSystem
     return std::max(std::max(model_.gains.stiffest_rate(), coupling) * speed / tau, filter_gain_);
   }
 
-
   // The current anchor, amplitude and period (they move under the filter).
   template <class State>
   RhythmicPositionTarget goal(const State& s) const {

@@ -305,10 +305,8 @@ inline JointVector inverse_kinematics(KinematicChain& chain, const Pose& target,
                                       int restarts = kIkRestarts) {
   chain.check_joints(q_init, "q_init");
   require_positive(tolerance, "tolerance");
-  if (!(max_iterations >= 1 && max_iterations <= kMaxIkIterations))
-    fail("max_iterations", "must be in 1.." + std::to_string(kMaxIkIterations) + ", got " + std::to_string(max_iterations));
-  if (!(restarts >= 0 && restarts <= kMaxIkIterations))
-    fail("restarts", "must be in 0.." + std::to_string(kMaxIkIterations) + ", got " + std::to_string(restarts));
+  require_in_range(max_iterations, 1, kMaxIkIterations, "max_iterations");
+  require_in_range(restarts, 0, kMaxIkIterations, "restarts");
   const JointVector& lower = chain.limits().lower;
   const JointVector& upper = chain.limits().upper;
   // A seed outside the limits starts from the nearest joints inside them: the
