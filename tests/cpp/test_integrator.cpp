@@ -179,6 +179,32 @@ TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
   }
 }
 
+// (25) turns the goal about a fixed axis: Qg(t) = exp((1 - e^(-alpha_g t))
+// d / 2) Qg(0), d = 2 log(Qg_new conj(Qg(0))). The filtered goal follows
+// this closed form at every step (Runge-Kutta at 1 ms) and then is the new
+// goal exactly.
+TEST(Integrator, TheGoalFilterTurnsTheGoalAsItsClosedForm) {
+  const Demo demo = kinesthetic_demo();
+  const double gain = 20.0, dt = 1e-3;
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    OrientationDMP dmp(60, Gains{}, f);
+    dmp.fit(demo.t, demo.q);
+    for (int k = 0; k < 300; ++k) dmp.step(dt);
+    const Quat start = dmp.goal();
+    const Quat target = quat::mul(quat::exp(Vec3(0.05, 0.15, -0.1)), start);
+    const Vec3 turn = quat::error(target, start);
+    dmp.set_goal(target, gain);
+    double worst = 0.0;
+    for (int k = 1; k <= 3000; ++k) {
+      dmp.step(dt);
+      const Quat expected = quat::mul(quat::exp((0.5 * (1.0 - std::exp(-gain * k * dt))) * turn), start);
+      worst = std::max(worst, quat::rotation_angle(dmp.goal(), expected));
+    }
+    EXPECT_LE(worst, 1e-9) << formulation_name(f);
+    EXPECT_MATRIX_NEAR(dmp.goal(), target, 0.0) << formulation_name(f);
+  }
+}
+
 TEST(Integrator, EulerWithAGoalFilterStaysFirstOrder) {
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     OnlineRuns runs(Integrator::SemiImplicitEuler, f, 0.3);

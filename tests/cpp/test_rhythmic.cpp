@@ -329,6 +329,30 @@ TEST(Rhythmic, APeriodChangeIsSmoothAndTakesHold) {
   EXPECT_NEAR(position.goal().period, 0.9, 1e-9);
 }
 
+// The filter turns the anchor about a fixed axis, as (25) the goal:
+// Qa(t) = exp((1 - e^(-alpha_g t)) d / 2) Qa(0), d = 2 log(Qa_new conj(Qa(0))),
+// at every step; then the anchor is the new one exactly.
+TEST(Rhythmic, TheFilterTurnsTheAnchorAsItsClosedForm) {
+  Wiping w;
+  const Recording r = record(w, 4.0, 200.0, 0.0, 0.0);
+  RhythmicOrientationDMP dmp(50, rhythmic_gains());
+  dmp.fit(r.t, r.q);
+  const double gain = 20.0, dt = 1e-3;
+  for (int k = 0; k < 500; ++k) dmp.step(dt);
+  const RhythmicOrientationTarget start = dmp.goal();
+  const Quat target = quat::mul(quat::exp(Vec3(-0.1, 0.05, 0.2)), start.anchor);
+  const Vec3 turn = quat::error(target, start.anchor);
+  dmp.set_goal({target, start.amplitude, start.period}, gain);
+  double worst = 0.0;
+  for (int k = 1; k <= 3000; ++k) {
+    dmp.step(dt);
+    const Quat expected = quat::mul(quat::exp((0.5 * (1.0 - std::exp(-gain * k * dt))) * turn), start.anchor);
+    worst = std::max(worst, quat::rotation_angle(dmp.goal().anchor, expected));
+  }
+  EXPECT_LE(worst, 1e-9);
+  EXPECT_MATRIX_NEAR(dmp.goal().anchor, target, 0.0);
+}
+
 // The amplitude scales the cycle about its anchor; 0 brings the motion to
 // rest at the anchor (the stop).
 TEST(Rhythmic, AmplitudeScalesTheCycleAndZeroStopsAtTheAnchor) {

@@ -155,7 +155,7 @@ double unscaled_factor(const Run& run, const Trained& trained, const Mask& scale
 // where the component is scaled, unscaled_factor where it is not.
 template <class Displacement, class Trained, class Mask, class Out>
 void scaling_factors(const Displacement& displacement, const Trained& trained, const Mask& scaled, Out& out) {
-  const double unscaled = unscaled_factor(displacement, trained, scaled);
+  const double unscaled = scaled.all() ? 1.0 : unscaled_factor(displacement, trained, scaled);
   for (Eigen::Index k = 0; k < displacement.size(); ++k) out[k] = scaled[k] ? displacement[k] : unscaled;
 }
 

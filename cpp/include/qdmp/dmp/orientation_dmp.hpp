@@ -714,7 +714,8 @@ class OrientationSystem
     t.inv_tau = 1.0 / tau;
     t.goal = &goal;
     const Vec3& f = memo_.at(forcing_, x);
-    if (moving && !sweeping_)
+    // At u_g = 0 the goal is goal_base_, whose S_g is scale_ (set with goal_base_).
+    if (moving && !sweeping_ && !quat::is_zero(s.template tail<3>()))
       t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
     else
       t.push = scale_.cwiseProduct(f);
@@ -771,8 +772,9 @@ class OrientationSystem
   template <class State>
   void follow_goal(State&& s) {
     goal_base_ = quat::renormalized(goal_of(s));
+    // The goal turns about the offset's fixed axis: what is left of the turn.
+    goal_offset_ -= s.template tail<3>();
     s.template tail<3>().setZero();
-    goal_offset_ = quat::error(goal_target_, goal_base_);
     if (goal_offset_.squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
       move_goal_to(goal_target_, s);

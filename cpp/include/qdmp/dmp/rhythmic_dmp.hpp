@@ -717,8 +717,9 @@ class RhythmicOrientationSystem
   void project(State&& s) {
     if (!goal_moves()) return;
     anchor_base_ = quat::renormalized(anchor_of(s));
+    // The anchor turns about the offset's fixed axis: what is left of the turn.
+    anchor_offset_ -= s.template segment<3>(6);
     s.template segment<3>(6).setZero();
-    anchor_offset_ = quat::error(quat::same_hemisphere(target_.anchor, anchor_base_), anchor_base_);
     speed_now_ = s[12];
     const double ds = s[12] - run_period_ / target_.period;
     if (anchor_offset_.squaredNorm() + (Vec3(s.template segment<3>(9)) - target_.amplitude).squaredNorm() + ds * ds < 1e-24) {
