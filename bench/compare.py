@@ -150,6 +150,9 @@ def main() -> int:
                 "rollout" in mp and mp["rollout"] / q["rollout"] >= 100,
                 f"{mp['rollout'] / q['rollout']:.0f}x" if "rollout" in mp else "n/a"),
                ("Python fit on 1000 samples, 60 kernels <= 1 ms", q["fit"] <= 1e-3, fmt_time(q["fit"])),
+               ("... and >= 200x movement_primitives imitate",
+                "fit" in mp and mp["fit"] / q["fit"] >= 200,
+                f"{mp['fit'] / q['fit']:.0f}x" if "fit" in mp else "n/a"),
                ("Python step() <= 2 us", q["orientation_step"] <= 2e-6, fmt_time(q["orientation_step"]))]
     lines.append("Targets:")
     for what, ok, value in targets:
