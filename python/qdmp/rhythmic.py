@@ -110,9 +110,10 @@ class _Rhythmic(_DMP):
                             period=optional_number("period", period), filter_gain=_filter_gain(filter_gain))
 
     def come_to_rest(self, cycles: float = 2.0) -> None:
-        """Brings the motion to rest at the anchor: the amplitude falls to 0 through the filter, to 1/1000 of
-        the cycle after ``cycles`` periods (the motion is within about 1e-4 of the cycle's size of the anchor
-        after ``cycles + 0.5``; docs/rhythmic.md). ``modulate(amplitude=1, filter_gain=...)`` starts again."""
+        """Brings the motion to rest at the anchor (a Cartesian DMP: each part at its own): the amplitude falls
+        to 0 through the filter, to 1/1000 of the cycle after ``cycles`` periods (the motion is within about 1e-4
+        of the cycle's size of the anchor after ``cycles + 0.5``; docs/rhythmic.md).
+        ``modulate(amplitude=1, filter_gain=...)`` starts again."""
         cycles = positive("cycles", cycles)
         self.modulate(amplitude=0.0, filter_gain=math.log(1000.0) / (cycles * self.period))
 
@@ -430,11 +431,6 @@ class RhythmicCartesianDMP(_CartesianStep, _Rhythmic):
             y_amplitude = q_amplitude = number("amplitude", both)
         return (self._part_amplitude("y_amplitude", y_amplitude, self.dims),
                 self._part_amplitude("q_amplitude", q_amplitude, 3))
-
-    def come_to_rest(self, cycles: float = 2.0) -> None:
-        """Brings both parts to rest at their anchors (see :meth:`RhythmicPositionDMP.come_to_rest`)."""
-        cycles = positive("cycles", cycles)
-        self.modulate(amplitude=0.0, filter_gain=math.log(1000.0) / (cycles * self.period))
 
     def reset(self, y0: Any = None, q0: Any = None, *, y_anchor: Any = None, q_anchor: Any = None,
               period: Optional[float] = None, time_scale: Any = None, amplitude: Any = None, y_amplitude: Any = None,

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import _core
 from ._validate import number, real_array, vector
-from .dmp import OrientationDMP
+from .dmp import _MODULATION, OrientationDMP
 
 __all__ = ["Trapezoid", "SimResult", "run"]
 
@@ -59,10 +59,10 @@ class SimResult:
 
 
 def run(dmp: OrientationDMP, dt: float = _core.CONTROL_PERIOD, duration: Optional[float] = None, *,
-        disturbance: Optional[Trapezoid] = None, stop: Optional[str] = None, gain: float = 0.0,
-        coupling: Optional[str] = None, coupling_gain: float = 0.0, stiffness: float = _core.sim.DEFAULT_STIFFNESS,
-        damping: float = _core.sim.DEFAULT_DAMPING, q0: Any = None, goal: Any = None,
-        tau: Optional[float] = None) -> SimResult:
+        disturbance: Optional[Trapezoid] = None, stop: Optional[str] = None, gain: float = _MODULATION.stop_gain,
+        coupling: Optional[str] = None, coupling_gain: float = _MODULATION.coupling_gain,
+        stiffness: float = _core.sim.DEFAULT_STIFFNESS, damping: float = _core.sim.DEFAULT_DAMPING, q0: Any = None,
+        goal: Any = None, tau: Optional[float] = None) -> SimResult:
     """Steps the DMP and the robot of eq. (29) together for ``duration`` seconds.
 
     ``stop="phase"`` uses phase stopping (26), ``stop="tau"`` temporal-scaling
