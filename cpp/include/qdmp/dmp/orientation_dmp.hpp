@@ -614,7 +614,7 @@ class OrientationSystem
     } else {
       if (coupling_gain_ != 0.0) rate -= (coupling_gain_ / tau_) * velocity_;  // e_Q,robot held
       const bool moving = goal_moves();
-      const Quat goal = moving ? goal_of(s) : goal_base_;
+      const Quat goal = goal_of(s);
       const Vec3 e = s.template head<3>();
       if (plain_) {
         out.q = quat::from_error(goal, e);                          // (15)
@@ -706,7 +706,7 @@ class OrientationSystem
   EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out& out) {
     const double tau = timing.tau;
     const bool moving = goal_moves();
-    const Quat goal = moving ? goal_of(s) : goal_base_;
+    const Quat goal = goal_of(s);
     last_x_ = x;
     OrientationTerms t;
     t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
@@ -838,9 +838,11 @@ class OrientationSystem
   // Ude's goal_in_base_ after a change of either base.
   void rebase() { goal_in_base_ = quat::mul(goal_base_, quat::conj(base_)); }
 
-  // The goal at s: exp(u_g / 2) * goal_base.
+  // The goal at s: exp(u_g / 2) * goal_base; u_g = 0 while the goal holds still.
   template <class State>
-  Quat goal_of(const State& s) const { return quat::chart_point(goal_base_, s.template tail<3>()); }
+  Quat goal_of(const State& s) const {
+    return goal_moves() ? quat::chart_point(goal_base_, s.template tail<3>()) : goal_base_;
+  }
 
   // Moves the goal at once, Q and omega held (set_goal).
   template <class State>

@@ -140,7 +140,7 @@ inline Vec3 vec(const Quat& q) { return q.tail<3>(); }
 
 // v = 0 exactly, as Eigen's isZero(0.0) but without its scaled comparisons
 // (the step asks it of the chart several times).
-inline bool is_zero(const Vec3& v) { return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0; }
+inline bool is_zero(const Vec3& v) { return (v[0] == 0.0) & (v[1] == 0.0) & (v[2] == 0.0); }
 
 // Q1 * Q2, Appendix A: [w1 w2 - v1.v2, w1 v2 + w2 v1 + v1 x v2], written out
 // and always inlined, like exp: a step of Ude's formulation takes five
