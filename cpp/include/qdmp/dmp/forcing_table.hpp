@@ -231,13 +231,8 @@ class ForcingTable {
     const size_t size = size_t(k.piece_count()) * kCoefficients * size_t(dims_);
     if (!k.tabulated() || size > KernelTable::kMaxCoefficients) return;
     coefficients_.assign(size, 0.0);
-    for (int j = 0; j < k.piece_count(); ++j) {
-      const Eigen::Map<const Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>> phi(k.cardinal(j), kCoefficients,
-                                                                                        k.count(j));
-      Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic, Eigen::RowMajor>> out(
-          coefficients_.data() + size_t(j) * kCoefficients * dims_, kCoefficients, dims_);
-      out.noalias() = phi.lazyProduct(weights_.middleRows(k.first(j), k.count(j)));  // small: no blocking
-    }
+    Block sum(kCoefficients, dims_);
+    for (int j = 0; j < k.piece_count(); ++j) add_to_piece(j, weights_, k.first(j), k.first(j) + k.count(j) - 1, sum);
     pieces_ = k.pieces_per_spacing();
     bounds_ = k.bounds();
     last_piece_ = k.piece_count() - 1;
@@ -252,14 +247,10 @@ class ForcingTable {
     weights_ += delta;
     if (!tabulated()) return;
     const KernelTable& k = *kernels_;
+    Block sum(kCoefficients, dims_);
     for (int j = 0; j < k.piece_count(); ++j) {
       const int f = k.first(j), lo = std::max(f, first), hi = std::min(f + k.count(j) - 1, last);
-      if (lo > hi) continue;
-      const Eigen::Map<const Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>> phi(k.cardinal(j), kCoefficients,
-                                                                                        k.count(j));
-      Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic, Eigen::RowMajor>> out(
-          coefficients_.data() + size_t(j) * kCoefficients * dims_, kCoefficients, dims_);
-      out.noalias() += phi.middleCols(lo - f, hi - lo + 1).lazyProduct(delta.middleRows(lo, hi - lo + 1));
+      if (lo <= hi) add_to_piece(j, delta, lo, hi, sum);
     }
   }
 
@@ -295,6 +286,22 @@ class ForcingTable {
   }
 
  private:
+  using Block = Eigen::Matrix<double, kCoefficients, Eigen::Dynamic>;
+
+  // Adds to piece j's polynomials those of kernels lo..hi (of the piece's)
+  // times their rows of `w` (one kernel a row). The sum over the kernels is
+  // taken in `sum`, column by column down the coefficients (a vectorised
+  // update a kernel), then added to the table, whose rows are coefficients.
+  void add_to_piece(int j, const Weights& w, int lo, int hi, Block& sum) {
+    const KernelTable& k = *kernels_;
+    const Eigen::Map<const Block> phi(k.cardinal(j), kCoefficients, k.count(j));
+    sum.setZero();
+    for (int i = lo; i <= hi; ++i) sum.noalias() += phi.col(i - k.first(j)) * w.row(i);
+    Eigen::Map<Eigen::Matrix<double, kCoefficients, Eigen::Dynamic, Eigen::RowMajor>> out(
+        coefficients_.data() + size_t(j) * kCoefficients * dims_, kCoefficients, dims_);
+    out += sum;
+  }
+
   // The piece holding x, walking from `piece`, and x's place on it in [-1, 1].
   double locate(double x, int& piece) const {
     int j = std::min(std::max(piece, 0), last_piece_);
