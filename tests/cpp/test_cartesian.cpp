@@ -3,6 +3,10 @@
 // and phase stopping / tau adaptation / spatial coupling on the pose distance.
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+#include <vector>
+
 #include "helpers.hpp"
 #include "qdmp/dmp/cartesian_dmp.hpp"
 #include "qdmp/paper/kinesthetic_demo.hpp"
@@ -147,6 +151,44 @@ TEST(CartesianDMP, SpatialCouplingPullsBothPartsTowardTheRobot) {
   }
   EXPECT_LT((coupled.sample().y - y_held).norm(), 0.5 * (free.sample().y - y_held).norm());
   EXPECT_LT(quat::error(q_held, coupled.sample().q).norm(), 0.6 * quat::error(q_held, free.sample().q).norm());
+}
+
+// The parts learn their weights together (one set of normal equations from
+// one demo): each part's weights are those of its own DMP fitted alone, to
+// the bit, with one demo and with several, in either regression.
+TEST(CartesianDMP, ItsPartsLearnTheWeightsOfTheirOwnFits) {
+  DemoSpec slower;
+  slower.duration = 1.5;
+  slower.samples = 751;
+  slower.seed = 2;
+  const Demo one = kinesthetic_demo(), other = kinesthetic_demo(slower);
+  const std::vector<std::vector<const Demo*>> demo_sets = {{&one}, {&one, &other}};
+  for (Formulation f : {Formulation::Error, Formulation::Ude})
+    for (Regression r : {Regression::RidgeLeastSquares, Regression::LocallyWeighted})
+      for (const std::vector<const Demo*>& set : demo_sets) {
+        FitOptions options;
+        options.regression = r;
+        options.ude_max_deviation = std::numeric_limits<double>::infinity();  // the weights are compared, not Ude's run
+        std::vector<CartesianDemo> poses;
+        std::vector<PositionDemo> positions;
+        std::vector<OrientationDemo> orientations;
+        for (const Demo* d : set) {
+          poses.push_back(CartesianDemo{d->t, d->y, d->q});
+          positions.push_back(PositionDemo{d->t, d->y, std::nullopt, std::nullopt});
+          orientations.push_back(OrientationDemo{d->t, d->q, std::nullopt, std::nullopt});
+        }
+        CartesianDMP pose(30, Gains{}, f);
+        PositionDMP position(30, Gains{});
+        OrientationDMP orientation(30, Gains{}, f);
+        pose.fit(poses, options);
+        position.fit(positions, options);
+        orientation.fit(orientations, options);
+        const std::string where = std::string(formulation_name(f)) + ", " + std::to_string(set.size()) + " demos";
+        EXPECT_EQ((pose.model().position.weights - position.model().weights).cwiseAbs().maxCoeff(), 0.0) << where;
+        EXPECT_EQ((pose.model().orientation.weights - orientation.model().weights).cwiseAbs().maxCoeff(), 0.0) << where;
+        EXPECT_EQ(pose.model().position.scaled, position.model().scaled) << where;
+        EXPECT_EQ(pose.model().orientation.scaled, orientation.model().scaled) << where;
+      }
 }
 
 TEST(CartesianDMP, AFailedFitOrResetLeavesTheDmpAsItWas) {

@@ -89,7 +89,9 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
   }
 
   // One demo or several (see the position and orientation fits); both parts
-  // are fitted before either is kept.
+  // are fitted before either is kept. The parts share the phase and the
+  // basis, so their weights are learnt together (learn_forcing_pair: from one
+  // demo, one set of normal equations for both).
   void fit(const std::vector<CartesianDemo>& demos, const FitOptions& options = FitOptions{}) {
     check_demo_count(demos);
     std::vector<PositionDemo> positions;
@@ -100,8 +102,14 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     }
     PositionSystem position = first_;
     OrientationSystem orientation = second_;
-    position.fit(positions, options);
-    orientation.fit(orientations, options);
+    const PositionSystem::Plan position_plan = position.plan_fit(positions, options);
+    const OrientationSystem::Plan orientation_plan = orientation.plan_fit(orientations, options);
+    Eigen::MatrixXd position_weights, orientation_weights;
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> position_scaled, orientation_scaled;
+    learn_forcing_pair(position.basis(), position_plan.targets, orientation_plan.targets, options, position_weights,
+                       position_scaled, orientation_weights, orientation_scaled);
+    position.finish_fit(positions, position_plan, std::move(position_weights), position_scaled);
+    orientation.finish_fit(orientations, orientation_plan, std::move(orientation_weights), orientation_scaled, options);
     first_ = std::move(position);
     second_ = std::move(orientation);
     via_points_.clear();

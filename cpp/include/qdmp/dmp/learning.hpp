@@ -39,6 +39,30 @@ inline double residual_variance(const GaussianBasis& basis, const Eigen::VectorX
   return sum / static_cast<double>(x.size() * target.cols());
 }
 
+// The demos' phases and forcing targets, one sample a row, each demo's
+// divided by its own displacement in the components every demo scales
+// (`scaled` receives that mask).
+inline void normalised_targets(const std::vector<ForcingTargets>& demos, Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled,
+                               Eigen::VectorXd& x, Eigen::MatrixXd& target) {
+  scaled = demos.front().scaled;
+  Eigen::Index samples = 0;
+  for (const ForcingTargets& d : demos) {
+    scaled = scaled.array() && d.scaled.array();
+    samples += d.x.size();
+  }
+  x.resize(samples);
+  target.resize(samples, scaled.size());
+  Eigen::VectorXd scale(scaled.size());
+  Eigen::Index row = 0;
+  for (const ForcingTargets& d : demos) {
+    scaling_factors(d.displacement, d.displacement, scaled, scale);
+    for (Eigen::Index k = 0; k < d.x.size(); ++k, ++row) {
+      x[row] = d.x[k];
+      target.row(row) = d.forcing.row(k).cwiseQuotient(scale.transpose());
+    }
+  }
+}
+
 // Weights fitted to every demo's forcing term at once. A component is scaled
 // only where every demo scales it (the degenerate-scaling policy of each
 // demo); each demo's forcing is divided by its own displacement there, so the
@@ -52,26 +76,13 @@ inline double residual_variance(const GaussianBasis& basis, const Eigen::VectorX
 // 4.5 times worse than the short demo's alone).
 inline Eigen::MatrixXd learn_forcing(const GaussianBasis& basis, const std::vector<ForcingTargets>& demos,
                                      const FitOptions& options, Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
-  scaled = demos.front().scaled;
-  Eigen::Index samples = 0;
-  for (const ForcingTargets& d : demos) {
-    scaled = scaled.array() && d.scaled.array();
-    samples += d.x.size();
-  }
-  Eigen::VectorXd x(samples);
-  Eigen::MatrixXd target(samples, scaled.size());
-  Eigen::VectorXd scale(scaled.size());
-  Eigen::Index row = 0;
-  for (const ForcingTargets& d : demos) {
-    scaling_factors(d.displacement, d.displacement, scaled, scale);
-    for (Eigen::Index k = 0; k < d.x.size(); ++k, ++row) {
-      x[row] = d.x[k];
-      target.row(row) = d.forcing.row(k).cwiseQuotient(scale.transpose());
-    }
-  }
+  Eigen::VectorXd x;
+  Eigen::MatrixXd target;
+  normalised_targets(demos, scaled, x, target);
   if (demos.size() == 1) return basis.fit(x, target, options.regression, options.ridge);
+  const Eigen::Index samples = x.size();
+  Eigen::Index row = 0;
   std::vector<double> variance(demos.size());
-  row = 0;
   for (size_t i = 0; i < demos.size(); ++i) {
     const Eigen::Index n = demos[i].x.size();
     variance[i] = residual_variance(basis, x.segment(row, n), target.middleRows(row, n), options);
@@ -89,6 +100,33 @@ inline Eigen::MatrixXd learn_forcing(const GaussianBasis& basis, const std::vect
   }
   weight *= static_cast<double>(samples) / weight.sum();
   return basis.fit(x, target, options.regression, options.ridge, &weight);
+}
+
+// The weights of two systems on one phase and one basis (a Cartesian DMP's
+// parts), each from its own targets. With one demo each, sampled at the same
+// phases, one regression takes both parts' columns side by side: its normal
+// equations depend on the phases alone, so they are formed and factorised
+// once instead of twice, and each column's weights are those of its part's
+// own fit. Otherwise (several demos, each part weighting them by its own
+// residuals) each part is learnt alone.
+inline void learn_forcing_pair(const GaussianBasis& basis, const std::vector<ForcingTargets>& first,
+                               const std::vector<ForcingTargets>& second, const FitOptions& options,
+                               Eigen::MatrixXd& first_weights, Eigen::Matrix<bool, Eigen::Dynamic, 1>& first_scaled,
+                               Eigen::MatrixXd& second_weights, Eigen::Matrix<bool, Eigen::Dynamic, 1>& second_scaled) {
+  if (first.size() != 1 || second.size() != 1 || first[0].x.size() != second[0].x.size() || first[0].x != second[0].x) {
+    first_weights = learn_forcing(basis, first, options, first_scaled);
+    second_weights = learn_forcing(basis, second, options, second_scaled);
+    return;
+  }
+  Eigen::VectorXd x, same_x;
+  Eigen::MatrixXd first_target, second_target;
+  normalised_targets(first, first_scaled, x, first_target);
+  normalised_targets(second, second_scaled, same_x, second_target);
+  Eigen::MatrixXd both(x.size(), first_target.cols() + second_target.cols());
+  both << first_target, second_target;
+  const Eigen::MatrixXd weights = basis.fit(x, both, options.regression, options.ridge);
+  first_weights = weights.leftCols(first_target.cols());
+  second_weights = weights.rightCols(second_target.cols());
 }
 
 // The demos of a fit: at least one, at most kMaxDemos.

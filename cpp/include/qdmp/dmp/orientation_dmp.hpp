@@ -308,15 +308,42 @@ class OrientationSystem
   // 2 log(Qg conj(Q)), which jumps at |e_Q| = 2 pi: a demo that reaches a full
   // turn is refused.
   void fit(const std::vector<OrientationDemo>& demos, const FitOptions& options) {
+    const Plan plan = plan_fit(demos, options);
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
+    Eigen::MatrixXd weights = learn_forcing(basis_, plan.targets, options, scaled);
+    finish_fit(demos, plan, std::move(weights), scaled, options);
+  }
+
+  // Where a demo starts and ends (the model of a single-demo fit).
+  struct DemoStart {
+    double tau = 1.0;
+    Quat q0, goal;
+    Vec3 e0, path_turn, omega0;
+  };
+
+  // fit() in two halves, for a product that learns its parts' weights
+  // together (CartesianSystem::fit): the demos checked and their forcing
+  // targets; then the model from the weights learnt from them (and Ude's
+  // check of its own run).
+  struct Plan {
+    std::vector<ForcingTargets> targets;
+    std::vector<DemoStart> starts;
+  };
+  Plan plan_fit(const std::vector<OrientationDemo>& demos, const FitOptions& options) const {
     options.validate();
     check_demo_count(demos);
-    std::vector<ForcingTargets> targets(demos.size());
-    std::vector<DemoStart> starts(demos.size());
+    Plan plan;
+    plan.targets.resize(demos.size());
+    plan.starts.resize(demos.size());
     for (size_t i = 0; i < demos.size(); ++i)
-      targets[i] = for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, starts[i]); });
+      plan.targets[i] = for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, plan.starts[i]); });
+    return plan;
+  }
+  void finish_fit(const std::vector<OrientationDemo>& demos, const Plan& plan, Eigen::MatrixXd weights,
+                  const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled, const FitOptions& options) {
+    const std::vector<DemoStart>& starts = plan.starts;
     OrientationModel m = model_;
-    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
-    m.weights = learn_forcing(basis_, targets, options, scaled);
+    m.weights = std::move(weights);
     require_all_finite(m.weights, "q");
     m.scaled = scaled;
     const DemoStart& first = starts.front();
@@ -914,13 +941,6 @@ class OrientationSystem
     forcing_.build(basis_, model_.weights);
     memo_.resize(3);
   }
-
-  // Where a demo starts and ends (the model of a single-demo fit).
-  struct DemoStart {
-    double tau = 1.0;
-    Quat q0, goal;
-    Vec3 e0, path_turn, omega0;
-  };
 
   // Refuses a demo along which (8) would amplify a deviation across its path
   // more than `limit`-fold (ude_stability.hpp): its rollout would leave the

@@ -181,27 +181,47 @@ class PositionSystem
   // (learning.hpp); the model's start, goal, duration and initial velocity
   // are the first demo's.
   void fit(const std::vector<PositionDemo>& demos, const FitOptions& options) {
+    const Plan plan = plan_fit(demos, options);
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
+    Eigen::MatrixXd weights = learn_forcing(basis_, plan.targets, options, scaled);
+    finish_fit(demos, plan, std::move(weights), scaled);
+  }
+
+  // fit() in two halves, for a product that learns its parts' weights
+  // together (CartesianSystem::fit): the demos checked and their forcing
+  // targets; then the model from the weights learnt from them.
+  struct Plan {
+    std::vector<ForcingTargets> targets;
+    Eigen::VectorXd yd0;  // the first demo's first velocity
+  };
+  Plan plan_fit(const std::vector<PositionDemo>& demos, const FitOptions& options) const {
     options.validate();
     check_demo_count(demos);
-    std::vector<ForcingTargets> targets(demos.size());
-    Eigen::VectorXd yd0;
+    Plan plan;
+    plan.targets.resize(demos.size());
     for (size_t i = 0; i < demos.size(); ++i)
-      targets[i] = for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, i == 0 ? &yd0 : nullptr); });
-    const Eigen::Index dims = targets.front().displacement.size();
+      plan.targets[i] =
+          for_demo(i, demos.size(), [&] { return forcing_targets(demos[i], options, i == 0 ? &plan.yd0 : nullptr); });
+    const Eigen::Index dims = plan.targets.front().displacement.size();
     for (size_t i = 1; i < demos.size(); ++i)
-      if (targets[i].displacement.size() != dims)
+      if (plan.targets[i].displacement.size() != dims)
         fail("demos", "must all have the same number of columns: demos[0].y has " + std::to_string(dims) +
                           ", demos[" + std::to_string(i) + "].y has " +
-                          std::to_string(targets[i].displacement.size()));
+                          std::to_string(plan.targets[i].displacement.size()));
+    return plan;
+  }
+  void finish_fit(const std::vector<PositionDemo>& demos, const Plan& plan, Eigen::MatrixXd weights,
+                  const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
     PositionModel m = model_;
-    m.weights = learn_forcing(basis_, targets, options, m.scaled);
+    m.weights = std::move(weights);
+    m.scaled = scaled;
     require_all_finite(m.weights, "y");
     const PositionDemo& first = demos.front();
     const Eigen::Index n = first.t.size();
     m.tau = first.t[n - 1] - first.t[0];
     m.y0 = first.y.row(0).transpose();
     m.goal = first.y.row(n - 1).transpose();
-    m.yd0 = yd0;
+    m.yd0 = plan.yd0;
     commit(m);
   }
 
