@@ -183,7 +183,9 @@ TEST(CartesianDMP, ItsPartsLearnTheWeightsOfTheirOwnFits) {
         pose.fit(poses, options);
         position.fit(positions, options);
         orientation.fit(orientations, options);
-        const std::string where = std::string(formulation_name(f)) + ", " + std::to_string(set.size()) + " demos";
+        const std::string where = std::string(formulation_name(f)) +
+                                  (r == Regression::LocallyWeighted ? ", lwr, " : ", ridge, ") +
+                                  std::to_string(set.size()) + " demos";
         EXPECT_EQ((pose.model().position.weights - position.model().weights).cwiseAbs().maxCoeff(), 0.0) << where;
         EXPECT_EQ((pose.model().orientation.weights - orientation.model().weights).cwiseAbs().maxCoeff(), 0.0) << where;
         EXPECT_EQ(pose.model().position.scaled, position.model().scaled) << where;
