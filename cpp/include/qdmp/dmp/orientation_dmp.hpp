@@ -788,7 +788,7 @@ class OrientationSystem
                                                             : ErrorEquations::orientation(p, goal);
     Vec3 torque = Vec3::Zero();
     cone_rate_ = std::sqrt(cones_.add_torque(q, torque));
-    if (torque.isZero(0.0)) return;
+    if (quat::is_zero(torque)) return;
     if constexpr (std::is_same_v<Equations, UdeEquations>)
       push += torque;
     else
