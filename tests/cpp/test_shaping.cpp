@@ -591,6 +591,25 @@ TEST(ViaPoints, ChangedDuringARunFromItsCurrentState) {
   EXPECT_LT((dmp.sample().y - target).norm(), 1e-4);
 }
 
+// The sample right after the change is evaluated with the changed forcing
+// term: its acceleration moves at once, its pose and velocity do not. (The
+// forcing term kept for the last phase once outlived the change there.)
+TEST(ViaPoints, TheSampleAfterAChangeTakesTheChangedForcingTerm) {
+  CartesianDMP dmp = cartesian_dmp();
+  dmp.reset();
+  for (int k = 0; k < 300; ++k) dmp.step(0.001);
+  const CartesianSample before = dmp.sample();
+  dmp.set_via_points({ViaPoint{0.45, Eigen::VectorXd(before.y + Vec3(0.0, 0.05, 0.0)),
+                               quat::mul(rotation(0.3, Vec3(0.0, 0.3, 1.0)), before.q)}});
+  const CartesianSample after = dmp.sample();
+  EXPECT_EQ((after.y - before.y).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((after.yd - before.yd).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((after.q - before.q).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((after.omega - before.omega).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT((after.ydd - before.ydd).norm(), 1e-3) << "the position's acceleration kept the old forcing term";
+  EXPECT_GT((after.domega - before.domega).norm(), 1e-3) << "the angular acceleration kept the old forcing term";
+}
+
 TEST(ViaPoints, BadPointsAreClearErrors) {
   CartesianDMP dmp = cartesian_dmp();
   EXPECT_THROW(dmp.set_via_points({ViaPoint{0.5, std::nullopt, std::nullopt}}), InvalidArgument);

@@ -377,35 +377,37 @@ class ForcingTable {
   bool use_table_ = true;
 };
 
-// The forcing term at the last two phases asked for: the stages of a
-// Runge-Kutta step ask for it at its start, twice at its middle and at its
-// end, which is the next step's start. A model change must resize() it.
+// The forcing term at the last phase asked for: the stages of a Runge-Kutta
+// step ask for it twice at its middle and twice at its end (the last stage
+// and the sample), and the step's end is the next step's start. A model
+// change must resize() it.
 template <class Vector>
 class ForcingMemo {
  public:
-  // The next evaluation walks from the start of the phase (a reset).
-  void rewind() { hint_ = ForcingHint{}; }
+  // Forgets the entry, and the next evaluation walks from the start of the
+  // phase (a reset, a change of the weights).
+  void rewind() {
+    hint_ = ForcingHint{};
+    x_ = -1.0;
+  }
   void resize(Eigen::Index n) {
-    for (Vector& f : f_) f.setZero(n);
-    x_[0] = x_[1] = -1.0;
+    f_.setZero(n);
+    x_ = -1.0;
   }
 
   // f(x).
   template <class Weights>
   EIGEN_ALWAYS_INLINE const Vector& at(const ForcingTable<Weights>& forcing, double x) {
-    for (int i = 0; i < 2; ++i)
-      if (x_[i] == x) return f_[i];
-    const int s = next_;
-    next_ = 1 - s;
-    forcing.forcing(x, f_[s], hint_);
-    x_[s] = x;
-    return f_[s];
+    if (x != x_) {
+      forcing.forcing(x, f_, hint_);
+      x_ = x;
+    }
+    return f_;
   }
 
  private:
-  double x_[2] = {-1.0, -1.0};  // phases are > 0: -1 is no entry
-  Vector f_[2];
-  int next_ = 0;
+  double x_ = -1.0;  // phases are > 0: -1 is no entry
+  Vector f_;
   ForcingHint hint_;
 };
 
