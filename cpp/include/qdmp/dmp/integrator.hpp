@@ -77,17 +77,18 @@ struct StepWorkspace {
 template <class Flow, class State>
 void runge_kutta4(Flow& flow, State& s, double h, StepWorkspace<State>& w, const State* first = nullptr) {
   State* k = w.k;
-  if (first)
-    k[0] = *first;
-  else
+  if (!first) {
     flow.derivative(s, k[0]);
-  w.stage = s + (0.5 * h) * k[0];
+    first = &k[0];
+  }
+  const State& k0 = *first;
+  w.stage = s + (0.5 * h) * k0;
   flow.derivative(w.stage, k[1]);
   w.stage = s + (0.5 * h) * k[1];
   flow.derivative(w.stage, k[2]);
   w.stage = s + h * k[2];
   flow.derivative(w.stage, k[3]);
-  s += h * (k[0] + (2.0 * (k[1] - k[0]) + 2.0 * (k[2] - k[0]) + (k[3] - k[0])) * (1.0 / 6.0));
+  s += h * (k0 + (2.0 * ((k[1] - k0) + (k[2] - k0)) + (k[3] - k0)) * (1.0 / 6.0));
   flow.project(s);
 }
 

@@ -593,12 +593,20 @@ class OrientationSystem
   // formulation's e_Q follows the goal at the held Q (left_jacobian_inverse),
   // so that omega stays continuous. While a run sweeps its goal (start()),
   // the goal turns with sweep_rate() and carries Q: e_Q keeps the demo's path.
+  //
+  // A stage whose goal holds still, without cones or spatial coupling (a
+  // plain run's), is derivative_of compiled without those terms; a stage
+  // with them runs it out of line with every term: their calls (the cones',
+  // the moving goal's) made every stage keep its values in memory across
+  // them, about a tenth of a plain step (docs/performance.md).
   template <class State, class Out>
   EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out&& out) {
-    if (ude())
-      derivative_of<UdeEquations>(s, x, timing, m, in, out);
+    if (goal_moves() || !cones_.empty() || (m.coupling == Coupling::Spatial && in.q_robot))
+      derivative_with_every_term(s, x, timing, m, in, out);
+    else if (ude())
+      derivative_of<UdeEquations, false>(s, x, timing, m, in, out);
     else
-      derivative_of<ErrorEquations>(s, x, timing, m, in, out);
+      derivative_of<ErrorEquations, false>(s, x, timing, m, in, out);
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
@@ -631,7 +639,9 @@ class OrientationSystem
   void write(const State& s, const Tangent& k, OrientationState& out) {
     Vec3 rate = k.template segment<3>(3) / tau_;
     if (ude()) {
-      out.q = UdeEquations::orientation(s.template head<3>(), base_);
+      // A sample's state is re-centred (project, start): u = 0 and Q is the base.
+      eigen_assert(quat::is_zero(s.template head<3>()));
+      out.q = base_;
       out.omega = velocity_;
       out.domega = rate;
       if (coupling_gain_ != 0.0) {  // d/dt 2 log(Q_robot conj(Q)) = -J_r^-1 omega, Q_robot held
@@ -728,12 +738,23 @@ class OrientationSystem
 
  private:
 
-  // derivative() in one formulation.
-  template <class Equations, class State, class Out>
+  // derivative() with the goal filter's, the sweep's, the cones' and spatial
+  // coupling's terms (the blocks are taken by value: views of the state).
+  template <class State, class Out>
+  EIGEN_DONT_INLINE void derivative_with_every_term(State s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out out) {
+    if (ude())
+      derivative_of<UdeEquations, true>(s, x, timing, m, in, out);
+    else
+      derivative_of<ErrorEquations, true>(s, x, timing, m, in, out);
+  }
+
+  // derivative() in one formulation; without kEveryTerm, for a stage whose
+  // goal holds still, without cones and spatial coupling.
+  template <class Equations, bool kEveryTerm, class State, class Out>
   EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out& out) {
     const double tau = timing.tau;
-    const bool moving = goal_moves();
-    const Quat goal = goal_of(s);
+    const bool moving = kEveryTerm && goal_moves();
+    const Quat goal = moving ? goal_of(s) : goal_base_;
     last_x_ = x;
     OrientationTerms t;
     t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
@@ -747,9 +768,9 @@ class OrientationSystem
     else
       t.push = scale_.cwiseProduct(f);
     if (in.z_c) t.push += *in.z_c;
-    if (!cones_.empty()) add_cones<Equations>(s, goal, t.push);
+    if (kEveryTerm && !cones_.empty()) add_cones<Equations>(s, goal, t.push);
     t.e_c = in.e_c;
-    if (m.coupling == Coupling::Spatial && in.q_robot) {
+    if (kEveryTerm && m.coupling == Coupling::Spatial && in.q_robot) {
       t.q_robot = in.q_robot;
       t.coupling_gain = m.coupling_gain;
     }
@@ -758,7 +779,9 @@ class OrientationSystem
       t.goal_in_base = moving ? Quat(quat::mul(goal, quat::conj(base_))) : goal_in_base_;
     }
     const Vec3 p = s.template head<3>(), v = s.template segment<3>(3);
-    Equations::derivative(p, v, t, out, velocity_);
+    Vec3 velocity;  // a local: a member would be reloaded after every store to `out`
+    Equations::derivative(p, v, t, out, velocity);
+    velocity_ = velocity;
     tau_ = tau;
     coupling_gain_ = t.coupling_gain;
     if (t.q_robot) q_robot_ = *t.q_robot;
