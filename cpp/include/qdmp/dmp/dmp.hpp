@@ -228,7 +228,7 @@ class DMP {
   void set_via_points(const std::vector<ViaPoint>& points) {
     const Hold hold(owner_, "dmp");
     system_.require_trained();
-    system_.set_via_points(points, tau_, std::exp(state_[state_.size() - 1]), system_part(state_));
+    system_.set_via_points(points, tau_, phase_of(state_[state_.size() - 1]), system_part(state_));
     evaluate(Input{});
   }
 
@@ -392,11 +392,10 @@ class DMP {
     void derivative(const State& s, State& out) { dmp.derivative(s, in, out); }
     void project(State& s) const {
       dmp.system_.project(system_part(s));
-      double& phase = s[s.size() - 1];
-      if constexpr (System::kPeriodic)
+      if constexpr (System::kPeriodic) {
+        double& phase = s[s.size() - 1];
         phase -= 2.0 * kPi * std::floor(phase / (2.0 * kPi));
-      else
-        phase = std::max(phase, kLogPhaseFloor);
+      }
     }
     void kick(State& v, double h) const { dmp.system_.kick(system_part(v), h, dmp.timing_.tau); }
   };
@@ -452,14 +451,15 @@ class DMP {
     return change;
   }
 
-  // exp(log x), kept for the next call: the stages of a step ask for the
-  // same phase twice, and the step's end is the next step's start. A
+  // x = exp(log x) floored at kPhaseFloor, kept for the next call: the
+  // stages of a step ask for the same phase twice, and the step's end is the
+  // next step's start (at the floor every stage asks for the floor). A
   // rhythmic system's phase is the angle itself.
   double phase_of(double log_x) {
     if constexpr (System::kPeriodic) return log_x;
     if (log_x != phase_log_) {
       phase_log_ = log_x;
-      phase_ = inline_exp(log_x);
+      phase_ = inline_exp(log_x > kLogPhaseFloor ? log_x : kLogPhaseFloor);
     }
     return phase_;
   }

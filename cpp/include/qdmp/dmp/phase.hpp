@@ -24,8 +24,8 @@ inline double phase_rate(double alpha_x, double tau, double slowdown = 1.0) {
 // The phase never falls below this: long after the motion x would otherwise
 // decay into subnormal numbers, which make every step many times slower. At
 // this floor the forcing term is 1e-200 of its weights, i.e. exactly nothing
-// next to the spring term. The runner integrates log x and floors it at
-// kLogPhaseFloor, ln(kPhaseFloor) rounded up.
+// next to the spring term. The runner integrates log x and takes x as the
+// exp of log x floored at kLogPhaseFloor, ln(kPhaseFloor) rounded up.
 constexpr double kPhaseFloor = 1e-200;
 constexpr double kLogPhaseFloor = -460.5170185988091;  // exp of it is >= kPhaseFloor
 
