@@ -166,14 +166,18 @@ TEST(Quaternion, ExpDerivativeSeriesAreTheirCoefficientsToRounding) {
 
 // omega_map_gain, the k of J_r^-1 = I + 1/2 [e]x + k [e]x^2, against k =
 // 1/u - cot(t/2) / (2 t) in 40-digit arithmetic at hand-picked u = t^2: 0,
-// near 0, both sides of the switch from its series to its closed form (1),
-// and the closed form beyond, up to near the pole at 4 pi^2.
+// near 0, both sides of the switches from its short series to its long one
+// (1e-4) and to its closed form (1), and the closed form beyond, up to near
+// the pole at 4 pi^2.
 TEST(Quaternion, OmegaMapGainIsKToRounding) {
   const struct {
     double u, k;
   } cases[] = {
       {0, 0.083333333333333333333},
       {1e-12, 0.083333333333334722222},
+      {5e-5, 0.083333402777860449839},
+      {9.999999999999999e-5, 0.083333472222552910880},
+      {1e-4, 0.083333472222552910880},
       {1e-3, 0.083334722255291832031},
       {0.5, 0.084036149635014253708},
       {0.9999999999999999, 0.084756139143774040204},

@@ -262,14 +262,14 @@ struct ErrorLifts {
   double a = 0.0;
   bool axis_defined = true;
 
-  ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference, double ref_norm) {
+  ErrorLifts(const Quat& goal, const Quat& q, const Vec3& reference) {
     const Angled r = angled(mul(goal, conj(q)));
     principal = 2.0 * log(r);
     // |principal| rather than 2 r.angle: where the axis is undefined, at(0) rebuilds a principal
     // reference as a * reference / |reference|, itself bit for bit only with its own norm.
     a = principal.norm();
     axis_defined = r.sine * r.sine >= kUndefinedAxis * kUndefinedAxis * r.norm2;
-    n = axis_defined ? Vec3(r.q.tail<3>() / r.sine) : Vec3(reference / ref_norm);
+    n = axis_defined ? Vec3(r.q.tail<3>() / r.sine) : Vec3(reference / reference.norm());
   }
   // The lift a + 4 pi m; the principal error itself (bit for bit) for m = 0.
   Vec3 at(double m) const {
@@ -284,10 +284,11 @@ struct ErrorLifts {
 // turn more than once relative to the goal (detail::ErrorLifts). It returns
 // the principal error itself where that is the nearest.
 inline Vec3 error_near(const Quat& goal, const Quat& q, const Vec3& reference) {
-  const double ref_norm = reference.norm();
-  if (ref_norm == 0.0) return error(goal, q);
-  const detail::ErrorLifts lifts(goal, q, reference, ref_norm);
-  return lifts.at(std::round((lifts.n.dot(reference) - lifts.a) / (4.0 * kPi)));
+  if (reference.squaredNorm() == 0.0) return error(goal, q);
+  const detail::ErrorLifts lifts(goal, q, reference);
+  const double turns = (lifts.n.dot(reference) - lifts.a) / (4.0 * kPi);
+  // The principal error where it is the nearest (|turns| < 1/2), without round's call: every stage of the goal filter asks.
+  return lifts.at(std::abs(turns) < 0.5 ? 0.0 : std::round(turns));
 }
 
 // The lift of Q's error with the whole turns of `reference`: on the lifts'
@@ -299,7 +300,7 @@ inline Vec3 error_near(const Quat& goal, const Quat& q, const Vec3& reference) {
 inline Vec3 error_with_turns(const Quat& goal, const Quat& q, const Vec3& reference) {
   const double ref_norm = reference.norm();
   if (ref_norm == 0.0) return error(goal, q);
-  const detail::ErrorLifts lifts(goal, q, reference, ref_norm);
+  const detail::ErrorLifts lifts(goal, q, reference);
   const double target = lifts.n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
   return lifts.at(std::round((target - lifts.a) / (4.0 * kPi)));
 }
@@ -577,8 +578,11 @@ constexpr double kGainSeries[10] = {1.0 / 12.0,
 // The gain k = 1/t^2 - cot(t/2) / (2 t) of J_r^-1 below, t = |e|, as a
 // function of u = t^2: its series below u = 1 (the closed form cancels
 // there; the series' truncation is below 1e-16 of k), the closed form
-// beyond. Not finite on a shell t = 2 pi k, k >= 1.
+// beyond. Below u = 1e-4 (a chart's step, Ude's every stage) the series'
+// first three terms, past which its truncation is below 1e-17 of k. Not
+// finite on a shell t = 2 pi k, k >= 1.
 inline double omega_map_gain(double u) {
+  if (u < 1e-4) return detail::kGainSeries[0] + u * (detail::kGainSeries[1] + u * detail::kGainSeries[2]);
   if (u < 1.0) {
     double k = detail::kGainSeries[9];
     for (int n = 8; n >= 0; --n) k = k * u + detail::kGainSeries[n];
