@@ -108,7 +108,7 @@ class CartesianSystem : public SystemTypes<CartesianModel, CartesianStart, Carte
     Eigen::Matrix<bool, Eigen::Dynamic, 1> position_scaled, orientation_scaled;
     learn_forcing_pair(position.basis(), position_plan.targets, orientation_plan.targets, options, position_weights,
                        position_scaled, orientation_weights, orientation_scaled);
-    position.finish_fit(positions, position_plan, std::move(position_weights), position_scaled);
+    position.finish_fit(positions, position_plan, std::move(position_weights), position_scaled, options);
     orientation.finish_fit(orientations, orientation_plan, std::move(orientation_weights), orientation_scaled, options);
     first_ = std::move(position);
     second_ = std::move(orientation);

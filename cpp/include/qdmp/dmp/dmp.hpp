@@ -103,22 +103,6 @@ struct SystemTypes {
   using Trajectory = TrajectoryT;
 };
 
-// fit() of a system learning from one kind of samples: the system implements
-// fit(const std::vector<Demo>&, options) for one or several demos; a single
-// demo may be given as (t, samples) or (t, samples, first, second), where the
-// derivatives, when absent, are estimated. Demo is {t, samples,
-// optional first derivative, optional second derivative}.
-template <class System, class Demo, class Samples, class Derivatives>
-struct SampleFit {
-  void fit(const Eigen::VectorXd& t, const Samples& samples, const FitOptions& options = FitOptions{}) {
-    static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, std::nullopt, std::nullopt}}, options);
-  }
-  void fit(const Eigen::VectorXd& t, const Samples& samples, const Derivatives& first, const Derivatives& second,
-           const FitOptions& options = FitOptions{}) {
-    static_cast<System&>(*this).fit(std::vector<Demo>{Demo{t, samples, first, second}}, options);
-  }
-};
-
 template <class System>
 class DMP {
  public:

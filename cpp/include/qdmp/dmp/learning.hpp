@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "qdmp/dmp/basis.hpp"
@@ -151,5 +153,31 @@ auto for_demo(size_t i, size_t count, Prepare&& prepare) -> decltype(prepare()) 
     throw InvalidArgument("demos[" + std::to_string(i) + "]." + e.argument(), rest);
   }
 }
+
+// fit() of a system learning one forcing term from one kind of samples, in
+// the two halves the system implements (a product learns its parts' weights
+// together between them, CartesianSystem::fit): plan_fit(demos, options)
+// checks the demos and gives their forcing targets (a Plan); finish_fit(demos,
+// plan, weights, scaled, options) makes the model from the weights learnt
+// from them. A single demo may be given as (t, samples) or (t, samples, first,
+// second), its derivatives estimated where absent. Demo is {t, samples,
+// optional first derivative, optional second derivative}.
+template <class System, class Demo, class Samples, class Derivatives>
+struct SampleFit {
+  void fit(const std::vector<Demo>& demos, const FitOptions& options) {
+    System& system = static_cast<System&>(*this);
+    const typename System::Plan plan = system.plan_fit(demos, options);
+    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
+    Eigen::MatrixXd weights = learn_forcing(system.basis(), plan.targets, options, scaled);
+    system.finish_fit(demos, plan, std::move(weights), scaled, options);
+  }
+  void fit(const Eigen::VectorXd& t, const Samples& samples, const FitOptions& options = FitOptions{}) {
+    fit(std::vector<Demo>{Demo{t, samples, std::nullopt, std::nullopt}}, options);
+  }
+  void fit(const Eigen::VectorXd& t, const Samples& samples, const Derivatives& first, const Derivatives& second,
+           const FitOptions& options = FitOptions{}) {
+    fit(std::vector<Demo>{Demo{t, samples, first, second}}, options);
+  }
+};
 
 }  // namespace qdmp

@@ -277,7 +277,6 @@ class OrientationSystem
       public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack>,
       public OrientationDistanceRate {
  public:
-  using SampleFit::fit;
   // The integrated state [p, v, u_g] (above).
   static constexpr int kStateSize = 9;
   static Eigen::Index state_size() { return kStateSize; }
@@ -292,13 +291,14 @@ class OrientationSystem
     model_.n_kernels = n_kernels;
   }
 
-  // Learns the forcing term from one demo or several. Each demo: t (N), q
-  // (N, 4) unit quaternions [w, x, y, z] (normalised and made sign-continuous
-  // here); omega, domega base-frame (N, 3), or absent to estimate them
-  // (demo_samples.hpp: angular_velocity, then gradient for domega). With
-  // several demos (different starts, goals, durations) one forcing term is
-  // fitted to all, each in its own normalised space (learning.hpp); the
-  // model's start, goal, duration and initial velocity are the first demo's.
+  // fit() (SampleFit, learning.hpp) learns the forcing term from one demo or
+  // several. Each demo: t (N), q (N, 4) unit quaternions [w, x, y, z]
+  // (normalised and made sign-continuous here); omega, domega base-frame
+  // (N, 3), or absent to estimate them (demo_samples.hpp: angular_velocity,
+  // then gradient for domega). With several demos (different starts, goals,
+  // durations) one forcing term is fitted to all, each in its own normalised
+  // space (learning.hpp); the model's start, goal, duration and initial
+  // velocity are the first demo's.
   //
   // The error formulation follows motions that turn more than once relative
   // to the goal: e_Q is unwrapped past 2 pi along the demo (backwards from
@@ -307,12 +307,9 @@ class OrientationSystem
   // its samples instead (kTurnShellBand). Ude's (8) acts on the principal
   // 2 log(Qg conj(Q)), which jumps at |e_Q| = 2 pi: a demo that reaches a full
   // turn is refused.
-  void fit(const std::vector<OrientationDemo>& demos, const FitOptions& options) {
-    const Plan plan = plan_fit(demos, options);
-    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
-    Eigen::MatrixXd weights = learn_forcing(basis_, plan.targets, options, scaled);
-    finish_fit(demos, plan, std::move(weights), scaled, options);
-  }
+  //
+  // Its two halves: the demos checked and their forcing targets; then the
+  // model from the weights learnt from them (and Ude's check of its own run).
 
   // Where a demo starts and ends (the model of a single-demo fit).
   struct DemoStart {
@@ -320,11 +317,6 @@ class OrientationSystem
     Quat q0, goal;
     Vec3 e0, path_turn, omega0;
   };
-
-  // fit() in two halves, for a product that learns its parts' weights
-  // together (CartesianSystem::fit): the demos checked and their forcing
-  // targets; then the model from the weights learnt from them (and Ude's
-  // check of its own run).
   struct Plan {
     std::vector<ForcingTargets> targets;
     std::vector<DemoStart> starts;

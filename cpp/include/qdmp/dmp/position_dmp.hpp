@@ -160,7 +160,6 @@ class PositionSystem
       public SampleFit<PositionSystem, PositionDemo, RowMatrix, RowMatrix>,
       public PositionDistance<PositionSystem> {
  public:
-  using SampleFit::fit;
   // The integrated state: [y, z = tau dy/dt, g], D each; the goal g moves
   // under the goal filter.
   static constexpr int kStateSize = Eigen::Dynamic;
@@ -174,22 +173,14 @@ class PositionSystem
     model_.n_kernels = n_kernels;
   }
 
-  // Learns the forcing term (5) from one demo or several. Each demo: t (N),
-  // y (N, D); yd, ydd (N, D), estimated with `gradient` (demo_samples.hpp)
-  // when absent. With several demos (different starts, goals, durations) one
-  // forcing term is fitted to all, each in its own normalised space
-  // (learning.hpp); the model's start, goal, duration and initial velocity
-  // are the first demo's.
-  void fit(const std::vector<PositionDemo>& demos, const FitOptions& options) {
-    const Plan plan = plan_fit(demos, options);
-    Eigen::Matrix<bool, Eigen::Dynamic, 1> scaled;
-    Eigen::MatrixXd weights = learn_forcing(basis_, plan.targets, options, scaled);
-    finish_fit(demos, plan, std::move(weights), scaled);
-  }
-
-  // fit() in two halves, for a product that learns its parts' weights
-  // together (CartesianSystem::fit): the demos checked and their forcing
-  // targets; then the model from the weights learnt from them.
+  // fit() (SampleFit, learning.hpp) learns the forcing term (5) from one
+  // demo or several. Each demo: t (N), y (N, D); yd, ydd (N, D), estimated
+  // with `gradient` (demo_samples.hpp) when absent. With several demos
+  // (different starts, goals, durations) one forcing term is fitted to all,
+  // each in its own normalised space (learning.hpp); the model's start, goal,
+  // duration and initial velocity are the first demo's. Its two halves: the
+  // demos checked and their forcing targets; then the model from the weights
+  // learnt from them.
   struct Plan {
     std::vector<ForcingTargets> targets;
     Eigen::VectorXd yd0;  // the first demo's first velocity
@@ -211,7 +202,7 @@ class PositionSystem
     return plan;
   }
   void finish_fit(const std::vector<PositionDemo>& demos, const Plan& plan, Eigen::MatrixXd weights,
-                  const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled) {
+                  const Eigen::Matrix<bool, Eigen::Dynamic, 1>& scaled, const FitOptions&) {
     PositionModel m = model_;
     m.weights = std::move(weights);
     m.scaled = scaled;
