@@ -64,6 +64,22 @@ TEST(ErrorNear, IsThePrincipalErrorBitForBitWhereThatIsNearest) {
   }
 }
 
+// The lifts s n, s = a + 4 pi m, are 4 pi apart on their line: the principal
+// one (m = 0) up to 2 pi from it on either side of a, the next one past.
+TEST(ErrorNear, TakesTheNextLiftJustPastHalfwayBetweenTwo) {
+  const Quat goal = axis_angle(0.7, Vec3(0.3, 0.1, 1));
+  const Quat q = quat::mul(axis_angle(2.1, Vec3(1, -1, 2)), goal);
+  const Vec3 p = quat::error(goal, q);
+  const double a = p.norm();
+  const Vec3 n = p / a;
+  for (double side : {1.0, -1.0}) {
+    SCOPED_TRACE(side);
+    const Vec3 short_of_half = (a + side * (2.0 * kPi - 1e-6)) * n, past_half = (a + side * (2.0 * kPi + 1e-6)) * n;
+    EXPECT_TRUE((quat::error_near(goal, q, short_of_half).array() == p.array()).all());
+    EXPECT_MATRIX_NEAR(quat::error_near(goal, q, past_half), Vec3((a + side * 4.0 * kPi) * n), 1e-12);
+  }
+}
+
 TEST(ErrorNear, WholeTurnsWhereTheAxisIsUndefined) {
   const Vec3 n = Vec3(1, -2, 0.5).normalized();
   const Quat goal = axis_angle(0.7, Vec3(0.3, 0.1, 1));
