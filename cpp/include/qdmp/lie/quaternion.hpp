@@ -271,6 +271,13 @@ struct ErrorLifts {
     axis_defined = r.sine * r.sine >= kUndefinedAxis * kUndefinedAxis * r.norm2;
     n = axis_defined ? Vec3(r.q.tail<3>() / r.sine) : Vec3(reference / reference.norm());
   }
+  // The lift nearest s n on the lifts' line: the principal error where
+  // |s - a| < 2 pi (checked before round's libm call: every stage of the goal
+  // filter asks, and the principal error is the answer at every step of a run).
+  Vec3 nearest(double s) const {
+    const double m = (s - a) / (4.0 * kPi);
+    return at(std::abs(m) < 0.5 ? 0.0 : std::round(m));
+  }
   // The lift a + 4 pi m; the principal error itself (bit for bit) for m = 0.
   Vec3 at(double m) const {
     if (m == 0.0 && (axis_defined || a < kPi)) return principal;
@@ -286,9 +293,7 @@ struct ErrorLifts {
 inline Vec3 error_near(const Quat& goal, const Quat& q, const Vec3& reference) {
   if (reference.squaredNorm() == 0.0) return error(goal, q);
   const detail::ErrorLifts lifts(goal, q, reference);
-  const double turns = (lifts.n.dot(reference) - lifts.a) / (4.0 * kPi);
-  // The principal error where it is the nearest (|turns| < 1/2), without round's call: every stage of the goal filter asks.
-  return lifts.at(std::abs(turns) < 0.5 ? 0.0 : std::round(turns));
+  return lifts.nearest(lifts.n.dot(reference));
 }
 
 // The lift of Q's error with the whole turns of `reference`: on the lifts'
@@ -301,8 +306,7 @@ inline Vec3 error_with_turns(const Quat& goal, const Quat& q, const Vec3& refere
   const double ref_norm = reference.norm();
   if (ref_norm == 0.0) return error(goal, q);
   const detail::ErrorLifts lifts(goal, q, reference);
-  const double target = lifts.n.dot(reference) >= 0.0 ? ref_norm : -ref_norm;
-  return lifts.at(std::round((target - lifts.a) / (4.0 * kPi)));
+  return lifts.nearest(lifts.n.dot(reference) >= 0.0 ? ref_norm : -ref_norm);
 }
 
 // A new motion's goal and start error, from q to a goal given as a rotation
