@@ -166,9 +166,9 @@ TEST(Quaternion, ExpDerivativeSeriesAreTheirCoefficientsToRounding) {
 
 // omega_map_gain, the k of J_r^-1 = I + 1/2 [e]x + k [e]x^2, against k =
 // 1/u - cot(t/2) / (2 t) in 40-digit arithmetic at hand-picked u = t^2: 0,
-// near 0, both sides of the switches from its short series to its long one
-// (1e-4) and to its closed form (1), and the closed form beyond, up to near
-// the pole at 4 pi^2.
+// near 0, a chart's step (about 1e-4), both sides of the switch from its
+// series to its closed form (1), and the closed form beyond, up to near the
+// pole at 4 pi^2.
 TEST(Quaternion, OmegaMapGainIsKToRounding) {
   const struct {
     double u, k;
@@ -236,6 +236,55 @@ TEST(Quaternion, ChartRateIsTheLeftJacobianInverse) {
       EXPECT_MATRIX_NEAR(recentred, q, 1e-15);
       EXPECT_TRUE((quat::chart_point(recentred, Vec3::Zero()).array() == recentred.array()).all());
     }
+  }
+}
+
+// Ude's chart: for Q(t) = c(p(t)) * Q0 turning with base-frame omega,
+// dp/dt = cayley_rate(p, omega); checked against finite differences of the
+// coordinates of Q(t), at p from 0 to a turn near pi (|p| = 2 tan(theta / 2)
+// up to 2e3) and at the fixtures' bases.
+TEST(Quaternion, CayleyRateMovesThePointWithOmega) {
+  std::mt19937 rng(12);
+  for (double angle : {0.0, 1e-9, 1e-3, 0.3, 1.5, 3.0, kPi - 2e-3}) {
+    for (const auto& fixture : fixtures(4)) {
+      const Vec3 axis = test::random_vector(rng).normalized(), omega = test::random_vector(rng);
+      const Vec3 p = 2.0 * std::tan(0.5 * angle) * axis;
+      const Quat& base = fixture.q;
+      const Quat q = quat::cayley_point(base, p);
+      EXPECT_NEAR(q.norm(), 1.0, 1e-15);
+      // The point is the rotation by angle about axis, with w >= 0.
+      EXPECT_MATRIX_NEAR(quat::mul(q, quat::conj(base)), quat::exp(0.5 * angle * axis), 1e-15)
+          << "angle " << angle << ", base " << fixture.name;
+      // dp/dt against central differences of the chart's coordinates of the
+      // true motion exp(t omega / 2) * Q, 2 vec(c) / w(c) for c = Q(t) conj(base).
+      const auto chart_of = [&](double t) {
+        const Quat c = quat::mul(quat::mul(quat::exp(0.5 * t * omega), q), quat::conj(base));
+        return Vec3(2.0 * quat::vec(c) / c[0]);
+      };
+      const double h = 1e-6 / ((1.0 + p.norm()) * omega.norm());
+      const Vec3 dp = quat::cayley_rate(p, omega);
+      EXPECT_MATRIX_NEAR((chart_of(h) - chart_of(-h)) / (2 * h), dp, 1e-6 * dp.norm())
+          << "angle " << angle << ", base " << fixture.name;
+    }
+  }
+  // At p = 0 the point is the base, bit for bit, and the rate is omega.
+  for (const auto& fixture : fixtures(4))
+    EXPECT_TRUE((quat::cayley_point(fixture.q, Vec3::Zero()).array() == fixture.q.array()).all()) << fixture.name;
+  const Vec3 omega(0.3, -2.0, 1.1);
+  EXPECT_TRUE((quat::cayley_rate(Vec3::Zero(), omega).array() == omega.array()).all());
+}
+
+// cayley_ratio(|u|^2) u is the Cayley point of the rotation vector u: the
+// turn exp(u / 2), on both sides of the series' switch at |u| = 0.02.
+TEST(Quaternion, CayleyRatioGivesTheTurnOfARotationVector) {
+  const Vec3 axis = Vec3(0.3, -0.8, 0.5).normalized();
+  for (double t : {0.0, 1e-8, 1e-4, 0.0199999, 0.02, 0.0200001, 0.5, 2.0, 3.1}) {
+    const Vec3 u = t * axis;
+    const Quat expected = quat::exp(0.5 * u);
+    EXPECT_MATRIX_NEAR(quat::cayley_point(quat::identity(), quat::cayley_ratio(t * t) * u), expected, 2e-16 / (std::cos(0.5 * t)))
+        << "|u| = " << t;
+    const double closed = t > 0.0 ? std::tan(0.5 * t) / (0.5 * t) : 1.0;
+    EXPECT_NEAR(quat::cayley_ratio(t * t), closed, 2.5e-16 * closed) << "|u| = " << t;
   }
 }
 

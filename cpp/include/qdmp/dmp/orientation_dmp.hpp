@@ -164,8 +164,8 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
 
 // The integrated state of an orientation run is a vector [p, v, u_g]: the
 // transformation system's (p, v), and the goal's chart u_g. The error
-// formulation: p = e_Q, v = z. Ude's: p = u, Q in the chart of the step's
-// start, Q = exp(u / 2) * base, v = eta = tau omega. The goal is
+// formulation: p = e_Q, v = z. Ude's: p = u, Q in the Cayley chart of the
+// step's start, Q = quat::cayley_point(base, u), v = eta = tau omega. The goal is
 // exp(u_g / 2) * goal_base (it moves under the goal filter (25)). The charts'
 // bases are the system's, re-centred after each step (OrientationSystem::project).
 
@@ -220,15 +220,17 @@ struct OrientationDistanceRate {
 };
 
 // Ude's formulation (8): tau d eta/dt = alpha_z (beta_z 2 log(Qg conj(Q)) - eta) + push,
-// omega = (eta + e_c) / tau, Q = exp(u / 2) * base in the chart of the step's start.
-// Qg conj(Q) = goal_in_base exp(-u / 2), goal_in_base = Qg conj(base).
+// omega = (eta + e_c) / tau, Q = c(u) * base in the Cayley chart of the step's
+// start. Qg conj(Q) = goal_in_base conj(c(u)), goal_in_base = Qg conj(base),
+// where log takes [1, -u / 2] for conj(c(u)): it depends on its argument's
+// direction only.
 struct UdeEquations {
-  static Quat orientation(const Vec3& u, const Quat& base) { return quat::chart_point(base, u); }
+  static Quat orientation(const Vec3& u, const Quat& base) { return quat::cayley_point(base, u); }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
   EIGEN_ALWAYS_INLINE static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
     const Quat& d = t.goal_in_base;
-    const Vec3 e = 2.0 * quat::log(quat::is_zero(u) ? d : Quat(quat::mul(d, quat::exp(-0.5 * u))));
+    const Vec3 e = 2.0 * quat::log(quat::is_zero(u) ? d : Quat(quat::mul(d, Quat(1.0, -0.5 * u[0], -0.5 * u[1], -0.5 * u[2]))));
     out.template segment<3>(3) = (t.pull * (t.beta_z * e - eta) + t.push) * t.inv_tau;  // (8)
     omega = eta;
     if (t.e_c) omega += *t.e_c;
@@ -237,10 +239,7 @@ struct UdeEquations {
       omega += t.coupling_gain * robot_error(*t.q_robot, q);
     }
     omega *= t.inv_tau;
-    if (quat::is_zero(u))
-      out.template head<3>() = omega;
-    else
-      out.template head<3>() = quat::left_jacobian_inverse(u, omega);
+    out.template head<3>() = quat::is_zero(u) ? omega : quat::cayley_rate(u, omega);
   }
   // How u follows a goal turning with omega_g: not at all (Q is integrated itself).
   template <class Out>
@@ -602,10 +601,12 @@ class OrientationSystem
   }
 
   // Semi-implicit Euler's kick (integrator.hpp): tau dp/dt = v + c, so p
-  // moves with the v reached after h.
+  // moves with the v reached after h. Ude's step from u = 0 then turns Q by
+  // exp(h omega / 2), the paper's (33): u takes that turn's Cayley coordinates.
   template <class Tangent>
-  static void kick(Tangent&& v, double h, double tau) {
+  void kick(Tangent&& v, double h, double tau) const {
     v.template head<3>() += (h / tau) * v.template segment<3>(3);
+    if (ude()) v.template head<3>() *= quat::cayley_ratio(h * h * v.template head<3>().squaredNorm());
   }
 
   // After a step: the charts re-centred; the goal filter's S_g and start

@@ -582,11 +582,8 @@ constexpr double kGainSeries[10] = {1.0 / 12.0,
 // The gain k = 1/t^2 - cot(t/2) / (2 t) of J_r^-1 below, t = |e|, as a
 // function of u = t^2: its series below u = 1 (the closed form cancels
 // there; the series' truncation is below 1e-16 of k), the closed form
-// beyond. Below u = 1e-4 (a chart's step, Ude's every stage) the series'
-// first three terms, past which its truncation is below 1e-17 of k. Not
-// finite on a shell t = 2 pi k, k >= 1.
+// beyond. Not finite on a shell t = 2 pi k, k >= 1.
 inline double omega_map_gain(double u) {
-  if (u < 1e-4) return detail::kGainSeries[0] + u * (detail::kGainSeries[1] + u * detail::kGainSeries[2]);
   if (u < 1.0) {
     double k = detail::kGainSeries[9];
     for (int n = 8; n >= 0; --n) k = k * u + detail::kGainSeries[n];
@@ -619,13 +616,41 @@ inline Vec3 edot_at(const Vec3& e, const Vec3& omega) {
 // e_Q = 2 log(Qg conj(Q)) for a goal turning with v (Q fixed).
 inline Vec3 left_jacobian_inverse(const Vec3& e, const Vec3& v) { return -edot_at(-e, v); }
 
-// The unit quaternion at u in the chart of a base: Q = exp(u / 2) * base, u
-// a base-frame rotation vector. The integrator moves u by vector addition
-// (du/dt = left_jacobian_inverse(u, omega)) and re-centres the chart after
-// each step (base = renormalized(chart_point(base, u)), u = 0): Runge-Kutta
-// in the chart of the step's start (Munthe-Kaas), which keeps |Q| = 1 and the
-// method's order. At u = 0 (a chart just re-centred) it is the base itself.
+// The unit quaternion at u in the exponential chart of a base: Q = exp(u / 2)
+// * base, u a base-frame rotation vector: the chart of a goal (or anchor)
+// that turns about a fixed axis, whose chart rate is its angular velocity
+// itself. The integrator moves u by vector addition and re-centres the chart
+// after each step. At u = 0 (a chart just re-centred) it is the base itself.
 inline Quat chart_point(const Quat& base, const Vec3& u) { return is_zero(u) ? base : Quat(mul(exp(0.5 * u), base)); }
+
+// The unit quaternion at p in the Cayley chart of a base: Q = c(p) * base,
+// c(p) = [1, p / 2] / |[1, p / 2]|, p = 2 tan(theta / 2) n for a base-frame
+// rotation by theta about n (p = u + O(|u|^3) of its rotation vector u). Ude's
+// Q is integrated in the Cayley chart of the step's start (cayley_rate),
+// re-centred after each step: Runge-Kutta in a chart keeps |Q| = 1 and the
+// method's order, and this chart costs neither a sine nor a series, its rate
+// no gain. It covers theta < pi, a step turning Q by less than half a turn;
+// at p = 0 it is the base itself, exactly.
+inline Quat cayley_point(const Quat& base, const Vec3& p) {
+  const Quat c(1.0, 0.5 * p[0], 0.5 * p[1], 0.5 * p[2]);
+  return mul(c / std::sqrt(1.0 + 0.25 * p.squaredNorm()), base);
+}
+
+// dp/dt of Q = cayley_point(base, p) turning with base-frame omega, the base
+// held (dQ/dt = 1/2 omega * Q): omega + 1/2 omega x p + 1/4 (omega . p) p.
+inline Vec3 cayley_rate(const Vec3& p, const Vec3& omega) {
+  return omega + 0.5 * omega.cross(p) + (0.25 * omega.dot(p)) * p;
+}
+
+// The Cayley coordinates p of the rotation vector u (|u| < pi) are
+// cayley_ratio(|u|^2) u: cayley_point(base, p) = exp(u / 2) * base for the
+// ratio tan(t / 2) / (t / 2), t = |u|. Below t = detail::kSeriesAngle from
+// four terms of its series in r = t^2, past which the truncation is below 1e-17.
+inline double cayley_ratio(double r) {
+  if (r < detail::kSeriesAngle * detail::kSeriesAngle) return 1.0 + r * (1.0 / 12.0 + r * (1.0 / 120.0 + r * (17.0 / 20160.0)));
+  const double half = 0.5 * std::sqrt(r);
+  return std::tan(half) / half;
+}
 
 namespace detail {
 // J_r^-1's gain k = omega_map_gain(|e|^2) from exp's coefficients at e / 2:
