@@ -141,14 +141,28 @@ def test_models_print_their_fields(small_demo):
 
 @pytest.mark.parametrize("kind", ["position", "orientation", "cartesian"])
 def test_files_of_format_version_4_load_and_roll_out_as_they_did(kind):
-    """Written before files recorded their writer (format 4); rolled out at 10 ms when written."""
+    """Written before files recorded their writer (format 4); rolled out at 10 ms when written.
+
+    The orientation file is Ude's formulation with Runge-Kutta, whose Q is now
+    integrated in the Cayley chart of the step's start rather than the
+    exponential one (docs/conventions.md, Integration): a scheme of the same
+    order whose 10 ms error differs. That moves its rollout by 2.5e-9 rad, a
+    fifth of the scheme's own error at that step (1.08e-8 rad against a 0.1 ms
+    rollout when written, 1.16e-8 now): it is compared with the written one to
+    1e-8 (a misread field would move it by far more), and its error against a
+    0.1 ms rollout with the written one's. The other files, to 1e-12."""
     data = os.path.join(os.path.dirname(__file__), "..", "data", "format_v4")
     dmp = qdmp.load(os.path.join(data, f"{kind}.json"))
     expected = np.load(os.path.join(data, "rollouts.npz"))
     tr = dmp.rollout(dt=0.01)
     if kind != "orientation":
         assert np.abs(tr.y - expected[kind[0] + "_y"]).max() <= 1e-12
-    if kind != "position":
-        assert np.abs(tr.q - expected[kind[0] + "_q"]).max() <= 1e-12
+    if kind == "cartesian":
+        assert np.abs(tr.q - expected["c_q"]).max() <= 1e-12
+    if kind == "orientation":
+        assert dmp.formulation == "ude" and dmp.integrator == "rk4"
+        reference = dmp.rollout(dt=1e-4).q[::100]
+        assert np.abs(tr.q - expected["o_q"]).max() <= 1e-8
+        assert np.abs(tr.q - reference).max() <= 1.2 * np.abs(expected["o_q"] - reference).max()
     assert qdmp.io.to_dict(dmp)["version"] == qdmp.FORMAT_VERSION and "writer" not in json.load(
         open(os.path.join(data, f"{kind}.json"), encoding="utf-8"))
