@@ -12,6 +12,7 @@
 //   void project(State& s)        after each step: the charts re-centred
 //   void kick(State& v, double h) semi-implicit Euler only: the position-like
 //                                 rates take the velocity-like rates' change over h
+//                                 (and a chart's rate the step's turn in that chart)
 #pragma once
 
 #include <cmath>
