@@ -225,7 +225,8 @@ struct OrientationDistanceRate {
 // where log takes [1, -u / 2] for conj(c(u)): it depends on its argument's
 // direction only.
 struct UdeEquations {
-  static Quat orientation(const Vec3& u, const Quat& base) { return quat::cayley_point(base, u); }
+  // At u = 0 (a chart just re-centred: the sample, Euler's every stage) Q is the base.
+  static Quat orientation(const Vec3& u, const Quat& base) { return quat::is_zero(u) ? base : quat::cayley_point(base, u); }
   // Writes du/dt, d eta/dt and omega.
   template <class Out>
   EIGEN_ALWAYS_INLINE static void derivative(const Vec3& u, const Vec3& eta, const OrientationTerms& t, Out& out, Vec3& omega) {
@@ -619,7 +620,7 @@ class OrientationSystem
     else if (goal_moves())
       follow_goal(s);
     if (ude()) {
-      base_ = quat::renormalized(UdeEquations::orientation(s.template head<3>(), base_));
+      base_ = quat::renormalized(quat::cayley_point(base_, s.template head<3>()));
       s.template head<3>().setZero();
       rebase();
     }
