@@ -150,7 +150,8 @@ def test_files_of_format_version_4_load_and_roll_out_as_they_did(kind):
     fifth of the scheme's own error at that step (1.08e-8 rad against a 0.1 ms
     rollout when written, 1.16e-8 now): it is compared with the written one to
     1e-8 (a misread field would move it by far more), and its error against a
-    0.1 ms rollout with the written one's. The other files, to 1e-12."""
+    0.1 ms rollout may exceed the written one's by a fifth at most. The other
+    files, to 1e-12."""
     data = os.path.join(os.path.dirname(__file__), "..", "data", "format_v4")
     dmp = qdmp.load(os.path.join(data, f"{kind}.json"))
     expected = np.load(os.path.join(data, "rollouts.npz"))
