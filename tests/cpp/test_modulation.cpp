@@ -32,6 +32,21 @@ SimRun simulate_for(OrientationDMP& dmp, double duration, const TrapezoidalDistu
   return r;
 }
 
+// A DMP fitted to the embedded demo, reset, with the stop of (26) or (27)
+// at `gain` (Stop::None: unmodulated).
+OrientationDMP stopping_dmp(Formulation f, Stop stop, double gain, Integrator integrator = Integrator::RungeKutta4) {
+  const Demo demo = kinesthetic_demo();
+  OrientationDMP dmp(60, Gains{}, f);
+  dmp.fit(demo.t, demo.q);
+  dmp.set_integrator(integrator);
+  Modulation m;
+  m.stop = stop;
+  m.stop_gain = gain;
+  dmp.set_modulation(m);
+  dmp.reset();
+  return dmp;
+}
+
 }  // namespace
 
 TEST(Modulation, Fig6GoalScalesEachErrorComponent) {
@@ -81,14 +96,7 @@ TEST(Modulation, FilteredGoalSwitchReachesTheGoalWithContinuousOmega) {
 }
 
 TEST(Modulation, TauAdaptationWaitsUnderDisturbanceThenCompletes) {
-  const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(60, Gains{}, Formulation::Error);
-  dmp.fit(demo.t, demo.q);
-  Modulation m;
-  m.stop = Stop::Tau;
-  m.stop_gain = 100.0;
-  dmp.set_modulation(m);
-  dmp.reset();
+  OrientationDMP dmp = stopping_dmp(Formulation::Error, Stop::Tau, 100.0);
   const SimRun r = simulate_for(dmp, 8.0, TrapezoidalDisturbance{});
   const double tau_max = r.tau.maxCoeff();
   std::printf("tau adaptation: tau_max = %.2f\n", tau_max);
@@ -104,19 +112,45 @@ TEST(Modulation, TauAdaptationWaitsUnderDisturbanceThenCompletes) {
 }
 
 TEST(Modulation, PhaseStoppingSlowsOnlyThePhase) {
-  const Demo demo = kinesthetic_demo();
-  OrientationDMP dmp(60, Gains{}, Formulation::Error);
-  dmp.fit(demo.t, demo.q);
-  dmp.reset();
-  const SimRun free_run = simulate_for(dmp, 1.0, TrapezoidalDisturbance{});
-  Modulation m;
-  m.stop = Stop::Phase;
-  m.stop_gain = 100.0;
-  dmp.set_modulation(m);
-  dmp.reset();
-  const SimRun stopped = simulate_for(dmp, 1.0, TrapezoidalDisturbance{});
-  EXPECT_GT(stopped.x[900], 5.0 * free_run.x[900]);
-  EXPECT_DOUBLE_EQ(stopped.tau.maxCoeff(), dmp.model().tau);
+  // With either scheme: semi-implicit Euler's step starts from the phase's
+  // rate at the last sample, which Runge-Kutta's does not read.
+  for (Formulation f : {Formulation::Error, Formulation::Ude})
+    for (Integrator integrator : {Integrator::RungeKutta4, Integrator::SemiImplicitEuler}) {
+      SCOPED_TRACE(std::string(formulation_name(f)) + (integrator == Integrator::RungeKutta4 ? ", rk4" : ", euler"));
+      OrientationDMP free_dmp = stopping_dmp(f, Stop::None, 0.0, integrator);
+      OrientationDMP dmp = stopping_dmp(f, Stop::Phase, 100.0, integrator);
+      const SimRun free_run = simulate_for(free_dmp, 1.0, TrapezoidalDisturbance{});
+      const SimRun stopped = simulate_for(dmp, 1.0, TrapezoidalDisturbance{});
+      EXPECT_GT(stopped.x[900], 5.0 * free_run.x[900]);
+      EXPECT_DOUBLE_EQ(stopped.tau.maxCoeff(), dmp.model().tau);
+    }
+}
+
+TEST(Modulation, TheStagesDistanceIsTheRobotsTurnFromTheDmp) {
+  // Within a step whose goal holds still the error formulation takes the
+  // distance of (26), (27) from the step's Q_robot conj(Qg): it is
+  // |2 log(Q_robot conj(Q))| at every state, also after a goal switched at
+  // once and after the goal filter has brought the goal to its target.
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    SCOPED_TRACE(formulation_name(f));
+    OrientationDMP dmp = stopping_dmp(f, Stop::Tau, 20.0);
+    const Modulation m = dmp.modulation();
+    const Quat goal = quat::mul(quat::exp(Vec3(0.0, 0.15, 0.0)), dmp.model().goal);
+    double worst = 0.0;
+    for (int k = 1; k <= 1500; ++k) {
+      if (k == 300) dmp.set_goal(goal);
+      if (k == 600) dmp.set_goal(dmp.model().goal, 200.0);  // its filter ends within the run
+      const Quat q_robot = quat::mul(quat::exp(Vec3(0.1 * std::sin(0.01 * k), 0.05, -0.02)), dmp.sample().q);
+      OrientationInput in;
+      in.q_robot = &q_robot;
+      dmp.step(1e-3, in);
+      const double expected = robot_distance2(q_robot, dmp.system().orientation(dmp.state()));
+      const double taken = dmp.system().distance2(dmp.state(), in, m);
+      worst = std::max(worst, std::abs(taken - expected) / expected);
+    }
+    EXPECT_FALSE(dmp.system().goal_moves());
+    EXPECT_LT(worst, 1e-13);
+  }
 }
 
 TEST(Modulation, SpatialCouplingPullsTheDmpTowardTheRobot) {

@@ -42,6 +42,15 @@ TEST(Quaternion, ProductIdentityConjugateAndAssociativity) {
   }
 }
 
+TEST(Quaternion, LeftProductMatrixMultipliesFromTheLeft) {
+  for (const auto& [name_a, a] : fixtures())
+    for (const auto& [name_b, b] : fixtures()) {
+      SCOPED_TRACE(name_a + " * " + name_b);
+      EXPECT_MATRIX_NEAR(Quat(quat::left_product_matrix(a) * b), quat::mul(a, b), 1e-15);
+      EXPECT_MATRIX_NEAR(Quat(quat::left_product_matrix(1.009 * a) * b), quat::mul(1.009 * a, b), 1e-15);
+    }
+}
+
 TEST(Quaternion, ProductMatchesHamiltonConvention) {
   // i * j = k with [w, x, y, z] order.
   EXPECT_MATRIX_NEAR(quat::mul(Quat(0, 1, 0, 0), Quat(0, 0, 1, 0)), Quat(0, 0, 0, 1), 0.0);

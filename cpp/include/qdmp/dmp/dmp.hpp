@@ -11,6 +11,7 @@
 //   start(start, tau, s)          begin a run in s (all checks before any change)
 //   set_goal(goal, filter_gain, s)   at once (0) or through the goal filter (25)
 //   check(input)                  throws InvalidArgument on a bad input
+//   prepare(input)                once a step, after check: what its stages share of the input
 //   derivative(s, x, timing, modulation, input, out)   ds/dt at phase x, the stage's
 //                                 tau and phase rate
 //   project(s)                    after each step (integrator.hpp)
@@ -271,6 +272,7 @@ class DMP {
     system_.require_trained();
     require_positive(dt, "dt");
     system_.check(in);
+    system_.prepare(in);
     if (diverged_) diverged();
     integrate_over(dt, in);
     clock_.advance(dt);
@@ -396,8 +398,10 @@ class DMP {
   // The flow's derivative at s with the inputs `in`: the stage's timing from
   // the robot-to-DMP distance at s under phase stopping or tau adaptation,
   // then the system's derivative at the stage's phase and d log x / dt.
+  // kForSample: at a step's end, for its sample (evaluate).
+  template <bool kForSample = false>
   void derivative(const State& s, const Input& in, State& out) {
-    timing_ = modulation_.stop == Stop::None
+    timing_ = modulation_.stop == Stop::None || (kForSample && !phase_rate_read())
                   ? plain_timing_
                   : modulated_timing(modulation_, system_.alpha_x(), tau_, system_.distance2(system_part(s), in, modulation_));
     const double x = phase_of(s[s.size() - 1]);
@@ -483,8 +487,18 @@ class DMP {
     }
   }
 
+  // Whether the phase's rate at the sample is read: under phase stopping (26)
+  // the distance sets only that rate, which no sample shows, but semi-implicit
+  // Euler's next step starts from it, and a moving goal may take its pace
+  // from it (a sweep); Runge-Kutta's next step starts from its own inputs
+  // (rate_held_). (Euler chosen in the middle of a run starts, as after
+  // reset(), from the phase's rate without the robot.)
+  bool phase_rate_read() const {
+    return modulation_.stop != Stop::Phase || integrator_ == Integrator::SemiImplicitEuler || system_.goal_moves();
+  }
+
   void evaluate(const Input& in) {
-    derivative(state_, in, rate_);
+    derivative<true>(state_, in, rate_);
     double tau_change = 0.0;
     // Under the limits the velocities (...) / tau lose tau' / tau of themselves (as under (27)).
     if (limited_) tau_change = limits_tau_change(in);

@@ -454,6 +454,7 @@ class OrientationSystem
     velocity_ = ude() ? omega0 : Vec3(z / tau);
     base_ = q0;
     goal_base_ = goal_base;
+    robot_product_on_ = false;  // of the last run's goal, until the next step's prepare()
     rebase();
     s.setZero();
     if (ude()) {
@@ -541,6 +542,14 @@ class OrientationSystem
   }
 
   void check(const OrientationInput& in) const { check_orientation_input(in); }
+  // Once a step, after check(in): in the error formulation, a step that
+  // starts with its goal still keeps it still, and the distance of (26), (27)
+  // takes Q_robot conj(Qg) at each of its stages (distance2).
+  void prepare(const OrientationInput& in) {
+    if (!in.q_robot) return;  // distance2 is 0
+    robot_product_on_ = !ude() && !goal_moves();
+    if (robot_product_on_) robot_from_goal_ = quat::left_product_matrix(quat::mul(*in.q_robot, quat::conj(goal_base_)));
+  }
 
   // A new goal: at once (filter_gain == 0), or through the goal filter (25);
   // moved to the hemisphere of the run's goal unless the run's align_goal is
@@ -560,6 +569,7 @@ class OrientationSystem
     if (align_goal_) goal = quat::same_hemisphere(goal, goal_base_);
     if (!cones_.empty()) cones_.check_goal(goal);
     if (sweeping_) end_sweep(s);
+    robot_product_on_ = false;  // of the old goal, until the next step's prepare()
     goal_target_ = goal;
     cones_.aim(goal);
     const double progress = progress_of(last_x_);
@@ -708,11 +718,20 @@ class OrientationSystem
     return tau_for_velocity(omega.norm(), tau, limits.max_angular_velocity);
   }
 
-  // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation.
+  // |2 log(Q_robot conj(Q))|^2 at s, 0 without a robot orientation; within
+  // a step that prepare() found with its goal still, from that step's
+  // Q_robot conj(Qg).
   template <class State>
-  double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
+  EIGEN_ALWAYS_INLINE double distance2(const State& s, const OrientationInput& in, const Modulation&) const {
     if (!in.q_robot) return 0.0;
+    if (robot_product_on_) return distance2_from_goal(s.template head<3>());
     return robot_distance2(*in.q_robot, orientation(s));
+  }
+  // Q_robot conj(Q) = Q_robot conj(Qg) exp(e_Q / 2) by (15): one product a
+  // stage. Out of line, as the stage's other calls.
+  EIGEN_DONT_INLINE double distance2_from_goal(const Vec3& e) const {
+    const double angle = quat::rotation_angle(Quat(robot_from_goal_ * quat::exp(0.5 * e)));
+    return angle * angle;
   }
 
   template <class State>
@@ -1125,6 +1144,9 @@ class OrientationSystem
   // The bases of the state's charts (Ude's Q, and the goal), re-centred after each step.
   Quat base_ = quat::identity(), goal_base_ = quat::identity();
   Quat goal_in_base_ = quat::identity();  // Ude's goal_base conj(base) (UdeEquations)
+  // L(Q_robot conj(goal_base)) of the step, if robot_product_on_ (prepare).
+  Eigen::Matrix4d robot_from_goal_ = Eigen::Matrix4d::Identity();
+  bool robot_product_on_ = false;
   double filter_gain_ = 0.0;
   Vec3 goal_offset_ = Vec3::Zero();  // the goal filter's turn left from goal_base: 2 log(Qg_new conj(goal_base))
   // The sweep of the run's goal (start(), set_goal()), whether it is in

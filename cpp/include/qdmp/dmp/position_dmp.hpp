@@ -261,6 +261,7 @@ class PositionSystem
   }
 
   void check(const PositionInput& in) const { check_position_input(in, dims()); }
+  void prepare(const PositionInput&) {}
 
   void check_start(const PositionStart& start) const {
     require_trained();

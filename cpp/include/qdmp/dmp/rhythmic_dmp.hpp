@@ -331,6 +331,7 @@ class RhythmicPositionSystem
 
   void check_vector(const Eigen::VectorXd& v, const char* argument) const { check_position_vector(v, dims(), argument); }
   void check(const PositionInput& in) const { check_position_input(in, dims()); }
+  void prepare(const PositionInput&) {}
 
   template <class State>
   void start(const RhythmicPositionStart& start, double tau, State&& s) {
@@ -618,6 +619,7 @@ class RhythmicOrientationSystem
   void require_trained() const { require(model_.trained(), "dmp", "is not trained: call fit() first"); }
 
   void check(const OrientationInput& in) const { check_orientation_input(in); }
+  void prepare(const OrientationInput&) {}
 
   template <class State>
   void start(const RhythmicOrientationStart& start, double tau, State&& s) {

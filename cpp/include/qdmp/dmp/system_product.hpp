@@ -40,6 +40,11 @@ class SystemProduct {
     first_.check(Product::first_input(in));
     second_.check(Product::second_input(in));
   }
+  template <class Input>
+  void prepare(const Input& in) {
+    first_.prepare(Product::first_input(in));
+    second_.prepare(Product::second_input(in));
+  }
 
   template <class State, class Input, class Out>
   EIGEN_ALWAYS_INLINE void derivative(const State& s, double x, const Timing& timing, const Modulation& m, const Input& in, Out&& out) {

@@ -154,6 +154,17 @@ EIGEN_ALWAYS_INLINE Quat mul(const Quat& a, const Quat& b) {
 
 inline Quat conj(const Quat& q) { return Quat(q[0], -q[1], -q[2], -q[3]); }
 
+// The matrix L(a) of the product from the left, L(a) b = a * b: for a
+// product by the same a many times, which Eigen computes as four columns.
+inline Eigen::Matrix4d left_product_matrix(const Quat& a) {
+  Eigen::Matrix4d m;
+  m << a[0], -a[1], -a[2], -a[3],
+       a[1],  a[0], -a[3],  a[2],
+       a[2],  a[3],  a[0], -a[1],
+       a[3], -a[2],  a[1],  a[0];
+  return m;
+}
+
 // A quaternion with the angle of its log: theta = atan2(|vec(Q)|, w) (32).
 struct Angled {
   Quat q;
@@ -736,14 +747,15 @@ inline Quat same_hemisphere(const Quat& q, const Quat& reference) {
   return q.dot(reference) < 0.0 ? Quat(-q) : q;
 }
 
+// The angle in [0, pi] of the rotation p, either sign: |2 log(p)| with p in
+// the hemisphere w >= 0, 2 atan2(|vec(p)|, |w(p)|), without log's vector.
+inline double rotation_angle(const Quat& p) { return 2.0 * angle_of(vec_norm(p), std::abs(p[0])); }
+
 // The angle in [0, pi] of the shortest rotation between a and b, either
 // sign of each: |2 log(a conj(b))| with a in b's hemisphere, 2 atan2(|vec(P)|,
 // |w(P)|) for P = a conj(b), without log's vector (the distance of phase
 // stopping takes it at every stage).
-inline double rotation_angle(const Quat& a, const Quat& b) {
-  const Quat p = mul(a, conj(b));
-  return 2.0 * angle_of(vec_norm(p), std::abs(p[0]));
-}
+inline double rotation_angle(const Quat& a, const Quat& b) { return rotation_angle(mul(a, conj(b))); }
 
 }  // namespace quat
 }  // namespace qdmp
