@@ -466,6 +466,49 @@ TEST(Limits, TheAngularSpeedStaysWithinTheLimitInBothFormulations) {
   }
 }
 
+TEST(Limits, UnderPhaseStoppingTheSampleIsTheDerivativeOfItsRun) {
+  // The limits lengthen tau at every stage; with phase stopping and the robot
+  // held off the run, the sample's domega (with the limits' d tau / dt) is the
+  // central difference of its omega at dt = 0.01 ms, to the difference's own
+  // error, but at the few samples where the limit engages or lets go (tau's kinks).
+  Eigen::VectorXd t;
+  QuatStack q;
+  cone_demo(0.0, 1.5, 0.6, t, q);
+  for (Formulation formulation : {Formulation::Error, Formulation::Ude}) {
+    SCOPED_TRACE(formulation_name(formulation));
+    OrientationDMP dmp(60, Gains{}, formulation);
+    dmp.fit(t, q);
+    const double peak = dmp.rollout(0.001).omega.rowwise().norm().maxCoeff();
+    Modulation m;
+    m.stop = Stop::Phase;
+    m.stop_gain = 20.0;
+    dmp.set_modulation(m);
+    dmp.set_limits(MotionLimits{std::numeric_limits<double>::infinity(), 0.2 * peak});
+    dmp.reset();
+    const Quat q_robot = quat::mul(quat::exp(Vec3(0.05, 0.0, 0.0)), dmp.model().q0);
+    OrientationInput in;
+    in.q_robot = &q_robot;
+    const double dt = 1e-5;
+    const int n = 150000;
+    Vec3Stack omega(n, 3), domega(n, 3);
+    int limited = 0;
+    for (int k = 0; k < n; ++k) {
+      const OrientationSample& s = k == 0 ? dmp.sample() : dmp.step(dt, in);
+      omega.row(k) = s.omega.transpose();
+      domega.row(k) = s.domega.transpose();
+      limited += s.tau > dmp.tau();
+    }
+    const double largest = domega.rowwise().norm().maxCoeff();
+    int off = 0;
+    for (int k = 2; k + 1 < n; ++k)
+      off += ((omega.row(k + 1) - omega.row(k - 1)) / (2 * dt) - domega.row(k)).norm() > 1e-5 * largest;
+    std::printf("%s: limited at %d of %d samples, domega off its difference at %d\n", formulation_name(formulation),
+                limited, n, off);
+    EXPECT_GT(limited, n / 4);
+    EXPECT_LE(off, 10);
+  }
+}
+
 TEST(Limits, AccelerationLimitsHoldOnTheSamePathToTheGoal) {
   const double inf = std::numeric_limits<double>::infinity();
   Line curved;

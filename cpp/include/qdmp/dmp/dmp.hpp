@@ -489,12 +489,14 @@ class DMP {
 
   // Whether the phase's rate at the sample is read: under phase stopping (26)
   // the distance sets only that rate, which no sample shows, but semi-implicit
-  // Euler's next step starts from it, and a moving goal may take its pace
-  // from it (a sweep); Runge-Kutta's next step starts from its own inputs
-  // (rate_held_). (Euler chosen in the middle of a run starts, as after
-  // reset(), from the phase's rate without the robot.)
+  // Euler's next step starts from it, the limits' probe moves along it
+  // (limits_tau_change), and a moving goal may take its pace from it (a
+  // sweep); Runge-Kutta's next step starts from its own inputs (rate_held_).
+  // (Euler chosen in the middle of a run starts, as after reset(), from the
+  // phase's rate without the robot.)
   bool phase_rate_read() const {
-    return modulation_.stop != Stop::Phase || integrator_ == Integrator::SemiImplicitEuler || system_.goal_moves();
+    return modulation_.stop != Stop::Phase || integrator_ == Integrator::SemiImplicitEuler || limits_on_ ||
+           system_.goal_moves();
   }
 
   void evaluate(const Input& in) {
