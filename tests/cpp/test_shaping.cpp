@@ -88,6 +88,20 @@ void cone_demo(double start, double goal, double bump, Eigen::VectorXd& t, QuatS
   }
 }
 
+// An orientation DMP fitted to cone_demo's 1.5 rad turn about x with a
+// 0.6 rad bump about y.
+OrientationDMP bumped_turn_dmp(Formulation formulation, Eigen::VectorXd& t, QuatStack& q) {
+  cone_demo(0.0, 1.5, 0.6, t, q);
+  OrientationDMP dmp(60, Gains{}, formulation);
+  dmp.fit(t, q);
+  return dmp;
+}
+OrientationDMP bumped_turn_dmp(Formulation formulation) {
+  Eigen::VectorXd t;
+  QuatStack q;
+  return bumped_turn_dmp(formulation, t, q);
+}
+
 double axis_angle_from_z(const Quat& q) {
   const Vec3 a = quat::to_rotation_matrix(q) * Vec3::UnitZ();
   return std::atan2(a.cross(Vec3::UnitZ()).norm(), a.z());
@@ -438,11 +452,9 @@ TEST(Limits, TheSpeedStaysWithinTheLimitOnTheSamePathToTheGoal) {
 TEST(Limits, TheAngularSpeedStaysWithinTheLimitInBothFormulations) {
   Eigen::VectorXd t;
   QuatStack q;
-  cone_demo(0.0, 1.5, 0.6, t, q);
   for (Formulation formulation : {Formulation::Error, Formulation::Ude}) {
     SCOPED_TRACE(formulation_name(formulation));
-    OrientationDMP dmp(60, Gains{}, formulation);
-    dmp.fit(t, q);
+    OrientationDMP dmp = bumped_turn_dmp(formulation, t, q);
     dmp.reset();
     std::vector<double> free_x;
     RowMatrix free_q(4001, 4);
@@ -471,13 +483,9 @@ TEST(Limits, UnderPhaseStoppingTheSampleIsTheDerivativeOfItsRun) {
   // held off the run, the sample's domega (with the limits' d tau / dt) is the
   // central difference of its omega at dt = 0.01 ms, to the difference's own
   // error, but at the few samples where the limit engages or lets go (tau's kinks).
-  Eigen::VectorXd t;
-  QuatStack q;
-  cone_demo(0.0, 1.5, 0.6, t, q);
   for (Formulation formulation : {Formulation::Error, Formulation::Ude}) {
     SCOPED_TRACE(formulation_name(formulation));
-    OrientationDMP dmp(60, Gains{}, formulation);
-    dmp.fit(t, q);
+    OrientationDMP dmp = bumped_turn_dmp(formulation);
     const double peak = dmp.rollout(0.001).omega.rowwise().norm().maxCoeff();
     Modulation m;
     m.stop = Stop::Phase;
