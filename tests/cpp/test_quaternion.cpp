@@ -568,6 +568,23 @@ TEST(Quaternion, MotionFromErrorEqualsTheSeparateRelations) {
   }
 }
 
+// The one-pass sample of a goal-following e_Q equals the separate terms,
+// on both sides of the series' bound |e| = 5 and at e = 0.
+TEST(Quaternion, MotionFollowingGoalEqualsMotionPlusTheFollowTerm) {
+  std::mt19937 rng(21);
+  for (double r : {0.0, 1e-9, 0.3, 2.0, 4.9999999, 5.0000001, 8.0}) {
+    const Vec3 e = r * test::random_vector(rng).normalized();
+    const Vec3 edot = test::random_vector(rng), follow = test::random_vector(rng), eddot = test::random_vector(rng);
+    quat::ErrorMotion still, following;
+    quat::motion_from_error(kPaperQg, e, edot, eddot, still);
+    quat::motion_from_error_following_goal(kPaperQg, e, edot, Vec3(edot + follow), eddot, following);
+    EXPECT_MATRIX_NEAR(following.q, still.q, 0.0) << "|e| = " << r;
+    EXPECT_MATRIX_NEAR(following.omega, still.omega, 0.0) << "|e| = " << r;
+    EXPECT_MATRIX_NEAR(following.domega, Vec3(still.domega + quat::domega_of_goal_follow(e, edot, follow)), 1e-12)
+        << "|e| = " << r;
+  }
+}
+
 // While e_Q moves at edot + follow (the goal filter's goal-following rate)
 // and omega = M(e) edot, d omega / dt is domega_from_eddot's terms plus
 // domega_of_goal_follow: against central differences along the curve, from

@@ -657,17 +657,18 @@ class OrientationSystem
       const bool moving = goal_moves();
       const Quat goal = goal_of(s);
       const Vec3 e = s.template head<3>();
+      const bool following = moving && !sweeping_;  // e_Q follows the filter's goal at k's head
       if (plain_) {
         out.q = quat::from_error(goal, e);                          // (15)
         out.omega = quat::omega_from_edot(e, velocity_);            // (16), (21)
         out.domega = quat::domega_from_eddot(e, velocity_, rate);
+        if (following) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
+      } else if (following) {
+        quat::motion_from_error_following_goal(goal, e, velocity_, k.template head<3>(), rate, out);
       } else {
         quat::motion_from_error(goal, e, velocity_, rate, out);
       }
-      if (sweeping_)
-        add_sweep(k.template tail<3>(), goal, out);
-      else if (moving)
-        out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
+      if (sweeping_) add_sweep(k.template tail<3>(), goal, out);
     }
   }
 

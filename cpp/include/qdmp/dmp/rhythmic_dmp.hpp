@@ -733,7 +733,7 @@ class RhythmicOrientationSystem
   // The sample from the last derivative(): de/dt with the anchor held and
   // its rate d/dt (z sigma / tau) = dz/dt sigma / tau + de/dt dsigma/dt / sigma,
   // through (15), (16), (21) (motion_from_error), with the moving anchor's
-  // term (domega_of_goal_follow) under the filter.
+  // term under the filter (motion_from_error_following_goal).
   template <class State, class Tangent>
   void write(const State& s, const Tangent& k, OrientationState& out) {
     Vec3 rate = k.template segment<3>(3) * inv_tau_ + speed_change_ * velocity_;
@@ -744,10 +744,12 @@ class RhythmicOrientationSystem
       out.q = quat::from_error(anchor, e);
       out.omega = quat::omega_from_edot(e, velocity_);
       out.domega = quat::domega_from_eddot(e, velocity_, rate);
+      if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
+    } else if (goal_moves()) {
+      quat::motion_from_error_following_goal(anchor, e, velocity_, k.template head<3>(), rate, out);
     } else {
       quat::motion_from_error(anchor, e, velocity_, rate, out);
     }
-    if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
   }
 
   static bool finite(const OrientationState& s) { return std::isfinite(s.q.sum() + s.omega.sum() + s.domega.sum()); }

@@ -477,26 +477,35 @@ inline ExpCoefficients exp_coefficients(double r2) {
 }
 
 namespace detail {
-// P = exp(u) = [cs, su] along u(t) = e_Q(t) / 2, with its first two time
-// derivatives [dw, dv] and [ddw, ddv], from exp_coefficients.
+// P = exp(u) = [cs, su] along u(t) = e_Q(t) / 2, which moves at erate / 2:
+// [dw, dv] = D[edot / 2], [mw, mv] = D[erate / 2] = dP/dt and [ddw, ddv] =
+// D2[erate / 2, edot / 2] + D[eddot / 2] = d/dt D[edot / 2], D and D2 the
+// first and second derivatives of exp at u, from exp_coefficients. erate
+// is edot where the goal holds still (then [mw, mv] = [dw, dv]); while the
+// goal filter turns the goal it is edot plus what follows the goal.
 struct ExpRates {
   double cs;
   Vec3 su;
   double dw;
   Vec3 dv;
+  double mw;
+  Vec3 mv;
   double ddw;
   Vec3 ddv;
 };
-EIGEN_ALWAYS_INLINE ExpRates exp_rates(const ExpCoefficients& c, const Vec3& e, const Vec3& edot, const Vec3& eddot) {
-  const Vec3 u = 0.5 * e, du = 0.5 * edot, ddu = 0.5 * eddot;
+EIGEN_ALWAYS_INLINE ExpRates exp_rates(const ExpCoefficients& c, const Vec3& e, const Vec3& edot, const Vec3& erate,
+                                       const Vec3& eddot) {
+  const Vec3 u = 0.5 * e, du = 0.5 * edot, dm = 0.5 * erate, ddu = 0.5 * eddot;
   const auto [cs, s, k2, k3] = c;
-  const double u_du = u.dot(du), du2 = du.squaredNorm(), u_ddu = u.dot(ddu);
+  const double u_du = u.dot(du), u_dm = u.dot(dm), dm_du = dm.dot(du), u_ddu = u.dot(ddu);
   return {cs,
           s * u,
           -s * u_du,
           s * du + (k2 * u_du) * u,
-          -s * (du2 + u_ddu) - k2 * u_du * u_du,
-          s * ddu + (2.0 * k2 * u_du) * du + (k2 * (du2 + u_ddu) + k3 * u_du * u_du) * u};
+          -s * u_dm,
+          s * dm + (k2 * u_dm) * u,
+          -s * (dm_du + u_ddu) - k2 * u_dm * u_du,
+          s * ddu + k2 * (u_dm * du + u_du * dm) + (k2 * (dm_du + u_ddu) + k3 * u_dm * u_du) * u};
 }
 // vec(conj(P) X) of P = [cs, su] and X = [w, v]: cs v - w su - su x v.
 EIGEN_ALWAYS_INLINE Vec3 vec_of_conj_product(double cs, const Vec3& su, double w, const Vec3& v) {
@@ -514,15 +523,39 @@ struct ErrorMotion {
   Vec3 omega, domega;
 };
 
+namespace detail {
+// motion_from_error's pass with e moving at erate (exp_rates); kFollowing:
+// with the term of conj(dP/dt), 0 where erate = edot.
+template <bool kFollowing, class Motion>
+EIGEN_ALWAYS_INLINE void error_motion(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& erate,
+                                      const Vec3& eddot, Motion& out) {
+  const ExpRates p = exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, erate, eddot);
+  const Vec3 gv = goal.tail<3>();
+  out.q[0] = p.cs * goal[0] + p.su.dot(gv);
+  out.q.template tail<3>() = vec_of_conj_product(p.cs, p.su, goal[0], gv);
+  out.omega = -2.0 * vec_of_conj_product(p.cs, p.su, p.dw, p.dv);
+  out.domega = -2.0 * vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv);
+  if constexpr (kFollowing) out.domega -= 2.0 * vec_of_conj_product(p.mw, p.mv, p.dw, p.dv);
+}
+}  // namespace detail
+
 // `out`: an ErrorMotion, or any type with its members q, omega, domega (a sample).
 template <class Motion>
 void motion_from_error(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& eddot, Motion& out) {
-  const detail::ExpRates p = detail::exp_rates(exp_coefficients(0.25 * e.squaredNorm()), e, edot, eddot);
-  const Vec3 gv = goal.tail<3>();
-  out.q[0] = p.cs * goal[0] + p.su.dot(gv);
-  out.q.template tail<3>() = detail::vec_of_conj_product(p.cs, p.su, goal[0], gv);
-  out.omega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.dw, p.dv);
-  out.domega = -2.0 * detail::vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv);
+  detail::error_motion<false>(goal, e, edot, edot, eddot, out);
+}
+
+// motion_from_error while the goal filter turns the goal (`goal`: the goal
+// at e): e_Q moves at erate = edot + J_l^-1(e) omega_g, whose second term
+// keeps Q where the goal's turn would carry it, and Q's omega is still
+// M(e) edot; so domega = d/dt (M(e) edot) = -2 vec(conj(P) d/dt D[edot / 2]
+// + conj(dP/dt) D[edot / 2]), dP/dt = D[erate / 2]. Equal to
+// motion_from_error plus domega_of_goal_follow(e, edot, erate - edot), with
+// exp's coefficients taken once.
+template <class Motion>
+void motion_from_error_following_goal(const Quat& goal, const Vec3& e, const Vec3& edot, const Vec3& erate,
+                                      const Vec3& eddot, Motion& out) {
+  detail::error_motion<true>(goal, e, edot, erate, eddot, out);
 }
 
 // What a moving goal adds to domega in the error formulation. While the goal
@@ -671,7 +704,7 @@ inline double omega_map_gain_of(const ExpCoefficients& c) { return -c.k2 / (4.0 
 // the gain: omega_map's inverse of domega less the part that edot makes
 // alone (d2e_Q = 0), motion_from_error's.
 inline Vec3 eddot_with(const ExpCoefficients& c, double gain, const Vec3& e, const Vec3& edot, const Vec3& domega) {
-  const ExpRates p = exp_rates(c, e, edot, Vec3::Zero());
+  const ExpRates p = exp_rates(c, e, edot, edot, Vec3::Zero());
   return solve_omega_map(e, gain, domega + 2.0 * vec_of_conj_product(p.cs, p.su, p.ddw, p.ddv));
 }
 }  // namespace detail
