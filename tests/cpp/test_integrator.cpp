@@ -167,9 +167,9 @@ TEST(Integrator, UnitNormByConstruction) {
 }
 
 TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
-  // The goal filter moves the goal within each step (split_goal_motion), so
-  // the rollout stays of order 4 while it does, from the start and from a
-  // switch in mid-run.
+  // The goal filter moves the goal within each step (its closed form at the
+  // stages' times), so the rollout stays of order 4 while it does, from the
+  // start and from a switch in mid-run.
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
     for (double switch_time : {0.0, 0.3}) {
       OnlineRuns runs(Integrator::RungeKutta4, f, switch_time);
@@ -180,28 +180,36 @@ TEST(Integrator, AGoalFilterKeepsTheOrderAndTheTargets) {
 }
 
 // (25) turns the goal about a fixed axis: Qg(t) = exp((1 - e^(-alpha_g t))
-// d / 2) Qg(0), d = 2 log(Qg_new conj(Qg(0))). The filtered goal follows
-// this closed form at every step (Runge-Kutta at 1 ms) and then is the new
-// goal exactly.
+// d / 2) Qg(0), d = 2 log(Qg_new conj(Qg(0))). The filtered goal is this
+// closed form at every step, to rounding, under either scheme and at any
+// dt (one of 10 ms is split into substeps), and then is the new goal exactly.
 TEST(Integrator, TheGoalFilterTurnsTheGoalAsItsClosedForm) {
   const Demo demo = kinesthetic_demo();
-  const double gain = 20.0, dt = 1e-3;
+  const double gain = 20.0;
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
-    OrientationDMP dmp(60, Gains{}, f);
-    dmp.fit(demo.t, demo.q);
-    for (int k = 0; k < 300; ++k) dmp.step(dt);
-    const Quat start = dmp.goal();
-    const Quat target = quat::mul(quat::exp(Vec3(0.05, 0.15, -0.1)), start);
-    const Vec3 turn = quat::error(target, start);
-    dmp.set_goal(target, gain);
-    double worst = 0.0;
-    for (int k = 1; k <= 3000; ++k) {
-      dmp.step(dt);
-      const Quat expected = quat::mul(quat::exp((0.5 * (1.0 - std::exp(-gain * k * dt))) * turn), start);
-      worst = std::max(worst, quat::rotation_angle(dmp.goal(), expected));
+    for (Integrator integrator : {Integrator::RungeKutta4, Integrator::SemiImplicitEuler}) {
+      for (double dt : {1e-3, 1e-2}) {
+        SCOPED_TRACE(std::string(formulation_name(f)) + ", " + integrator_name(integrator) + ", dt " +
+                     std::to_string(dt));
+        OrientationDMP dmp(60, Gains{}, f);
+        dmp.fit(demo.t, demo.q);
+        dmp.set_integrator(integrator);
+        for (int k = 0; k < 300; ++k) dmp.step(1e-3);
+        const Quat start = dmp.goal();
+        const Quat target = quat::mul(quat::exp(Vec3(0.05, 0.15, -0.1)), start);
+        const Vec3 turn = quat::error(target, start);
+        dmp.set_goal(target, gain);
+        const int steps = static_cast<int>(std::lround(3.0 / dt));
+        double worst = 0.0;
+        for (int k = 1; k <= steps; ++k) {
+          dmp.step(dt);
+          const Quat expected = quat::mul(quat::exp((0.5 * (1.0 - std::exp(-gain * k * dt))) * turn), start);
+          worst = std::max(worst, quat::rotation_angle(dmp.goal(), expected));
+        }
+        EXPECT_LE(worst, 3e-12);  // the rounding of 3000 steps
+        EXPECT_MATRIX_NEAR(dmp.goal(), target, 0.0);
+      }
     }
-    EXPECT_LE(worst, 1e-9) << formulation_name(f);
-    EXPECT_MATRIX_NEAR(dmp.goal(), target, 0.0) << formulation_name(f);
   }
 }
 

@@ -162,12 +162,15 @@ struct OrientationTrajectory : TimeRows, OrientationRows {
   }
 };
 
-// The integrated state of an orientation run is a vector [p, v, u_g]: the
-// transformation system's (p, v), and the goal's chart u_g. The error
+// The integrated state of an orientation run is a vector [p, v, g]: the
+// transformation system's (p, v), and the goal's part g. The error
 // formulation: p = e_Q, v = z. Ude's: p = u, Q in the Cayley chart of the
-// step's start, Q = quat::cayley_point(base, u), v = eta = tau omega. The goal is
-// exp(u_g / 2) * goal_base (it moves under the goal filter (25)). The charts'
-// bases are the system's, re-centred after each step (OrientationSystem::project).
+// step's start, Q = quat::cayley_point(base, u), v = eta = tau omega. While
+// a run sweeps its goal, g = u_g, the goal's chart: the goal is exp(u_g / 2)
+// * goal_base. While the goal filter (25) moves it, g = [t, 0, 0], the time
+// since the step's start (rate 1, which either scheme carries exactly), and
+// the goal is (25)'s closed form at t. Else g = 0 and the goal is goal_base.
+// The bases are the system's, re-centred after each step (OrientationSystem::project).
 
 // What the equations of a formulation see at one evaluation: the run's
 // gains and the per-step inputs, with the goal and the scaled forcing term
@@ -277,7 +280,7 @@ class OrientationSystem
       public SampleFit<OrientationSystem, OrientationDemo, QuatStack, Vec3Stack>,
       public OrientationDistanceRate {
  public:
-  // The integrated state [p, v, u_g] (above).
+  // The integrated state [p, v, g] (above).
   static constexpr int kStateSize = 9;
   static Eigen::Index state_size() { return kStateSize; }
 
@@ -444,6 +447,7 @@ class OrientationSystem
     goal_target_ = goal;
     cones_.aim(goal);
     filter_gain_ = 0.0;
+    filter_stage_.t = 0.0;
     sweep_ = GoalSweep{sweep};
     sweeping_ = sweep.norm() > kSweepTolerance;
     if (!sweeping_) goal_base = goal;
@@ -586,15 +590,16 @@ class OrientationSystem
       move_goal_to(goal, s);
     else
       goal_offset_ = quat::error(goal, goal_base_);
+    filter_stage_.t = 0.0;  // of the old turn
   }
 
   // ds/dt at s, phase x, this stage's tau and phase rate: [dp/dt, dv/dt,
-  // du_g/dt]. While the goal filter moves the goal, the goal turns with (25),
-  // omega_g = alpha_g 2 log(Qg_new conj(Qg)) (about a fixed axis: the goal's
-  // chart rate is omega_g itself), S_g follows it, and the error
-  // formulation's e_Q follows the goal at the held Q (left_jacobian_inverse),
-  // so that omega stays continuous. While a run sweeps its goal (start()),
-  // the goal turns with sweep_rate() and carries Q: e_Q keeps the demo's path.
+  // dg/dt]. While the goal filter moves the goal, the goal turns with (25),
+  // omega_g = alpha_g 2 log(Qg_new conj(Qg)) (FilterStage), S_g follows it,
+  // and the error formulation's e_Q follows the goal at the held Q
+  // (left_jacobian_inverse), so that omega stays continuous. While a run
+  // sweeps its goal (start()), the goal turns with sweep_rate() and carries
+  // Q: e_Q keeps the demo's path.
   //
   // A stage whose goal holds still, without cones or spatial coupling (a
   // plain run's), is derivative_of compiled without those terms; a stage
@@ -768,7 +773,9 @@ class OrientationSystem
   EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out& out) {
     const double tau = timing.tau;
     const bool moving = kEveryTerm && goal_moves();
-    const Quat goal = moving ? goal_of(s) : goal_base_;
+    // The filter's goal at the stage's time (the goal's base at the step's start).
+    const FilterStage* stage = moving && !sweeping_ && step_time(s) != 0.0 ? &filter_stage_at(step_time(s)) : nullptr;
+    const Quat goal = stage ? stage->goal : moving ? goal_of(s) : goal_base_;
     last_x_ = x;
     OrientationTerms t;
     t.pull = gate_value(model_.gate, x) * model_.gains.alpha_z;
@@ -776,11 +783,8 @@ class OrientationSystem
     t.inv_tau = 1.0 / tau;
     t.goal = &goal;
     const Vec3& f = memo_.at(forcing_, x);
-    // At u_g = 0 the goal is goal_base_, whose S_g is scale_ (set with goal_base_).
-    if (moving && !sweeping_ && !quat::is_zero(s.template tail<3>()))
-      t.push = scale_toward(start_error_near(goal)).cwiseProduct(f);
-    else
-      t.push = scale_.cwiseProduct(f);
+    // At the goal's base its S_g is scale_ (set with goal_base_).
+    t.push = (stage ? stage->scale : scale_).cwiseProduct(f);
     if (in.z_c) t.push += *in.z_c;
     if (kEveryTerm && !cones_.empty()) add_cones<Equations>(s, goal, t.push);
     t.e_c = in.e_c;
@@ -807,11 +811,8 @@ class OrientationSystem
       out.template tail<3>() = sweep_rate(x, timing);
       return;
     }
-    // (25): omega_g = alpha_g 2 log(Qg_new conj(Qg)) = alpha_g (goal_offset - u_g),
-    // as the goal turns about the offset's fixed axis.
-    const Vec3 goal_rate = filter_gain_ * (goal_offset_ - s.template tail<3>());
-    out.template tail<3>() = goal_rate;
-    Equations::follow_goal(p, goal_rate, out);
+    out.template tail<3>() = Vec3::UnitX();  // the step's clock
+    Equations::follow_goal(p, stage ? stage->goal_rate : Vec3(filter_gain_ * goal_offset_), out);
   }
 
 
@@ -832,20 +833,55 @@ class OrientationSystem
       push += quat::edot_at(p, torque);
   }
 
-  // The goal filter's goal re-centred after a step (project).
+  // The goal filter (25) at time t of a step, in closed form: the goal turns
+  // about the fixed axis of the turn d left at the step's start (goal_offset_),
+  // 2 log(Qg_new conj(Qg(t))) = exp(-alpha_g t) d, so Qg(t) = exp((1 -
+  // exp(-alpha_g t)) d / 2) goal_base and omega_g(t) = alpha_g exp(-alpha_g t)
+  // d; with the run's start error toward Qg(t) and its S_g. Kept for the
+  // next stage at the same t (Runge-Kutta's two middle stages, its last
+  // stage and the step's end); t = 0 is the goal's base, never kept.
+  struct FilterStage {
+    double t = 0.0;
+    double decay = 1.0;  // exp(-alpha_g t)
+    Quat goal;
+    Vec3 e0, scale, goal_rate;
+  };
+  const FilterStage& filter_stage_at(double t) {
+    if (t != filter_stage_.t) {
+      const double turned = -std::expm1(-filter_gain_ * t);  // 1 - exp(-alpha_g t), exact for small t
+      filter_stage_.t = t;
+      filter_stage_.decay = 1.0 - turned;
+      filter_stage_.goal = quat::chart_point(goal_base_, turned * goal_offset_);
+      filter_stage_.e0 = start_error_near(filter_stage_.goal);
+      filter_stage_.scale = scale_toward(filter_stage_.e0);
+      filter_stage_.goal_rate = (filter_gain_ * filter_stage_.decay) * goal_offset_;
+    }
+    return filter_stage_;
+  }
+  // The time since the step's start, while the goal filter runs (above).
+  template <class State>
+  static double step_time(const State& s) { return s[kStateSize - 3]; }
+  // The goal filter's goal at time t of a step.
+  Quat filter_goal(double t) const {
+    return t == 0.0 ? goal_base_ : quat::chart_point(goal_base_, -std::expm1(-filter_gain_ * t) * goal_offset_);
+  }
+
+  // The goal filter's goal re-centred after a step (project): the step's end
+  // is the stage at its whole time.
   template <class State>
   void follow_goal(State&& s) {
-    goal_base_ = quat::renormalized(goal_of(s));
-    // The goal turns about the offset's fixed axis: what is left of the turn.
-    goal_offset_ -= s.template tail<3>();
+    const FilterStage end = filter_stage_at(step_time(s));
+    filter_stage_.t = 0.0;  // of this base
+    goal_base_ = quat::renormalized(end.goal);
+    goal_offset_ *= end.decay;  // the turn left
     s.template tail<3>().setZero();
     if (goal_offset_.squaredNorm() < 1e-24) {
       filter_gain_ = 0.0;
       move_goal_to(goal_target_, s);
       return;
     }
-    e0_ = start_error_near(goal_base_);
-    scale_ = scale_toward(e0_);
+    e0_ = end.e0;
+    scale_ = end.scale;
   }
 
   // The run's progress p = ln(1/x) / alpha_x at phase x (GoalSweep).
@@ -902,10 +938,11 @@ class OrientationSystem
   // Ude's goal_in_base_ after a change of either base.
   void rebase() { goal_in_base_ = quat::mul(goal_base_, quat::conj(base_)); }
 
-  // The goal at s: exp(u_g / 2) * goal_base; u_g = 0 while the goal holds still.
+  // The goal at s (the state's goal part g, above).
   template <class State>
   Quat goal_of(const State& s) const {
-    return goal_moves() ? quat::chart_point(goal_base_, s.template tail<3>()) : goal_base_;
+    if (sweeping_) return quat::chart_point(goal_base_, s.template tail<3>());
+    return filter_gain_ > 0.0 ? filter_goal(step_time(s)) : goal_base_;
   }
 
   // Moves the goal at once, Q and omega held (set_goal).
@@ -1150,6 +1187,7 @@ class OrientationSystem
   bool robot_product_on_ = false;
   double filter_gain_ = 0.0;
   Vec3 goal_offset_ = Vec3::Zero();  // the goal filter's turn left from goal_base: 2 log(Qg_new conj(goal_base))
+  FilterStage filter_stage_;         // of the last filter_stage_at(), t = 0: none
   // The sweep of the run's goal (start(), set_goal()), whether it is in
   // progress, and of the last derivative() its progress p, dp/dt and the
   // goal's rate; the phase of the last derivative().
