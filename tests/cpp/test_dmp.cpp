@@ -128,6 +128,33 @@ TEST(OrientationDMP, OmegaAndDomegaAreTheDerivativesOfTheOutput) {
   }
 }
 
+// While the goal filter (25) turns the goal (switched at 0.3 s, gain 20,
+// toward a goal 0.35 rad away), the sample's omega and domega are still the
+// derivatives of its own q and omega: Q held by e_Q's follow of the goal,
+// and domega with the follow's term, on the fast path and the plain one.
+TEST(OrientationDMP, UnderTheGoalFilterOmegaAndDomegaAreTheDerivativesOfTheOutput) {
+  const Demo demo = kinesthetic_demo();
+  for (Formulation f : {Formulation::Error, Formulation::Ude}) {
+    for (StepPath path : {StepPath::Fast, StepPath::Plain}) {
+      SCOPED_TRACE(std::string(formulation_name(f)) + (path == StepPath::Fast ? ", fast path" : ", plain path"));
+      OrientationDMP dmp(60, case1(), f);
+      dmp.fit(demo.t, demo.q);
+      dmp.set_step_path(path);
+      const Quat goal = quat::mul(quat::exp(Vec3(0.1, -0.15, 0.1)), dmp.model().goal);
+      const double dt = 1e-4;
+      const OrientationTrajectory tr = dmp.rollout(dt, 1.0, OrientationStart{}, OrientationDMP::Switch{0.3, goal, 20.0});
+      for (Eigen::Index k : {Eigen::Index(3050), Eigen::Index(3500), Eigen::Index(6000)}) {
+        const Quat qm = tr.q.row(k - 1).transpose(), qp = tr.q.row(k + 1).transpose();
+        const Vec3 omega_fd = quat::error(qp, qm) / (2 * dt);
+        EXPECT_MATRIX_NEAR(omega_fd, Vec3(tr.omega.row(k).transpose()), 1e-4 * std::max(1.0, omega_fd.norm())) << "k " << k;
+        const Vec3 domega_fd = (tr.omega.row(k + 1) - tr.omega.row(k - 1)).transpose() / (2 * dt);
+        EXPECT_MATRIX_NEAR(domega_fd, Vec3(tr.domega.row(k).transpose()), 1e-4 * std::max(1.0, domega_fd.norm()))
+            << "k " << k;
+      }
+    }
+  }
+}
+
 TEST(OrientationDMP, TemporalScalingStretchesTheRun) {
   const Demo demo = kinesthetic_demo();
   for (Formulation f : {Formulation::Error, Formulation::Ude}) {
