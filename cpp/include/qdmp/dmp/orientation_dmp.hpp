@@ -773,7 +773,7 @@ class OrientationSystem
   EIGEN_ALWAYS_INLINE void derivative_of(const State& s, double x, const Timing& timing, const Modulation& m, const OrientationInput& in, Out& out) {
     const double tau = timing.tau;
     const bool moving = kEveryTerm && goal_moves();
-    // The filter's goal at the stage's time (the goal's base at the step's start).
+    // The goal filter's stage at this stage's time; none at t = 0, where the goal is its base.
     const FilterStage* stage = moving && !sweeping_ && step_time(s) != 0.0 ? &filter_stage_at(step_time(s)) : nullptr;
     const Quat goal = stage ? stage->goal : moving ? goal_of(s) : goal_base_;
     last_x_ = x;
@@ -812,6 +812,7 @@ class OrientationSystem
       return;
     }
     out.template tail<3>() = Vec3::UnitX();  // the step's clock
+    // (25) at t = 0: omega_g = alpha_g d.
     Equations::follow_goal(p, stage ? stage->goal_rate : Vec3(filter_gain_ * goal_offset_), out);
   }
 
