@@ -209,6 +209,28 @@ inline void check_orientation_input(const OrientationInput& in) {
   if (in.e_c) require_all_bounded(*in.e_c, "e_c");
 }
 
+// The sample of an error state toward `goal` (a rhythmic system's anchor):
+// Q, omega and domega from e_Q, its rate edot with the goal held and eddot,
+// (15), (16), (21). While the goal moves, `following`, e_Q's whole rate
+// erate also follows the goal, and domega has that term's part. The fast
+// path in one pass (motion_from_error), the plain one through the separate
+// relations: the error formulation's and the rhythmic orientation's sample.
+// (erate: any expression of it, taken only where the goal moves.)
+template <class Rate>
+EIGEN_ALWAYS_INLINE void write_error_sample(const Quat& goal, const Vec3& e, const Vec3& edot, const Rate& erate,
+                                            const Vec3& eddot, bool following, bool plain, OrientationState& out) {
+  if (plain) {
+    out.q = quat::from_error(goal, e);                // (15)
+    out.omega = quat::omega_from_edot(e, edot);       // (16), (21)
+    out.domega = quat::domega_from_eddot(e, edot, eddot);
+    if (following) out.domega += quat::domega_of_goal_follow(e, edot, Vec3(erate - edot));
+  } else if (following) {
+    quat::motion_from_error_following_goal(goal, e, edot, Vec3(erate), eddot, out);
+  } else {
+    quat::motion_from_error(goal, e, edot, eddot, out);
+  }
+}
+
 // The rate of the robot-to-DMP distance of (26), (27) and the change of tau
 // under (27), for an orientation system (the discrete and the rhythmic one).
 struct OrientationDistanceRate {
@@ -662,17 +684,8 @@ class OrientationSystem
       const bool moving = goal_moves();
       const Quat goal = goal_of(s);
       const Vec3 e = s.template head<3>();
-      const bool following = moving && !sweeping_;  // e_Q follows the filter's goal at k's head
-      if (plain_) {
-        out.q = quat::from_error(goal, e);                          // (15)
-        out.omega = quat::omega_from_edot(e, velocity_);            // (16), (21)
-        out.domega = quat::domega_from_eddot(e, velocity_, rate);
-        if (following) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
-      } else if (following) {
-        quat::motion_from_error_following_goal(goal, e, velocity_, k.template head<3>(), rate, out);
-      } else {
-        quat::motion_from_error(goal, e, velocity_, rate, out);
-      }
+      // e_Q follows the filter's goal at k's head.
+      write_error_sample(goal, e, velocity_, k.template head<3>(), rate, moving && !sweeping_, plain_, out);
       if (sweeping_) add_sweep(k.template tail<3>(), goal, out);
     }
   }
@@ -847,7 +860,7 @@ class OrientationSystem
     Quat goal;
     Vec3 e0, scale, goal_rate;
   };
-  const FilterStage& filter_stage_at(double t) {
+  const FilterStage& filter_stage_at(double t) const {
     if (t != filter_stage_.t) {
       const double turned = -std::expm1(-filter_gain_ * t);  // 1 - exp(-alpha_g t), exact for small t
       filter_stage_.t = t;
@@ -862,10 +875,6 @@ class OrientationSystem
   // The time since the step's start, while the goal filter runs (above).
   template <class State>
   static double step_time(const State& s) { return s[kStateSize - 3]; }
-  // The goal filter's goal at time t of a step.
-  Quat filter_goal(double t) const {
-    return t == 0.0 ? goal_base_ : quat::chart_point(goal_base_, -std::expm1(-filter_gain_ * t) * goal_offset_);
-  }
 
   // The goal filter's goal re-centred after a step (project): the step's end
   // is the stage at its whole time.
@@ -943,7 +952,7 @@ class OrientationSystem
   template <class State>
   Quat goal_of(const State& s) const {
     if (sweeping_) return quat::chart_point(goal_base_, s.template tail<3>());
-    return filter_gain_ > 0.0 ? filter_goal(step_time(s)) : goal_base_;
+    return filter_gain_ > 0.0 && step_time(s) != 0.0 ? filter_stage_at(step_time(s)).goal : goal_base_;
   }
 
   // Moves the goal at once, Q and omega held (set_goal).
@@ -1188,7 +1197,9 @@ class OrientationSystem
   bool robot_product_on_ = false;
   double filter_gain_ = 0.0;
   Vec3 goal_offset_ = Vec3::Zero();  // the goal filter's turn left from goal_base: 2 log(Qg_new conj(goal_base))
-  FilterStage filter_stage_;         // of the last filter_stage_at(), t = 0: none
+  // Of the last filter_stage_at(), t = 0: none. Kept from const calls too
+  // (goal_of: the distance of (26), (27) asks for the stage's goal first).
+  mutable FilterStage filter_stage_;
   // The sweep of the run's goal (start(), set_goal()), whether it is in
   // progress, and of the last derivative() its progress p, dp/dt and the
   // goal's rate; the phase of the last derivative().

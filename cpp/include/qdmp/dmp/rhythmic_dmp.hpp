@@ -732,24 +732,15 @@ class RhythmicOrientationSystem
 
   // The sample from the last derivative(): de/dt with the anchor held and
   // its rate d/dt (z sigma / tau) = dz/dt sigma / tau + de/dt dsigma/dt / sigma,
-  // through (15), (16), (21) (motion_from_error), with the moving anchor's
-  // term under the filter (motion_from_error_following_goal).
+  // through (15), (16), (21) (write_error_sample), with the moving anchor's
+  // term under the filter.
   template <class State, class Tangent>
   void write(const State& s, const Tangent& k, OrientationState& out) {
     Vec3 rate = k.template segment<3>(3) * inv_tau_ + speed_change_ * velocity_;
     if (coupling_gain_ != 0.0) rate -= (coupling_gain_ * inv_tau_) * velocity_;
     const Quat anchor = anchor_of(s);
     const Vec3 e = s.template head<3>();
-    if (plain_) {
-      out.q = quat::from_error(anchor, e);
-      out.omega = quat::omega_from_edot(e, velocity_);
-      out.domega = quat::domega_from_eddot(e, velocity_, rate);
-      if (goal_moves()) out.domega += quat::domega_of_goal_follow(e, velocity_, k.template head<3>() - velocity_);
-    } else if (goal_moves()) {
-      quat::motion_from_error_following_goal(anchor, e, velocity_, k.template head<3>(), rate, out);
-    } else {
-      quat::motion_from_error(anchor, e, velocity_, rate, out);
-    }
+    write_error_sample(anchor, e, velocity_, k.template head<3>(), rate, goal_moves(), plain_, out);
   }
 
   static bool finite(const OrientationState& s) { return std::isfinite(s.q.sum() + s.omega.sum() + s.domega.sum()); }
